@@ -1,0 +1,1 @@
+"""Several wheeled mobile manipulators carrying one object."""

@@ -1,0 +1,41 @@
+"""Shared fixtures: one robot per shipped URDF, loaded once per test run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wmm_pin import WMM, urdf_path
+
+#: The paper's parameters (section 4), used as the independent closed form in tests.
+PAPER_D, PAPER_L1, PAPER_L2, PAPER_B, PAPER_R = 0.25, 0.20, 0.40, 0.04, 0.04
+
+
+@pytest.fixture(scope="session")
+def paper_robot() -> WMM:
+    return WMM.paper()
+
+
+@pytest.fixture(scope="session")
+def spatial_robot() -> WMM:
+    return WMM.from_urdf(urdf_path("spatial_wmm"), "tool")
+
+
+@pytest.fixture(scope="session", params=["paper", "spatial"])
+def any_robot(request, paper_robot, spatial_robot) -> WMM:
+    return {"paper": paper_robot, "spatial": spatial_robot}[request.param]
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261214)
+
+
+def random_state(robot: WMM, rng: np.random.Generator):
+    from wmm_pin import State
+
+    lo = np.where(np.isfinite(robot.q_lower), robot.q_lower, -np.pi)
+    hi = np.where(np.isfinite(robot.q_upper), robot.q_upper, np.pi)
+    return State(
+        rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-np.pi, np.pi), rng.uniform(lo, hi)
+    )

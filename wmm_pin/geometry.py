@@ -1,0 +1,56 @@
+"""Small planar-geometry helpers shared by the whole library."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(angle: float) -> float:
+    """Wrap an angle to [-pi, pi).
+
+    Args:
+        angle: Angle [rad].
+
+    Returns:
+        The same direction as an angle in [-pi, pi) [rad].
+    """
+    return (angle + math.pi) % TWO_PI - math.pi
+
+
+def wrap_angles(angles: npt.ArrayLike) -> np.ndarray:
+    """Vectorised :func:`wrap_angle`."""
+    return (np.asarray(angles, dtype=float) + np.pi) % TWO_PI - np.pi
+
+
+def rotation_z(phi: float) -> np.ndarray:
+    """The 3 x 3 rotation about z by ``phi`` [rad]."""
+    c, s = math.cos(phi), math.sin(phi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def require_finite(value: float, field: str) -> float:
+    """``value`` as a float, or :class:`~wmm_pin.errors.InvalidParameter` naming ``field``."""
+    from wmm_pin.errors import InvalidParameter
+
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InvalidParameter(field, f"expected a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise InvalidParameter(field, f"must be finite, got {number}")
+    return number
+
+
+def require_positive(value: float, field: str) -> float:
+    """Return ``value`` as a float if it is finite and > 0, else raise naming ``field``."""
+    from wmm_pin.errors import InvalidParameter
+
+    number = require_finite(value, field)
+    if number <= 0.0:
+        raise InvalidParameter(field, f"must be positive, got {number}")
+    return number

@@ -1,0 +1,495 @@
+"""The wheeled mobile manipulator: a URDF loaded into Pinocchio on a planar root joint."""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from wmm_pin.base import DiffDriveBase
+from wmm_pin.errors import FrameNotFound, InvalidParameter, InvalidState, InvalidURDF, NoWheelsFound
+from wmm_pin.geometry import require_positive
+from wmm_pin.state import State
+from wmm_pin.urdf_io import URDFInfo, parse_urdf_string, read_urdf
+
+logger = logging.getLogger(__name__)
+
+#: Largest offset [m] tolerated between the root link origin and the centre of the wheel axle.
+AXLE_CENTRE_TOLERANCE = 1e-3
+
+
+def urdf_dir() -> Path:
+    """The folder of robot descriptions shipped with wmm-pin (the repository's ``urdf/``).
+
+    In a checkout or an editable install it is the repository's ``urdf/``; a wheel carries the
+    same files as the package data ``wmm_pin.urdf``.
+    """
+    checkout = Path(__file__).resolve().parents[1] / "urdf"
+    if (checkout / "paper_wmm.urdf").is_file():
+        return checkout
+    return Path(str(resources.files("wmm_pin.urdf")))
+
+
+def urdf_path(name: str) -> Path:
+    """Path of a shipped description, by file name (``"paper_wmm.urdf"``) or stem."""
+    folder = urdf_dir()
+    candidates = [folder / name, folder / f"{name}.urdf"]
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    valid = [p.name for p in folder.glob("*.urdf")]
+    raise FrameNotFound(name, valid, what="shipped URDF")
+
+
+@dataclass(frozen=True)
+class Wheel:
+    """One driven wheel as found in the URDF.
+
+    Attributes:
+        joint: Its joint name.
+        lateral: Offset along the base's y axis [m] (positive for the left wheel).
+        sign: +1 if a positive joint rotation drives the base forward, else -1.
+    """
+
+    joint: str
+    lateral: float
+    sign: float
+
+
+class WMM:
+    """One wheeled mobile manipulator.
+
+    The Pinocchio model has a planar root joint, q = (x, y, cos phi, sin phi, q_arm), whose
+    velocity is expressed in the base frame (v_x, v_y, w); the unicycle is (v, 0, w). Only the
+    base and the arm joints (those between the base and the end-effector frame) are kept; wheels
+    and any other joints are locked in a reduced model. The full model (wheels included) is kept
+    for drawing.
+
+    Build one with :meth:`from_urdf` or :meth:`paper`. A ``WMM`` owns a ``pin.Data`` that the
+    kinematics functions use as scratch space, so one robot must not be used from two threads.
+
+    Attributes:
+        name: Robot name from the URDF.
+        source: Where the URDF came from.
+        base: Wheel geometry and wheel speed limit.
+        ee_frame: Name of the end-effector frame.
+        arm_joints: Names of the arm joints, base side first.
+        locked: Value of every locked joint, by name [rad or m].
+        wheels: (left, right) wheels.
+        q_lower, q_upper: Arm joint position limits, shape (n_arm,) (``+-inf`` where none).
+        qdot_max: Arm joint velocity limits, shape (n_arm,) (``inf`` where none).
+    """
+
+    def __init__(
+        self,
+        info: URDFInfo,
+        ee_frame: str | None = None,
+        *,
+        wheel_joints: Sequence[str] | None = None,
+        wheel_radius: float | None = None,
+        half_track: float | None = None,
+        max_wheel_speed: float | None = None,
+        locked: Mapping[str, float] | None = None,
+    ) -> None:
+        """Build from a validated URDF; most users call :meth:`from_urdf` instead."""
+        self.info = info
+        self.name = info.name
+        self.source = info.source
+        try:
+            full = pin.buildModelFromXML(info.xml, pin.JointModelPlanar())
+        except (RuntimeError, ValueError) as exc:
+            raise InvalidURDF(f"{info.source}: Pinocchio cannot build the model ({exc})") from None
+        self.full_model = full
+        self.full_data = full.createData()
+
+        movable = [j for j in info.joints.values() if j.movable]
+        for joint in info.joints.values():
+            if joint.type in ("floating", "planar"):
+                raise InvalidURDF(
+                    f"{info.source}: joint {joint.name!r} is {joint.type}; the base must be the "
+                    "URDF's root link (wmm-pin adds the planar root joint itself)"
+                )
+        locked = dict(locked or {})
+        movable_names = [j.name for j in movable]
+        for joint_name in locked:
+            if joint_name not in movable_names:
+                raise FrameNotFound(joint_name, movable_names, what="joint to lock")
+
+        left, right = self._find_wheels(wheel_joints, movable)
+        self.wheels = (left, right)
+        self.base = self._base_parameters(left, right, wheel_radius, half_track, max_wheel_speed)
+
+        self.ee_frame = self._choose_ee_frame(ee_frame, {left.joint, right.joint})
+        full_frame = full.frames[full.getFrameId(self.ee_frame)]
+        support = [
+            full.names[j] for j in full.supports[full_frame.parentJoint] if j > 1
+        ]  # 0 universe, 1 root_joint
+        for wheel in (left, right):
+            if wheel.joint in support:
+                raise InvalidURDF(
+                    f"{info.source}: end-effector frame {self.ee_frame!r} hangs below wheel "
+                    f"joint {wheel.joint!r}"
+                )
+        self.arm_joints = tuple(j for j in support if j not in locked)
+
+        for joint in movable:
+            if joint.name not in self.arm_joints and joint.name not in locked:
+                locked[joint.name] = _default_lock_value(joint.lower, joint.upper)
+        for name, value in locked.items():
+            joint = info.joints[name]
+            value = float(value)
+            if not math.isfinite(value) or not joint.lower - 1e-12 <= value <= joint.upper + 1e-12:
+                raise InvalidParameter(
+                    f"locked[{name!r}]",
+                    f"{value} is outside the joint's limits [{joint.lower}, {joint.upper}]",
+                )
+            locked[name] = value
+        self.locked = locked
+
+        q_ref = pin.neutral(full)
+        for name, value in locked.items():
+            _set_joint(full, q_ref, name, value)
+        self._full_reference = q_ref
+        lock_ids = [full.getJointId(name) for name in locked]
+        self.model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
+        self.data = self.model.createData()
+        self.ee_frame_id = self.model.getFrameId(self.ee_frame)
+
+        self._arm_idx_q = [self.model.idx_qs[self.model.getJointId(n)] for n in self.arm_joints]
+        self._arm_nq = [self.model.nqs[self.model.getJointId(n)] for n in self.arm_joints]
+        self._simple_arm = all(n == 1 for n in self._arm_nq)
+        self.q_lower = np.array([info.joints[n].lower for n in self.arm_joints], dtype=float)
+        self.q_upper = np.array([info.joints[n].upper for n in self.arm_joints], dtype=float)
+        self.qdot_max = np.array([info.joints[n].velocity for n in self.arm_joints], dtype=float)
+        for array in (self.q_lower, self.q_upper, self.qdot_max):
+            array.flags.writeable = False
+        logger.debug(
+            "loaded %s: arm joints %s, end effector %s, locked %s",
+            self.name,
+            self.arm_joints,
+            self.ee_frame,
+            sorted(locked),
+        )
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | Path,
+        ee_frame: str | None = None,
+        *,
+        wheel_joints: Sequence[str] | None = None,
+        wheel_radius: float | None = None,
+        half_track: float | None = None,
+        max_wheel_speed: float | None = None,
+        locked: Mapping[str, float] | None = None,
+    ) -> WMM:
+        """Load a wheeled mobile manipulator from a URDF file.
+
+        The URDF's root link is the base: its origin must lie on the ground under the centre of
+        the wheel axle (x forward, z up).
+
+        Args:
+            path: The ``.urdf`` file.
+            ee_frame: End-effector frame (a link or joint name). When ``None``, the leaf link below
+                the most movable joints is taken, if there is only one.
+            wheel_joints: (left, right) wheel joint names, in either order. When ``None``, the two
+                continuous joints whose name contains "wheel" (and not "caster").
+            wheel_radius: Overrides the radius read from the wheels' cylinders [m].
+            half_track: Overrides half the wheel separation read from the wheel joints [m].
+            max_wheel_speed: Overrides the wheel joints' velocity limit [rad/s].
+            locked: Joints to hold fixed, with their positions; every joint that is neither a
+                wheel nor on the path to ``ee_frame`` is locked too (at 0, or its range's middle
+                when 0 is outside it).
+
+        Returns:
+            The robot.
+
+        Raises:
+            URDFNotFound: ``path`` does not exist.
+            InvalidURDF: The file is malformed or is not a usable wheeled robot.
+            NoWheelsFound: No pair of wheel joints could be found.
+            FrameNotFound: ``ee_frame``, a wheel joint or a locked joint does not exist.
+            InvalidParameter: A non-positive wheel radius, half track or speed limit.
+        """
+        return cls(
+            read_urdf(path),
+            ee_frame,
+            wheel_joints=wheel_joints,
+            wheel_radius=wheel_radius,
+            half_track=half_track,
+            max_wheel_speed=max_wheel_speed,
+            locked=locked,
+        )
+
+    @classmethod
+    def from_urdf_string(cls, xml: str, ee_frame: str | None = None, **kwargs: object) -> WMM:
+        """Like :meth:`from_urdf`, from the URDF's text."""
+        return cls(parse_urdf_string(xml), ee_frame, **kwargs)  # type: ignore[arg-type]
+
+    @classmethod
+    def paper(cls, **kwargs: object) -> WMM:
+        """The paper's robot, ``urdf/paper_wmm.urdf`` (D 0.25, L1 0.2, L2 0.4, b = r = 0.04 m).
+
+        Args:
+            **kwargs: Passed to :meth:`from_urdf` (for example ``half_track=0.165`` for a real
+                Pioneer 3-DX track).
+        """
+        return cls.from_urdf(urdf_path("paper_wmm.urdf"), "ee_link", **kwargs)  # type: ignore[arg-type]
+
+    # ------------------------------------------------------------------ sizes and conversions
+    @property
+    def n_arm(self) -> int:
+        """Number of arm joints."""
+        return len(self.arm_joints)
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of inputs: v, w and one rate per arm joint."""
+        return 2 + len(self.arm_joints)
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Every frame the end effector can be chosen from."""
+        return _frame_names(self.full_model)
+
+    def configuration(self, state: State) -> np.ndarray:
+        """Pinocchio configuration (x, y, cos phi, sin phi, q_arm...) of ``state``.
+
+        Raises:
+            InvalidState: ``state.q`` does not have one entry per arm joint.
+        """
+        q = state.q
+        if q.shape[0] != len(self.arm_joints):
+            raise InvalidState(
+                "q", f"has {q.shape[0]} entries, the robot has {len(self.arm_joints)} arm joints"
+            )
+        config = np.empty(self.model.nq)
+        config[0] = state.x
+        config[1] = state.y
+        config[2] = math.cos(state.phi)
+        config[3] = math.sin(state.phi)
+        if self._simple_arm:
+            config[4:] = q
+        else:
+            for value, idx, nq in zip(q, self._arm_idx_q, self._arm_nq, strict=True):
+                if nq == 1:
+                    config[idx] = value
+                else:
+                    config[idx] = math.cos(value)
+                    config[idx + 1] = math.sin(value)
+        return config
+
+    def state(self, configuration: npt.ArrayLike) -> State:
+        """The :class:`State` of a Pinocchio configuration (phi in (-pi, pi])."""
+        config = np.asarray(configuration, dtype=float)
+        if config.shape != (self.model.nq,):
+            raise InvalidState(
+                "configuration", f"has shape {config.shape}, expected ({self.model.nq},)"
+            )
+        phi = math.atan2(config[3], config[2])
+        if self._simple_arm:
+            q = config[4:]
+        else:
+            q = np.array(
+                [
+                    config[idx] if nq == 1 else math.atan2(config[idx + 1], config[idx])
+                    for idx, nq in zip(self._arm_idx_q, self._arm_nq, strict=True)
+                ]
+            )
+        return State(config[0], config[1], phi, q)
+
+    def neutral_state(self) -> State:
+        """Base at the origin heading along x, arm joints at 0 (or mid-range when 0 is outside)."""
+        q = [_default_lock_value(lo, hi) for lo, hi in zip(self.q_lower, self.q_upper, strict=True)]
+        return State(0.0, 0.0, 0.0, q)
+
+    def check_state(self, state: State) -> None:
+        """Raise :class:`InvalidState` if ``state`` does not fit this robot."""
+        self.configuration(state)
+
+    def full_configuration(
+        self, state: State, wheel_angles: tuple[float, float] = (0.0, 0.0)
+    ) -> np.ndarray:
+        """Configuration of the full model (wheels and locked joints included), for drawing.
+
+        Args:
+            state: Base pose and arm joints.
+            wheel_angles: (left, right) wheel rotation [rad], positive driving forward.
+        """
+        config = self._full_reference.copy()
+        config[0] = state.x
+        config[1] = state.y
+        config[2] = math.cos(state.phi)
+        config[3] = math.sin(state.phi)
+        for name, value in zip(self.arm_joints, state.q, strict=True):
+            _set_joint(self.full_model, config, name, float(value))
+        for wheel, angle in zip(self.wheels, wheel_angles, strict=True):
+            _set_joint(self.full_model, config, wheel.joint, wheel.sign * angle)
+        return config
+
+    # ------------------------------------------------------------------ description
+    def summary(self) -> str:
+        """A human-readable description: base parameters, arm joints, frames."""
+        b = self.base
+        lines = [
+            f"robot       {self.name}  ({self.source})",
+            f"model       nq={self.model.nq} nv={self.model.nv} (planar root + {self.n_arm} arm "
+            f"joints), {len(self.frame_names)} frames",
+            f"base        wheel radius {b.wheel_radius:g} m, half track {b.half_track:g} m, "
+            f"max wheel speed {b.max_wheel_speed:g} rad/s "
+            f"({b.max_wheel_speed * b.wheel_radius:g} m/s)",
+            f"wheels      left {self.wheels[0].joint}, right {self.wheels[1].joint}",
+            f"end effector {self.ee_frame}",
+            "arm joints",
+        ]
+        for name, lo, hi, vmax in zip(
+            self.arm_joints, self.q_lower, self.q_upper, self.qdot_max, strict=True
+        ):
+            kind = self.info.joints[name].type
+            lines.append(f"  {name:<20} {kind:<10} [{lo:g}, {hi:g}]  |qdot| <= {vmax:g}")
+        if self.locked:
+            lines.append("locked      " + ", ".join(f"{k}={v:g}" for k, v in self.locked.items()))
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        """Short form: name, arm joints and end effector."""
+        return f"WMM({self.name!r}, arm_joints={list(self.arm_joints)}, ee_frame={self.ee_frame!r})"
+
+    # ------------------------------------------------------------------ construction helpers
+    def _find_wheels(
+        self, wheel_joints: Sequence[str] | None, movable: list
+    ) -> tuple[Wheel, Wheel]:
+        info = self.info
+        if wheel_joints is None:
+            names = [
+                j.name
+                for j in movable
+                if j.type == "continuous"
+                and "wheel" in j.name.lower()
+                and "caster" not in j.name.lower()
+            ]
+            if len(names) != 2:
+                found = ", ".join(names) if names else "none"
+                raise NoWheelsFound(
+                    f"{info.source}: expected two continuous wheel joints (name containing "
+                    f"'wheel'), found {found}; pass wheel_joints=(left, right)"
+                )
+        else:
+            names = list(wheel_joints)
+            if len(names) != 2 or names[0] == names[1]:
+                raise InvalidParameter("wheel_joints", f"expected two distinct names, got {names}")
+            movable_names = [j.name for j in movable]
+            for name in names:
+                if name not in movable_names:
+                    raise FrameNotFound(name, movable_names, what="wheel joint")
+        full, data = self.full_model, self.full_data
+        pin.forwardKinematics(full, data, pin.neutral(full))
+        wheels = []
+        for name in names:
+            joint_id = full.getJointId(name)
+            placement = data.oMi[joint_id]
+            axis = placement.rotation @ np.array(info.joints[name].axis)
+            if abs(axis[1]) < 0.99:
+                raise InvalidURDF(
+                    f"{info.source}: wheel joint {name!r} turns about {np.round(axis, 3)} in the "
+                    "base frame; a differential-drive wheel turns about the base's y axis"
+                )
+            wheels.append((name, placement.translation.copy(), float(np.sign(axis[1]))))
+        wheels.sort(key=lambda w: -w[1][1])  # left (larger y) first
+        (left_name, left_p, left_axis), (right_name, right_p, right_axis) = wheels
+        centre = 0.5 * (left_p + right_p)
+        if math.hypot(centre[0], centre[1]) > AXLE_CENTRE_TOLERANCE:
+            raise InvalidURDF(
+                f"{info.source}: the centre of the wheel axle is at ({centre[0]:.4f}, "
+                f"{centre[1]:.4f}) m in the root link {info.root!r}; the root link's origin must "
+                "lie under it, since a differential-drive base turns about that point"
+            )
+        if left_p[1] - right_p[1] <= 0.0:
+            raise InvalidURDF(f"{info.source}: the two wheel joints are not apart along y")
+        return (
+            Wheel(left_name, float(left_p[1]), left_axis),
+            Wheel(right_name, float(right_p[1]), right_axis),
+        )
+
+    def _base_parameters(
+        self,
+        left: Wheel,
+        right: Wheel,
+        wheel_radius: float | None,
+        half_track: float | None,
+        max_wheel_speed: float | None,
+    ) -> DiffDriveBase:
+        info = self.info
+        if wheel_radius is None:
+            radii = []
+            for wheel in (left, right):
+                link = info.joints[wheel.joint].child
+                if link not in info.cylinder_radius:
+                    raise NoWheelsFound(
+                        f"{info.source}: wheel link {link!r} has no cylinder geometry to read its "
+                        "radius from; pass wheel_radius="
+                    )
+                radii.append(info.cylinder_radius[link])
+            if abs(radii[0] - radii[1]) > 1e-9:
+                raise InvalidURDF(f"{info.source}: the wheels have different radii {radii}")
+            wheel_radius = radii[0]
+        require_positive(wheel_radius, "wheel_radius")
+        if half_track is None:
+            half_track = 0.5 * (left.lateral - right.lateral)
+        if max_wheel_speed is None:
+            max_wheel_speed = min(info.joints[w.joint].velocity for w in (left, right))
+        return DiffDriveBase(wheel_radius, half_track, max_wheel_speed)
+
+    def _choose_ee_frame(self, ee_frame: str | None, wheel_joints: set[str]) -> str:
+        full = self.full_model
+        valid = _frame_names(full)
+        if ee_frame is not None:
+            if ee_frame not in valid:
+                raise FrameNotFound(ee_frame, valid, what="end-effector frame")
+            return ee_frame
+        info = self.info
+        wheel_links = {info.joints[j].child for j in wheel_joints}
+        best: list[tuple[int, str]] = []
+        for leaf in info.leaves():
+            chain = info.chain(leaf)
+            if any(j.name in wheel_joints for j in chain) or leaf in wheel_links:
+                continue
+            best.append((sum(j.movable for j in chain), leaf))
+        best.sort(reverse=True)
+        if not best:
+            raise FrameNotFound("(none given)", valid, what="end-effector frame")
+        if len(best) > 1 and best[1][0] == best[0][0]:
+            tied = [leaf for n, leaf in best if n == best[0][0]]
+            raise InvalidParameter(
+                "ee_frame",
+                f"several leaf links could be the end effector ({', '.join(tied)}); name one",
+            )
+        return best[0][1]
+
+
+def _frame_names(model: pin.Model) -> list[str]:
+    return [f.name for f in model.frames if f.name not in ("universe", "root_joint")]
+
+
+def _default_lock_value(lower: float, upper: float) -> float:
+    if lower <= 0.0 <= upper:
+        return 0.0
+    return 0.5 * (lower + upper)
+
+
+def _set_joint(model: pin.Model, config: np.ndarray, name: str, value: float) -> None:
+    joint_id = model.getJointId(name)
+    idx, nq = model.idx_qs[joint_id], model.nqs[joint_id]
+    if nq == 1:
+        config[idx] = value
+    else:
+        config[idx] = math.cos(value)
+        config[idx + 1] = math.sin(value)

@@ -1,0 +1,112 @@
+"""Value objects for the robot's state and inputs."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from wmm_pin.base import DiffDriveBase
+from wmm_pin.errors import InvalidState
+
+
+def _frozen_vector(values: npt.ArrayLike, name: str) -> np.ndarray:
+    try:
+        array = np.array(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidState(name, f"expected a vector of numbers, got {values!r}") from None
+    if not np.all(np.isfinite(array)):
+        raise InvalidState(name, f"must be finite, got {array}")
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True)
+class State:
+    """The configuration of a WMM: base pose and arm joint positions.
+
+    Attributes:
+        x: Base position along world x [m] (centre of the wheel axle).
+        y: Base position along world y [m].
+        phi: Base heading [rad], as given (not wrapped).
+        q: Arm joint positions, shape (n_arm,) [rad or m]; read-only.
+    """
+
+    x: float
+    y: float
+    phi: float
+    q: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self) -> None:
+        """Validate: every number finite."""
+        for name in ("x", "y", "phi"):
+            value = getattr(self, name)
+            try:
+                number = float(value)
+            except (TypeError, ValueError):
+                raise InvalidState(name, f"expected a number, got {value!r}") from None
+            if not math.isfinite(number):
+                raise InvalidState(name, f"must be finite, got {number}")
+            object.__setattr__(self, name, number)
+        object.__setattr__(self, "q", _frozen_vector(self.q, "q"))
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """The base pose (x, y, phi)."""
+        return (self.x, self.y, self.phi)
+
+    def replace(self, **changes: object) -> State:
+        """A copy with some fields changed (``State.replace(x=1.0)``)."""
+        values = {"x": self.x, "y": self.y, "phi": self.phi, "q": self.q}
+        values.update(changes)
+        return State(**values)
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when every field is equal."""
+        if not isinstance(other, State):
+            return NotImplemented
+        return self.pose == other.pose and np.array_equal(self.q, other.q)
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True)
+class Command:
+    """The robot's inputs over one control period.
+
+    Attributes:
+        v: Base forward speed [m/s].
+        w: Base yaw rate [rad/s].
+        qdot: Arm joint velocities, shape (n_arm,) [rad/s or m/s]; read-only.
+    """
+
+    v: float
+    w: float
+    qdot: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self) -> None:
+        """Validate: every number finite."""
+        for name in ("v", "w"):
+            value = getattr(self, name)
+            try:
+                number = float(value)
+            except (TypeError, ValueError):
+                raise InvalidState(name, f"expected a number, got {value!r}") from None
+            if not math.isfinite(number):
+                raise InvalidState(name, f"must be finite, got {number}")
+            object.__setattr__(self, name, number)
+        object.__setattr__(self, "qdot", _frozen_vector(self.qdot, "qdot"))
+
+    def wheel_speeds(self, base: DiffDriveBase) -> tuple[float, float]:
+        """(right, left) wheel speeds [rad/s] that realise (v, w) on ``base`` (eq. 15)."""
+        return base.wheel_speeds(self.v, self.w)
+
+    def __eq__(self, other: object) -> bool:
+        """Equal when every field is equal."""
+        if not isinstance(other, Command):
+            return NotImplemented
+        return (self.v, self.w) == (other.v, other.w) and np.array_equal(self.qdot, other.qdot)
+
+    __hash__ = None  # type: ignore[assignment]
