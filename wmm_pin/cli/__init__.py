@@ -1,0 +1,44 @@
+"""The ``wmm`` command line: the composition root, the only module that may import every package.
+
+Each subcommand lives in a module of this package that defines ``register(subparsers)``; the
+module adds its parser and sets ``func`` to a function of the parsed arguments that returns the
+exit status.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from collections.abc import Sequence
+
+from wmm_pin.errors import WmmError
+
+#: Subcommand modules, in the order ``wmm --help`` lists them.
+SUBCOMMANDS = ("inspect", "demo")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``wmm``."""
+    parser = argparse.ArgumentParser(prog="wmm", description="Wheeled mobile manipulators.")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name in SUBCOMMANDS:
+        importlib.import_module(f"wmm_pin.cli.{name}").register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``wmm``; library errors become a one-line message and exit status 2."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING)
+    try:
+        return args.func(args)
+    except WmmError as exc:
+        print(f"wmm: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("wmm: interrupted", file=sys.stderr)
+        return 130
