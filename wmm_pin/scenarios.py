@@ -6,21 +6,7 @@ import math
 from dataclasses import dataclass
 
 from wmm_pin.errors import FrameNotFound
-
-
-@dataclass(frozen=True)
-class Posture:
-    """An end-effector position with the posture that realises it.
-
-    Attributes:
-        ee_xy: End-effector position (x_E, y_E) in the world [m].
-        phi: Base heading [rad].
-        q: Arm joint angles (theta_1, theta_2, ...) [rad].
-    """
-
-    ee_xy: tuple[float, float]
-    phi: float
-    q: tuple[float, ...]
+from wmm_pin.trajectory import Posture
 
 
 @dataclass(frozen=True)

@@ -52,6 +52,19 @@ class State:
             object.__setattr__(self, name, number)
         object.__setattr__(self, "q", _frozen_vector(self.q, "q"))
 
+    @classmethod
+    def trusted(cls, x: float, y: float, phi: float, q: np.ndarray) -> State:
+        """Build without validation, for hot loops that already hold checked floats.
+
+        ``q`` must be a read-only float array of the robot's arm size; nothing is copied.
+        """
+        state = object.__new__(cls)
+        object.__setattr__(state, "x", x)
+        object.__setattr__(state, "y", y)
+        object.__setattr__(state, "phi", phi)
+        object.__setattr__(state, "q", q)
+        return state
+
     @property
     def pose(self) -> tuple[float, float, float]:
         """The base pose (x, y, phi)."""
