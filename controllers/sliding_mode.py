@@ -14,7 +14,7 @@ with :math:`\dot x_e = v \cos\phi_e - v_d + \omega_d y_e` and
 .. math::
 
     s_1 = \dot x_e + \gamma_x x_e, \quad
-    s_2 = \dot y_e + \gamma_y y_e + \gamma_0 \sigma \phi_e, \quad
+    s_2 = \dot y_e + \gamma_y Y \tanh(y_e / Y) + \gamma_0 \sigma \phi_e, \quad
     s_{\theta,i} = \dot\theta_{e,i} + \gamma_{\theta} \theta_{e,i}
 
 and the reaching law :math:`\dot s = -p s - q\,\mathrm{sat}(s / \Phi)` (eq. 11, with the
@@ -30,8 +30,8 @@ saturation the paper uses against chattering). For the base, with :math:`u = (\d
     A_1 = -p_1 s_1 - q_1 \mathrm{sat}(s_1/\Phi) - \gamma_x \dot x_e - \dot\omega_d y_e
           - \omega_d \dot y_e + \dot v_d
 
-    A_2 = -p_2 s_2 - q_2 \mathrm{sat}(s_2/\Phi) - \gamma_y \dot y_e + \dot\omega_d x_e
-          + \omega_d \dot x_e
+    A_2 = -p_2 s_2 - q_2 \mathrm{sat}(s_2/\Phi) - \gamma_y (1 - \tanh^2(y_e/Y)) \dot y_e
+          + \dot\omega_d x_e + \omega_d \dot x_e
 
 **The heading term.** The paper takes :math:`\sigma = \mathrm{sgn}(y_e)`. On the surface
 :math:`s_2 = 0` at small angles, :math:`(v + \gamma_0\sigma)\phi_e \approx -\gamma_y y_e`: with
@@ -42,6 +42,18 @@ module's default, ``heading_term="consistent"``) the relation reads
 either sign of :math:`y_e` at every forward speed, keeps :math:`\det M = v + \gamma_0\cos\phi_e
 > 0` while driving forward, and is the paper's law unchanged wherever :math:`y_e > 0`.
 ``heading_term="paper"`` keeps :math:`\sigma = \mathrm{sat}(y_e / \epsilon)` for comparison.
+
+**The lateral band.** Near the path, :math:`\gamma_y Y \tanh(y_e/Y) \approx \gamma_y y_e` is
+the paper's term. Far from it (:math:`|y_e| \gg Y`) it is bounded by :math:`\gamma_y Y`, so the
+heading the surface asks for, :math:`\phi_e \approx -\gamma_y Y\,\mathrm{sgn}(y_e) / (v +
+\gamma_0)`, stays moderate however large the initial lateral error: a bounded approach angle far
+from the path, exponential convergence at rate :math:`\gamma_y v / (v + \gamma_0)` near it.
+``lateral_band=inf`` gives the paper's linear term.
+
+**Reversing.** Between :math:`v = 0` and :math:`v = -\gamma_0` the heading term points the
+base the wrong way for backward motion, and :math:`v = -\gamma_0` is singular; the tracker
+therefore reverses at most at ``reverse_max`` :math:`< \gamma_0` (a base ahead of its reference
+mostly waits for it).
 
 **The singular set.** :math:`\det M = 0` remains possible (reversing at speed
 :math:`\gamma_0`, or :math:`|\phi_e| = \pi/2` at rest). The system is solved jointly with a
@@ -98,7 +110,7 @@ class SlidingModeGains:
         p_theta: Joint proportional reaching rate [1/s].
         q_theta: Joint constant reaching rate [rad/s^2].
         boundary_theta: Boundary layer of the joint surfaces [rad/s].
-        lateral_band: Y of the lateral term gamma_y Y sat(y_e / Y) in s2 [m]: it bounds the
+        lateral_band: Y of the lateral term gamma_y Y tanh(y_e / Y) in s2 [m]: it bounds the
             heading the surface asks for when far off the path (``inf`` for the paper's
             gamma_y y_e).
         sign_width: epsilon of sat(y_e / epsilon), the paper's sgn(y_e) [m]
@@ -234,9 +246,13 @@ class SlidingModeTracker:
         sigma = 1.0 if g.heading_term == "consistent" else _sat(y_e / g.sign_width)
         k0 = g.gamma_0 * sigma
         band = g.lateral_band
-        inside = -band < y_e < band
-        lateral = y_e if inside else math.copysign(band, y_e)
-        gy_dot = g.gamma_y if inside else 0.0  # d/dt gamma_y Y sat(y_e / Y) = gy_dot ye_dot
+        if band == math.inf:
+            lateral, gy_dot = y_e, g.gamma_y
+        else:
+            # gamma_y Y tanh(y_e / Y): gamma_y y_e near the path, bounded far from it; its time
+            # derivative is gy_dot * ye_dot, continuous
+            th = math.tanh(y_e / band)
+            lateral, gy_dot = band * th, g.gamma_y * (1.0 - th * th)
         s1 = xe_dot + g.gamma_x * x_e
         s2 = ye_dot + g.gamma_y * lateral + k0 * phi_e
         a1 = (

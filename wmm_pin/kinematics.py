@@ -78,11 +78,33 @@ def body_velocity(robot: WMM, command: Command) -> np.ndarray:
     return velocity
 
 
+def arc_step(x: float, y: float, phi: float, ds: float, dphi: float) -> tuple[float, float]:
+    """Position after moving ``ds`` along an arc that turns by ``dphi``, from (x, y, phi).
+
+    The exact exponential of SE(2) for the body twist (ds, 0, dphi), with series expansions
+    of sin(dphi)/dphi and (1 - cos(dphi))/dphi for small turns (exact to round-off).
+    Pinocchio 4.1's planar ``integrate`` drops the (1 - cos)/dphi term for turns below about
+    1e-8 rad, which moves the base ds * dphi / 2 sideways; the simulator uses this instead for
+    the base translation.
+    """
+    if abs(dphi) < 1e-4:
+        d2 = dphi * dphi
+        sinc = 1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)
+        cosc = dphi * (0.5 - d2 / 24.0 * (1.0 - d2 / 30.0))
+    else:
+        sinc = math.sin(dphi) / dphi
+        cosc = (1.0 - math.cos(dphi)) / dphi
+    bx, by = ds * sinc, ds * cosc
+    c, s = math.cos(phi), math.sin(phi)
+    return x + c * bx - s * by, y + s * bx + c * by
+
+
 def integrate(robot: WMM, state: State, command: Command, dt: float) -> State:
     """The state after holding ``command`` for ``dt`` seconds, integrated exactly on the manifold.
 
-    The base follows the arc of constant (v, w) exactly (``pin.integrate`` of the planar joint),
-    so its lateral velocity is zero by construction; the arm joints move by ``qdot * dt``.
+    The base follows the arc of constant (v, w) exactly, so its lateral velocity is zero by
+    construction; the arm joints move by ``qdot * dt`` on their own manifolds
+    (``pin.integrate``).
 
     Args:
         robot: The robot.
@@ -94,8 +116,9 @@ def integrate(robot: WMM, state: State, command: Command, dt: float) -> State:
         robot.model, robot.configuration(state), body_velocity(robot, command) * dt
     )
     new = robot.state(config)
+    x, y = arc_step(state.x, state.y, state.phi, command.v * dt, command.w * dt)
     # keep the heading unwrapped: the planar joint stores only cos/sin
-    return State(new.x, new.y, state.phi + command.w * dt, new.q)
+    return State(x, y, state.phi + command.w * dt, new.q)
 
 
 def lateral_velocity(start: State, end: State, dt: float) -> float:
@@ -104,15 +127,28 @@ def lateral_velocity(start: State, end: State, dt: float) -> float:
     This is the residual of the nonholonomic constraint (7) over one step: zero when the base
     moved along an arc of constant (v, w).
     """
-    dx, dy, dphi = end.x - start.x, end.y - start.y, end.phi - start.phi
-    # log map of SE(2): the twist (v_x, v_y, w) whose exponential gives the relative motion
-    c, s = math.cos(start.phi), math.sin(start.phi)
+    return float(
+        lateral_velocities(
+            np.array([start.x, end.x]),
+            np.array([start.y, end.y]),
+            np.array([start.phi, end.phi]),
+            dt,
+        )[0]
+    )
+
+
+def lateral_velocities(x: np.ndarray, y: np.ndarray, phi: np.ndarray, dt: float) -> np.ndarray:
+    """:func:`lateral_velocity` over consecutive samples of a trajectory, shape (N - 1,)."""
+    dx, dy, dphi = np.diff(x), np.diff(y), np.diff(phi)
+    c, s = np.cos(phi[:-1]), np.sin(phi[:-1])
     bx, by = c * dx + s * dy, -s * dx + c * dy
-    if abs(dphi) < 1e-9:
-        return by / dt
+    # log map of SE(2): v_y = -(dphi / 2) bx + (dphi / 2) cot(dphi / 2) by
     half = 0.5 * dphi
-    cot = half * math.cos(half) / math.sin(half)
-    return (-half * bx + cot * by) / dt
+    small = np.abs(half) < 1e-4
+    safe = np.where(small, 1.0, half)
+    h2 = half * half
+    half_cot = np.where(small, 1.0 - h2 / 3.0 * (1.0 + h2 / 15.0), safe / np.tan(safe))
+    return (-half * bx + half_cot * by) / dt
 
 
 def mount_position(robot: WMM, state: State) -> np.ndarray:
@@ -212,3 +248,18 @@ def _target(target: npt.ArrayLike) -> np.ndarray:
     if not np.all(np.isfinite(point)):
         raise InvalidParameter("ee_target", f"must be finite, got {point}")
     return point
+
+
+def arm_points(robot: WMM, state: State) -> np.ndarray:
+    """World positions of the base origin, each arm joint and the end effector, for drawing.
+
+    Returns:
+        Shape (n_arm + 2, 3) [m].
+    """
+    config = robot.configuration(state)
+    model, data = robot.model, robot.data
+    pin.forwardKinematics(model, data, config)
+    points = [np.array([state.x, state.y, 0.0])]
+    points += [data.oMi[model.getJointId(n)].translation.copy() for n in robot.arm_joints]
+    points.append(pin.updateFramePlacement(model, data, robot.ee_frame_id).translation.copy())
+    return np.array(points)

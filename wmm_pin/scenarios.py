@@ -52,3 +52,27 @@ def scenario(name: str | int) -> Scenario:
     if key not in SCENARIOS:
         raise FrameNotFound(key, SCENARIOS, what="scenario")
     return SCENARIOS[key]
+
+
+def displaced_start(reference, error: tuple[float, float, float]):
+    """The real base's start: ``error`` = (x_e, y_e, phi_e) in the desired frame of ``reference``.
+
+    The joints start on their references.
+
+    Args:
+        reference: The reference at t = 0 (a :class:`~wmm_pin.reference.Reference`).
+        error: (x_e [m], y_e [m], phi_e [rad]).
+
+    Returns:
+        The :class:`~wmm_pin.state.State` to start from.
+    """
+    from wmm_pin.state import State
+
+    x_e, y_e, phi_e = (float(v) for v in error)
+    c, s = math.cos(reference.phi), math.sin(reference.phi)
+    return State(
+        reference.x + c * x_e - s * y_e,
+        reference.y + s * x_e + c * y_e,
+        reference.phi + phi_e,
+        reference.q,
+    )

@@ -21,6 +21,7 @@ import pinocchio as pin
 
 from wmm_pin.errors import InvalidParameter, InvalidState, WmmError
 from wmm_pin.geometry import TWO_PI
+from wmm_pin.kinematics import arc_step, lateral_velocities
 from wmm_pin.log import Log
 from wmm_pin.metrics import metrics
 from wmm_pin.odometry import Odometry, WheelEncoder
@@ -204,8 +205,9 @@ def simulate(
             velocity[3:] = qdot
             velocity[3:] *= dt
             config = pin.integrate(model, config, velocity)
-            x, y = float(config[0]), float(config[1])
-            phi += w_act * dt
+            x, y = arc_step(x, y, phi, velocity[0], velocity[2])
+            config[0], config[1] = x, y
+            phi += velocity[2]
             if robot._simple_arm:
                 q = config[4:]
             else:
@@ -324,20 +326,7 @@ class _Recorder:
             ee_d=self.ee_d[:rows].copy(),
             diagnostics=self.diagnostics[:rows].copy(),
             diagnostic_names=self.diagnostic_names,
-            lateral_residual=_lateral_residuals(x, y, phi, dt),
+            lateral_residual=lateral_velocities(x, y, phi, dt),
             saturated=self.saturated[:rows].copy(),
             meta=meta,
         )
-
-
-def _lateral_residuals(x: np.ndarray, y: np.ndarray, phi: np.ndarray, dt: float) -> np.ndarray:
-    """Vectorised :func:`wmm_pin.kinematics.lateral_velocity` over consecutive samples."""
-    dx, dy, dphi = np.diff(x), np.diff(y), np.diff(phi)
-    c, s = np.cos(phi[:-1]), np.sin(phi[:-1])
-    bx, by = c * dx + s * dy, -s * dx + c * dy
-    half = 0.5 * dphi
-    small = np.abs(half) < 1e-9
-    safe = np.where(small, 1.0, half)
-    cot = np.where(small, 1.0, safe * np.cos(safe) / np.sin(safe))
-    lateral = np.where(small, by, -half * bx + cot * by)
-    return lateral / dt

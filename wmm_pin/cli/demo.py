@@ -1,32 +1,41 @@
-"""``wmm demo``: the paper's robot and scenarios (what ``make demo`` runs)."""
+"""``wmm demo``: the paper's robot and both scenarios (what ``make demo`` runs)."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``demo`` subcommand."""
-    parser = sub.add_parser("demo", help="the paper's robot and scenarios")
+    parser = sub.add_parser("demo", help="the paper's robot and scenarios, figures in --out")
     parser.add_argument("--out", default="out", help="output folder")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print the paper robot's summary and the base poses of Tables 1 and 2."""
-    from wmm_pin.kinematics import base_pose_for, ee_position
+    """Print the robot, run Scenarios 1 and 2, write figures, metrics and logs to ``--out``."""
+    from wmm_pin.cli._output import write_json
+    from wmm_pin.cli.experiment import Experiment, run_experiment
+    from wmm_pin.cli.scenario import PAPER_FIGURES
     from wmm_pin.robot import WMM
-    from wmm_pin.scenarios import SCENARIOS
+    from wmm_pin.viz.figures import write_figures
 
     robot = WMM.paper()
     print(robot.summary())
-    print("frames      " + ", ".join(robot.frame_names))
-    for scen in SCENARIOS.values():
-        for label, posture in (("start", scen.start), ("goal", scen.goal)):
-            state = base_pose_for(robot, posture.ee_xy, posture.phi, posture.q)
-            ee = ee_position(robot, state)
-            print(
-                f"scenario {scen.name} {label:<5} base ({state.x:+.6f}, {state.y:+.6f}, "
-                f"{state.phi:+.6f})  ee ({ee[0]:+.6f}, {ee[1]:+.6f}, {ee[2]:.3f})"
-            )
+    out = Path(args.out)
+    for number in ("1", "2"):
+        result = run_experiment(Experiment(scenario=number))
+        folder = out / f"scenario_{number}"
+        write_json(result.metrics, str(folder / "metrics.json"))
+        write_figures(result.robot, result.log, folder, PAPER_FIGURES[number], f"Scenario {number}")
+        result.log.save_npz(folder / "log.npz")
+        start = result.trajectory.start_state
+        m = result.metrics
+        print(
+            f"scenario {number}: base start ({start.x:+.6f}, {start.y:+.6f}, {start.phi:+.4f}), "
+            f"path {result.trajectory.path_length:.3f} m in {result.trajectory.duration:.2f} s; "
+            f"final EE error {m['final_ee_error_m']:.2e} m, max position error "
+            f"{m['max_pos_error_m']:.2e} m, 1 mm at {m['time_to_1mm_s']} s -> {folder}/"
+        )
     return 0
