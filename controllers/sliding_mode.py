@@ -207,13 +207,14 @@ class SlidingModeTracker:
         n = robot.n_arm
         self.diagnostic_names = ("s1", "s2", *(f"s_theta_{i + 1}" for i in range(n)))
         self.diagnostics = np.zeros(2 + n)
-        self._qdot_max = np.asarray(robot.qdot_max, float)
-        self._q_lower = np.asarray(robot.q_lower, float)
-        self._q_upper = np.asarray(robot.q_upper, float)
+        self._qdot_max = [float(v) for v in robot.qdot_max]
+        self._q_lower = [float(v) for v in robot.q_lower]
+        self._q_upper = [float(v) for v in robot.q_upper]
         self.v = 0.0
         self.qdot = np.zeros(n)
+        self._qdot = [0.0] * n  # joint rates at the start of the next period
         self._dv = 0.0
-        self._dqdot = np.zeros(n)
+        self._dq = [0.0] * n  # integrated feedback part of the joint rates
         self.saturated = False
 
     def reset(self, state: State, reference: Reference, v: float = 0.0) -> None:
@@ -221,8 +222,11 @@ class SlidingModeTracker:
         self.robot.check_state(state)
         self.v = float(v)
         self._dv = self.v - (reference.v or 0.0)
-        self.qdot = np.zeros(self.robot.n_arm)
-        self._dqdot = self.qdot - (reference.qd if reference.qd is not None else 0.0)
+        n = self.robot.n_arm
+        self.qdot = np.zeros(n)
+        self._qdot = [0.0] * n
+        qd = [0.0] * n if reference.qd is None else reference.qd.tolist()
+        self._dq = [-rate for rate in qd]
         self.diagnostics[:] = 0.0
         self.saturated = False
 
@@ -301,30 +305,43 @@ class SlidingModeTracker:
             qdot = self._joint_rates(state.q, ref, diag)
         else:
             qdot = self.qdot
-        return Command(v_new, w_new, qdot)
+        return Command.trusted(v_new, w_new, qdot)
 
     def _joint_rates(self, q: np.ndarray, ref: Reference, diag: np.ndarray) -> np.ndarray:
+        # Plain floats: for a handful of joints this is several times faster than numpy.
         g = self.gains
-        e = q - ref.q
-        e_dot = self.qdot - ref.qd
-        s = e_dot + g.gamma_theta * e
-        qdd = ref.qdd - g.p_theta * s - g.q_theta * np.clip(s / g.boundary_theta, -1.0, 1.0)
-        qdd -= g.gamma_theta * e_dot
         h = self.period
-        # as for v: integrate only the feedback part, send the midpoint
-        feedback = qdd - ref.qdd
-        qdot = ref.qd + (0.5 * h) * ref.qdd + self._dqdot + (0.5 * h) * feedback
-        self._dqdot += feedback * h
-        # velocity limits, then do not cross a position limit within the next period
-        np.clip(qdot, -self._qdot_max, self._qdot_max, out=qdot)
-        np.clip(qdot, (self._q_lower - q) / h, (self._q_upper - q) / h, out=qdot)
-        qdot_next = ref.qd + h * ref.qdd + self._dqdot
-        clipped = np.clip(qdot_next, -self._qdot_max, self._qdot_max)
-        if not np.array_equal(clipped, qdot_next):  # anti-windup
-            self._dqdot += clipped - qdot_next
-        self.qdot = clipped
-        diag[2:] = s
-        return qdot
+        gt, pt, qt, width = g.gamma_theta, g.p_theta, g.q_theta, g.boundary_theta
+        sent, speeds, integrals = [], [], []
+        for i, (qi, qref, qdi, qddi) in enumerate(
+            zip(q.tolist(), ref.q.tolist(), ref.qd.tolist(), ref.qdd.tolist(), strict=True)
+        ):
+            e = qi - qref
+            e_dot = self._qdot[i] - qdi
+            s = e_dot + gt * e
+            diag[2 + i] = s
+            # feedback part of the joint acceleration (the feed-forward is qdd_d)
+            feedback = -pt * s - qt * _sat(s / width) - gt * e_dot
+            dq = self._dq[i]
+            rate = qdi + 0.5 * h * (qddi + feedback) + dq  # the midpoint, as for v
+            dq += feedback * h
+            # velocity limit, then do not cross a position limit within the next period
+            vmax = self._qdot_max[i]
+            rate = max(-vmax, min(vmax, rate))
+            rate = max((self._q_lower[i] - qi) / h, min((self._q_upper[i] - qi) / h, rate))
+            speed = qdi + h * qddi + dq  # the rate at t + h
+            if speed > vmax or speed < -vmax:  # anti-windup
+                clipped = max(-vmax, min(vmax, speed))
+                dq += clipped - speed
+                speed = clipped
+            sent.append(rate)
+            speeds.append(speed)
+            integrals.append(dq)
+        self._qdot, self._dq = speeds, integrals
+        self.qdot = np.array(speeds)
+        rates = np.array(sent)
+        rates.flags.writeable = False
+        return rates
 
     def _solve(self, m11: float, m12: float, m21: float, m22: float, a1: float, a2: float):
         """Selective damped least-squares solution of the 2 x 2 system M u = A."""

@@ -287,6 +287,32 @@ class WMM:
                     config[idx + 1] = math.sin(value)
         return config
 
+    def configurations(
+        self, x: np.ndarray, y: np.ndarray, phi: np.ndarray, q: np.ndarray
+    ) -> np.ndarray:
+        """Pinocchio configurations of many states at once, shape (N, nq).
+
+        Args:
+            x: Base x, shape (N,).
+            y: Base y, shape (N,).
+            phi: Base headings, shape (N,).
+            q: Arm joints, shape (N, n_arm).
+        """
+        x = np.asarray(x, dtype=float)
+        q = np.asarray(q, dtype=float).reshape(x.shape[0], self.n_arm)
+        configs = np.empty((x.shape[0], self.model.nq))
+        configs[:, 0] = x
+        configs[:, 1] = y
+        configs[:, 2] = np.cos(phi)
+        configs[:, 3] = np.sin(phi)
+        for column, idx, nq in zip(q.T, self._arm_idx_q, self._arm_nq, strict=True):
+            if nq == 1:
+                configs[:, idx] = column
+            else:
+                configs[:, idx] = np.cos(column)
+                configs[:, idx + 1] = np.sin(column)
+        return configs
+
     def state(self, configuration: npt.ArrayLike) -> State:
         """The :class:`State` of a Pinocchio configuration (phi in (-pi, pi])."""
         config = np.asarray(configuration, dtype=float)

@@ -219,8 +219,8 @@ def simulate(
                 odometry.update(
                     options.encoder.count(angle_right), options.encoder.count(angle_left)
                 )
-            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(phi)):
-                raise InvalidState("state", f"became non-finite ({x}, {y}, {phi})")
+            if not math.isfinite(x + y + phi + float(velocity @ velocity)):
+                raise InvalidState("state", f"became non-finite: pose ({x}, {y}, {phi}), {command}")
     except WmmError as exc:
         log = rec.finish(
             robot, k, dt, _meta(robot, controller, trajectory, dt, options, wall_start)
@@ -295,8 +295,7 @@ class _Recorder:
         q = self.q[:rows].copy()
         ee = np.empty((rows, 3))
         model, data, frame = robot.model, robot.data, robot.ee_frame_id
-        for k in range(rows):
-            config = robot.configuration(State.trusted(x[k], y[k], phi[k], q[k]))
+        for k, config in enumerate(robot.configurations(x, y, phi, q)):
             pin.forwardKinematics(model, data, config)
             ee[k] = pin.updateFramePlacement(model, data, frame).translation
         return Log(

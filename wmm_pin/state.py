@@ -112,6 +112,18 @@ class Command:
             object.__setattr__(self, name, number)
         object.__setattr__(self, "qdot", _frozen_vector(self.qdot, "qdot"))
 
+    @classmethod
+    def trusted(cls, v: float, w: float, qdot: np.ndarray) -> Command:
+        """Build without validation, for controllers that produce checked floats.
+
+        ``qdot`` must be a read-only float array that nobody mutates afterwards.
+        """
+        command = object.__new__(cls)
+        object.__setattr__(command, "v", v)
+        object.__setattr__(command, "w", w)
+        object.__setattr__(command, "qdot", qdot)
+        return command
+
     def wheel_speeds(self, base: DiffDriveBase) -> tuple[float, float]:
         """(right, left) wheel speeds [rad/s] that realise (v, w) on ``base`` (eq. 15)."""
         return base.wheel_speeds(self.v, self.w)

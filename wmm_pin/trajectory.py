@@ -39,7 +39,6 @@ from wmm_pin.geometry import require_finite
 from wmm_pin.kinematics import base_pose_for
 from wmm_pin.reference import Reference
 from wmm_pin.robot import WMM
-from wmm_pin.state import State
 
 # sigma and its derivatives (septic smooth step): sigma(0) = 0, sigma(1) = 1, the first three
 # derivatives zero at both ends.
@@ -422,32 +421,28 @@ class PostureTrajectory:
 
     def sample(self, times: Sequence[float] | np.ndarray) -> list[Reference]:
         """References at many times, computed together (one Pinocchio call per sample)."""
-        arrays = self.sample_arrays(times)
+        a = self.sample_arrays(times)
         robot = self.robot
         model, data, frame = robot.model, robot.data, robot.ee_frame_id
+        configs = robot.configurations(a["x"], a["y"], a["phi"], a["q"])
+        n = a["t"].shape[0]
+        velocity = np.zeros((n, model.nv))
+        velocity[:, 0] = a["v"]
+        velocity[:, 2] = a["w"]
+        velocity[:, 3:] = a["qd"]
+        for name in ("q", "qd", "qdd"):
+            a[name].flags.writeable = False
+        columns = [a[k].tolist() for k in ("t", "x", "y", "phi", "v", "v_dot", "w", "w_dot")]
         refs = []
-        for k, t in enumerate(arrays["t"]):
-            q = arrays["q"][k]
-            state = State(arrays["x"][k], arrays["y"][k], arrays["phi"][k], q)
-            jac = pin.computeFrameJacobian(
-                model, data, robot.configuration(state), frame, pin.LOCAL_WORLD_ALIGNED
-            )
-            u = np.concatenate([[arrays["v"][k], 0.0, arrays["w"][k]], arrays["qd"][k]])
+        for k, (t, x, y, phi, v, v_dot, w, w_dot) in enumerate(zip(*columns, strict=True)):
+            jac = pin.computeFrameJacobian(model, data, configs[k], frame, pin.LOCAL_WORLD_ALIGNED)
+            ee = data.oMf[frame].translation.copy()
+            ee_vel = jac[:3] @ velocity[k]
+            ee.flags.writeable = False
+            ee_vel.flags.writeable = False
             refs.append(
                 Reference(
-                    t=float(t),
-                    x=float(arrays["x"][k]),
-                    y=float(arrays["y"][k]),
-                    phi=float(arrays["phi"][k]),
-                    v=float(arrays["v"][k]),
-                    v_dot=float(arrays["v_dot"][k]),
-                    w=float(arrays["w"][k]),
-                    w_dot=float(arrays["w_dot"][k]),
-                    q=q,
-                    qd=arrays["qd"][k],
-                    qdd=arrays["qdd"][k],
-                    ee=data.oMf[frame].translation.copy(),
-                    ee_vel=jac[:3] @ u,
+                    t, x, y, phi, v, v_dot, w, w_dot, a["q"][k], a["qd"][k], a["qdd"][k], ee, ee_vel
                 )
             )
         return refs
