@@ -167,7 +167,7 @@ def simulate(
     has_diag = rec.diagnostics.shape[1] > 0
 
     controller.reset(initial_state, refs[0])
-    k = 0
+    k = recorded = 0
     try:
         for k in range(steps + 1):
             ref = refs[k]
@@ -190,7 +190,8 @@ def simulate(
                        angle_left, angle_right, saturated)  # fmt: skip
             if has_diag:
                 rec.diagnostics[k] = controller.diagnostics
-            if progress is not None and k % stride == 0:
+            recorded = k + 1
+            if progress is not None and (k % stride == 0 or k == steps):
                 progress(k, steps)
             if k == steps:
                 break
@@ -223,7 +224,7 @@ def simulate(
                 raise InvalidState("state", f"became non-finite: pose ({x}, {y}, {phi}), {command}")
     except WmmError as exc:
         log = rec.finish(
-            robot, k, dt, _meta(robot, controller, trajectory, dt, options, wall_start)
+            robot, recorded, dt, _meta(robot, controller, trajectory, dt, options, wall_start)
         )
         raise SimulationError(f"simulation stopped at t = {times[k]:.6g} s: {exc}", log) from exc
     meta = _meta(robot, controller, trajectory, dt, options, wall_start)

@@ -1,0 +1,165 @@
+"""The posture-to-posture planner: consistency of the reference, limits, end postures, errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wmm_pin import WMM, InfeasibleTrajectory, InvalidParameter
+from wmm_pin.kinematics import base_pose_for, ee_position
+from wmm_pin.scenarios import SCENARIOS
+from wmm_pin.trajectory import MotionLimits, Posture, PostureTrajectory, QuinticPath, SpeedProfile
+
+DT = 1e-3
+
+
+@pytest.fixture(scope="module", params=["1", "2"])
+def planned(request, paper_robot):
+    scen = SCENARIOS[request.param]
+    traj = PostureTrajectory(paper_robot, scen.start, scen.goal)
+    times = np.arange(0.0, traj.duration + DT / 2, DT)
+    return traj, traj.sample_arrays(times)
+
+
+def test_reference_is_a_unicycle_motion(planned):
+    """Central differences of the sampled reference against its own derivatives."""
+    _, a = planned
+    inner = slice(1, -1)
+
+    def d(name):
+        return (a[name][2:] - a[name][:-2]) / (2 * DT)
+
+    # O(DT^2) truncation of the central difference: bounded by DT^2 times the third derivative
+    np.testing.assert_allclose(d("x"), (a["v"] * np.cos(a["phi"]))[inner], atol=1e-6)
+    np.testing.assert_allclose(d("y"), (a["v"] * np.sin(a["phi"]))[inner], atol=1e-6)
+    np.testing.assert_allclose(d("phi"), a["w"][inner], atol=1e-6)
+    np.testing.assert_allclose(d("v"), a["v_dot"][inner], atol=1e-6)
+    np.testing.assert_allclose(d("w"), a["w_dot"][inner], atol=1e-5)
+    np.testing.assert_allclose(d("q"), a["qd"][inner], atol=1e-6)
+    np.testing.assert_allclose(d("qd"), a["qdd"][inner], atol=1e-6)
+
+
+def test_starts_and_ends_at_rest_on_the_postures(planned, paper_robot):
+    traj, a = planned
+    for key in ("v", "v_dot", "w"):
+        assert a[key][0] == pytest.approx(0.0, abs=1e-12)
+        assert a[key][-1] == pytest.approx(0.0, abs=1e-9)
+    np.testing.assert_allclose(a["qd"][[0, -1]], 0.0, atol=1e-9)
+    goal = traj.goal_posture
+    end = traj.at(traj.duration)
+    assert (end.x, end.y) == pytest.approx((traj.goal_state.x, traj.goal_state.y), abs=1e-9)
+    assert math.remainder(end.phi - goal.phi, 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+    np.testing.assert_allclose(end.q, goal.q, atol=1e-12)
+    np.testing.assert_allclose(end.ee[:2], goal.ee_xy, atol=1e-9)
+    start = traj.at(0.0)
+    np.testing.assert_allclose(start.ee[:2], traj.start_posture.ee_xy, atol=1e-12)
+    assert start.phi == pytest.approx(traj.start_posture.phi, abs=1e-12)
+
+
+def test_limits_hold(planned, paper_robot):
+    traj, a = planned
+    lim = traj.limits
+    assert np.all(a["v"] >= -1e-12)  # driven forward
+    assert a["v"].max() <= lim.v_max + 1e-12
+    assert np.abs(a["v_dot"]).max() <= lim.a_max * (1 + 1e-9)
+    jerk = np.diff(a["v_dot"]) / DT
+    assert np.abs(jerk).max() <= lim.j_max * (1 + 1e-2)
+    assert np.abs(a["w"]).max() <= lim.w_max * (1 + 1e-3)
+    kappa = np.divide(a["w"], a["v"], out=np.zeros_like(a["w"]), where=a["v"] > 1e-6)
+    assert (a["v"] ** 2 * np.abs(kappa)).max() <= lim.a_lat_max * (1 + 1e-3)
+    base = paper_robot.base
+    wheels = np.maximum(
+        np.abs(a["v"] + base.half_track * a["w"]), np.abs(a["v"] - base.half_track * a["w"])
+    )
+    assert wheels.max() / base.wheel_radius <= lim.wheel_speed_fraction * base.max_wheel_speed
+
+
+def test_ee_reference_is_forward_kinematics_of_the_reference_posture(planned, paper_robot):
+    from wmm_pin import State
+
+    traj, _ = planned
+    for t in np.linspace(0.0, traj.duration, 7):
+        ref = traj.at(t)
+        expected = ee_position(paper_robot, State(ref.x, ref.y, ref.phi, ref.q))
+        np.testing.assert_allclose(ref.ee, expected, atol=1e-14)
+
+
+def test_path_geometry():
+    start, goal = (-0.4, -0.5, 0.0), (4.0, 2.7, -math.pi / 4)
+    path = QuinticPath(start, goal)
+    x, y, heading, kappa, _ = path.geometry(np.array([0.0, 1.0]))
+    assert (x[0], y[0], heading[0]) == pytest.approx(start, abs=1e-12)
+    assert (x[1], y[1]) == pytest.approx(goal[:2], abs=1e-12)
+    assert math.remainder(heading[1] - goal[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+    assert kappa == pytest.approx([0.0, 0.0], abs=1e-12)  # zero curvature at both ends
+    # arc length against a fine polyline
+    u = np.linspace(0.0, 1.0, 200001)
+    points = path.point(u)
+    assert path.length == pytest.approx(np.hypot(*np.diff(points, axis=1)).sum(), rel=1e-9)
+    # u(s) inverts s(u)
+    s = np.linspace(0.0, path.length, 11)
+    u_s = path.parameter(s)
+    partial = [
+        np.hypot(*np.diff(path.point(np.linspace(0, ui, 20001)), axis=1)).sum() for ui in u_s
+    ]
+    np.testing.assert_allclose(partial, s, atol=1e-8)
+
+
+def test_speed_profile_on_a_short_path_lowers_the_cruise():
+    profile = SpeedProfile.fit(0.1, v_max=0.5, a_max=0.5, j_max=1.0)
+    assert profile.cruise < 0.5
+    s, v, a = profile.evaluate(np.linspace(0.0, profile.duration, 2001))
+    assert s[-1] == pytest.approx(0.1, abs=1e-12)
+    assert np.abs(a).max() <= 0.5 * (1 + 1e-9)
+
+
+def test_slow_joints_stretch_the_manoeuvre():
+    robot = WMM.paper()
+    scen = SCENARIOS["1"]
+    fast = PostureTrajectory(robot, scen.start, scen.goal)
+    slow_robot = WMM.from_urdf_string(
+        robot.info.xml.replace('velocity="3.0"', 'velocity="0.1"'), "ee_link"
+    )
+    slow = PostureTrajectory(slow_robot, scen.start, scen.goal)
+    assert slow.duration > fast.duration
+    a = slow.sample_arrays(np.linspace(0.0, slow.duration, 5001))
+    assert np.abs(a["qd"]).max() <= 0.1 * (1 + 1e-9)
+    assert a["x"][-1] == pytest.approx(slow.goal_state.x, abs=1e-9)
+
+
+def test_arm_only_motion_when_the_base_does_not_move(paper_robot):
+    start = Posture((0.6, 0.0), 0.0, (0.0, 0.0))
+    state = base_pose_for(paper_robot, (0.6, 0.0), 0.0, (0.0, 0.0))
+    goal_ee = ee_position(paper_robot, state.replace(q=np.array([0.0, 0.0])))
+    traj = PostureTrajectory(paper_robot, start, Posture(tuple(goal_ee[:2]), 0.0, (0.0, 0.0)))
+    assert traj.path is None and traj.duration == 0.0
+
+
+@pytest.mark.parametrize(
+    ("goal", "error"),
+    [
+        (Posture((4.0, 2.0), 0.0, (3.5, 0.0)), InfeasibleTrajectory),  # joint beyond its limit
+        (Posture((4.0, 2.0), 0.0, (0.1,)), InvalidParameter),  # wrong number of joints
+        (Posture((4.0, 2.0), 0.0, (math.nan, 0.0)), InvalidParameter),
+    ],
+)
+def test_infeasible_requests(paper_robot, goal, error):
+    with pytest.raises(error):
+        PostureTrajectory(paper_robot, SCENARIOS["1"].start, goal)
+
+
+def test_turning_in_place_is_refused(paper_robot):
+    start = Posture((0.6, 0.0), 0.0, (0.0, 0.0))
+    state = base_pose_for(paper_robot, (0.6, 0.0), 0.0, (0.0, 0.0))
+    turned = ee_position(paper_robot, state.replace(phi=1.0))
+    with pytest.raises(InfeasibleTrajectory, match="turn in place"):
+        PostureTrajectory(paper_robot, start, Posture(tuple(turned[:2]), 1.0, (0.0, 0.0)))
+
+
+@pytest.mark.parametrize("field", ["v_max", "a_max", "j_max", "a_lat_max", "w_max"])
+def test_limits_validation(field):
+    with pytest.raises(InvalidParameter) as info:
+        MotionLimits(**{field: -1.0})
+    assert info.value.field == field
