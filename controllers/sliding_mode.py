@@ -190,7 +190,7 @@ class SlidingModeTracker:
 
     Attributes:
         diagnostic_names: ("s1", "s2", "s_theta_1", ...).
-        diagnostics: The sliding variables of the last command, shape (2 + n_arm,).
+        diagnostics: The sliding variables of the last command, (2 + n_arm) floats.
         v: The forward speed it commands (its integrator state) [m/s].
         qdot: The joint rates it commands, shape (n_arm,).
     """
@@ -206,12 +206,14 @@ class SlidingModeTracker:
         self.period = float(period)
         n = robot.n_arm
         self.diagnostic_names = ("s1", "s2", *(f"s_theta_{i + 1}" for i in range(n)))
-        self.diagnostics = np.zeros(2 + n)
+        self.diagnostics: tuple[float, ...] = (0.0,) * (2 + n)
+        self._n_arm = n
+        self._no_joints = np.zeros(0)
+        self._no_joints.flags.writeable = False
         self._qdot_max = [float(v) for v in robot.qdot_max]
         self._q_lower = [float(v) for v in robot.q_lower]
         self._q_upper = [float(v) for v in robot.q_upper]
         self.v = 0.0
-        self.qdot = np.zeros(n)
         self._qdot = [0.0] * n  # joint rates at the start of the next period
         self._dv = 0.0
         self._dq = [0.0] * n  # integrated feedback part of the joint rates
@@ -223,12 +225,16 @@ class SlidingModeTracker:
         self.v = float(v)
         self._dv = self.v - (reference.v or 0.0)
         n = self.robot.n_arm
-        self.qdot = np.zeros(n)
         self._qdot = [0.0] * n
         qd = [0.0] * n if reference.qd is None else reference.qd.tolist()
         self._dq = [-rate for rate in qd]
-        self.diagnostics[:] = 0.0
+        self.diagnostics = (0.0,) * (2 + n)
         self.saturated = False
+
+    @property
+    def qdot(self) -> np.ndarray:
+        """The joint rates at the start of the next period (the integrator state), (n_arm,)."""
+        return np.array(self._qdot)
 
     def base_errors(self, state: State, ref: Reference) -> tuple[float, float, float]:
         """(x_e, y_e, phi_e) of ``state`` against ``ref``, phi_e wrapped to [-pi, pi)."""
@@ -298,28 +304,27 @@ class SlidingModeTracker:
             v_next = v_new
         self.v = v_next
 
-        diag = self.diagnostics
-        diag[0] = s1
-        diag[1] = s2
-        if self.robot.n_arm:
-            qdot = self._joint_rates(state.q, ref, diag)
+        if self._n_arm:
+            qdot, sliding = self._joint_rates(state.q, ref)
+            self.diagnostics = (s1, s2, *sliding)
         else:
-            qdot = self.qdot
+            qdot = self._no_joints
+            self.diagnostics = (s1, s2)
         return Command.trusted(v_new, w_new, qdot)
 
-    def _joint_rates(self, q: np.ndarray, ref: Reference, diag: np.ndarray) -> np.ndarray:
+    def _joint_rates(self, q: np.ndarray, ref: Reference) -> tuple[np.ndarray, list[float]]:
         # Plain floats: for a handful of joints this is several times faster than numpy.
         g = self.gains
         h = self.period
         gt, pt, qt, width = g.gamma_theta, g.p_theta, g.q_theta, g.boundary_theta
-        sent, speeds, integrals = [], [], []
+        sent, speeds, integrals, sliding = [], [], [], []
         for i, (qi, qref, qdi, qddi) in enumerate(
             zip(q.tolist(), ref.q.tolist(), ref.qd.tolist(), ref.qdd.tolist(), strict=True)
         ):
             e = qi - qref
             e_dot = self._qdot[i] - qdi
             s = e_dot + gt * e
-            diag[2 + i] = s
+            sliding.append(s)
             # feedback part of the joint acceleration (the feed-forward is qdd_d)
             feedback = -pt * s - qt * _sat(s / width) - gt * e_dot
             dq = self._dq[i]
@@ -338,10 +343,9 @@ class SlidingModeTracker:
             speeds.append(speed)
             integrals.append(dq)
         self._qdot, self._dq = speeds, integrals
-        self.qdot = np.array(speeds)
         rates = np.array(sent)
         rates.flags.writeable = False
-        return rates
+        return rates, sliding
 
     def _solve(self, m11: float, m12: float, m21: float, m22: float, a1: float, a2: float):
         """Selective damped least-squares solution of the 2 x 2 system M u = A."""

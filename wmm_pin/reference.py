@@ -77,7 +77,7 @@ class Controller(Protocol):
     """A tracking law: the simulator runs any object with these two methods.
 
     A controller may also expose ``diagnostic_names`` (a tuple of str) and ``diagnostics``
-    (an array of that length, updated by each :meth:`command`), which the simulator logs;
+    (a sequence of that many floats, replaced by each :meth:`command`), which the simulator logs;
     the sliding-mode trackers log their sliding variables this way.
     """
 

@@ -143,18 +143,21 @@ def simulate(
         initial_state = State(first.x, first.y, first.phi, first.q)
     robot.check_state(initial_state)
 
-    n = robot.n_arm
     rng = np.random.default_rng(options.seed)
-    rec = _Recorder(steps, n, tuple(getattr(controller, "diagnostic_names", ())))
+    rec = _Recorder(tuple(getattr(controller, "diagnostic_names", ())))
     model = robot.model
+    simple_arm = robot._simple_arm
     config = robot.configuration(initial_state)
     x, y, phi = initial_state.x, initial_state.y, initial_state.phi
-    q = config[4:].copy() if robot._simple_arm else initial_state.q.copy()
+    q = config[4:].copy() if simple_arm else initial_state.q.copy()
     q.flags.writeable = False
     base = robot.base
-    odometry = None
+    radius, track, max_wheel = base.wheel_radius, base.half_track, base.max_wheel_speed
+    saturate = options.saturate_wheels
+    odometry = encoder = None
     if options.encoder is not None:
-        odometry = Odometry(base, options.encoder, (x, y, phi))
+        encoder = options.encoder
+        odometry = Odometry(base, encoder, (x, y, phi))
     angle_right = angle_left = 0.0
     noise = np.asarray(options.pose_noise)
     noisy = bool(np.any(noise > 0))
@@ -164,10 +167,13 @@ def simulate(
     dist_v = dist_w = 0.0
     velocity = np.zeros(model.nv)
     stride = max(1, steps // 100)
-    has_diag = rec.diagnostics.shape[1] > 0
+    has_diag = bool(rec.diagnostic_names)
+    t_list = times.tolist()
+    rows, qs, rates, diags = rec.rows, rec.q, rec.qdot, rec.diagnostics
+    integrate = pin.integrate
 
     controller.reset(initial_state, refs[0])
-    k = recorded = 0
+    k = 0
     try:
         for k in range(steps + 1):
             ref = refs[k]
@@ -178,19 +184,22 @@ def simulate(
             if noisy:
                 nx, ny, nphi = rng.normal(0.0, 1.0, 3) * noise
                 mx, my, mphi = mx + nx, my + ny, mphi + nphi
-            command = controller.command(float(times[k]), State.trusted(mx, my, mphi, q), ref)
+            command = controller.command(t_list[k], State.trusted(mx, my, mphi, q), ref)
             v, w, qdot = command.v, command.w, command.qdot
+            right, left = (v + track * w) / radius, (v - track * w) / radius
             saturated = False
-            if options.saturate_wheels:
-                ratio = base.wheel_speed_ratio(v, w)
+            if saturate:
+                ratio = max(abs(right), abs(left)) / max_wheel
                 if ratio > 1.0:
-                    v, w, saturated = v / ratio, w / ratio, True
-            right, left = base.wheel_speeds(v, w)
-            rec.record(k, x, y, phi, q, (mx, my, mphi), ref, v, w, qdot, right, left,
-                       angle_left, angle_right, saturated)  # fmt: skip
+                    v, w, right, left = v / ratio, w / ratio, right / ratio, left / ratio
+                    saturated = True
+            rows.append(
+                (x, y, phi, mx, my, mphi, v, w, right, left, angle_left, angle_right, saturated)
+            )
+            qs.append(q)
+            rates.append(qdot)
             if has_diag:
-                rec.diagnostics[k] = controller.diagnostics
-            recorded = k + 1
+                diags.append(controller.diagnostics)
             if progress is not None and (k % stride == 0 or k == steps):
                 progress(k, steps)
             if k == steps:
@@ -198,37 +207,32 @@ def simulate(
             if disturbed:
                 if k % hold == 0:
                     dist_v, dist_w = rng.uniform(-1.0, 1.0, 2) * (amp_v, amp_w)
-                v_act, w_act = v + dist_v, w + dist_w
+                ds, dphi = (v + dist_v) * dt, (w + dist_w) * dt
             else:
-                v_act, w_act = v, w
-            velocity[0] = v_act * dt
-            velocity[2] = w_act * dt
+                ds, dphi = v * dt, w * dt
+            velocity[0] = ds
+            velocity[2] = dphi
             velocity[3:] = qdot
             velocity[3:] *= dt
-            config = pin.integrate(model, config, velocity)
-            x, y = arc_step(x, y, phi, velocity[0], velocity[2])
-            config[0], config[1] = x, y
-            phi += velocity[2]
-            if robot._simple_arm:
-                q = config[4:]
-            else:
-                q = robot.state(config).q.copy()
+            config = integrate(model, config, velocity)
+            # the base translation from the exact arc (see kinematics.arc_step)
+            x, y = arc_step(x, y, phi, ds, dphi)
+            config[0] = x
+            config[1] = y
+            phi += dphi
+            q = config[4:] if simple_arm else robot.state(config).q.copy()
             q.flags.writeable = False
             angle_right += right * dt
             angle_left += left * dt
             if odometry is not None:
-                odometry.update(
-                    options.encoder.count(angle_right), options.encoder.count(angle_left)
-                )
+                odometry.update(encoder.count(angle_right), encoder.count(angle_left))
             if not math.isfinite(x + y + phi + float(velocity @ velocity)):
                 raise InvalidState("state", f"became non-finite: pose ({x}, {y}, {phi}), {command}")
     except WmmError as exc:
-        log = rec.finish(
-            robot, recorded, dt, _meta(robot, controller, trajectory, dt, options, wall_start)
-        )
+        meta = _meta(robot, controller, trajectory, dt, options, wall_start)
+        log = rec.finish(robot, refs, dt, meta)
         raise SimulationError(f"simulation stopped at t = {times[k]:.6g} s: {exc}", log) from exc
-    meta = _meta(robot, controller, trajectory, dt, options, wall_start)
-    log = rec.finish(robot, steps + 1, dt, meta)
+    log = rec.finish(robot, refs, dt, _meta(robot, controller, trajectory, dt, options, wall_start))
     log.meta["wall_s"] = time.perf_counter() - wall_start
     return log
 
@@ -251,82 +255,71 @@ def _meta(robot, controller, trajectory, dt, options, wall_start) -> dict:
 
 
 class _Recorder:
-    """Preallocated arrays the loop writes into."""
+    """Lists the loop appends to (cheaper than writing numpy rows), turned into a Log at the end."""
 
-    def __init__(self, steps: int, n_arm: int, diagnostic_names: tuple[str, ...]) -> None:
-        rows = steps + 1
+    def __init__(self, diagnostic_names: tuple[str, ...]) -> None:
         self.diagnostic_names = diagnostic_names
-        n_diag = len(diagnostic_names)
-        self.base = np.zeros((rows, 3))
-        self.q = np.zeros((rows, n_arm))
-        self.est = np.zeros((rows, 3))
-        self.ref = np.full((rows, 5), np.nan)
-        self.q_d = np.full((rows, n_arm), np.nan)
-        self.ee_d = np.full((rows, 3), np.nan)
-        self.cmd = np.zeros((rows, 4))  # v, w, right, left
-        self.qdot = np.zeros((rows, n_arm))
-        self.wheel_angles = np.zeros((rows, 2))
-        self.saturated = np.zeros(rows, dtype=bool)
-        self.diagnostics = np.zeros((rows, n_diag))
+        self.rows: list[tuple] = []
+        self.q: list[np.ndarray] = []
+        self.qdot: list[np.ndarray] = []
+        self.diagnostics: list[list[float]] = []
 
-    def record(self, k, x, y, phi, q, est, ref: Reference, v, w, qdot, right, left,
-               angle_left, angle_right, saturated) -> None:  # fmt: skip
-        self.base[k] = (x, y, phi)
-        self.q[k] = q
-        self.est[k] = est
-        if ref.x is not None:
-            self.ref[k] = (ref.x, ref.y, ref.phi, ref.v, ref.w)
-        if ref.q is not None:
-            self.q_d[k] = ref.q
-        if ref.ee is not None:
-            self.ee_d[k] = ref.ee
-        self.cmd[k] = (v, w, right, left)
-        self.qdot[k] = qdot
-        self.wheel_angles[k] = (angle_left, angle_right)
-        self.saturated[k] = saturated
-
-    def finish(self, robot: WMM, rows: int, dt: float, meta: dict) -> Log:
-        """The log of the first ``rows`` samples, with errors and end-effector positions."""
-        base = self.base[:rows]
-        x, y, phi = base[:, 0].copy(), base[:, 1].copy(), base[:, 2].copy()
-        ref = self.ref[:rows]
+    def finish(self, robot: WMM, refs: list[Reference], dt: float, meta: dict) -> Log:
+        """The log of the samples recorded, with errors and end-effector positions."""
+        n = len(self.rows)
+        rows = np.array(self.rows, dtype=float).reshape(n, 13)
+        x, y, phi = rows[:, 0].copy(), rows[:, 1].copy(), rows[:, 2].copy()
+        nan = float("nan")
+        refs = refs[:n]
+        ref = np.array(
+            [(r.x, r.y, r.phi, r.v, r.w) if r.x is not None else (nan,) * 5 for r in refs]
+        ).reshape(n, 5)
+        arm = robot.n_arm
+        q = np.array(self.q, dtype=float).reshape(n, arm)
+        q_d = np.array(
+            [r.q if r.q is not None else np.full(arm, nan) for r in refs], dtype=float
+        ).reshape(n, arm)
+        ee_d = np.array(
+            [r.ee if r.ee is not None else np.full(3, nan) for r in refs], dtype=float
+        ).reshape(n, 3)
         x_d, y_d, phi_d = ref[:, 0], ref[:, 1], ref[:, 2]
         c, s = np.cos(phi_d), np.sin(phi_d)
         dx, dy = x - x_d, y - y_d
-        q = self.q[:rows].copy()
-        ee = np.empty((rows, 3))
+        ee = np.empty((n, 3))
         model, data, frame = robot.model, robot.data, robot.ee_frame_id
         for k, config in enumerate(robot.configurations(x, y, phi, q)):
             pin.forwardKinematics(model, data, config)
             ee[k] = pin.updateFramePlacement(model, data, frame).translation
         return Log(
-            t=np.arange(rows) * dt,
+            t=np.arange(n) * dt,
             x=x,
             y=y,
             phi=phi,
             q=q,
-            est=self.est[:rows].copy(),
+            est=rows[:, 3:6].copy(),
             x_d=x_d.copy(),
             y_d=y_d.copy(),
             phi_d=phi_d.copy(),
             v_d=ref[:, 3].copy(),
             w_d=ref[:, 4].copy(),
-            q_d=self.q_d[:rows].copy(),
-            v=self.cmd[:rows, 0].copy(),
-            w=self.cmd[:rows, 1].copy(),
-            qdot=self.qdot[:rows].copy(),
-            wheel_right=self.cmd[:rows, 2].copy(),
-            wheel_left=self.cmd[:rows, 3].copy(),
-            wheel_angles=self.wheel_angles[:rows].copy(),
+            q_d=q_d,
+            v=rows[:, 6].copy(),
+            w=rows[:, 7].copy(),
+            qdot=np.array(self.qdot, dtype=float).reshape(n, arm),
+            wheel_right=rows[:, 8].copy(),
+            wheel_left=rows[:, 9].copy(),
+            wheel_angles=rows[:, 10:12].copy(),
             x_e=c * dx + s * dy,
             y_e=-s * dx + c * dy,
             phi_e=(phi - phi_d + np.pi) % TWO_PI - np.pi,
-            theta_e=q - self.q_d[:rows],
+            theta_e=q - q_d,
             ee=ee,
-            ee_d=self.ee_d[:rows].copy(),
-            diagnostics=self.diagnostics[:rows].copy(),
+            ee_d=ee_d,
+            diagnostics=np.array(self.diagnostics, dtype=float).reshape(
+                n, len(self.diagnostic_names)
+            ),
             diagnostic_names=self.diagnostic_names,
             lateral_residual=lateral_velocities(x, y, phi, dt),
-            saturated=self.saturated[:rows].copy(),
+            saturated=rows[:, 12].astype(bool),
             meta=meta,
         )

@@ -1,0 +1,117 @@
+"""Cost of the paper's control loop, as ratios to Pinocchio's bare kinematics, measured in one run.
+
+Prints medians of:
+
+- bare: ``pin.forwardKinematics`` + ``pin.computeFrameJacobian`` of the end-effector frame for the
+  paper robot (what any Jacobian-based controller pays at least once a step);
+- controller: one ``SlidingModeTracker.command``;
+- closed-loop step: the marginal cost of one simulated step (controller, plant, log), from the
+  difference of two run lengths, with the references sampled beforehand; and the same with the
+  reference sampling included;
+- Scenario 2: a whole run at 1 ms, as ``wmm scenario 2`` does it.
+
+Usage: ``python benchmarks/control_step.py [--repeat N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import pinocchio as pin
+
+from controllers.sliding_mode import SlidingModeTracker
+from wmm_pin import WMM, State
+from wmm_pin.scenarios import SCENARIOS, displaced_start
+from wmm_pin.sim import simulate
+from wmm_pin.trajectory import PostureTrajectory
+
+
+def per_call(fn, number: int, repeat: int) -> float:
+    """Median over ``repeat`` batches of the time of one call [s]."""
+    samples = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(number):
+            fn()
+        samples.append((time.perf_counter() - start) / number)
+    return statistics.median(samples)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=7, help="batches per measurement")
+    args = parser.parse_args()
+
+    robot = WMM.paper()
+    scen = SCENARIOS["2"]
+    traj = PostureTrajectory(robot, scen.start, scen.goal)
+    ref = traj.at(3.0)
+    state = State(ref.x + 0.01, ref.y - 0.02, ref.phi + 0.01, ref.q)
+    config = robot.configuration(state)
+    model, data, frame = robot.model, robot.data, robot.ee_frame_id
+
+    def bare():
+        pin.forwardKinematics(model, data, config)
+        pin.computeFrameJacobian(model, data, config, frame, pin.LOCAL_WORLD_ALIGNED)
+
+    tracker = SlidingModeTracker(robot)
+    tracker.reset(state, ref)
+
+    def control():
+        tracker.command(3.0, state, ref)
+
+    start = displaced_start(traj.at(0.0), scen.initial_error)
+
+    class Presampled:
+        """The trajectory with its references computed once, so only the loop is timed."""
+
+        duration = traj.duration
+        refs = traj.sample([k * 1e-3 for k in range(round((traj.duration + 2.0) / 1e-3) + 1)])
+
+        def at(self, t):
+            return self.refs[round(t / 1e-3)]
+
+        def sample(self, times):
+            return self.refs[: len(times)]
+
+    presampled = Presampled()
+
+    def run(duration: float, reference=presampled):
+        simulate(
+            robot, SlidingModeTracker(robot), reference, duration=duration, initial_state=start
+        )
+
+    t_bare = per_call(bare, 20000, args.repeat)
+    t_control = per_call(control, 20000, args.repeat)
+    short, long = 2.0, 8.0
+    t_short = per_call(lambda: run(short), 1, args.repeat)
+    t_long = per_call(lambda: run(long), 1, args.repeat)
+    t_step = (t_long - t_short) / ((long - short) / 1e-3)
+    t_short = per_call(lambda: run(short, traj), 1, args.repeat)
+    t_long = per_call(lambda: run(long, traj), 1, args.repeat)
+    t_step_sampling = (t_long - t_short) / ((long - short) / 1e-3)
+    t_scenario = per_call(
+        lambda: simulate(robot, SlidingModeTracker(robot), traj, initial_state=start),
+        1,
+        args.repeat,
+    )
+    steps = round((traj.duration + 2.0) / 1e-3)
+
+    print(f"{'measurement':<34}{'median':>12}{'ratio to bare':>16}")
+    rows = [
+        ("bare FK + frame Jacobian", t_bare),
+        ("SlidingModeTracker.command", t_control),
+        ("closed-loop step", t_step),
+        ("  + reference sampling", t_step_sampling),
+    ]
+    for name, value in rows:
+        print(f"{name:<34}{value * 1e6:>10.2f} us{value / t_bare:>15.1f}x")
+    label = f"Scenario 2, {steps} steps at 1 ms"
+    print(f"{label:<34}{t_scenario:>10.3f} s {t_scenario / t_bare:>15.0f}x")
+    print(f"targets: closed-loop step <= 20x bare ({20 * t_bare * 1e6:.1f} us), Scenario 2 < 0.5 s")
+
+
+if __name__ == "__main__":
+    main()
