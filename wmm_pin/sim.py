@@ -1,11 +1,15 @@
 """The closed loop: a controller, a plant integrated exactly on the manifold, and a :class:`Log`.
 
-The plant holds each command over one step of length dt (zero-order hold, as a digital
-controller does) and integrates the unicycle and the arm exactly with ``pin.integrate``: the base
-moves along the arc of constant (v, w), so its lateral velocity is zero by construction. Options
-feed the controller the odometric estimate from wheel encoders instead of the true pose, add a
-bounded random disturbance to v and w (motion the wheels do not measure, like slip) and Gaussian
-noise on the measured pose; every random draw comes from one seeded generator.
+The plant holds each command over one control period (zero-order hold, as a digital controller
+does; the period is the step dt unless ``SimOptions.control_period`` is longer) and integrates the
+unicycle and the arm exactly with ``pin.integrate``: the base moves along the arc of constant
+(v, w), so its lateral velocity is zero by construction. Options (:class:`SimOptions`) feed the
+controller the odometric estimate from wheel encoders (quantised, optionally noisy) instead of the
+true pose, delay what it senses, add Gaussian noise on the measured pose, make the wheels slip,
+add bounded disturbances on v, w and the joint rates (:mod:`wmm_pin.perturbations`) and saturate
+the actuators. Every random signal comes from one generator seeded by ``SimOptions.seed`` (a fresh
+seed is drawn and recorded when none is given): each perturbation draws from its own child of it,
+so enabling one does not change the others' draws.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pinocchio as pin
 
+from wmm_pin import perturbations
 from wmm_pin.errors import InvalidParameter, InvalidState, WmmError
 from wmm_pin.geometry import TWO_PI
 from wmm_pin.kinematics import arc_step, lateral_velocities
@@ -33,6 +38,10 @@ logger = logging.getLogger(__name__)
 
 __all__ = ["Log", "SimOptions", "SimulationError", "metrics", "simulate"]
 
+#: Largest number of steps :func:`simulate` accepts by default (a guard against a dt or
+#: duration that would exhaust the memory).
+MAX_STEPS = 2_000_000
+
 
 class SimulationError(WmmError):
     """The run could not go on (a non-finite command or state); ``log`` holds it up to there."""
@@ -43,20 +52,52 @@ class SimulationError(WmmError):
         self.log = log
 
 
+def _real(value: object, name: str, *, minimum: float = 0.0, strict: bool = False) -> float:
+    """``value`` as a finite float >= ``minimum`` (> with ``strict``), else raise naming it."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InvalidParameter(name, f"expected a number, got {value!r}")
+    number = float(value)
+    if not math.isfinite(number):
+        raise InvalidParameter(name, f"must be finite, got {number}")
+    if number < minimum or (strict and number == minimum):
+        relation = ">" if strict else ">="
+        raise InvalidParameter(name, f"must be {relation} {minimum:g}, got {number}")
+    return number
+
+
 @dataclass(frozen=True)
 class SimOptions:
-    """Sensing and disturbance options of :func:`simulate`.
+    """Sensing, actuation and disturbance options of :func:`simulate`.
 
     Attributes:
         encoder: When given, the controller sees the odometric estimate from wheel encoders of
             this resolution instead of the true pose.
-        disturbance: Amplitudes (a_v [m/s], a_w [rad/s]) of a random disturbance added to the
-            base velocity: uniform in [-a, a], drawn anew every ``disturbance_period``.
-        disturbance_period: How long each disturbance draw lasts [s].
+        disturbance: Amplitudes (a_v [m/s], a_w [rad/s]) of a bounded disturbance added to the
+            base velocity at the plant (motion the wheels do not measure).
+        disturbance_period: Hold time of a ``"uniform"`` draw, time scale of a
+            ``"random_walk"``, and hold time of a random slip draw [s].
         pose_noise: Standard deviations of Gaussian noise on the measured (x, y, phi)
             [m, m, rad].
-        seed: Seed of the random generator (``None``: fresh entropy; recorded in the log).
+        seed: Seed of the random generator (``None``: a fresh one, recorded in the log).
         saturate_wheels: Scale (v, w) down at the plant when a wheel would exceed its limit.
+        disturbance_kind: Shape of the disturbances, one of
+            :data:`~wmm_pin.perturbations.DISTURBANCE_KINDS`.
+        disturbance_frequency: Frequency of a ``"sine"`` disturbance [Hz].
+        joint_disturbance: Amplitude of the disturbance added to each joint rate [rad/s].
+        slip: Share of the commanded wheel speed each wheel loses on the ground, in [0, 1):
+            the encoders see the wheel turn, the base moves less.
+        slip_spread: Extra random slip per wheel, uniform in [0, slip_spread], drawn every
+            ``disturbance_period``.
+        encoder_noise: Standard deviation of Gaussian noise on each encoder's angle reading,
+            before quantisation [rad] (needs ``encoder``).
+        wheel_speed_limit: The plant's wheel speed limit, when it differs from the robot's
+            (``None``: the robot's ``max_wheel_speed``) [rad/s].
+        joint_rate_limit: Largest |joint rate| the plant's joint actuators deliver (``None``:
+            no limit beyond the controller's own) [rad/s].
+        control_period: The controller is called every ``control_period`` and its command held
+            in between (``None``: every step); a whole multiple of the step [s].
+        sensing_delay: Age of the measurement the controller is given; a whole multiple of the
+            step [s].
     """
 
     encoder: WheelEncoder | None = None
@@ -65,27 +106,69 @@ class SimOptions:
     pose_noise: tuple[float, float, float] = (0.0, 0.0, 0.0)
     seed: int | None = None
     saturate_wheels: bool = True
+    disturbance_kind: str = "uniform"
+    disturbance_frequency: float = 0.5
+    joint_disturbance: float = 0.0
+    slip: float = 0.0
+    slip_spread: float = 0.0
+    encoder_noise: float = 0.0
+    wheel_speed_limit: float | None = None
+    joint_rate_limit: float | None = None
+    control_period: float | None = None
+    sensing_delay: float = 0.0
 
     def __post_init__(self) -> None:
-        """Validate: amplitudes and deviations finite and non-negative, a positive period."""
+        """Validate every field; the error names the field at fault."""
+        if self.encoder is not None and not isinstance(self.encoder, WheelEncoder):
+            raise InvalidParameter("encoder", f"expected a WheelEncoder, got {self.encoder!r}")
         for name, size in (("disturbance", 2), ("pose_noise", 3)):
-            values = tuple(float(v) for v in getattr(self, name))
-            if len(values) != size or not all(math.isfinite(v) and v >= 0 for v in values):
-                raise InvalidParameter(name, f"expected {size} finite values >= 0, got {values}")
+            raw = getattr(self, name)
+            if isinstance(raw, str) or not hasattr(raw, "__len__") or len(raw) != size:
+                raise InvalidParameter(name, f"expected {size} numbers, got {raw!r}")
+            values = tuple(_real(v, f"{name}[{i}]") for i, v in enumerate(raw))
             object.__setattr__(self, name, values)
-        period = float(self.disturbance_period)
-        if not math.isfinite(period) or period <= 0:
-            raise InvalidParameter("disturbance_period", f"must be positive, got {period}")
+        positive = ("disturbance_period", "disturbance_frequency")
+        for name in positive:
+            object.__setattr__(self, name, _real(getattr(self, name), name, strict=True))
+        for name in ("joint_disturbance", "slip", "slip_spread", "encoder_noise", "sensing_delay"):
+            object.__setattr__(self, name, _real(getattr(self, name), name))
+        for name in ("wheel_speed_limit", "joint_rate_limit", "control_period"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _real(getattr(self, name), name, strict=True))
+        if self.slip + self.slip_spread >= 1.0:
+            raise InvalidParameter(
+                "slip", f"slip + slip_spread must stay below 1, got {self.slip + self.slip_spread}"
+            )
+        if self.encoder_noise > 0 and self.encoder is None:
+            raise InvalidParameter("encoder_noise", "needs an encoder (the odometry it feeds)")
+        if self.disturbance_kind not in perturbations.DISTURBANCE_KINDS:
+            raise InvalidParameter(
+                "disturbance_kind",
+                f"{self.disturbance_kind!r} is not one of "
+                f"{', '.join(perturbations.DISTURBANCE_KINDS)}",
+            )
+        if not isinstance(self.saturate_wheels, bool):
+            raise InvalidParameter(
+                "saturate_wheels", f"expected true or false, got {self.saturate_wheels!r}"
+            )
         if self.seed is not None and (
-            isinstance(self.seed, bool) or not isinstance(self.seed, int)
+            isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0
         ):
-            raise InvalidParameter("seed", f"expected an integer, got {self.seed!r}")
+            raise InvalidParameter("seed", f"expected an integer >= 0, got {self.seed!r}")
 
     def describe(self) -> dict:
         """The options as JSON-serialisable data."""
         data = asdict(self)
         data["encoder"] = None if self.encoder is None else self.encoder.ticks_per_rev
         return data
+
+
+def _whole_steps(value: float, dt: float, name: str) -> int:
+    """``value`` as a whole number of steps of ``dt``, else raise naming ``name``."""
+    count = round(value / dt)
+    if abs(count * dt - value) > 1e-9 * max(1.0, value):
+        raise InvalidParameter(name, f"{value} s is not a whole number of steps of dt = {dt} s")
+    return count
 
 
 def simulate(
@@ -99,41 +182,59 @@ def simulate(
     options: SimOptions | None = None,
     settle: float = 2.0,
     progress: Callable[[int, int], None] | None = None,
+    max_steps: int = MAX_STEPS,
 ) -> Log:
     """Run ``controller`` on ``robot`` tracking ``trajectory``.
 
     Args:
         robot: The robot.
         controller: Any :class:`~wmm_pin.reference.Controller`; if it has a ``period``
-            attribute, it must equal ``dt``.
+            attribute, it must equal the control period (``options.control_period``, or ``dt``).
         trajectory: The reference.
         duration: Simulated time [s]; the trajectory's duration plus ``settle`` by default.
         dt: Step length [s].
         initial_state: Where the robot starts; on the reference at t = 0 by default.
-        options: Sensing and disturbance options.
+        options: Sensing, actuation and disturbance options.
         settle: Time simulated after the trajectory ends when ``duration`` is not given [s].
         progress: Called as ``progress(k, N)`` about a hundred times during the run.
+        max_steps: Largest number of steps to run; a longer run is refused.
 
     Returns:
-        The log, with ``meta`` holding the parameters and the wall time.
+        The log, with ``meta`` holding the parameters, the seed used and the wall time.
 
     Raises:
-        InvalidParameter: A non-positive or non-finite ``dt`` or ``duration``, a controller whose
-            period differs from ``dt``, or no initial state for a reference without base fields.
+        InvalidParameter: A non-positive or non-finite ``dt`` or ``duration``, more steps than
+            ``max_steps``, a controller whose period differs from the control period, a control
+            period or delay that is not a whole number of steps, or no initial state for a
+            reference without base fields.
         SimulationError: A non-finite command or state; its ``log`` holds the run until then.
     """
     options = options or SimOptions()
-    if not (math.isfinite(dt) and dt > 0):
-        raise InvalidParameter("dt", f"must be a positive number of seconds, got {dt}")
-    period = getattr(controller, "period", dt)
-    if abs(period - dt) > 1e-12 * max(1.0, dt):
-        raise InvalidParameter("dt", f"is {dt} s but the controller's period is {period} s")
+    if not isinstance(options, SimOptions):
+        raise InvalidParameter("options", f"expected SimOptions, got {options!r}")
+    dt = _real(dt, "dt", strict=True)
+    control_period = dt if options.control_period is None else options.control_period
+    every = _whole_steps(control_period, dt, "control_period")
+    if every < 1:
+        raise InvalidParameter("control_period", f"{control_period} s is shorter than dt = {dt} s")
+    delay = _whole_steps(options.sensing_delay, dt, "sensing_delay")
+    period = getattr(controller, "period", control_period)
+    if abs(period - control_period) > 1e-12 * max(1.0, control_period):
+        field = "dt" if options.control_period is None else "control_period"
+        raise InvalidParameter(
+            field,
+            f"the control period is {control_period} s but the controller's period is {period} s",
+        )
     if duration is None:
         duration = trajectory.duration + settle
-    if not (math.isfinite(duration) and duration > 0):
-        raise InvalidParameter("duration", f"must be a positive number of seconds, got {duration}")
-    wall_start = time.perf_counter()
+    duration = _real(duration, "duration", strict=True)
     steps = max(1, round(duration / dt))
+    if steps > max_steps:
+        raise InvalidParameter(
+            "duration",
+            f"{duration} s at dt = {dt} s is {steps} steps, more than max_steps = {max_steps}",
+        )
+    wall_start = time.perf_counter()
     times = np.arange(steps + 1) * dt
     refs = trajectory.sample(times)
     if initial_state is None:
@@ -141,9 +242,12 @@ def simulate(
         if first.x is None or first.q is None:
             raise InvalidParameter("initial_state", "the reference has no base pose to start on")
         initial_state = State(first.x, first.y, first.phi, first.q)
+    if not isinstance(initial_state, State):
+        raise InvalidParameter("initial_state", f"expected a State, got {initial_state!r}")
     robot.check_state(initial_state)
 
-    rng = np.random.default_rng(options.seed)
+    seed = options.seed if options.seed is not None else int(np.random.SeedSequence().entropy)
+    streams = np.random.default_rng(seed).spawn(5)
     rec = _Recorder(tuple(getattr(controller, "diagnostic_names", ())))
     model = robot.model
     simple_arm = robot._simple_arm
@@ -152,7 +256,10 @@ def simulate(
     q = config[4:].copy() if simple_arm else initial_state.q.copy()
     q.flags.writeable = False
     base = robot.base
-    radius, track, max_wheel = base.wheel_radius, base.half_track, base.max_wheel_speed
+    radius, track = base.wheel_radius, base.half_track
+    max_wheel = base.max_wheel_speed
+    if options.wheel_speed_limit is not None:
+        max_wheel = options.wheel_speed_limit
     saturate = options.saturate_wheels
     odometry = encoder = None
     if options.encoder is not None:
@@ -161,58 +268,108 @@ def simulate(
     angle_right = angle_left = 0.0
     noise = np.asarray(options.pose_noise)
     noisy = bool(np.any(noise > 0))
-    amp_v, amp_w = options.disturbance
-    disturbed = amp_v > 0 or amp_w > 0
-    hold = max(1, round(options.disturbance_period / dt))
-    dist_v = dist_w = 0.0
+    if noisy:
+        noise_rows = (streams[0].normal(0.0, 1.0, (steps + 1, 3)) * noise).tolist()
+    kind, hold_s = options.disturbance_kind, options.disturbance_period
+    freq = options.disturbance_frequency
+    disturbed = any(a > 0 for a in options.disturbance)
+    if disturbed:
+        base_dist = perturbations.disturbance(
+            kind, options.disturbance, steps, dt, hold_s, freq, streams[1]
+        ).tolist()
+    joint_disturbed = options.joint_disturbance > 0 and robot.n_arm > 0
+    if joint_disturbed:
+        joint_dist = perturbations.disturbance(
+            kind, [options.joint_disturbance] * robot.n_arm, steps, dt, hold_s, freq, streams[2]
+        )
+    slipping = options.slip > 0 or options.slip_spread > 0
+    if slipping:
+        slip_rows = perturbations.slip_factors(
+            options.slip, options.slip_spread, steps, dt, hold_s, streams[3]
+        ).tolist()
+    encoder_noisy = options.encoder_noise > 0
+    if encoder_noisy:
+        reading_noise = (streams[4].normal(0.0, options.encoder_noise, (steps, 2))).tolist()
+    rate_limit = options.joint_rate_limit
+    plant_perturbed = disturbed or slipping
     velocity = np.zeros(model.nv)
     stride = max(1, steps // 100)
     has_diag = bool(rec.diagnostic_names)
     t_list = times.tolist()
     rows, qs, rates, diags = rec.rows, rec.q, rec.qdot, rec.diagnostics
+    history: list[tuple] = []
     integrate = pin.integrate
+    diagnostics = ()
+    command = None
 
     controller.reset(initial_state, refs[0])
     k = 0
     try:
         for k in range(steps + 1):
-            ref = refs[k]
-            if odometry is not None:
-                mx, my, mphi = odometry.pose
-            else:
-                mx, my, mphi = x, y, phi
-            if noisy:
-                nx, ny, nphi = rng.normal(0.0, 1.0, 3) * noise
-                mx, my, mphi = mx + nx, my + ny, mphi + nphi
-            command = controller.command(t_list[k], State.trusted(mx, my, mphi, q), ref)
-            v, w, qdot = command.v, command.w, command.qdot
-            right, left = (v + track * w) / radius, (v - track * w) / radius
-            saturated = False
-            if saturate:
-                ratio = max(abs(right), abs(left)) / max_wheel
-                if ratio > 1.0:
-                    v, w, right, left = v / ratio, w / ratio, right / ratio, left / ratio
-                    saturated = True
+            if delay:
+                if odometry is not None:
+                    sx, sy, sphi = odometry.pose
+                else:
+                    sx, sy, sphi = x, y, phi
+                if noisy:
+                    nx, ny, nphi = noise_rows[k]
+                    sx, sy, sphi = sx + nx, sy + ny, sphi + nphi
+                history.append((sx, sy, sphi, q))
+            if every == 1 or k % every == 0:
+                if delay:
+                    mx, my, mphi, mq = history[k - delay if k >= delay else 0]
+                else:
+                    if odometry is not None:
+                        mx, my, mphi = odometry.pose
+                    else:
+                        mx, my, mphi = x, y, phi
+                    if noisy:
+                        nx, ny, nphi = noise_rows[k]
+                        mx, my, mphi = mx + nx, my + ny, mphi + nphi
+                    mq = q
+                command = controller.command(t_list[k], State.trusted(mx, my, mphi, mq), refs[k])
+                v, w, qdot = command.v, command.w, command.qdot
+                right, left = (v + track * w) / radius, (v - track * w) / radius
+                saturated = False
+                if saturate:
+                    ratio = max(abs(right), abs(left)) / max_wheel
+                    if ratio > 1.0:
+                        v, w, right, left = v / ratio, w / ratio, right / ratio, left / ratio
+                        saturated = True
+                if has_diag:
+                    diagnostics = controller.diagnostics
             rows.append(
                 (x, y, phi, mx, my, mphi, v, w, right, left, angle_left, angle_right, saturated)
             )
             qs.append(q)
             rates.append(qdot)
             if has_diag:
-                diags.append(controller.diagnostics)
+                diags.append(diagnostics)
             if progress is not None and (k % stride == 0 or k == steps):
                 progress(k, steps)
             if k == steps:
                 break
-            if disturbed:
-                if k % hold == 0:
-                    dist_v, dist_w = rng.uniform(-1.0, 1.0, 2) * (amp_v, amp_w)
-                ds, dphi = (v + dist_v) * dt, (w + dist_w) * dt
+            if plant_perturbed:
+                if slipping:
+                    keep_right, keep_left = slip_rows[k]
+                    ground_right, ground_left = right * keep_right, left * keep_left
+                    ds = 0.5 * radius * (ground_right + ground_left) * dt
+                    dphi = 0.5 * radius * (ground_right - ground_left) / track * dt
+                else:
+                    ds, dphi = v * dt, w * dt
+                if disturbed:
+                    dist_v, dist_w = base_dist[k]
+                    ds += dist_v * dt
+                    dphi += dist_w * dt
             else:
                 ds, dphi = v * dt, w * dt
             velocity[0] = ds
             velocity[2] = dphi
             velocity[3:] = qdot
+            if rate_limit is not None:
+                np.clip(velocity[3:], -rate_limit, rate_limit, out=velocity[3:])
+            if joint_disturbed:
+                velocity[3:] += joint_dist[k]
             velocity[3:] *= dt
             config = integrate(model, config, velocity)
             # the base translation from the exact arc (see kinematics.arc_step)
@@ -225,19 +382,27 @@ def simulate(
             angle_right += right * dt
             angle_left += left * dt
             if odometry is not None:
-                odometry.update(encoder.count(angle_right), encoder.count(angle_left))
+                if encoder_noisy:
+                    noise_right, noise_left = reading_noise[k]
+                    odometry.update(
+                        encoder.count(angle_right + noise_right),
+                        encoder.count(angle_left + noise_left),
+                    )
+                else:
+                    odometry.update(encoder.count(angle_right), encoder.count(angle_left))
             if not math.isfinite(x + y + phi + float(velocity @ velocity)):
                 raise InvalidState("state", f"became non-finite: pose ({x}, {y}, {phi}), {command}")
     except WmmError as exc:
-        meta = _meta(robot, controller, trajectory, dt, options, wall_start)
+        meta = _meta(robot, controller, trajectory, dt, options, seed, wall_start)
         log = rec.finish(robot, refs, dt, meta)
         raise SimulationError(f"simulation stopped at t = {times[k]:.6g} s: {exc}", log) from exc
-    log = rec.finish(robot, refs, dt, _meta(robot, controller, trajectory, dt, options, wall_start))
+    meta = _meta(robot, controller, trajectory, dt, options, seed, wall_start)
+    log = rec.finish(robot, refs, dt, meta)
     log.meta["wall_s"] = time.perf_counter() - wall_start
     return log
 
 
-def _meta(robot, controller, trajectory, dt, options, wall_start) -> dict:
+def _meta(robot, controller, trajectory, dt, options, seed, wall_start) -> dict:
     gains = getattr(controller, "gains", None)
     return {
         "robot": robot.name,
@@ -249,7 +414,9 @@ def _meta(robot, controller, trajectory, dt, options, wall_start) -> dict:
         "trajectory": type(trajectory).__name__,
         "trajectory_duration_s": float(trajectory.duration),
         "dt": dt,
+        "control_period": dt if options.control_period is None else options.control_period,
         "options": options.describe(),
+        "seed": seed,
         "wall_s": time.perf_counter() - wall_start,
     }
 

@@ -31,6 +31,10 @@ An experiment file holds everything a run needs, so that the run is reproducible
     disturbance = [0.0, 0.0]
     pose_noise = [0.0, 0.0, 0.0]
     seed = 1
+    # optional perturbations, the SimOptions fields of the same names:
+    # disturbance_kind ("uniform", "constant", "sine", "random_walk"), disturbance_period,
+    # disturbance_frequency, joint_disturbance, slip, slip_spread, encoder_noise,
+    # wheel_speed_limit, joint_rate_limit, saturate_wheels, control_period, sensing_delay
 """
 
 from __future__ import annotations
@@ -51,6 +55,13 @@ from wmm_pin.sim import SimOptions, simulate
 from wmm_pin.trajectory import MotionLimits, Posture, PostureTrajectory
 
 SECTIONS = ("robot", "scenario", "start", "goal", "limits", "gains", "sim")
+#: ``[sim]`` keys passed to :class:`~wmm_pin.sim.SimOptions` as they are.
+PERTURBATION_KEYS = (
+    "disturbance_kind", "disturbance_period", "disturbance_frequency", "joint_disturbance",
+    "slip", "slip_spread", "encoder_noise", "wheel_speed_limit", "joint_rate_limit",
+    "saturate_wheels", "control_period", "sensing_delay",
+)  # fmt: skip
+SIM_KEYS = ("dt", "duration", "odometry_ticks", "disturbance", "pose_noise", "seed")
 
 
 @dataclass
@@ -70,6 +81,7 @@ class Experiment:
     disturbance: tuple[float, float] = (0.0, 0.0)
     pose_noise: tuple[float, float, float] = (0.0, 0.0, 0.0)
     seed: int | None = None
+    perturbations: dict = field(default_factory=dict)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Experiment:
@@ -129,13 +141,11 @@ class Experiment:
         exp.gains = dict(_table(data, "gains"))
         _known(exp.gains, "gains", tuple(f.name for f in fields(SlidingModeGains)))
         sim = _table(data, "sim")
-        _known(
-            sim, "sim", ("dt", "duration", "odometry_ticks", "disturbance", "pose_noise", "seed")
-        )
+        _known(sim, "sim", SIM_KEYS + PERTURBATION_KEYS)
         if "dt" in sim:
-            exp.dt = _number(sim["dt"], "sim.dt")
+            exp.dt = _positive(sim["dt"], "sim.dt")
         if "duration" in sim:
-            exp.duration = _number(sim["duration"], "sim.duration")
+            exp.duration = _positive(sim["duration"], "sim.duration")
         if "odometry_ticks" in sim:
             exp.odometry_ticks = _integer(sim["odometry_ticks"], "sim.odometry_ticks")
         if "disturbance" in sim:
@@ -144,7 +154,54 @@ class Experiment:
             exp.pose_noise = _numbers(sim["pose_noise"], 3, "sim.pose_noise")
         if "seed" in sim:
             exp.seed = _integer(sim["seed"], "sim.seed")
+        for key in PERTURBATION_KEYS:
+            if key not in sim:
+                continue
+            value = sim[key]
+            if key == "disturbance_kind":
+                if not isinstance(value, str):
+                    raise InvalidParameter(f"sim.{key}", f"expected a string, got {value!r}")
+            elif key == "saturate_wheels":
+                if not isinstance(value, bool):
+                    raise InvalidParameter(f"sim.{key}", f"expected true or false, got {value!r}")
+            else:
+                value = _number(value, f"sim.{key}")
+            exp.perturbations[key] = value
+        exp.sim_options()  # validate the [sim] table as a whole, naming its keys
+        for key in ("control_period", "sensing_delay"):
+            value = exp.perturbations.get(key)
+            if value is not None and abs(round(value / exp.dt) * exp.dt - value) > 1e-9 * max(
+                1.0, value
+            ):
+                raise InvalidParameter(
+                    f"sim.{key}", f"{value} s is not a whole number of steps of dt = {exp.dt} s"
+                )
         return exp
+
+    def sim_options(self) -> SimOptions:
+        """The simulator options of this experiment.
+
+        Raises:
+            InvalidParameter: An option is out of its domain (the field is named ``sim.KEY``).
+        """
+        try:
+            return SimOptions(
+                encoder=None if self.odometry_ticks is None else WheelEncoder(self.odometry_ticks),
+                disturbance=self.disturbance,
+                pose_noise=self.pose_noise,
+                seed=self.seed,
+                **self.perturbations,
+            )
+        except InvalidParameter as exc:
+            text = str(exc)
+            message = text[len(exc.field) + 2 :] if text.startswith(f"{exc.field}: ") else text
+            name = "odometry_ticks" if exc.field == "ticks_per_rev" else exc.field
+            raise InvalidParameter(f"sim.{name}", message) from None
+
+    @property
+    def control_period(self) -> float:
+        """The tracker's period: ``sim.control_period``, or the step ``sim.dt``."""
+        return self.perturbations.get("control_period", self.dt)
 
     def build_robot(self) -> WMM:
         """The robot this experiment names (the paper's by default)."""
@@ -183,13 +240,8 @@ def run_experiment(exp: Experiment, progress=None) -> Result:
     start, goal, error = exp.postures()
     trajectory = PostureTrajectory(robot, start, goal, MotionLimits(**exp.limits))
     gains = SlidingModeGains(**exp.gains)
-    tracker = SlidingModeTracker(robot, gains, period=exp.dt)
-    options = SimOptions(
-        encoder=None if exp.odometry_ticks is None else WheelEncoder(exp.odometry_ticks),
-        disturbance=exp.disturbance,
-        pose_noise=exp.pose_noise,
-        seed=exp.seed,
-    )
+    tracker = SlidingModeTracker(robot, gains, period=exp.control_period)
+    options = exp.sim_options()
     initial = displaced_start(trajectory.at(0.0), error)
     log = simulate(
         robot,
@@ -227,6 +279,13 @@ def _number(value: object, name: str) -> float:
     if not math.isfinite(value):
         raise InvalidParameter(name, f"must be finite, got {value}")
     return float(value)
+
+
+def _positive(value: object, name: str) -> float:
+    number = _number(value, name)
+    if number <= 0:
+        raise InvalidParameter(name, f"must be positive, got {number}")
+    return number
 
 
 def _integer(value: object, name: str) -> int:

@@ -19,6 +19,36 @@ def add_output_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--log", metavar="FILE", help="write the full log (.npz or .csv)")
 
 
+#: Perturbation flags: (flag, SimOptions field, type, help).
+PERTURBATION_FLAGS = (
+    ("--disturbance-kind", "disturbance_kind", str,
+     "shape of the disturbances: uniform, constant, sine, random_walk"),
+    ("--joint-disturbance", "joint_disturbance", float, "disturbance on each joint rate [rad/s]"),
+    ("--slip", "slip", float, "share of the commanded wheel speed lost, in [0, 1)"),
+    ("--slip-spread", "slip_spread", float, "extra random slip per wheel, uniform in [0, S]"),
+    ("--encoder-noise", "encoder_noise", float, "noise on the encoder readings [rad] (--odometry)"),
+    ("--wheel-speed-limit", "wheel_speed_limit", float, "the plant's wheel speed limit [rad/s]"),
+    ("--control-period", "control_period", float, "controller period, command held [s]"),
+    ("--sensing-delay", "sensing_delay", float, "age of what the controller senses [s]"),
+)  # fmt: skip
+
+
+def add_perturbation_arguments(parser: argparse.ArgumentParser) -> None:
+    """The perturbation flags (see :data:`PERTURBATION_FLAGS`), all optional."""
+    for flag, _, kind, text in PERTURBATION_FLAGS:
+        parser.add_argument(flag, type=kind, help=text)
+
+
+def perturbations_from_args(args: argparse.Namespace) -> dict:
+    """The perturbation flags that were given, keyed by their ``[sim]`` name."""
+    values = {}
+    for _, name, _, _ in PERTURBATION_FLAGS:
+        value = getattr(args, name)
+        if value is not None:
+            values[name] = value
+    return values
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``scenario`` and ``run``."""
     parser = sub.add_parser("scenario", help="run one of the paper's scenarios (Tables 1, 2)")
@@ -37,6 +67,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--odometry", action="store_true", help="feed the controller odometry")
     parser.add_argument("--ticks", type=int, default=DEFAULT_TICKS, help="encoder ticks per rev")
     parser.add_argument("--seed", type=int, help="seed of the random disturbance and noise")
+    add_perturbation_arguments(parser)
     parser.set_defaults(func=run_scenario)
 
     run = sub.add_parser("run", help="run an experiment described by a TOML file")
@@ -49,15 +80,18 @@ def run_scenario(args: argparse.Namespace) -> int:
     """Build the experiment from the flags and run it."""
     from wmm_pin.cli.experiment import Experiment
 
-    exp = Experiment(
-        scenario=args.number,
-        initial_error=tuple(args.initial_error) if args.initial_error else None,
-        dt=args.dt,
-        duration=args.duration,
-        odometry_ticks=args.ticks if args.odometry else None,
-        disturbance=tuple(args.disturbance),
-        seed=args.seed,
-    )
+    scen: dict = {"name": args.number}
+    if args.initial_error:
+        scen["initial_error"] = list(args.initial_error)
+    sim: dict = {"dt": args.dt, "disturbance": list(args.disturbance)}
+    if args.duration is not None:
+        sim["duration"] = args.duration
+    if args.odometry:
+        sim["odometry_ticks"] = args.ticks
+    if args.seed is not None:
+        sim["seed"] = args.seed
+    sim.update(perturbations_from_args(args))
+    exp = Experiment.from_dict({"scenario": scen, "sim": sim})
     return execute(exp, args, f"Scenario {args.number}")
 
 
