@@ -64,10 +64,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--disturbance", nargs=2, type=float, metavar=("AV", "AW"), default=(0.0, 0.0),
         help="bounded random disturbance on v [m/s] and w [rad/s]",
     )  # fmt: skip
+    add_perturbation_arguments(parser)
     parser.add_argument("--odometry", action="store_true", help="feed the controller odometry")
     parser.add_argument("--ticks", type=int, default=DEFAULT_TICKS, help="encoder ticks per rev")
     parser.add_argument("--seed", type=int, help="seed of the random disturbance and noise")
-    add_perturbation_arguments(parser)
     parser.set_defaults(func=run_scenario)
 
     run = sub.add_parser("run", help="run an experiment described by a TOML file")

@@ -1,0 +1,306 @@
+"""Sweeps: building, streaming to JSON lines, resuming, failing runs, Dask against the pool."""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from wmm_pin import InvalidParameter
+from wmm_pin.cli.sweep import load_sweep, run_point
+from wmm_pin.sweep import (
+    RESULTS_FILE,
+    Sweep,
+    read_results,
+    run_id,
+    run_sweep,
+    summarize,
+)
+
+SWEEP_FLAGS = ["--scenario", "2", "--initial-error-range", "0.3", "0.3", "0.3",
+               "--disturbance", "0.05", "0.1", "--dt", "0.002", "--seed", "11"]  # fmt: skip
+
+
+def wmm(*args, **kwargs):
+    return subprocess.run(
+        [sys.executable, "-m", "wmm_pin.cli", *args],
+        capture_output=True, text=True, timeout=300, **kwargs,
+    )  # fmt: skip
+
+
+def lines(folder):
+    return [json.loads(line) for line in (folder / RESULTS_FILE).read_text().splitlines()]
+
+
+def fake_run(experiment):
+    """Cheap stand-in: fails when asked to, else echoes a number from the experiment."""
+    gain = experiment["gains"]["gamma_y"]
+    if gain < 0:
+        raise RuntimeError("negative gain")
+    e = experiment["scenario"]["initial_error"]
+    return {"time_to_1mm_s": None if gain > 5 else 1.0 + e[0], "time_to_1cm_s": 1.0}
+
+
+BASE = {"scenario": {"name": "2"}, "sim": {"dt": 0.002}}
+
+
+def fake_sweep(samples=3, gains=(-1.0, 4.0, 6.0)):
+    return Sweep.build(
+        BASE,
+        grid={"gains.gamma_y": list(gains)},
+        ranges={"scenario.initial_error": [[-0.1, 0.1], [-0.2, 0.0], [0.0, 0.0]]},
+        samples=samples,
+        seed=5,
+    )
+
+
+# ----------------------------------------------------------------------------- building
+def test_build_is_deterministic_and_within_the_ranges():
+    first, second = fake_sweep(), fake_sweep()
+    assert len(first) == 9
+    assert [r.run_id for r in first.runs] == [r.run_id for r in second.runs]
+    assert [r.params for r in first.runs] == [r.params for r in second.runs]
+    for run in first.runs:
+        xe, ye, phie = run.params["scenario.initial_error"]
+        assert -0.1 <= xe <= 0.1 and -0.2 <= ye <= 0.0 and phie == 0.0
+        assert run.experiment["sim"]["seed"] == run.seed
+        assert run.experiment["gains"]["gamma_y"] == run.params["gains.gamma_y"]
+        assert run.run_id == run_id(run.experiment)  # the id is the experiment's content
+    assert {r.params["gains.gamma_y"] for r in first.runs} == {-1.0, 4.0, 6.0}
+    assert len({r.seed for r in first.runs}) == 9
+    assert BASE == {"scenario": {"name": "2"}, "sim": {"dt": 0.002}}  # not mutated
+    assert fake_sweep(gains=(4.0, 6.0)).digest() != first.digest()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"samples": 0}, "samples"),
+        ({"ranges": {"sim.slip": [0.5, 0.1]}}, "sim.slip"),
+        ({"ranges": {"sim.slip": "wide"}}, "sim.slip"),
+        ({"grid": {"gains.gamma_y": []}}, "gains.gamma_y"),
+        ({"grid": {"sim..dt": [1]}}, "sim..dt"),
+        ({"grid": {"sim.dt.x": [1]}}, "sim.dt.x"),
+        ({"seed": -1}, "seed"),
+    ],
+)
+def test_bad_sweeps_name_the_field(kwargs, field):
+    base = {"sim": {"dt": 0.002}}
+    with pytest.raises(InvalidParameter, match=f"^{field.replace('.', '[.]')}"):
+        Sweep.build(base, **kwargs)
+
+
+# ----------------------------------------------------------------------------- running
+def test_results_stream_failures_are_recorded_and_resume_skips_done_runs(tmp_path):
+    sweep = fake_sweep()
+    with cf.ThreadPoolExecutor(2) as pool:
+        outcome = run_sweep(sweep, fake_run, tmp_path, executor=pool)
+    assert (outcome.total, outcome.ran, outcome.failed) == (9, 9, 3)
+    records = lines(tmp_path)
+    assert sorted(r["index"] for r in records) == list(range(9))
+    failed = [r for r in records if r["status"] == "failed"]
+    assert {r["params"]["gains.gamma_y"] for r in failed} == {-1.0}
+    assert all("negative gain" in r["error"] for r in failed)
+    # started again: nothing to do, nothing appended
+    calls = []
+
+    def counting(experiment):
+        calls.append(experiment)
+        return fake_run(experiment)
+
+    with cf.ThreadPoolExecutor(2) as pool:
+        again = run_sweep(sweep, counting, tmp_path, executor=pool)
+    assert (again.skipped, again.ran, calls) == (9, 0, [])
+    assert len(lines(tmp_path)) == 9
+    with cf.ThreadPoolExecutor(2) as pool:
+        retried = run_sweep(sweep, counting, tmp_path, executor=pool, retry_failed=True)
+    assert retried.ran == 3 and len(calls) == 3
+
+
+def test_a_truncated_last_line_is_dropped_and_that_run_redone(tmp_path):
+    sweep = fake_sweep(samples=1)
+    with cf.ThreadPoolExecutor(1) as pool:
+        run_sweep(sweep, fake_run, tmp_path, executor=pool)
+    path = tmp_path / RESULTS_FILE
+    text = path.read_text()
+    path.write_text(text[: len(text) - 20])  # killed in the middle of the last line
+    assert len(read_results(tmp_path)) == 2
+    with cf.ThreadPoolExecutor(1) as pool:
+        outcome = run_sweep(sweep, fake_run, tmp_path, executor=pool)
+    assert (outcome.skipped, outcome.ran) == (2, 1)
+    assert sorted(r["index"] for r in lines(tmp_path)) == [0, 1, 2]
+
+
+def test_a_folder_of_another_sweep_is_refused(tmp_path):
+    with cf.ThreadPoolExecutor(1) as pool:
+        run_sweep(fake_sweep(samples=1), fake_run, tmp_path, executor=pool)
+        with pytest.raises(InvalidParameter, match="^out: .*different sweep"):
+            run_sweep(fake_sweep(samples=2), fake_run, tmp_path, executor=pool)
+
+
+def test_summary_counts_match_the_records(tmp_path):
+    sweep = fake_sweep()
+    with cf.ThreadPoolExecutor(2) as pool:
+        run_sweep(sweep, fake_run, tmp_path, executor=pool)
+    summary = summarize(read_results(tmp_path))
+    # independent count: gamma_y = 4 converges to 1 mm, 6 only to 1 cm, -1 fails
+    assert (summary["runs"], summary["failed"]) == (9, 3)
+    assert summary["converged_1mm_fraction"] == pytest.approx(3 / 9)
+    assert summary["converged_1cm_fraction"] == pytest.approx(6 / 9)
+    times = sorted(1.0 + r.params["scenario.initial_error"][0] for r in sweep.runs
+                   if r.params["gains.gamma_y"] == 4.0)  # fmt: skip
+    assert summary["time_to_1mm_s_median"] == pytest.approx(times[1])
+
+
+# ----------------------------------------------------------------------------- real runs
+def test_run_point_is_a_scenario_run():
+    metrics = run_point({"scenario": {"name": "2"}, "sim": {"dt": 0.002, "duration": 1.0}})
+    assert metrics["steps"] == 500 and metrics["max_pos_error_m"] == pytest.approx(
+        (0.2**2 + 0.6**2) ** 0.5, rel=1e-9
+    )
+
+
+@pytest.fixture(scope="module")
+def pool_results(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pool")
+    result = wmm("sweep", *SWEEP_FLAGS, "--samples", "20", "--workers", "2", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert "20 run now (0 failed)" in result.stdout
+    return out
+
+
+def test_sweep_report(pool_results, tmp_path):
+    report = tmp_path / "report.json"
+    result = wmm("sweep-report", str(pool_results), "--json", str(report))
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(report.read_text())
+    records = lines(pool_results)
+    assert summary["runs"] == 20 and summary["failed"] == 0
+    converged = [r for r in records if r["metrics"]["time_to_1mm_s"] is not None]
+    assert summary["converged_1mm_fraction"] == len(converged) / 20
+    converged = [r for r in records if r["metrics"]["time_to_1cm_s"] is not None]
+    assert summary["converged_1cm_fraction"] == len(converged) / 20
+    assert f"converged to 1 cm: {len(converged)} (" in result.stdout
+    for name in ("convergence.png", "time_to_1mm.png"):
+        assert (pool_results / name).stat().st_size > 10_000
+    # the amplitudes drawn lie in the ranges asked for
+    for r in records:
+        a_v, a_w = r["experiment"]["sim"]["disturbance"]
+        assert 0 <= a_v <= 0.05 and 0 <= a_w <= 0.1
+
+
+def test_dask_cluster_gives_the_pool_results(pool_results, tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:  # fmt: skip
+        result = wmm("sweep", *SWEEP_FLAGS, "--samples", "20", "--scheduler",
+                     cluster.scheduler_address, "--out", str(tmp_path))  # fmt: skip
+    assert result.returncode == 0, result.stderr
+
+    def by_id(folder):
+        return {r["id"]: r for r in lines(folder)}
+
+    pool, dask = by_id(pool_results), by_id(tmp_path)
+    assert pool.keys() == dask.keys() and len(pool) == 20
+    for key, record in pool.items():
+        assert record["seed"] == dask[key]["seed"]
+        assert record["params"] == dask[key]["params"]
+        pool_metrics = {k: v for k, v in record["metrics"].items() if k != "wall_s"}
+        dask_metrics = {k: v for k, v in dask[key]["metrics"].items() if k != "wall_s"}
+        assert pool_metrics == dask_metrics  # bit for bit
+
+
+def test_killed_sweep_restarts_without_redoing_finished_runs(tmp_path):
+    args = [sys.executable, "-m", "wmm_pin.cli", "sweep", *SWEEP_FLAGS, "--samples", "24",
+            "--duration", "4", "--workers", "2", "--out", str(tmp_path)]  # fmt: skip
+    process = subprocess.Popen(
+        args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    results = tmp_path / RESULTS_FILE
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline:
+            if results.is_file() and results.read_text().count("\n") >= 8:
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("the sweep wrote no results")
+    finally:
+        os.killpg(process.pid, signal.SIGKILL)  # the sweep and its pool, at once
+        process.wait(timeout=30)
+    before = read_results(tmp_path)
+    assert 8 <= len(before) < 24
+    result = wmm("sweep", *SWEEP_FLAGS, "--samples", "24", "--duration", "4", "--workers", "2",
+                 "--out", str(tmp_path))  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert f"{len(before)} already done, {24 - len(before)} run now" in result.stdout
+    after = lines(tmp_path)
+    ids = [r["id"] for r in after]
+    assert len(ids) == len(set(ids)) == 24  # every run once: none redone
+    assert [r["id"] for r in after[: len(before)]] == [r["id"] for r in before]
+
+
+def test_sweep_file(tmp_path):
+    path = tmp_path / "sweep.toml"
+    path.write_text(
+        "[sweep]\nsamples = 2\nseed = 3\n"
+        '[experiment.scenario]\nname = "2"\n[experiment.sim]\ndt = 0.002\nduration = 0.5\n'
+        '[grid]\n"gains.gamma_y" = [4.0, 6.0]\n'
+        '[random]\n"sim.disturbance" = [[0.0, 0.05], [0.0, 0.1]]\n'
+    )
+    sweep = load_sweep(path)
+    assert len(sweep) == 4
+    out = tmp_path / "out"
+    result = wmm("sweep", str(path), "--out", str(out), "--workers", "1")
+    assert result.returncode == 0, result.stderr
+    assert sorted(r["params"]["gains.gamma_y"] for r in lines(out)) == [4.0, 4.0, 6.0, 6.0]
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ("[sweep]\nsample = 3\n", "sweep.sample"),
+        ("[sweeps]\n", "sweeps"),
+        ('[grid]\n"gains.gama_y" = [1.0]\n', "gains.gama_y"),
+        ('[random]\n"sim.slip" = [1.0, 1.5]\n', "sim.slip"),
+        ('[grid]\n"sim.dt" = [0.002, -1.0]\n', "sim.dt"),
+        ("[experiment.sim]\ndt = nan\n", "sim.dt"),
+        ("[experiment\n", "sweep"),
+        ('[grid]\n"robots" = ["x"]\n', "robots"),
+    ],
+)
+def test_bad_sweep_files_name_the_field(tmp_path, text, field):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(InvalidParameter, match=f"^{field.replace('.', '[.]')}"):
+        load_sweep(path)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--scenario", "2", "--workers", "0"], "--workers"),
+        (["--scenario", "2", "--samples", "0"], "samples"),
+        (["--scenario", "2", "--disturbance", "-1", "0"], "--disturbance"),
+        (["--scenario", "2", "--dt", "nan"], "sim.dt"),
+        ([], "give a sweep file or --scenario"),
+        (["missing.toml"], "file not found"),
+        (
+            ["--scenario", "2", "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1"],
+            "--scheduler",
+        ),
+    ],
+)
+def test_bad_sweep_arguments(tmp_path, capsys, args, message):
+    from wmm_pin.cli import main
+
+    assert main(["sweep", *args, "--out", str(tmp_path / "o")]) == 2
+    assert message in capsys.readouterr().err
