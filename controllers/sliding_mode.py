@@ -158,15 +158,15 @@ class SlidingModeGains:
             if not finite or number <= 0.0:
                 raise InvalidParameter(f.name, f"must be finite and positive, got {number}")
             object.__setattr__(self, f.name, number)
+        if not isinstance(self.heading_term, str) or self.heading_term not in HEADING_TERMS:
+            raise InvalidParameter(
+                "heading_term", f"{self.heading_term!r} is not one of {', '.join(HEADING_TERMS)}"
+            )
         if self.heading_term == "consistent" and self.reverse_max >= self.gamma_0:
             raise InvalidParameter(
                 "reverse_max",
                 f"{self.reverse_max} must stay below gamma_0 = {self.gamma_0}: at v = -gamma_0 "
                 "the base law is singular",
-            )
-        if self.heading_term not in HEADING_TERMS:
-            raise InvalidParameter(
-                "heading_term", f"{self.heading_term!r} is not one of {', '.join(HEADING_TERMS)}"
             )
 
     def replace(self, **changes: object) -> SlidingModeGains:

@@ -349,6 +349,8 @@ def simulate(
                 progress(k, steps)
             if k == steps:
                 break
+            if not math.isfinite(v + w):  # before the wheel angles and encoders see it
+                raise InvalidState("command", f"is non-finite: {command}")
             if plant_perturbed:
                 if slipping:
                     keep_right, keep_left = slip_rows[k]

@@ -47,6 +47,9 @@ SWEEP_FILE = "sweep.json"
 #: Thresholds of the convergence fractions [m].
 CONVERGENCE_KEYS = {"1mm": "time_to_1mm_s", "1cm": "time_to_1cm_s"}
 
+#: Largest number of runs of one sweep.
+MAX_RUNS = 1_000_000
+
 RunFunction = Callable[[dict], dict]
 
 
@@ -113,7 +116,7 @@ def _is_pair(spec: object) -> bool:
 
 
 def _bounds(spec: Sequence, path: str) -> tuple[float, float]:
-    low, high = float(spec[0]), float(spec[1])
+    low, high = float(spec[0]) + 0.0, float(spec[1]) + 0.0  # + 0.0: no negative zero
     if not (math.isfinite(low) and math.isfinite(high)) or low > high:
         raise InvalidParameter(path, f"expected finite low <= high, got {list(spec)}")
     return low, high
@@ -166,6 +169,11 @@ class Sweep:
         for path, values in grid.items():
             if not isinstance(values, list | tuple) or not values:
                 raise InvalidParameter(path, f"expected a non-empty list of values, got {values!r}")
+        count = samples * math.prod(len(v) for v in grid.values())
+        if count > MAX_RUNS:
+            raise InvalidParameter(
+                "samples", f"the sweep would have {count} runs, more than {MAX_RUNS}"
+            )
         both = set(grid) & set(ranges)
         if both:
             raise InvalidParameter(sorted(both)[0], "is both on the grid and drawn at random")

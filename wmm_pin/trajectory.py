@@ -363,6 +363,8 @@ class PostureTrajectory:
             self.profile = SpeedProfile(0.0, limits.v_max, 0.0)
         else:
             self.path = QuinticPath(s0.pose, s1.pose)
+            if not math.isfinite(self.path.length):
+                raise InfeasibleTrajectory(f"the base path length is {self.path.length} m")
             kmax = max(self.path.max_curvature(), 1e-12)
             base = robot.base
             cruise = min(
@@ -374,8 +376,14 @@ class PostureTrajectory:
                 * base.wheel_radius
                 / (1.0 + base.half_track * kmax),
             )
+            if not (math.isfinite(cruise) and cruise > 0.0):
+                raise InfeasibleTrajectory(
+                    f"no positive cruise speed fits the limits and the robot's wheels ({cruise})"
+                )
             self.profile = SpeedProfile.fit(self.path.length, cruise, limits.a_max, limits.j_max)
         self.duration = max(self.profile.duration, self._joint_duration())
+        if not math.isfinite(self.duration):
+            raise InfeasibleTrajectory(f"the manoeuvre would last {self.duration} s")
         if self.duration > self.profile.duration + 1e-12 and self.path is not None:
             self.profile = self._stretch(self.duration)
             self.duration = self.profile.duration

@@ -121,6 +121,12 @@ class Experiment:
         _known(
             robot, "robot", ("urdf", "ee_frame", "wheel_radius", "half_track", "max_wheel_speed")
         )
+        for key, value in robot.items():
+            if key in ("urdf", "ee_frame"):
+                if not isinstance(value, str) or not value:
+                    raise InvalidParameter(f"robot.{key}", f"expected a name, got {value!r}")
+            else:
+                _number(value, f"robot.{key}")
         exp.robot = dict(robot)
         scen = _table(data, "scenario")
         _known(scen, "scenario", ("name", "initial_error"))
@@ -133,7 +139,10 @@ class Experiment:
             exp.start = _posture(_table(data, "start"), "start")
             exp.goal = _posture(_table(data, "goal"), "goal")
         else:
-            exp.scenario = str(scen.get("name", "1"))
+            name = scen.get("name", "1")
+            if isinstance(name, bool) or not isinstance(name, str | int):
+                raise InvalidParameter("scenario.name", f"expected a name, got {name!r}")
+            exp.scenario = str(name)
         if "initial_error" in scen:
             exp.initial_error = _numbers(scen["initial_error"], 3, "scenario.initial_error")
         exp.limits = dict(_table(data, "limits"))
