@@ -163,9 +163,12 @@ class SimOptions:
         return data
 
 
-def _whole_steps(value: float, dt: float, name: str) -> int:
-    """``value`` as a whole number of steps of ``dt``, else raise naming ``name``."""
-    count = round(value / dt)
+def whole_steps(value: float, dt: float, name: str) -> int:
+    """``value`` [s] as a whole number of steps of ``dt`` [s], else raise naming ``name``."""
+    ratio = value / dt
+    if not math.isfinite(ratio) or ratio > MAX_STEPS:
+        raise InvalidParameter(name, f"{value} s is more than {MAX_STEPS} steps of dt = {dt} s")
+    count = round(ratio)
     if abs(count * dt - value) > 1e-9 * max(1.0, value):
         raise InvalidParameter(name, f"{value} s is not a whole number of steps of dt = {dt} s")
     return count
@@ -214,10 +217,10 @@ def simulate(
         raise InvalidParameter("options", f"expected SimOptions, got {options!r}")
     dt = _real(dt, "dt", strict=True)
     control_period = dt if options.control_period is None else options.control_period
-    every = _whole_steps(control_period, dt, "control_period")
+    every = whole_steps(control_period, dt, "control_period")
     if every < 1:
         raise InvalidParameter("control_period", f"{control_period} s is shorter than dt = {dt} s")
-    delay = _whole_steps(options.sensing_delay, dt, "sensing_delay")
+    delay = whole_steps(options.sensing_delay, dt, "sensing_delay")
     period = getattr(controller, "period", control_period)
     if abs(period - control_period) > 1e-12 * max(1.0, control_period):
         field = "dt" if options.control_period is None else "control_period"
@@ -228,11 +231,12 @@ def simulate(
     if duration is None:
         duration = trajectory.duration + settle
     duration = _real(duration, "duration", strict=True)
-    steps = max(1, round(duration / dt))
+    ratio = duration / dt
+    steps = max(1, round(ratio)) if ratio <= max_steps else math.inf
     if steps > max_steps:
         raise InvalidParameter(
             "duration",
-            f"{duration} s at dt = {dt} s is {steps} steps, more than max_steps = {max_steps}",
+            f"{duration} s at dt = {dt} s is {ratio:.6g} steps, more than max_steps = {max_steps}",
         )
     wall_start = time.perf_counter()
     times = np.arange(steps + 1) * dt

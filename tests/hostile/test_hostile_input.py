@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _hostile import CASES, examples, no_hang
+from _hostile import CASES, SCALE, examples, no_hang
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -127,7 +127,8 @@ def run_suite(name: str, strategy, check, count: int) -> Counter:
 
     property_()
     tried = sum(counts.values()) - start
-    assert tried >= 0.8 * examples(count), f"only {tried} cases generated"
+    # (a long campaign can exhaust a small strategy: hypothesis does not repeat a case)
+    assert tried >= 0.8 * examples(count) or SCALE != 1, f"only {tried} cases generated"
     return counts
 
 

@@ -51,7 +51,7 @@ from wmm_pin.metrics import metrics
 from wmm_pin.odometry import WheelEncoder
 from wmm_pin.robot import WMM
 from wmm_pin.scenarios import displaced_start, scenario
-from wmm_pin.sim import SimOptions, simulate
+from wmm_pin.sim import SimOptions, simulate, whole_steps
 from wmm_pin.trajectory import MotionLimits, Posture, PostureTrajectory
 
 SECTIONS = ("robot", "scenario", "start", "goal", "limits", "gains", "sim")
@@ -178,13 +178,8 @@ class Experiment:
             exp.perturbations[key] = value
         exp.sim_options()  # validate the [sim] table as a whole, naming its keys
         for key in ("control_period", "sensing_delay"):
-            value = exp.perturbations.get(key)
-            if value is not None and abs(round(value / exp.dt) * exp.dt - value) > 1e-9 * max(
-                1.0, value
-            ):
-                raise InvalidParameter(
-                    f"sim.{key}", f"{value} s is not a whole number of steps of dt = {exp.dt} s"
-                )
+            if exp.perturbations.get(key) is not None:
+                whole_steps(exp.perturbations[key], exp.dt, f"sim.{key}")
         return exp
 
     def sim_options(self) -> SimOptions:

@@ -1,0 +1,98 @@
+"""The crashes the hostile-input suite found, kept as plain regression tests."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from controllers.sliding_mode import SlidingModeGains
+from wmm_pin import (
+    WMM,
+    Command,
+    InfeasibleTrajectory,
+    InvalidParameter,
+    InvalidURDF,
+    WmmError,
+    urdf_path,
+)
+from wmm_pin.cli.experiment import Experiment, run_experiment
+from wmm_pin.scenarios import SCENARIOS
+from wmm_pin.sim import SimOptions, SimulationError, simulate
+from wmm_pin.sweep import Sweep
+from wmm_pin.trajectory import PostureTrajectory
+
+SHORT = {"dt": 0.002, "duration": 0.02}
+
+
+def test_a_joint_named_like_a_link():
+    text = urdf_path("paper_wmm").read_text().replace('joint name="ee_joint"', 'joint name="link2"')
+    with pytest.raises(InvalidURDF, match="'link2' has the name of a link"):
+        WMM.from_urdf_string(text)
+
+
+@pytest.mark.parametrize(
+    ("tables", "field"),
+    [
+        ({"robot": {"urdf": math.nan}}, "robot.urdf"),
+        ({"robot": {"half_track": "wide"}}, "robot.half_track"),
+        ({"scenario": {"name": [2]}}, "scenario.name"),
+        ({"sim": {"control_period": 1e308}}, "sim.control_period"),
+    ],
+)
+def test_experiment_values_of_the_wrong_kind(tables, field):
+    with pytest.raises(InvalidParameter, match=f"^{field}"):
+        Experiment.from_dict(tables)
+
+
+def test_huge_half_track_is_an_infeasible_trajectory():
+    exp = Experiment.from_dict({"robot": {"half_track": 1e308}, "sim": SHORT})
+    with pytest.raises(InfeasibleTrajectory, match="cruise speed"):
+        run_experiment(exp)
+
+
+def test_a_nan_command_with_encoders_stops_the_run_with_its_log(paper_robot):
+    class Broken:
+        diagnostic_names = ()
+
+        def reset(self, state, reference):
+            pass
+
+        def command(self, t, state, reference):
+            return Command.trusted(0.1, math.nan if t > 0.005 else 0.0, np.zeros(2))
+
+    traj = PostureTrajectory(paper_robot, SCENARIOS["2"].start, SCENARIOS["2"].goal)
+    options = SimOptions(encoder=__import__("wmm_pin").WheelEncoder(2048))
+    with pytest.raises(SimulationError, match="command: is non-finite") as info:
+        simulate(paper_robot, Broken(), traj, dt=0.002, duration=0.1, options=options)
+    assert info.value.log.steps == 3 and np.all(np.isfinite(info.value.log.est))
+
+
+def test_huge_durations_and_periods_are_refused(paper_robot):
+    traj = PostureTrajectory(paper_robot, SCENARIOS["2"].start, SCENARIOS["2"].goal)
+    from controllers.sliding_mode import SlidingModeTracker
+
+    tracker = SlidingModeTracker(paper_robot)
+    with pytest.raises(InvalidParameter, match="^duration"):
+        simulate(paper_robot, tracker, traj, duration=1e308)
+    with pytest.raises(InvalidParameter, match="^control_period"):
+        simulate(paper_robot, tracker, traj, options=SimOptions(control_period=1e308))
+
+
+def test_sweep_ranges_with_negative_zero_and_too_many_runs():
+    sweep = Sweep.build({}, ranges={"sim.disturbance": [[0.0, -0.0], [0.0, 0.1]]})
+    assert sweep.runs[0].params["sim.disturbance"][0] == 0.0
+    with pytest.raises(InvalidParameter, match="^samples"):
+        Sweep.build({}, samples=10**20)
+
+
+def test_heading_term_of_the_wrong_type():
+    with pytest.raises(InvalidParameter, match="^heading_term"):
+        SlidingModeGains(heading_term=np.array([1.0, math.inf]))
+    assert issubclass(InvalidParameter, WmmError)
+
+
+@pytest.fixture(scope="module")
+def paper_robot():
+    return WMM.paper()
