@@ -85,7 +85,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.geometry import TWO_PI
+from wmm_pin.geometry import TWO_PI, require_positive
 from wmm_pin.reference import Reference
 from wmm_pin.robot import WMM
 from wmm_pin.state import Command, State
@@ -147,17 +147,10 @@ class SlidingModeGains:
     def __post_init__(self) -> None:
         """Validate: every number finite and positive, a known heading term."""
         for f in fields(self):
-            if f.name == "heading_term":
-                continue
-            value = getattr(self, f.name)
-            try:
-                number = float(value)
-            except (TypeError, ValueError):
-                raise InvalidParameter(f.name, f"expected a number, got {value!r}") from None
-            finite = math.isfinite(number) or (f.name == "lateral_band" and number == math.inf)
-            if not finite or number <= 0.0:
-                raise InvalidParameter(f.name, f"must be finite and positive, got {number}")
-            object.__setattr__(self, f.name, number)
+            if f.name != "heading_term":
+                allow_inf = f.name == "lateral_band"
+                value = require_positive(getattr(self, f.name), f.name, allow_inf=allow_inf)
+                object.__setattr__(self, f.name, value)
         if self.heading_term == "consistent" and self.reverse_max >= self.gamma_0:
             raise InvalidParameter(
                 "reverse_max",

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from wmm_pin.errors import InvalidParameter
 from wmm_pin.geometry import require_positive
 
 
@@ -35,14 +34,7 @@ class DiffDriveBase:
             self, "wheel_radius", require_positive(self.wheel_radius, "wheel_radius")
         )
         object.__setattr__(self, "half_track", require_positive(self.half_track, "half_track"))
-        try:
-            limit = float(self.max_wheel_speed)
-        except (TypeError, ValueError):
-            raise InvalidParameter(
-                "max_wheel_speed", f"not a number: {self.max_wheel_speed!r}"
-            ) from None
-        if math.isnan(limit) or limit <= 0.0:
-            raise InvalidParameter("max_wheel_speed", f"must be positive, got {limit}")
+        limit = require_positive(self.max_wheel_speed, "max_wheel_speed", allow_inf=True)
         object.__setattr__(self, "max_wheel_speed", limit)
 
     def wheel_speeds(self, v: float, w: float) -> tuple[float, float]:

@@ -7,6 +7,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from wmm_pin.errors import InvalidParameter
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -33,23 +35,25 @@ def rotation_z(phi: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def require_finite(value: float, field: str) -> float:
-    """``value`` as a float, or :class:`~wmm_pin.errors.InvalidParameter` naming ``field``."""
-    from wmm_pin.errors import InvalidParameter
-
+def require_finite(
+    value: float, field: str, error: type[InvalidParameter] = InvalidParameter
+) -> float:
+    """``value`` as a float, or ``error`` (an :class:`InvalidParameter`) naming ``field``."""
+    if isinstance(value, bool):
+        raise error(field, f"expected a number, got {value!r}")
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise InvalidParameter(field, f"expected a number, got {value!r}") from None
+        raise error(field, f"expected a number, got {value!r}") from None
     if not math.isfinite(number):
-        raise InvalidParameter(field, f"must be finite, got {number}")
+        raise error(field, f"must be finite, got {number}")
     return number
 
 
-def require_positive(value: float, field: str) -> float:
-    """Return ``value`` as a float if it is finite and > 0, else raise naming ``field``."""
-    from wmm_pin.errors import InvalidParameter
-
+def require_positive(value: float, field: str, allow_inf: bool = False) -> float:
+    """``value`` as a float if > 0 (finite unless ``allow_inf``), else raise naming ``field``."""
+    if allow_inf and isinstance(value, int | float) and value == math.inf:
+        return math.inf
     number = require_finite(value, field)
     if number <= 0.0:
         raise InvalidParameter(field, f"must be positive, got {number}")

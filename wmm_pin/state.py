@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -10,6 +9,7 @@ import numpy.typing as npt
 
 from wmm_pin.base import DiffDriveBase
 from wmm_pin.errors import InvalidState
+from wmm_pin.geometry import require_finite
 
 
 def _frozen_vector(values: npt.ArrayLike, name: str) -> np.ndarray:
@@ -42,14 +42,7 @@ class State:
     def __post_init__(self) -> None:
         """Validate: every number finite."""
         for name in ("x", "y", "phi"):
-            value = getattr(self, name)
-            try:
-                number = float(value)
-            except (TypeError, ValueError):
-                raise InvalidState(name, f"expected a number, got {value!r}") from None
-            if not math.isfinite(number):
-                raise InvalidState(name, f"must be finite, got {number}")
-            object.__setattr__(self, name, number)
+            object.__setattr__(self, name, require_finite(getattr(self, name), name, InvalidState))
         object.__setattr__(self, "q", _frozen_vector(self.q, "q"))
 
     @classmethod
@@ -102,14 +95,7 @@ class Command:
     def __post_init__(self) -> None:
         """Validate: every number finite."""
         for name in ("v", "w"):
-            value = getattr(self, name)
-            try:
-                number = float(value)
-            except (TypeError, ValueError):
-                raise InvalidState(name, f"expected a number, got {value!r}") from None
-            if not math.isfinite(number):
-                raise InvalidState(name, f"must be finite, got {number}")
-            object.__setattr__(self, name, number)
+            object.__setattr__(self, name, require_finite(getattr(self, name), name, InvalidState))
         object.__setattr__(self, "qdot", _frozen_vector(self.qdot, "qdot"))
 
     @classmethod

@@ -35,7 +35,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from wmm_pin.errors import InfeasibleTrajectory, InvalidParameter
-from wmm_pin.geometry import require_finite
+from wmm_pin.geometry import require_finite, require_positive
 from wmm_pin.kinematics import base_pose_for
 from wmm_pin.reference import Reference
 from wmm_pin.robot import WMM
@@ -93,14 +93,8 @@ class MotionLimits:
     def __post_init__(self) -> None:
         """Validate: every limit positive (``inf`` allowed), the fraction in (0, 1]."""
         for name in ("v_max", "a_max", "j_max", "a_lat_max", "w_max", "wheel_speed_fraction"):
-            value = getattr(self, name)
-            try:
-                number = float(value)
-            except (TypeError, ValueError):
-                raise InvalidParameter(name, f"expected a number, got {value!r}") from None
-            if math.isnan(number) or number <= 0.0:
-                raise InvalidParameter(name, f"must be positive, got {number}")
-            object.__setattr__(self, name, number)
+            value = require_positive(getattr(self, name), name, allow_inf=True)
+            object.__setattr__(self, name, value)
         if self.wheel_speed_fraction > 1.0:
             raise InvalidParameter(
                 "wheel_speed_fraction", f"must be at most 1, got {self.wheel_speed_fraction}"
