@@ -18,11 +18,17 @@ def run(args: argparse.Namespace) -> int:
     from wmm_pin.cli._output import write_json
     from wmm_pin.cli.experiment import Experiment, run_experiment
     from wmm_pin.cli.scenario import PAPER_FIGURES
+    from wmm_pin.kinematics import base_pose_for, ee_position
     from wmm_pin.robot import WMM
+    from wmm_pin.scenarios import scenario
     from wmm_pin.viz.figures import write_figures
 
     robot = WMM.paper()
     print(robot.summary())
+    print("frames      " + ", ".join(robot.frame_names))
+    table1 = scenario("1").start
+    ee = ee_position(robot, base_pose_for(robot, table1.ee_xy, table1.phi, table1.q))
+    print(f"end effector at the Table 1 start: ({ee[0]:+.6f}, {ee[1]:+.6f}, {ee[2]:.3f}) m")
     out = Path(args.out)
     for number in ("1", "2"):
         result = run_experiment(Experiment(scenario=number))
