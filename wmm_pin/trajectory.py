@@ -53,6 +53,9 @@ _QUINTIC_PEAK_ACC = 5.773502691896258  # max |60 x - 180 x^2 + 120 x^3| = 10 / s
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(6)
 
+#: Longest manoeuvre :class:`PostureTrajectory` plans [s] (smaller limits are refused).
+MAX_DURATION = 1e6
+
 
 @dataclass(frozen=True)
 class Posture:
@@ -276,6 +279,10 @@ class SpeedProfile:
                 else:
                     lo = mid
             cruise = lo
+        if not cruise > 0.0:
+            raise InfeasibleTrajectory(
+                f"no positive speed covers {length} m within a_max = {a_max}, j_max = {j_max}"
+            )
         return cls(length, cruise, cls.ramp_time(cruise, a_max, j_max))
 
     def evaluate(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -376,8 +383,11 @@ class PostureTrajectory:
                 )
             self.profile = SpeedProfile.fit(self.path.length, cruise, limits.a_max, limits.j_max)
         self.duration = max(self.profile.duration, self._joint_duration())
-        if not math.isfinite(self.duration):
-            raise InfeasibleTrajectory(f"the manoeuvre would last {self.duration} s")
+        if not self.duration <= MAX_DURATION:
+            raise InfeasibleTrajectory(
+                f"the manoeuvre would last {self.duration:.6g} s, more than {MAX_DURATION:g} s: "
+                "the limits are too small"
+            )
         if self.duration > self.profile.duration + 1e-12 and self.path is not None:
             self.profile = self._stretch(self.duration)
             self.duration = self.profile.duration

@@ -96,3 +96,18 @@ def test_heading_term_of_the_wrong_type():
 @pytest.fixture(scope="module")
 def paper_robot():
     return WMM.paper()
+
+
+@pytest.mark.parametrize(
+    ("limits", "message"),
+    [
+        ({"v_max": 1e-300}, "would last"),
+        ({"w_max": 1e-300}, "would last"),
+        ({"a_max": 1e-300}, "no positive speed"),
+        ({"j_max": 1e-300}, "no positive speed"),
+    ],
+)
+def test_vanishing_limits_are_infeasible(limits, message):
+    exp = Experiment.from_dict({"scenario": {"name": "2"}, "limits": limits, "sim": SHORT})
+    with pytest.raises(InfeasibleTrajectory, match=message):
+        run_experiment(exp)
