@@ -141,7 +141,8 @@ class SimOptions:
             )
         if self.encoder_noise > 0 and self.encoder is None:
             raise InvalidParameter("encoder_noise", "needs an encoder (the odometry it feeds)")
-        if self.disturbance_kind not in perturbations.DISTURBANCE_KINDS:
+        kind = self.disturbance_kind
+        if not isinstance(kind, str) or kind not in perturbations.DISTURBANCE_KINDS:
             raise InvalidParameter(
                 "disturbance_kind",
                 f"{self.disturbance_kind!r} is not one of "

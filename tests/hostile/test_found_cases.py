@@ -87,9 +87,11 @@ def test_sweep_ranges_with_negative_zero_and_too_many_runs():
         Sweep.build({}, samples=10**20)
 
 
-def test_heading_term_of_the_wrong_type():
+def test_names_of_the_wrong_type():
     with pytest.raises(InvalidParameter, match="^heading_term"):
         SlidingModeGains(heading_term=np.array([1.0, math.inf]))
+    with pytest.raises(InvalidParameter, match="^disturbance_kind"):
+        SimOptions(disturbance_kind=np.array([1.0, math.inf]))
     assert issubclass(InvalidParameter, WmmError)
 
 
