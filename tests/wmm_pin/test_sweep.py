@@ -291,6 +291,8 @@ def test_bad_sweep_files_name_the_field(tmp_path, text, field):
         (["--scenario", "2", "--samples", "0"], "samples"),
         (["--scenario", "2", "--disturbance", "-1", "0"], "--disturbance"),
         (["--scenario", "2", "--dt", "nan"], "sim.dt"),
+        (["--scenario", "2", "--encoder-noise", "0.01"], "sim.encoder_noise"),
+        (["--scenario", "2", "--odometry-ticks", "0"], "sim.odometry_ticks"),
         ([], "give a sweep file or --scenario"),
         (["missing.toml"], "file not found"),
         (

@@ -69,6 +69,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the sweep's draws")
     parser.add_argument("--dt", type=float, help="simulation step [s] (--scenario)")
     parser.add_argument("--duration", type=float, help="simulated time [s] (--scenario)")
+    parser.add_argument(
+        "--odometry-ticks", type=int, help="feed the controller odometry from these encoders"
+    )
     add_perturbation_arguments(parser)
     parser.add_argument("--workers", type=int, help="local processes (default: CPU count)")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a Dask scheduler")
@@ -98,6 +101,8 @@ def sweep_from_args(args: argparse.Namespace):
         sim["dt"] = args.dt
     if args.duration is not None:
         sim["duration"] = args.duration
+    if args.odometry_ticks is not None:
+        sim["odometry_ticks"] = args.odometry_ticks
     sim.update(perturbations_from_args(args))
     base = {"scenario": {"name": args.scenario}, "sim": sim}
     ranges = {}
