@@ -1,11 +1,12 @@
 """Speed-up of a sweep on a local process pool of 2 workers over 1, measured in one run.
 
-Runs the same Scenario 2 sweep (random initial errors and a bounded disturbance) with 1 and then
-2 worker processes, each into a fresh folder, and prints the wall times, the rates and their
-ratio, the load average seen before and after (the machine should be otherwise idle), and whether
-the two result sets are identical.
+Runs the same Scenario 2 sweep (random initial errors and a bounded disturbance) with 1 and 2
+worker processes, alternately ``--repeat`` times, each into a fresh folder, and prints the
+fastest and median wall times, the rates, the speed-up of the fastest times (the least disturbed
+by other work on the machine; the median ratio is printed too), the load average seen before and
+after, and whether all result sets are identical.
 
-Usage: ``python benchmarks/sweep_speedup.py [--runs N] [--dt DT] [--workers K]``.
+Usage: ``python benchmarks/sweep_speedup.py [--runs N] [--dt DT] [--workers K] [--repeat R]``.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -39,6 +41,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=40, help="runs in the sweep")
     parser.add_argument("--dt", type=float, default=0.002, help="simulation step [s]")
     parser.add_argument("--workers", type=int, default=2, help="workers of the parallel pool")
+    parser.add_argument("--repeat", type=int, default=3, help="alternating measurements")
     args = parser.parse_args()
 
     sweep = Sweep.build(
@@ -51,17 +54,29 @@ def main() -> None:
         seed=1,
     )
     load_before = os.getloadavg()
+    times: dict[int, list[float]] = {1: [], args.workers: []}
+    results = []
     with tempfile.TemporaryDirectory() as tmp:
-        serial = timed(sweep, 1, Path(tmp) / "serial")
-        parallel = timed(sweep, args.workers, Path(tmp) / "parallel")
-        same = metrics_by_id(Path(tmp) / "serial") == metrics_by_id(Path(tmp) / "parallel")
+        for i in range(args.repeat):
+            for workers in (1, args.workers) if i % 2 == 0 else (args.workers, 1):
+                folder = Path(tmp) / f"{workers}-{i}"
+                times[workers].append(timed(sweep, workers, folder))
+                results.append(metrics_by_id(folder))
     load_after = os.getloadavg()
+    same = all(r == results[0] for r in results)
     n = len(sweep)
-    print(f"Scenario 2 sweep, {n} runs at dt = {args.dt} s, {os.cpu_count()} CPUs")
-    print(f"{'workers':<10}{'wall [s]':>10}{'runs/s':>10}")
-    print(f"{1:<10}{serial:>10.2f}{n / serial:>10.2f}")
-    print(f"{args.workers:<10}{parallel:>10.2f}{n / parallel:>10.2f}")
-    print(f"speed-up {serial / parallel:.2f}x (target >= 1.7x with 2 workers on 2 cores)")
+    print(f"Scenario 2 sweep, {n} runs at dt = {args.dt} s, {os.cpu_count()} CPUs, "
+          f"{args.repeat} alternating repeats")  # fmt: skip
+    print(f"{'workers':<10}{'best [s]':>10}{'median [s]':>12}{'runs/s':>10}")
+    for workers, values in times.items():
+        best = min(values)
+        print(f"{workers:<10}{best:>10.2f}{statistics.median(values):>12.2f}{n / best:>10.2f}")
+    best_ratio = min(times[1]) / min(times[args.workers])
+    median_ratio = statistics.median(times[1]) / statistics.median(times[args.workers])
+    print(
+        f"speed-up {best_ratio:.2f}x best, {median_ratio:.2f}x median "
+        f"(target >= 1.7x with 2 workers on 2 cores)"
+    )
     print(f"identical results: {same}")
     print(
         "load average (1, 5, 15 min) before "
