@@ -39,3 +39,16 @@ def random_state(robot: WMM, rng: np.random.Generator):
     return State(
         rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-np.pi, np.pi), rng.uniform(lo, hi)
     )
+
+
+@pytest.fixture(scope="session")
+def scenario2_log(paper_robot):
+    """The paper's Scenario 2 run by the sliding-mode tracker (about 12.7 s simulated)."""
+    from controllers.sliding_mode import SlidingModeTracker
+    from wmm_pin.scenarios import scenario
+    from wmm_pin.sim import simulate
+    from wmm_pin.trajectory import PostureTrajectory
+
+    scen = scenario("2")
+    trajectory = PostureTrajectory(paper_robot, scen.start, scen.goal)
+    return simulate(paper_robot, SlidingModeTracker(paper_robot), trajectory)

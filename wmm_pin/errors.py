@@ -63,3 +63,7 @@ class UnreachableTarget(WmmError):
 
 class InfeasibleTrajectory(WmmError):
     """A trajectory request whose limits or end postures cannot be met."""
+
+
+class ViewerError(WmmError):
+    """The Meshcat viewer could not start, lost its server, or cannot draw what it was given."""

@@ -1,0 +1,281 @@
+"""A Meshcat server in a child process, with a settable port and a clean shutdown.
+
+meshcat 0.3.2 starts its server with ``meshcat.Visualizer(zmq_url=None)``: the web port is the
+first free one from 7000 up (the ZeroMQ port the first free one from 6000 up), it cannot be
+chosen, and the child process is only killed by an ``atexit`` hook, so a ``SIGTERM`` or a
+crash of the parent leaves it running. :class:`MeshcatServer` runs meshcat's own
+``ZMQWebSocketBridge`` in a child process it owns instead (``python -m
+wmm_pin.viz.meshcat_server``): the web port can be given, the child stops when
+:meth:`MeshcatServer.close` is called (a context manager calls it, Ctrl-C included) and, as a
+last resort, the child stops by itself within half a second once its parent has gone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import selectors
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+
+import umsgpack
+import zmq
+
+from wmm_pin.errors import InvalidParameter, ViewerError
+
+logger = logging.getLogger(__name__)
+
+#: How long the server may take to start and print its URLs [s].
+START_TIMEOUT = 20.0
+#: How long a command may wait for the server's reply before the server is taken as lost [ms].
+REPLY_TIMEOUT_MS = 10_000
+
+
+def check_port(port: object) -> int | None:
+    """Validate a web port: ``None`` (first free from 7000) or an integer in [1, 65535].
+
+    Raises:
+        InvalidParameter: Anything else, naming ``port``.
+    """
+    if port is None:
+        return None
+    if isinstance(port, bool) or not isinstance(port, int):
+        raise InvalidParameter("port", f"expected an integer in [1, 65535], got {port!r}")
+    if not 1 <= port <= 65535:
+        raise InvalidParameter("port", f"expected an integer in [1, 65535], got {port}")
+    return port
+
+
+class MeshcatServer:
+    """A Meshcat web server in a child process, stopped by :meth:`close` or on leaving a ``with``.
+
+    Example::
+
+        with MeshcatServer(port=7010) as server:
+            print(server.web_url)
+            view = MeshcatView(robot, log, server=server)
+            view.replay()
+
+    Attributes:
+        web_url: The page to open in a browser.
+        zmq_url: Where commands are sent.
+        pid: The server process id.
+    """
+
+    def __init__(self, port: int | None = None, host: str = "127.0.0.1") -> None:
+        """Start the server and wait until it listens.
+
+        Args:
+            port: Web port; ``None`` takes the first free one from 7000 up (meshcat's rule).
+            host: Interface to listen on.
+
+        Raises:
+            InvalidParameter: ``port`` is not an integer in [1, 65535].
+            ViewerError: The server did not start (the port is taken, meshcat is broken...).
+        """
+        port = check_port(port)
+        self._stderr = tempfile.TemporaryFile()
+        args = [sys.executable, "-u", "-m", "wmm_pin.viz.meshcat_server", "--host", host]
+        args += ["--parent", str(os.getpid())]
+        if port is not None:
+            args += ["--port", str(port)]
+        # A session of its own: a Ctrl-C in the terminal reaches the parent only, which stops
+        # the server itself (so it always goes through close()).
+        self._proc = subprocess.Popen(
+            args, stdout=subprocess.PIPE, stderr=self._stderr, start_new_session=True
+        )
+        self.pid = self._proc.pid
+        self._socket: zmq.Socket | None = None
+        try:
+            lines = self._read_urls()
+        except BaseException:
+            self.close()
+            raise
+        self.zmq_url = lines["zmq_url"]
+        self.web_url = lines["web_url"]
+        logger.debug("meshcat server %d at %s (zmq %s)", self.pid, self.web_url, self.zmq_url)
+
+    def _read_urls(self) -> dict[str, str]:
+        found: dict[str, str] = {}
+        fd = self._proc.stdout.fileno()  # type: ignore[union-attr]
+        selector = selectors.DefaultSelector()
+        selector.register(fd, selectors.EVENT_READ)
+        deadline = time.monotonic() + START_TIMEOUT
+        buffer = b""
+        try:
+            while len(found) < 2:
+                while b"\n" not in buffer:
+                    remaining = deadline - time.monotonic()
+                    if remaining <= 0 or not selector.select(remaining):
+                        raise ViewerError(
+                            f"the meshcat server did not start in {START_TIMEOUT:g} s"
+                        )
+                    chunk = os.read(fd, 4096)
+                    if not chunk:  # end of file: the child exited
+                        self._proc.wait()
+                        raise ViewerError(
+                            f"the meshcat server exited at start: {self._error_text()}"
+                        )
+                    buffer += chunk
+                line, buffer = buffer.split(b"\n", 1)
+                key, _, value = line.decode("utf-8", "replace").strip().partition("=")
+                if key == "error":
+                    raise ViewerError(f"the meshcat server could not start: {value}")
+                if key in ("zmq_url", "web_url"):
+                    found[key] = value
+        finally:
+            selector.close()
+        return found
+
+    def _error_text(self) -> str:
+        self._stderr.seek(0)
+        text = self._stderr.read().decode("utf-8", "replace").strip().splitlines()
+        return text[-1] if text else f"exit status {self._proc.returncode}"
+
+    @property
+    def running(self) -> bool:
+        """Whether the server process is alive."""
+        return self._proc.poll() is None
+
+    def send(self, command: object) -> None:
+        """Send one meshcat command (anything with ``lower()``) and wait for the reply.
+
+        Raises:
+            ViewerError: The server has stopped or does not answer.
+        """
+        data = command.lower()  # type: ignore[attr-defined]
+        self.send_lowered(data["type"], data["path"], umsgpack.packb(data))
+
+    def send_lowered(self, kind: str, path: str, packed: bytes) -> None:
+        """Send a command already packed with msgpack."""
+        socket = self._connect()
+        try:
+            socket.send_multipart([kind.encode(), path.encode(), packed])
+            socket.recv()
+        except zmq.Again:
+            self._drop_socket()
+            raise ViewerError(
+                f"the meshcat server at {self.web_url} did not answer in "
+                f"{REPLY_TIMEOUT_MS / 1000:g} s"
+            ) from None
+
+    def browsers(self) -> int:
+        """Number of browser pages connected to the server."""
+        socket = self._connect()
+        socket.send(b"browsers")
+        try:
+            return int(socket.recv())
+        except zmq.Again:
+            self._drop_socket()
+            raise ViewerError(f"the meshcat server at {self.web_url} does not answer") from None
+
+    def wait_for_browser(self, poll: float = 0.2) -> None:
+        """Block until a browser has the page open (interruptible by Ctrl-C).
+
+        meshcat's own ``wait`` command answers out of turn, after which the server can miss the
+        next command; this asks the server how many pages are open every ``poll`` seconds.
+        """
+        while self.browsers() == 0:
+            time.sleep(poll)
+
+    def _connect(self) -> zmq.Socket:
+        if not self.running:
+            raise ViewerError(f"the meshcat server has stopped: {self._error_text()}")
+        if self._socket is None:
+            socket = zmq.Context.instance().socket(zmq.REQ)
+            socket.setsockopt(zmq.RCVTIMEO, REPLY_TIMEOUT_MS)
+            socket.setsockopt(zmq.LINGER, 0)
+            socket.connect(self.zmq_url)
+            self._socket = socket
+        return self._socket
+
+    def _drop_socket(self) -> None:
+        if self._socket is not None:
+            self._socket.close(linger=0)
+            self._socket = None
+
+    def close(self, timeout: float = 5.0) -> None:
+        """Stop the server: ``SIGTERM``, then ``SIGKILL`` after ``timeout`` [s]. Idempotent."""
+        self._drop_socket()
+        if self._proc.poll() is None:
+            self._proc.terminate()
+            try:
+                self._proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self._proc.kill()
+                self._proc.wait()
+            logger.debug("meshcat server %d stopped", self.pid)
+        if self._proc.stdout is not None:
+            self._proc.stdout.close()
+        self._stderr.close()
+
+    def __enter__(self) -> MeshcatServer:
+        """The server itself."""
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        """Stop the server."""
+        self.close()
+
+    def __del__(self) -> None:  # a forgotten server must not outlive its owner
+        """Stop the server if still running."""
+        proc = getattr(self, "_proc", None)
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the server (the child process of :class:`MeshcatServer`)."""
+    parser = argparse.ArgumentParser(prog="python -m wmm_pin.viz.meshcat_server")
+    parser.add_argument("--host", default="127.0.0.1")
+    parser.add_argument("--port", type=int, default=None)
+    parser.add_argument("--zmq-url", default=None)
+    parser.add_argument("--parent", type=int, default=None, help="stop when this process ends")
+    args = parser.parse_args(argv)
+
+    import signal
+
+    import tornado.ioloop
+    from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+    class Bridge(ZMQWebSocketBridge):
+        """meshcat's bridge, with a ``browsers`` query answered at once."""
+
+        def handle_zmq(self, frames: list) -> None:
+            if frames[0] == b"browsers":
+                self.zmq_socket.send(str(len(self.websocket_pool)).encode())
+            else:
+                super().handle_zmq(frames)
+
+    try:
+        bridge = Bridge(zmq_url=args.zmq_url, host=args.host, port=args.port)
+    except OSError as exc:
+        print(f"error=port {args.port}: {exc.strerror or exc}", flush=True)
+        return 1
+    print(f"zmq_url={bridge.zmq_url}", flush=True)
+    print(f"web_url={bridge.web_url}", flush=True)
+    loop = tornado.ioloop.IOLoop.current()
+
+    def stop(*_: object) -> None:
+        loop.add_callback_from_signal(loop.stop)
+
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    if args.parent is not None:
+
+        def check_parent() -> None:
+            if os.getppid() != args.parent:  # re-parented: the owner has gone
+                loop.stop()
+
+        tornado.ioloop.PeriodicCallback(check_parent, 500).start()
+    loop.start()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

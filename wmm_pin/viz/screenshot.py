@@ -1,0 +1,128 @@
+"""Screenshots of an exported HTML animation with headless Chromium, at a chosen playback time.
+
+``python -m wmm_pin.viz.screenshot out/s2.html docs/img/meshcat.png --time 6`` is what
+``make figures`` runs; the browser test uses :func:`screenshot` too. The page opens paused at
+``--time`` through the ``#t=`` address fragment that :func:`~wmm_pin.viz.meshcat_view.export_html`
+pages understand; Chromium's virtual time lets the page load and render before the capture.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+from wmm_pin.errors import InvalidParameter, ViewerError
+
+#: Executable names tried, in order, when no browser is given.
+BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
+#: Chromium flags for a quiet, software-rendered headless run (WebGL through SwiftShader).
+FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--no-default-browser-check",
+    "--hide-scrollbars",
+    "--mute-audio",
+)
+
+
+def find_browser() -> str | None:
+    """Path of a Chromium-like browser (``$WMM_BROWSER`` first), or ``None``."""
+    explicit = os.environ.get("WMM_BROWSER")
+    if explicit:
+        return shutil.which(explicit) or (explicit if Path(explicit).is_file() else None)
+    for name in BROWSERS:
+        found = shutil.which(name)
+        if found:
+            return found
+    return None
+
+
+def screenshot(
+    html: str | Path,
+    png: str | Path,
+    time: float = 0.0,
+    *,
+    size: tuple[int, int] = (800, 600),
+    browser: str | None = None,
+    budget_ms: int = 5000,
+    timeout: float = 60.0,
+) -> Path:
+    """Open ``html`` paused at ``time`` and save what the browser draws.
+
+    Args:
+        html: An HTML file written by :func:`~wmm_pin.viz.meshcat_view.export_html`.
+        png: The image to write.
+        time: Playback time [s].
+        size: Window (width, height) [px].
+        browser: Chromium executable (default: :func:`find_browser`).
+        budget_ms: Virtual time the page gets to load and render [ms].
+        timeout: Wall-clock limit for the browser [s].
+
+    Returns:
+        The path written.
+
+    Raises:
+        InvalidParameter: ``html`` does not exist or ``time`` is negative.
+        ViewerError: No browser, or the browser failed.
+    """
+    html, png = Path(html).resolve(), Path(png).resolve()
+    if not html.is_file():
+        raise InvalidParameter("html", f"no such file: {html}")
+    if not time >= 0:
+        raise InvalidParameter("time", f"must be >= 0, got {time}")
+    browser = browser or find_browser()
+    if browser is None:
+        raise ViewerError(f"no Chromium found (tried {', '.join(BROWSERS)}; set WMM_BROWSER)")
+    png.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="wmm-chromium-") as profile:
+        args = [
+            browser,
+            *FLAGS,
+            f"--user-data-dir={profile}",
+            f"--window-size={size[0]},{size[1]}",
+            f"--virtual-time-budget={budget_ms}",
+            f"--screenshot={png}",
+            f"{html.as_uri()}#t={time:.6f}",
+        ]
+        try:
+            result = subprocess.run(args, capture_output=True, text=True, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            raise ViewerError(f"{browser} took more than {timeout:g} s") from None
+    if result.returncode != 0 or not png.is_file():
+        tail = (result.stderr or "").strip().splitlines()[-3:]
+        raise ViewerError(f"{browser} failed ({result.returncode}): {' | '.join(tail)}")
+    return png
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m wmm_pin.viz.screenshot HTML PNG [--time T]``."""
+    parser = argparse.ArgumentParser(prog="python -m wmm_pin.viz.screenshot")
+    parser.add_argument("html")
+    parser.add_argument("png")
+    parser.add_argument("--time", type=float, default=0.0, help="playback time [s]")
+    parser.add_argument("--width", type=int, default=800)
+    parser.add_argument("--height", type=int, default=600)
+    args = parser.parse_args(argv)
+    try:
+        path = screenshot(args.html, args.png, args.time, size=(args.width, args.height))
+    except (InvalidParameter, ViewerError) as exc:
+        print(f"screenshot: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
