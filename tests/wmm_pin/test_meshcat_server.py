@@ -1,0 +1,137 @@
+"""The Meshcat server's lifecycle: settable port, clean stop, Ctrl-C of ``wmm view --view``."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from wmm_pin import InvalidParameter
+from wmm_pin.errors import ViewerError
+from wmm_pin.viz.meshcat_server import MeshcatServer
+
+pytestmark = pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs Linux /proc")
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+def listening(port: int) -> bool:
+    with socket.socket() as sock:
+        return sock.connect_ex(("127.0.0.1", port)) == 0
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().split()[2]
+    except FileNotFoundError:
+        return False
+    return state != "Z"
+
+
+def server_pids(parent: int) -> list[int]:
+    """Meshcat servers started by ``parent`` (their command line names it)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if b"wmm_pin.viz.meshcat_server" in cmdline and str(parent).encode() in cmdline:
+            found.append(int(entry.name))
+    return found
+
+
+def test_server_listens_on_the_given_port_and_stops():
+    port = free_port()
+    with MeshcatServer(port=port) as server:
+        assert server.web_url == f"http://127.0.0.1:{port}/static/"
+        page = urllib.request.urlopen(server.web_url, timeout=10).read()
+        assert b"MeshCat" in page
+        assert server.browsers() == 0
+        pid = server.pid
+    assert not alive(pid) and not listening(port)
+
+
+def test_a_taken_port_and_a_bad_port_are_clear_errors():
+    port = free_port()
+    with MeshcatServer(port=port):
+        with pytest.raises(ViewerError, match=f"port {port}: Address already in use"):
+            MeshcatServer(port=port)
+    for bad in (0, 70000, "7000", True):
+        with pytest.raises(InvalidParameter, match="^port"):
+            MeshcatServer(port=bad)
+
+
+def test_live_view_sends_the_scene_and_replays(paper_robot, scenario2_log):
+    from wmm_pin.viz.meshcat_view import MeshcatView
+
+    with MeshcatServer() as server:
+        view = MeshcatView(paper_robot, scenario2_log, server=server)
+        view.upload_animation(play=False)
+        assert view.replay(speed=float("inf"), fps=10) > 100
+        assert server.running
+
+
+def start_view(log_path: Path, port: int) -> tuple[subprocess.Popen, str]:
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "wmm_pin.cli", "view", str(log_path), "--port", str(port)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if line.startswith("Meshcat: "):
+            return proc, line.split()[1]
+        if not line and proc.poll() is not None:
+            break
+    proc.kill()
+    pytest.fail(f"no URL printed: {proc.stderr.read()}")
+
+
+@pytest.fixture(scope="module")
+def log_file(tmp_path_factory, scenario2_log):
+    return scenario2_log.save_npz(tmp_path_factory.mktemp("log") / "s2.npz")
+
+
+def test_ctrl_c_of_wmm_view_leaves_no_process(log_file):
+    port = free_port()
+    proc, url = start_view(log_file, port)
+    try:
+        assert url == f"http://127.0.0.1:{port}/static/"
+        assert b"MeshCat" in urllib.request.urlopen(url, timeout=10).read()
+        (server,) = server_pids(proc.pid)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert "Meshcat server stopped" in out and "Traceback" not in err
+    assert not alive(server) and not server_pids(proc.pid) and not listening(port)
+
+
+def test_a_killed_owner_does_not_leave_its_server_behind(log_file):
+    port = free_port()
+    proc, _ = start_view(log_file, port)
+    (server,) = server_pids(proc.pid)
+    os.kill(proc.pid, signal.SIGKILL)  # no cleanup at all: the server's watchdog stops it
+    proc.wait(timeout=10)
+    deadline = time.monotonic() + 10
+    while alive(server) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not alive(server) and not listening(port)

@@ -1,0 +1,110 @@
+"""Viewing options shared by the run commands: ``--view``, ``--port``, ``--html``, ``--fps``.
+
+A run command adds them with :func:`add_view_arguments` and, after its run, calls
+:func:`show` with its robots and logs::
+
+    add_view_arguments(parser)          # in register()
+    _view.show(args, [robot], [log])    # in run(), after simulate()
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import time
+from collections.abc import Callable, Sequence
+
+from wmm_pin.errors import InvalidParameter
+
+
+def add_view_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add ``--view``, ``--port``, ``--speed``, ``--html`` and ``--fps`` to ``parser``."""
+    group = parser.add_argument_group("viewing")
+    group.add_argument(
+        "--view",
+        action="store_true",
+        help="watch the run in Meshcat: starts a server, prints its URL, replays the run when "
+        "a browser opens it; Ctrl-C stops the server",
+    )
+    group.add_argument(
+        "--port", type=int, default=None, help="Meshcat web port (default: first free from 7000)"
+    )
+    group.add_argument(
+        "--speed", type=float, default=1.0, help="replay speed of --view, times real time"
+    )
+    group.add_argument(
+        "--html",
+        metavar="FILE",
+        default=None,
+        help="write the run as one self-contained HTML animation (opens offline)",
+    )
+    group.add_argument(
+        "--fps", type=float, default=30.0, help="frame rate of the animation and of --view"
+    )
+
+
+def show(
+    args: argparse.Namespace,
+    robots: Sequence[object],
+    logs: Sequence[object],
+    *,
+    setup: Callable[[object], None] | None = None,
+) -> None:
+    """Export and/or view the run(s) as the options ask; nothing without ``--view``/``--html``.
+
+    Args:
+        args: Parsed arguments with the options of :func:`add_view_arguments`.
+        robots: The robots (one per log).
+        logs: Their logs.
+        setup: Called with each :class:`~wmm_pin.viz.meshcat_view.MeshcatView` before it is
+            exported or served, to add objects (a payload box, grasp frames).
+    """
+    if not args.view and not args.html:
+        return
+    from wmm_pin.viz.meshcat_server import MeshcatServer, check_port
+    from wmm_pin.viz.meshcat_view import MeshcatView
+
+    if not (args.speed > 0):
+        raise InvalidParameter("speed", f"must be positive, got {args.speed}")
+    check_port(args.port)
+    if args.html:
+        start = time.perf_counter()
+        view = MeshcatView(list(robots), list(logs))
+        if setup is not None:
+            setup(view)
+        path = view.export_html(args.html, args.fps)
+        elapsed = time.perf_counter() - start
+        size = path.stat().st_size
+        print(f"wrote {path} ({size / 1e6:.2f} MB in {elapsed:.2f} s)", flush=True)
+    if not args.view:
+        return
+    # Ctrl-C and SIGTERM both stop the server, even where SIGINT was ignored (a background job).
+    previous = signal.signal(signal.SIGTERM, _interrupt), signal.getsignal(signal.SIGINT)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with MeshcatServer(port=args.port) as server:
+            print(f"Meshcat: {server.web_url}", flush=True)
+            print("open it in a browser to replay the run; Ctrl-C stops the server", flush=True)
+            view = MeshcatView(list(robots), list(logs), server=server)
+            if setup is not None:
+                setup(view)
+            view.upload_animation(args.fps, play=False)
+            while True:
+                server.wait_for_browser()
+                view.replay(speed=args.speed, fps=args.fps)
+                print(
+                    "replayed; meshcat's Animations panel plays it again; Ctrl-C stops",
+                    flush=True,
+                )
+                while server.running:
+                    time.sleep(0.2)
+    except KeyboardInterrupt:
+        print("Meshcat server stopped", flush=True)
+        raise
+    finally:
+        signal.signal(signal.SIGTERM, previous[0])
+        signal.signal(signal.SIGINT, previous[1])
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
