@@ -14,7 +14,7 @@ with :math:`\dot x_e = v \cos\phi_e - v_d + \omega_d y_e` and
 .. math::
 
     s_1 = \dot x_e + \gamma_x x_e, \quad
-    s_2 = \dot y_e + \gamma_y y_e + \gamma_0 \sigma \phi_e, \quad
+    s_2 = \dot y_e + \gamma_y Y \tanh(y_e / Y) + \gamma_0 \sigma \phi_e, \quad
     s_{\theta,i} = \dot\theta_{e,i} + \gamma_{\theta} \theta_{e,i}
 
 and the reaching law :math:`\dot s = -p s - q\,\mathrm{sat}(s / \Phi)` (eq. 11, with the
@@ -30,8 +30,8 @@ saturation the paper uses against chattering). For the base, with :math:`u = (\d
     A_1 = -p_1 s_1 - q_1 \mathrm{sat}(s_1/\Phi) - \gamma_x \dot x_e - \dot\omega_d y_e
           - \omega_d \dot y_e + \dot v_d
 
-    A_2 = -p_2 s_2 - q_2 \mathrm{sat}(s_2/\Phi) - \gamma_y \dot y_e + \dot\omega_d x_e
-          + \omega_d \dot x_e
+    A_2 = -p_2 s_2 - q_2 \mathrm{sat}(s_2/\Phi) - \gamma_y (1 - \tanh^2(y_e/Y)) \dot y_e
+          + \dot\omega_d x_e + \omega_d \dot x_e
 
 **The heading term.** The paper takes :math:`\sigma = \mathrm{sgn}(y_e)`. On the surface
 :math:`s_2 = 0` at small angles, :math:`(v + \gamma_0\sigma)\phi_e \approx -\gamma_y y_e`: with
@@ -42,6 +42,18 @@ module's default, ``heading_term="consistent"``) the relation reads
 either sign of :math:`y_e` at every forward speed, keeps :math:`\det M = v + \gamma_0\cos\phi_e
 > 0` while driving forward, and is the paper's law unchanged wherever :math:`y_e > 0`.
 ``heading_term="paper"`` keeps :math:`\sigma = \mathrm{sat}(y_e / \epsilon)` for comparison.
+
+**The lateral band.** Near the path, :math:`\gamma_y Y \tanh(y_e/Y) \approx \gamma_y y_e` is
+the paper's term. Far from it (:math:`|y_e| \gg Y`) it is bounded by :math:`\gamma_y Y`, so the
+heading the surface asks for, :math:`\phi_e \approx -\gamma_y Y\,\mathrm{sgn}(y_e) / (v +
+\gamma_0)`, stays moderate however large the initial lateral error: a bounded approach angle far
+from the path, exponential convergence at rate :math:`\gamma_y v / (v + \gamma_0)` near it.
+``lateral_band=inf`` gives the paper's linear term.
+
+**Reversing.** Between :math:`v = 0` and :math:`v = -\gamma_0` the heading term points the
+base the wrong way for backward motion, and :math:`v = -\gamma_0` is singular; the tracker
+therefore reverses at most at ``reverse_max`` :math:`< \gamma_0` (a base ahead of its reference
+mostly waits for it).
 
 **The singular set.** :math:`\det M = 0` remains possible (reversing at speed
 :math:`\gamma_0`, or :math:`|\phi_e| = \pi/2` at rest). The system is solved jointly with a
@@ -73,7 +85,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.geometry import TWO_PI
+from wmm_pin.geometry import TWO_PI, require_positive
 from wmm_pin.reference import Reference
 from wmm_pin.robot import WMM
 from wmm_pin.state import Command, State
@@ -98,7 +110,7 @@ class SlidingModeGains:
         p_theta: Joint proportional reaching rate [1/s].
         q_theta: Joint constant reaching rate [rad/s^2].
         boundary_theta: Boundary layer of the joint surfaces [rad/s].
-        lateral_band: Y of the lateral term gamma_y Y sat(y_e / Y) in s2 [m]: it bounds the
+        lateral_band: Y of the lateral term gamma_y Y tanh(y_e / Y) in s2 [m]: it bounds the
             heading the surface asks for when far off the path (``inf`` for the paper's
             gamma_y y_e).
         sign_width: epsilon of sat(y_e / epsilon), the paper's sgn(y_e) [m]
@@ -135,17 +147,10 @@ class SlidingModeGains:
     def __post_init__(self) -> None:
         """Validate: every number finite and positive, a known heading term."""
         for f in fields(self):
-            if f.name == "heading_term":
-                continue
-            value = getattr(self, f.name)
-            try:
-                number = float(value)
-            except (TypeError, ValueError):
-                raise InvalidParameter(f.name, f"expected a number, got {value!r}") from None
-            finite = math.isfinite(number) or (f.name == "lateral_band" and number == math.inf)
-            if not finite or number <= 0.0:
-                raise InvalidParameter(f.name, f"must be finite and positive, got {number}")
-            object.__setattr__(self, f.name, number)
+            if f.name != "heading_term":
+                allow_inf = f.name == "lateral_band"
+                value = require_positive(getattr(self, f.name), f.name, allow_inf=allow_inf)
+                object.__setattr__(self, f.name, value)
         if self.heading_term == "consistent" and self.reverse_max >= self.gamma_0:
             raise InvalidParameter(
                 "reverse_max",
@@ -178,7 +183,7 @@ class SlidingModeTracker:
 
     Attributes:
         diagnostic_names: ("s1", "s2", "s_theta_1", ...).
-        diagnostics: The sliding variables of the last command, shape (2 + n_arm,).
+        diagnostics: The sliding variables of the last command, (2 + n_arm) floats.
         v: The forward speed it commands (its integrator state) [m/s].
         qdot: The joint rates it commands, shape (n_arm,).
     """
@@ -194,14 +199,17 @@ class SlidingModeTracker:
         self.period = float(period)
         n = robot.n_arm
         self.diagnostic_names = ("s1", "s2", *(f"s_theta_{i + 1}" for i in range(n)))
-        self.diagnostics = np.zeros(2 + n)
-        self._qdot_max = np.asarray(robot.qdot_max, float)
-        self._q_lower = np.asarray(robot.q_lower, float)
-        self._q_upper = np.asarray(robot.q_upper, float)
+        self.diagnostics: tuple[float, ...] = (0.0,) * (2 + n)
+        self._n_arm = n
+        self._no_joints = np.zeros(0)
+        self._no_joints.flags.writeable = False
+        self._qdot_max = [float(v) for v in robot.qdot_max]
+        self._q_lower = [float(v) for v in robot.q_lower]
+        self._q_upper = [float(v) for v in robot.q_upper]
         self.v = 0.0
-        self.qdot = np.zeros(n)
+        self._qdot = [0.0] * n  # joint rates at the start of the next period
         self._dv = 0.0
-        self._dqdot = np.zeros(n)
+        self._dq = [0.0] * n  # integrated feedback part of the joint rates
         self.saturated = False
 
     def reset(self, state: State, reference: Reference, v: float = 0.0) -> None:
@@ -209,10 +217,17 @@ class SlidingModeTracker:
         self.robot.check_state(state)
         self.v = float(v)
         self._dv = self.v - (reference.v or 0.0)
-        self.qdot = np.zeros(self.robot.n_arm)
-        self._dqdot = self.qdot - (reference.qd if reference.qd is not None else 0.0)
-        self.diagnostics[:] = 0.0
+        n = self.robot.n_arm
+        self._qdot = [0.0] * n
+        qd = [0.0] * n if reference.qd is None else reference.qd.tolist()
+        self._dq = [-rate for rate in qd]
+        self.diagnostics = (0.0,) * (2 + n)
         self.saturated = False
+
+    @property
+    def qdot(self) -> np.ndarray:
+        """The joint rates at the start of the next period (the integrator state), (n_arm,)."""
+        return np.array(self._qdot)
 
     def base_errors(self, state: State, ref: Reference) -> tuple[float, float, float]:
         """(x_e, y_e, phi_e) of ``state`` against ``ref``, phi_e wrapped to [-pi, pi)."""
@@ -234,9 +249,13 @@ class SlidingModeTracker:
         sigma = 1.0 if g.heading_term == "consistent" else _sat(y_e / g.sign_width)
         k0 = g.gamma_0 * sigma
         band = g.lateral_band
-        inside = -band < y_e < band
-        lateral = y_e if inside else math.copysign(band, y_e)
-        gy_dot = g.gamma_y if inside else 0.0  # d/dt gamma_y Y sat(y_e / Y) = gy_dot ye_dot
+        if band == math.inf:
+            lateral, gy_dot = y_e, g.gamma_y
+        else:
+            # gamma_y Y tanh(y_e / Y): gamma_y y_e near the path, bounded far from it; its time
+            # derivative is gy_dot * ye_dot, continuous
+            th = math.tanh(y_e / band)
+            lateral, gy_dot = band * th, g.gamma_y * (1.0 - th * th)
         s1 = xe_dot + g.gamma_x * x_e
         s2 = ye_dot + g.gamma_y * lateral + k0 * phi_e
         a1 = (
@@ -278,37 +297,48 @@ class SlidingModeTracker:
             v_next = v_new
         self.v = v_next
 
-        diag = self.diagnostics
-        diag[0] = s1
-        diag[1] = s2
-        if self.robot.n_arm:
-            qdot = self._joint_rates(state.q, ref, diag)
+        if self._n_arm:
+            qdot, sliding = self._joint_rates(state.q, ref)
+            self.diagnostics = (s1, s2, *sliding)
         else:
-            qdot = self.qdot
-        return Command(v_new, w_new, qdot)
+            qdot = self._no_joints
+            self.diagnostics = (s1, s2)
+        return Command.trusted(v_new, w_new, qdot)
 
-    def _joint_rates(self, q: np.ndarray, ref: Reference, diag: np.ndarray) -> np.ndarray:
+    def _joint_rates(self, q: np.ndarray, ref: Reference) -> tuple[np.ndarray, list[float]]:
+        # Plain floats: for a handful of joints this is several times faster than numpy.
         g = self.gains
-        e = q - ref.q
-        e_dot = self.qdot - ref.qd
-        s = e_dot + g.gamma_theta * e
-        qdd = ref.qdd - g.p_theta * s - g.q_theta * np.clip(s / g.boundary_theta, -1.0, 1.0)
-        qdd -= g.gamma_theta * e_dot
         h = self.period
-        # as for v: integrate only the feedback part, send the midpoint
-        feedback = qdd - ref.qdd
-        qdot = ref.qd + (0.5 * h) * ref.qdd + self._dqdot + (0.5 * h) * feedback
-        self._dqdot += feedback * h
-        # velocity limits, then do not cross a position limit within the next period
-        np.clip(qdot, -self._qdot_max, self._qdot_max, out=qdot)
-        np.clip(qdot, (self._q_lower - q) / h, (self._q_upper - q) / h, out=qdot)
-        qdot_next = ref.qd + h * ref.qdd + self._dqdot
-        clipped = np.clip(qdot_next, -self._qdot_max, self._qdot_max)
-        if not np.array_equal(clipped, qdot_next):  # anti-windup
-            self._dqdot += clipped - qdot_next
-        self.qdot = clipped
-        diag[2:] = s
-        return qdot
+        gt, pt, qt, width = g.gamma_theta, g.p_theta, g.q_theta, g.boundary_theta
+        sent, speeds, integrals, sliding = [], [], [], []
+        for i, (qi, qref, qdi, qddi) in enumerate(
+            zip(q.tolist(), ref.q.tolist(), ref.qd.tolist(), ref.qdd.tolist(), strict=True)
+        ):
+            e = qi - qref
+            e_dot = self._qdot[i] - qdi
+            s = e_dot + gt * e
+            sliding.append(s)
+            # feedback part of the joint acceleration (the feed-forward is qdd_d)
+            feedback = -pt * s - qt * _sat(s / width) - gt * e_dot
+            dq = self._dq[i]
+            rate = qdi + 0.5 * h * (qddi + feedback) + dq  # the midpoint, as for v
+            dq += feedback * h
+            # velocity limit, then do not cross a position limit within the next period
+            vmax = self._qdot_max[i]
+            rate = max(-vmax, min(vmax, rate))
+            rate = max((self._q_lower[i] - qi) / h, min((self._q_upper[i] - qi) / h, rate))
+            speed = qdi + h * qddi + dq  # the rate at t + h
+            if speed > vmax or speed < -vmax:  # anti-windup
+                clipped = max(-vmax, min(vmax, speed))
+                dq += clipped - speed
+                speed = clipped
+            sent.append(rate)
+            speeds.append(speed)
+            integrals.append(dq)
+        self._qdot, self._dq = speeds, integrals
+        rates = np.array(sent)
+        rates.flags.writeable = False
+        return rates, sliding
 
     def _solve(self, m11: float, m12: float, m21: float, m22: float, a1: float, a2: float):
         """Selective damped least-squares solution of the 2 x 2 system M u = A."""

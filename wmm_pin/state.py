@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -10,6 +9,7 @@ import numpy.typing as npt
 
 from wmm_pin.base import DiffDriveBase
 from wmm_pin.errors import InvalidState
+from wmm_pin.geometry import require_finite
 
 
 def _frozen_vector(values: npt.ArrayLike, name: str) -> np.ndarray:
@@ -42,14 +42,7 @@ class State:
     def __post_init__(self) -> None:
         """Validate: every number finite."""
         for name in ("x", "y", "phi"):
-            value = getattr(self, name)
-            try:
-                number = float(value)
-            except (TypeError, ValueError):
-                raise InvalidState(name, f"expected a number, got {value!r}") from None
-            if not math.isfinite(number):
-                raise InvalidState(name, f"must be finite, got {number}")
-            object.__setattr__(self, name, number)
+            object.__setattr__(self, name, require_finite(getattr(self, name), name, InvalidState))
         object.__setattr__(self, "q", _frozen_vector(self.q, "q"))
 
     @classmethod
@@ -102,15 +95,20 @@ class Command:
     def __post_init__(self) -> None:
         """Validate: every number finite."""
         for name in ("v", "w"):
-            value = getattr(self, name)
-            try:
-                number = float(value)
-            except (TypeError, ValueError):
-                raise InvalidState(name, f"expected a number, got {value!r}") from None
-            if not math.isfinite(number):
-                raise InvalidState(name, f"must be finite, got {number}")
-            object.__setattr__(self, name, number)
+            object.__setattr__(self, name, require_finite(getattr(self, name), name, InvalidState))
         object.__setattr__(self, "qdot", _frozen_vector(self.qdot, "qdot"))
+
+    @classmethod
+    def trusted(cls, v: float, w: float, qdot: np.ndarray) -> Command:
+        """Build without validation, for controllers that produce checked floats.
+
+        ``qdot`` must be a read-only float array that nobody mutates afterwards.
+        """
+        command = object.__new__(cls)
+        object.__setattr__(command, "v", v)
+        object.__setattr__(command, "w", w)
+        object.__setattr__(command, "qdot", qdot)
+        return command
 
     def wheel_speeds(self, base: DiffDriveBase) -> tuple[float, float]:
         """(right, left) wheel speeds [rad/s] that realise (v, w) on ``base`` (eq. 15)."""

@@ -35,11 +35,10 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from wmm_pin.errors import InfeasibleTrajectory, InvalidParameter
-from wmm_pin.geometry import require_finite
+from wmm_pin.geometry import require_finite, require_positive
 from wmm_pin.kinematics import base_pose_for
 from wmm_pin.reference import Reference
 from wmm_pin.robot import WMM
-from wmm_pin.state import State
 
 # sigma and its derivatives (septic smooth step): sigma(0) = 0, sigma(1) = 1, the first three
 # derivatives zero at both ends.
@@ -94,14 +93,8 @@ class MotionLimits:
     def __post_init__(self) -> None:
         """Validate: every limit positive (``inf`` allowed), the fraction in (0, 1]."""
         for name in ("v_max", "a_max", "j_max", "a_lat_max", "w_max", "wheel_speed_fraction"):
-            value = getattr(self, name)
-            try:
-                number = float(value)
-            except (TypeError, ValueError):
-                raise InvalidParameter(name, f"expected a number, got {value!r}") from None
-            if math.isnan(number) or number <= 0.0:
-                raise InvalidParameter(name, f"must be positive, got {number}")
-            object.__setattr__(self, name, number)
+            value = require_positive(getattr(self, name), name, allow_inf=True)
+            object.__setattr__(self, name, value)
         if self.wheel_speed_fraction > 1.0:
             raise InvalidParameter(
                 "wheel_speed_fraction", f"must be at most 1, got {self.wheel_speed_fraction}"
@@ -422,32 +415,28 @@ class PostureTrajectory:
 
     def sample(self, times: Sequence[float] | np.ndarray) -> list[Reference]:
         """References at many times, computed together (one Pinocchio call per sample)."""
-        arrays = self.sample_arrays(times)
+        a = self.sample_arrays(times)
         robot = self.robot
         model, data, frame = robot.model, robot.data, robot.ee_frame_id
+        configs = robot.configurations(a["x"], a["y"], a["phi"], a["q"])
+        n = a["t"].shape[0]
+        velocity = np.zeros((n, model.nv))
+        velocity[:, 0] = a["v"]
+        velocity[:, 2] = a["w"]
+        velocity[:, 3:] = a["qd"]
+        for name in ("q", "qd", "qdd"):
+            a[name].flags.writeable = False
+        columns = [a[k].tolist() for k in ("t", "x", "y", "phi", "v", "v_dot", "w", "w_dot")]
         refs = []
-        for k, t in enumerate(arrays["t"]):
-            q = arrays["q"][k]
-            state = State(arrays["x"][k], arrays["y"][k], arrays["phi"][k], q)
-            jac = pin.computeFrameJacobian(
-                model, data, robot.configuration(state), frame, pin.LOCAL_WORLD_ALIGNED
-            )
-            u = np.concatenate([[arrays["v"][k], 0.0, arrays["w"][k]], arrays["qd"][k]])
+        for k, (t, x, y, phi, v, v_dot, w, w_dot) in enumerate(zip(*columns, strict=True)):
+            jac = pin.computeFrameJacobian(model, data, configs[k], frame, pin.LOCAL_WORLD_ALIGNED)
+            ee = data.oMf[frame].translation.copy()
+            ee_vel = jac[:3] @ velocity[k]
+            ee.flags.writeable = False
+            ee_vel.flags.writeable = False
             refs.append(
                 Reference(
-                    t=float(t),
-                    x=float(arrays["x"][k]),
-                    y=float(arrays["y"][k]),
-                    phi=float(arrays["phi"][k]),
-                    v=float(arrays["v"][k]),
-                    v_dot=float(arrays["v_dot"][k]),
-                    w=float(arrays["w"][k]),
-                    w_dot=float(arrays["w_dot"][k]),
-                    q=q,
-                    qd=arrays["qd"][k],
-                    qdd=arrays["qdd"][k],
-                    ee=data.oMf[frame].translation.copy(),
-                    ee_vel=jac[:3] @ u,
+                    t, x, y, phi, v, v_dot, w, w_dot, a["q"][k], a["qd"][k], a["qdd"][k], ee, ee_vel
                 )
             )
         return refs
