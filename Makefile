@@ -29,5 +29,14 @@ lint: $(VENV)/.test-installed
 test: lint
 	$(BIN)/python -m pytest -q
 
+# The README's pictures: the paper's figures as the project draws them, and a Meshcat view of
+# Scenario 2 (its HTML animation screenshot in headless Chromium, paused at 6 s).
+IMG ?= docs/img
+figures: $(VENV)/.test-installed
+	$(BIN)/wmm scenario 1 --plots $(IMG)/scenario_1
+	$(BIN)/wmm scenario 2 --plots $(IMG)/scenario_2 --html $(OUT)/scenario_2.html
+	$(BIN)/python -m wmm_pin.viz.screenshot $(OUT)/scenario_2.html $(IMG)/meshcat_scenario_2.png \
+		--time 6 --width 960 --height 540
+
 clean:
 	rm -rf $(OUT) .pytest_cache build *.egg-info

@@ -85,9 +85,9 @@ def test_live_view_sends_the_scene_and_replays(paper_robot, scenario2_log):
         assert server.running
 
 
-def start_view(log_path: Path, port: int) -> tuple[subprocess.Popen, str]:
+def start_view(command: list[str], port: int) -> tuple[subprocess.Popen, str]:
     proc = subprocess.Popen(
-        [sys.executable, "-m", "wmm_pin.cli", "view", str(log_path), "--port", str(port)],
+        [sys.executable, "-m", "wmm_pin.cli", *command, "--view", "--port", str(port)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -108,9 +108,12 @@ def log_file(tmp_path_factory, scenario2_log):
     return scenario2_log.save_npz(tmp_path_factory.mktemp("log") / "s2.npz")
 
 
-def test_ctrl_c_of_wmm_view_leaves_no_process(log_file):
+@pytest.mark.parametrize("command", ["view", "scenario"])
+def test_ctrl_c_of_a_view_leaves_no_process(log_file, command):
     port = free_port()
-    proc, url = start_view(log_file, port)
+    proc, url = start_view(
+        ["view", str(log_file)] if command == "view" else ["scenario", "2"], port
+    )
     try:
         assert url == f"http://127.0.0.1:{port}/static/"
         assert b"MeshCat" in urllib.request.urlopen(url, timeout=10).read()
@@ -127,7 +130,7 @@ def test_ctrl_c_of_wmm_view_leaves_no_process(log_file):
 
 def test_a_killed_owner_does_not_leave_its_server_behind(log_file):
     port = free_port()
-    proc, _ = start_view(log_file, port)
+    proc, _ = start_view(["view", str(log_file)], port)
     (server,) = server_pids(proc.pid)
     os.kill(proc.pid, signal.SIGKILL)  # no cleanup at all: the server's watchdog stops it
     proc.wait(timeout=10)

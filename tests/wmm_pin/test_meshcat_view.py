@@ -260,3 +260,18 @@ def test_panda_on_a_base_for_20_s_is_under_20_mb(tmp_path):
     commands = decode_html(path)
     meshes = [c for c in commands if c["type"] == "set_object" and "dae" in str(c["object"])[:2000]]
     assert len({c["path"] for c in meshes}) == len(meshes) >= 10
+
+
+def test_wmm_scenario_2_html_writes_the_animation(tmp_path):
+    import subprocess
+    import sys
+
+    target = tmp_path / "out" / "s2.html"
+    result = subprocess.run(
+        [sys.executable, "-m", "wmm_pin.cli", "scenario", "2", "--html", str(target)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert f"wrote {target}" in result.stdout
+    commands = decode_html(target)
+    assert commands[-1]["type"] == "set_animation"

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import argparse
 import signal
+import sys
 import time
 from collections.abc import Callable, Sequence
+from typing import TextIO
 
 from wmm_pin.errors import InvalidParameter
 
@@ -49,6 +51,7 @@ def show(
     logs: Sequence[object],
     *,
     setup: Callable[[object], None] | None = None,
+    file: TextIO | None = None,
 ) -> None:
     """Export and/or view the run(s) as the options ask; nothing without ``--view``/``--html``.
 
@@ -58,7 +61,9 @@ def show(
         logs: Their logs.
         setup: Called with each :class:`~wmm_pin.viz.meshcat_view.MeshcatView` before it is
             exported or served, to add objects (a payload box, grasp frames).
+        file: Where the messages go (standard output by default).
     """
+    file = file or sys.stdout
     if not args.view and not args.html:
         return
     from wmm_pin.viz.meshcat_server import MeshcatServer, check_port
@@ -75,7 +80,7 @@ def show(
         path = view.export_html(args.html, args.fps)
         elapsed = time.perf_counter() - start
         size = path.stat().st_size
-        print(f"wrote {path} ({size / 1e6:.2f} MB in {elapsed:.2f} s)", flush=True)
+        print(f"wrote {path} ({size / 1e6:.2f} MB in {elapsed:.2f} s)", file=file, flush=True)
     if not args.view:
         return
     # Ctrl-C and SIGTERM both stop the server, even where SIGINT was ignored (a background job).
@@ -83,8 +88,12 @@ def show(
     signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         with MeshcatServer(port=args.port) as server:
-            print(f"Meshcat: {server.web_url}", flush=True)
-            print("open it in a browser to replay the run; Ctrl-C stops the server", flush=True)
+            print(f"Meshcat: {server.web_url}", file=file, flush=True)
+            print(
+                "open it in a browser to replay the run; Ctrl-C stops the server",
+                file=file,
+                flush=True,
+            )
             view = MeshcatView(list(robots), list(logs), server=server)
             if setup is not None:
                 setup(view)
@@ -94,12 +103,13 @@ def show(
                 view.replay(speed=args.speed, fps=args.fps)
                 print(
                     "replayed; meshcat's Animations panel plays it again; Ctrl-C stops",
+                    file=file,
                     flush=True,
                 )
                 while server.running:
                     time.sleep(0.2)
     except KeyboardInterrupt:
-        print("Meshcat server stopped", flush=True)
+        print("Meshcat server stopped", file=file, flush=True)
         raise
     finally:
         signal.signal(signal.SIGTERM, previous[0])

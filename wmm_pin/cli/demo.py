@@ -22,6 +22,7 @@ def run(args: argparse.Namespace) -> int:
     from wmm_pin.robot import WMM
     from wmm_pin.scenarios import scenario
     from wmm_pin.viz.figures import write_figures
+    from wmm_pin.viz.meshcat_view import export_html
 
     robot = WMM.paper()
     print(robot.summary())
@@ -36,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
         write_json(result.metrics, str(folder / "metrics.json"))
         write_figures(result.robot, result.log, folder, PAPER_FIGURES[number], f"Scenario {number}")
         result.log.save_npz(folder / "log.npz")
+        export_html(result.robot, result.log, out / f"scenario_{number}.html")
         start = result.trajectory.start_state
         m = result.metrics
         print(

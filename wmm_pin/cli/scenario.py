@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from wmm_pin.cli._output import ProgressBar, report_stream, write_json
+from wmm_pin.cli._view import add_view_arguments, show
 
 PAPER_FIGURES = {"1": (6, 7, 8), "2": (9, 10, 11)}
 #: Encoder resolution used by ``--odometry`` when ``--ticks`` is not given.
@@ -37,11 +38,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--odometry", action="store_true", help="feed the controller odometry")
     parser.add_argument("--ticks", type=int, default=DEFAULT_TICKS, help="encoder ticks per rev")
     parser.add_argument("--seed", type=int, help="seed of the random disturbance and noise")
+    add_view_arguments(parser)
     parser.set_defaults(func=run_scenario)
 
     run = sub.add_parser("run", help="run an experiment described by a TOML file")
     run.add_argument("experiment", help="the .toml file")
     add_output_arguments(run)
+    add_view_arguments(run)
     run.set_defaults(func=run_file)
 
 
@@ -102,4 +105,5 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
         else:
             result.log.save_npz(path)
         print(f"wrote {path}", file=out)
+    show(args, [result.robot], [result.log], file=out)
     return 0

@@ -301,7 +301,7 @@ class MeshcatView:
         xs, ys = xs[np.isfinite(xs)], ys[np.isfinite(ys)]
         centre = np.array([0.5 * (xs.min() + xs.max()), 0.5 * (ys.min() + ys.max()), 0.0])
         extent = max(xs.max() - xs.min(), ys.max() - ys.min(), 1.0)
-        self.set_camera(centre, centre + np.array([0.1, -0.75, 0.75]) * extent)
+        self.set_camera(centre, centre + np.array([0.1, -0.65, 0.65]) * extent)
 
     def set_camera(self, target: npt.ArrayLike, position: npt.ArrayLike) -> None:
         """Point the camera at ``target`` from ``position`` (world coordinates [m]).
