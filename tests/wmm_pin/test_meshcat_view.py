@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import gzip
+import json
 import math
 import re
 import struct
@@ -22,16 +23,35 @@ FPS = 30.0
 
 
 def decode_html(path: Path) -> list[dict]:
-    """The meshcat commands an exported page replays, in order."""
+    """The meshcat commands an exported page replays, in order (blobs put back in place)."""
     text = path.read_text(encoding="utf-8")
     match = re.search(r'<script id="wmm-scene" type="application/octet-stream">(.*?)</script>',
                       text, re.S)  # fmt: skip
     stream = gzip.decompress(base64.b64decode("".join(match.group(1).split())))
-    commands, offset = [], 0
+    commands, blobs, offset = [], [], 0
+
+    def revive(value):
+        if isinstance(value, list):
+            return [revive(v) for v in value]
+        if isinstance(value, dict):
+            if "$blob" in value:
+                return blobs[value["$blob"]]
+            return {k: revive(v) for k, v in value.items()}
+        return value
+
     while offset < len(stream):
-        (n,) = struct.unpack_from("<I", stream, offset)
-        commands.append(umsgpack.unpackb(stream[offset + 4 : offset + 4 + n]))
-        offset += 4 + n
+        kind, n = struct.unpack_from("<BI", stream, offset)
+        payload = stream[offset + 5 : offset + 5 + n]
+        offset += 5 + n
+        if kind == 0:
+            commands.append(umsgpack.unpackb(payload))
+        elif kind == 1:
+            commands.append(revive(json.loads(payload)))
+        elif kind == 2:
+            blobs.append(payload.decode("utf-8"))
+        else:
+            blobs.append(umsgpack.Ext(payload[0], payload[1:]))
+    decode_html.blobs = blobs
     return commands
 
 
@@ -247,19 +267,38 @@ def panda_on_base_urdf() -> str:
     return base.replace("</robot>", body + mount + "</robot>")
 
 
-def test_panda_on_a_base_for_20_s_is_under_20_mb(tmp_path):
+@pytest.fixture(scope="module")
+def panda_robot():
     robot = WMM.from_urdf_string(panda_on_base_urdf(), "panda_hand_tcp")
     assert robot.n_arm == 7
-    log = synthetic_log(robot, 20.0)
+    return robot
+
+
+def test_panda_on_a_base_for_20_s_is_under_20_mb(tmp_path, panda_robot):
+    log = synthetic_log(panda_robot, 20.0)
     start = time.perf_counter()
-    path = export_html(robot, log, tmp_path / "panda.html")
+    path = export_html(panda_robot, log, tmp_path / "panda.html")
     elapsed = time.perf_counter() - start
     size = path.stat().st_size
     print(f"panda on base, 20 s: {size / 1e6:.2f} MB in {elapsed:.2f} s")
     assert size < 20e6
     commands = decode_html(path)
-    meshes = [c for c in commands if c["type"] == "set_object" and "dae" in str(c["object"])[:2000]]
-    assert len({c["path"] for c in meshes}) == len(meshes) >= 10
+    meshes = [
+        c
+        for c in commands
+        if c["type"] == "set_object" and c["object"]["object"].get("format") == "dae"
+    ]
+    assert len(meshes) == 11  # link0..7, hand, two fingers
+    # Each mesh file is in the page once: the two fingers share finger.dae.
+    texts = [b for b in decode_html.blobs if isinstance(b, str)]
+    assert len(texts) == len(set(texts)) == 10
+
+
+def test_a_team_carries_each_mesh_once(tmp_path, panda_robot):
+    logs = [synthetic_log(panda_robot, 2.0), synthetic_log(panda_robot, 2.0, y0=1.5)]
+    one = export_html(panda_robot, logs[0], tmp_path / "one.html").stat().st_size
+    two = export_html([panda_robot, panda_robot], logs, tmp_path / "two.html").stat().st_size
+    assert two < 1.05 * one
 
 
 def test_wmm_scenario_2_html_writes_the_animation(tmp_path):

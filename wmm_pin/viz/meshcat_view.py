@@ -14,8 +14,9 @@ grasp frames). Every command is recorded in a scene tree, as the Meshcat server 
 
 The HTML file holds meshcat's viewer script, then the scene and a meshcat animation clip (one
 position and one quaternion track per moving geometry, decimated to ``fps``, float32 arrays)
-as a gzip-compressed, base64-encoded msgpack stream that the page inflates with the browser's
-``DecompressionStream``. Each mesh is in the stream once (the clip holds poses only). The page
+as a gzip-compressed, base64-encoded stream of msgpack commands that the page inflates with the
+browser's ``DecompressionStream``. Each mesh file is in the stream once, however many links or
+robots use it (large values go to a table of blobs), and the clip holds poses only. The page
 plays the animation on opening; meshcat's "Animations" panel has play, pause, reset, a time
 slider and the playback speed. ``file.html#t=4.5`` opens it paused at 4.5 s.
 """
@@ -25,6 +26,7 @@ from __future__ import annotations
 import base64
 import gzip
 import html
+import json
 import logging
 import math
 import struct
@@ -82,7 +84,12 @@ class _SceneRecorder:
     def _node(self, path: str) -> dict:
         node = self.nodes.get(path)
         if node is None:
-            node = self.nodes[path] = {"object": None, "properties": [], "transform": None}
+            node = self.nodes[path] = {
+                "object": None,
+                "lowered": None,
+                "properties": [],
+                "transform": None,
+            }
         return node
 
     def send(self, command: object) -> None:
@@ -92,7 +99,7 @@ class _SceneRecorder:
         packed = umsgpack.packb(data)
         if kind == "set_object":
             node = self._node(path)
-            node["object"], node["properties"] = packed, []
+            node["object"], node["lowered"], node["properties"] = packed, data, []
         elif kind == "set_property":
             self._node(path)["properties"].append(packed)
         elif kind == "set_transform":
@@ -108,16 +115,75 @@ class _SceneRecorder:
 
     def commands(self) -> list[bytes]:
         """Packed commands that rebuild the scene, the animation last."""
-        out: list[bytes] = []
+        return [packed for _, packed in self.records(dedupe=False)]
+
+    def records(self, dedupe: bool = True) -> list[tuple[int, bytes]]:
+        """The scene as records for the HTML page: (kind, payload), in replay order.
+
+        With ``dedupe``, an object holding large data (a mesh file's text or bytes) becomes a
+        JSON command whose large values point into a table of blobs, each blob stored once:
+        two links or two robots with the same mesh carry it once.
+        """
+        records: list[tuple[int, bytes]] = []
+        blobs: dict[tuple[int, bytes], int] = {}
+
+        def blob(kind: int, payload: bytes) -> dict:
+            key = (kind, payload)
+            if key not in blobs:
+                blobs[key] = len(blobs)
+                records.append((kind, payload))
+            return {"$blob": blobs[key]}
+
+        def extract(value: object) -> object:
+            if isinstance(value, umsgpack.Ext):
+                return blob(_RECORD_BYTES, bytes([value.type]) + value.data)
+            if isinstance(value, str) and len(value) >= _BLOB_MIN:
+                return blob(_RECORD_TEXT, value.encode("utf-8"))
+            if isinstance(value, dict):
+                return {str(k): extract(v) for k, v in value.items()}
+            if isinstance(value, list | tuple):
+                return [extract(v) for v in value]
+            if isinstance(value, np.generic):
+                return value.item()
+            return value
+
         for node in self.nodes.values():
             if node["object"] is not None:
-                out.append(node["object"])
-            out.extend(node["properties"])
+                lowered = node["lowered"]
+                packed = None
+                if dedupe and lowered is not None and _has_large_value(lowered):
+                    try:
+                        packed = json.dumps(extract(lowered), allow_nan=False).encode("utf-8")
+                    except (TypeError, ValueError):  # not JSON data: keep msgpack
+                        packed = None
+                if packed is None:
+                    records.append((_RECORD_MSGPACK, node["object"]))
+                else:
+                    records.append((_RECORD_JSON, packed))
+            records.extend((_RECORD_MSGPACK, p) for p in node["properties"])
             if node["transform"] is not None:
-                out.append(node["transform"])
+                records.append((_RECORD_MSGPACK, node["transform"]))
         if self.animation is not None:
-            out.append(self.animation)
-        return out
+            records.append((_RECORD_MSGPACK, self.animation))
+        return records
+
+
+# Record kinds of the HTML page's stream.
+_RECORD_MSGPACK, _RECORD_JSON, _RECORD_TEXT, _RECORD_BYTES = 0, 1, 2, 3
+#: Values at least this long [characters or bytes] are stored once, in the blob table.
+_BLOB_MIN = 4096
+
+
+def _has_large_value(value: object) -> bool:
+    if isinstance(value, umsgpack.Ext):
+        return len(value.data) >= _BLOB_MIN
+    if isinstance(value, str):
+        return len(value) >= _BLOB_MIN
+    if isinstance(value, dict):
+        return any(_has_large_value(v) for v in value.values())
+    if isinstance(value, list | tuple):
+        return any(_has_large_value(v) for v in value)
+    return False
 
 
 def _set_transform(path: str, matrix: np.ndarray) -> dict:
@@ -562,7 +628,7 @@ class MeshcatView:
         """
         self.upload_animation(fps)
         title = title or "wmm-pin: " + ", ".join(r.name for r in self.robots)
-        return _write_html(Path(path), self._recorder.commands(), title)
+        return _write_html(Path(path), self._recorder.records(), title)
 
     def commands(self) -> list[bytes]:
         """The recorded scene as packed meshcat commands (what the HTML file replays)."""
@@ -816,26 +882,50 @@ body {{ margin: 0; }}
 {scene}
 </script>
 <script>
-// wmm-pin: the scene is a gzip-compressed stream of meshcat commands, each prefixed by its
-// length (uint32, little endian). "#t=SECONDS" in the address opens the animation paused there.
+// wmm-pin: the scene is a gzip-compressed stream of records: kind (uint8), length (uint32,
+// little endian), payload. Kind 0 is a msgpack meshcat command, 1 a JSON command whose
+// {{"$blob": i}} values point to blob i, 2 a text blob, 3 a binary blob (its first byte is the
+// msgpack extension code of its typed array). "#t=SECONDS" opens the animation paused there.
 (async function () {{
   const status = document.getElementById("wmm-status");
   const viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
   window.viewer = viewer;
+  const blobs = [];
+  const utf8 = new TextDecoder();
+  const arrays = {{0x12: Uint8Array, 0x15: Int32Array, 0x16: Uint32Array, 0x17: Float32Array}};
+  const revive = (value) => {{
+    if (Array.isArray(value)) return value.map(revive);
+    if (value !== null && typeof value === "object") {{
+      if ("$blob" in value) return blobs[value.$blob];
+      for (const key of Object.keys(value)) value[key] = revive(value[key]);
+    }}
+    return value;
+  }};
   try {{
     const text = atob(document.getElementById("wmm-scene").textContent.trim());
     const packed = new Uint8Array(text.length);
     for (let i = 0; i < text.length; i++) packed[i] = text.charCodeAt(i);
     const stream = new Blob([packed]).stream().pipeThrough(new DecompressionStream("gzip"));
     const bytes = new Uint8Array(await new Response(stream).arrayBuffer());
-    const lengths = new DataView(bytes.buffer);
+    const header = new DataView(bytes.buffer);
     let offset = 0, count = 0;
     while (offset < bytes.length) {{
-      const n = lengths.getUint32(offset, true);
-      offset += 4;
-      viewer.handle_command_bytearray(bytes.slice(offset, offset + n));
-      offset += n;
-      count++;
+      const kind = header.getUint8(offset);
+      const n = header.getUint32(offset + 1, true);
+      const payload = bytes.slice(offset + 5, offset + 5 + n);
+      offset += 5 + n;
+      if (kind === 0) {{
+        viewer.handle_command_bytearray(payload);
+        count++;
+      }} else if (kind === 1) {{
+        viewer.handle_command(revive(JSON.parse(utf8.decode(payload))));
+        count++;
+      }} else if (kind === 2) {{
+        blobs.push(utf8.decode(payload));
+      }} else {{
+        const Type = arrays[payload[0]] || Uint8Array;
+        blobs.push(new Type(payload.slice(1).buffer));
+      }}
     }}
     const seek = /(?:^#|&)t=([0-9.]+)/.exec(window.location.hash);
     if (seek) {{
@@ -860,8 +950,8 @@ def _viewer_js() -> str:
     return dist.read_text(encoding="utf-8")
 
 
-def _write_html(path: Path, commands: list[bytes], title: str) -> Path:
-    stream = b"".join(struct.pack("<I", len(c)) + c for c in commands)
+def _write_html(path: Path, records: list[tuple[int, bytes]], title: str) -> Path:
+    stream = b"".join(struct.pack("<BI", kind, len(p)) + p for kind, p in records)
     scene = base64.b64encode(gzip.compress(stream, compresslevel=9, mtime=0)).decode("ascii")
     lines = "\n".join(scene[i : i + 100] for i in range(0, len(scene), 100))
     viewer_js = _viewer_js().replace("</script", "<\\/script")
@@ -871,5 +961,5 @@ def _write_html(path: Path, commands: list[bytes], title: str) -> Path:
         path.write_text(page, encoding="utf-8")
     except OSError as exc:
         raise InvalidParameter("path", f"cannot write {path}: {exc.strerror or exc}") from None
-    logger.debug("wrote %s: %d commands, %d bytes", path, len(commands), path.stat().st_size)
+    logger.debug("wrote %s: %d records, %d bytes", path, len(records), path.stat().st_size)
     return path
