@@ -251,13 +251,14 @@ def test_replay_paces_frames_at_the_requested_speed(paper_robot, scenario2_log):
         view.replay(speed=0)
 
 
-def panda_on_base_urdf() -> str:
+def panda_on_base_urdf(resolve: bool = True) -> str:
     """The shipped diff-drive base with example-robot-data's Panda fixed on its arm_mount."""
     import example_robot_data
 
     robots = Path(example_robot_data.getModelPath("panda_description/urdf/panda.urdf")).resolve()
     panda = (robots / "panda_description/urdf/panda.urdf").read_text()
-    panda = panda.replace("package://example-robot-data/robots", str(robots))
+    if resolve:
+        panda = panda.replace("package://example-robot-data/robots", str(robots))
     body = panda[panda.index(">", panda.index("<robot")) + 1 : panda.rindex("</robot>")]
     base = urdf_path("diff_drive_base").read_text()
     mount = (
@@ -292,6 +293,22 @@ def test_panda_on_a_base_for_20_s_is_under_20_mb(tmp_path, panda_robot):
     # Each mesh file is in the page once: the two fingers share finger.dae.
     texts = [b for b in decode_html.blobs if isinstance(b, str)]
     assert len(texts) == len(set(texts)) == 10
+
+
+def test_package_uris_resolve_from_example_robot_data_and_missing_meshes_are_named(tmp_path):
+    from wmm_pin.errors import ViewerError
+
+    robot = WMM.from_urdf_string(panda_on_base_urdf(resolve=False), "panda_hand_tcp")
+    view = MeshcatView(robot, synthetic_log(robot, 0.5))
+    assert sum("/visuals/panda_" in c.decode("latin-1") for c in view.commands()) >= 11
+    broken = WMM.from_urdf_string(
+        panda_on_base_urdf(resolve=False).replace("package://example-robot-data", "package://nope"),
+        "panda_hand_tcp",
+    )
+    with pytest.raises(ViewerError, match="cannot load the visual geometry"):
+        MeshcatView(broken)
+    with pytest.raises(ViewerError, match="no log to show"):
+        MeshcatView(robot).show(0.0)
 
 
 def test_a_team_carries_each_mesh_once(tmp_path, panda_robot):

@@ -246,6 +246,11 @@ class _DrawnRobot:
 
 
 def _package_dirs(robot: WMM, extra: Sequence[str | Path]) -> list[str]:
+    """Folders ``package://`` meshes are looked for in.
+
+    ``extra``, the URDF's folder and three of its parents, and example-robot-data's ``share``
+    folder (for ``package://example-robot-data/...``).
+    """
     dirs = [str(Path(d)) for d in extra]
     source = Path(str(robot.source))
     if source.is_file():
@@ -254,8 +259,8 @@ def _package_dirs(robot: WMM, extra: Sequence[str | Path]) -> list[str]:
         import example_robot_data
 
         robots = Path(example_robot_data.getModelPath("panda_description/urdf/panda.urdf"))
-        dirs += [str(robots.resolve().parent), str(robots.resolve())]
-    except (ImportError, OSError, ValueError):  # example-robot-data is optional here
+        dirs += [str(robots.resolve().parents[1]), str(robots.resolve())]
+    except (ImportError, OSError, ValueError, IndexError):  # example-robot-data is optional
         pass
     return dirs
 
@@ -482,6 +487,8 @@ class MeshcatView:
 
     # ------------------------------------------------------------------ poses over time
     def _robot_commands(self, t: float) -> list[dict]:
+        if not self.logs:
+            raise ViewerError("no log to show: build the view with logs (or use follow())")
         commands: list[dict] = []
         for drawn, log in zip(self._drawn, self.logs or [], strict=True):
             k = _index(log, t)
@@ -679,7 +686,11 @@ class LiveFollower:
 
     def __getattr__(self, name: str) -> object:
         """Everything else comes from the wrapped controller."""
-        return getattr(self.__dict__["controller"], name)
+        try:
+            controller = self.__dict__["controller"]
+        except KeyError:
+            raise AttributeError(name) from None
+        return getattr(controller, name)
 
     def reset(self, state: State, reference: object) -> None:
         """Reset the wrapped controller and draw the first pose."""
