@@ -73,7 +73,8 @@ class _SceneRecorder:
     """A meshcat window that keeps the scene tree (as the Meshcat server does) and can forward.
 
     Commands are lowered and packed with msgpack once; the tree keeps, per path, the last
-    object, its properties and the last transform, in the order the paths were first used.
+    object, the last value of each property and the last transform, in the order the paths
+    were first used.
     """
 
     def __init__(self, forward: object | None = None) -> None:
@@ -87,7 +88,7 @@ class _SceneRecorder:
             node = self.nodes[path] = {
                 "object": None,
                 "lowered": None,
-                "properties": [],
+                "properties": {},
                 "transform": None,
             }
         return node
@@ -99,9 +100,11 @@ class _SceneRecorder:
         packed = umsgpack.packb(data)
         if kind == "set_object":
             node = self._node(path)
-            node["object"], node["lowered"], node["properties"] = packed, data, []
+            node["object"], node["lowered"], node["properties"] = packed, data, {}
         elif kind == "set_property":
-            self._node(path)["properties"].append(packed)
+            properties = self._node(path)["properties"]
+            properties.pop(data.get("property"), None)  # the last value of each, in set order
+            properties[data.get("property")] = packed
         elif kind == "set_transform":
             self._node(path)["transform"] = packed
         elif kind == "set_animation":
@@ -160,7 +163,7 @@ class _SceneRecorder:
                     records.append((_RECORD_MSGPACK, node["object"]))
                 else:
                     records.append((_RECORD_JSON, packed))
-            records.extend((_RECORD_MSGPACK, p) for p in node["properties"])
+            records.extend((_RECORD_MSGPACK, p) for p in node["properties"].values())
             if node["transform"] is not None:
                 records.append((_RECORD_MSGPACK, node["transform"]))
         if self.animation is not None:
