@@ -12,7 +12,7 @@ import os
 import numpy as np
 import pytest
 
-from wmm_pin.viz.screenshot import find_browser, screenshot
+from wmm_pin.viz.screenshot import find_browser, page_dom, screenshot
 
 SIZE = (800, 600)
 FOV_DEG = 75.0  # meshcat's default camera
@@ -42,7 +42,7 @@ def shots(browser, tmp_path_factory, paper_robot, scenario2_log):
     for t in TIMES:
         png = screenshot(html, folder / f"t{t:g}.png", t, size=SIZE, browser=browser)
         images[t] = matplotlib.image.imread(png)[..., :3].astype(float)
-    return view, images
+    return view, images, html
 
 
 def project(view, point) -> tuple[int, int]:
@@ -75,7 +75,7 @@ def window(image, pixel, half=18):
 
 
 def test_the_robot_is_drawn_where_it_stands_and_moves(shots, scenario2_log):
-    view, images = shots
+    view, images, _ = shots
     first, later = images[TIMES[0]], images[TIMES[1]]
     assert first.shape == later.shape == (SIZE[1], SIZE[0], 3)
     # Background: each row's median colour (meshcat's gradient sky and floor; the grid is thin).
@@ -93,3 +93,30 @@ def test_the_robot_is_drawn_where_it_stands_and_moves(shots, scenario2_log):
         assert window(changed, pixel).sum() >= 40, f"nothing changed around {pixel} (t = {t} s)"
     far = robot_point(scenario2_log, TIMES[0]) - robot_point(scenario2_log, TIMES[1])
     assert np.linalg.norm(far[:2]) > 1.0  # the two poses are well apart on the floor
+
+
+def test_the_page_loads_its_scene_and_has_playback_controls(shots, browser):
+    _, _, html = shots
+    dom = page_dom(html, browser=browser)
+    assert 'data-wmm-ready="1"' in dom, "the scene did not load (see #wmm-status)"
+    for control in ("Animations", "play", "pause", "reset", "timeScale"):
+        assert control in dom
+
+
+def test_a_live_server_serves_the_scene_to_a_browser(browser, tmp_path, paper_robot, scenario2_log):
+    import matplotlib.image
+
+    from wmm_pin.viz.meshcat_server import MeshcatServer
+    from wmm_pin.viz.meshcat_view import MeshcatView
+
+    with MeshcatServer() as server:
+        view = MeshcatView(paper_robot, scenario2_log, server=server)
+        view.replay(speed=math.inf, fps=10)  # the server keeps the last poses for new pages
+        png = screenshot(server.web_url, tmp_path / "live.png", size=SIZE, browser=browser)
+    image = matplotlib.image.imread(png)[..., :3].astype(float)
+    background = np.median(image, axis=1, keepdims=True)
+    differs = np.abs(image - background).max(axis=2) > 0.25
+    end = project(view, robot_point(scenario2_log, scenario2_log.t[-1]))
+    start = project(view, robot_point(scenario2_log, 0.0))
+    assert window(differs, end).sum() >= 40  # drawn where the run ended
+    assert window(differs, start).sum() < window(differs, end).sum() / 2

@@ -49,6 +49,33 @@ def find_browser() -> str | None:
     return None
 
 
+def _target(page: str | Path, time: float) -> str:
+    """The address to open: an ``http(s)://`` URL as given, a file paused at ``time``."""
+    text = str(page)
+    if text.startswith(("http://", "https://")):
+        return text
+    path = Path(page).resolve()
+    if not path.is_file():
+        raise InvalidParameter("html", f"no such file: {path}")
+    return f"{path.as_uri()}#t={time:.6f}"
+
+
+def _run(browser: str | None, extra: list[str], target: str, timeout: float):
+    browser = browser or find_browser()
+    if browser is None:
+        raise ViewerError(f"no Chromium found (tried {', '.join(BROWSERS)}; set WMM_BROWSER)")
+    with tempfile.TemporaryDirectory(prefix="wmm-chromium-") as profile:
+        args = [browser, *FLAGS, f"--user-data-dir={profile}", *extra, target]
+        try:
+            result = subprocess.run(args, capture_output=True, text=True, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            raise ViewerError(f"{browser} took more than {timeout:g} s") from None
+    if result.returncode != 0:
+        tail = (result.stderr or "").strip().splitlines()[-3:]
+        raise ViewerError(f"{browser} failed ({result.returncode}): {' | '.join(tail)}")
+    return result
+
+
 def screenshot(
     html: str | Path,
     png: str | Path,
@@ -62,7 +89,8 @@ def screenshot(
     """Open ``html`` paused at ``time`` and save what the browser draws.
 
     Args:
-        html: An HTML file written by :func:`~wmm_pin.viz.meshcat_view.export_html`.
+        html: An HTML file written by :func:`~wmm_pin.viz.meshcat_view.export_html`, or the
+            ``http://`` address of a Meshcat server (then ``time`` is not used).
         png: The image to write.
         time: Playback time [s].
         size: Window (width, height) [px].
@@ -77,33 +105,38 @@ def screenshot(
         InvalidParameter: ``html`` does not exist or ``time`` is negative.
         ViewerError: No browser, or the browser failed.
     """
-    html, png = Path(html).resolve(), Path(png).resolve()
-    if not html.is_file():
-        raise InvalidParameter("html", f"no such file: {html}")
     if not time >= 0:
         raise InvalidParameter("time", f"must be >= 0, got {time}")
-    browser = browser or find_browser()
-    if browser is None:
-        raise ViewerError(f"no Chromium found (tried {', '.join(BROWSERS)}; set WMM_BROWSER)")
+    target = _target(html, time)
+    png = Path(png).resolve()
     png.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="wmm-chromium-") as profile:
-        args = [
-            browser,
-            *FLAGS,
-            f"--user-data-dir={profile}",
-            f"--window-size={size[0]},{size[1]}",
-            f"--virtual-time-budget={budget_ms}",
-            f"--screenshot={png}",
-            f"{html.as_uri()}#t={time:.6f}",
-        ]
-        try:
-            result = subprocess.run(args, capture_output=True, text=True, timeout=timeout)
-        except subprocess.TimeoutExpired:
-            raise ViewerError(f"{browser} took more than {timeout:g} s") from None
-    if result.returncode != 0 or not png.is_file():
-        tail = (result.stderr or "").strip().splitlines()[-3:]
-        raise ViewerError(f"{browser} failed ({result.returncode}): {' | '.join(tail)}")
+    extra = [
+        f"--window-size={size[0]},{size[1]}",
+        f"--virtual-time-budget={budget_ms}",
+        f"--screenshot={png}",
+    ]
+    _run(browser, extra, target, timeout)
+    if not png.is_file():
+        raise ViewerError(f"the browser wrote no screenshot of {target}")
     return png
+
+
+def page_dom(
+    html: str | Path,
+    time: float = 0.0,
+    *,
+    browser: str | None = None,
+    budget_ms: int = 5000,
+    timeout: float = 60.0,
+) -> str:
+    """The page's DOM once it has loaded and run (``--dump-dom``), to check what it built.
+
+    Arguments as for :func:`screenshot`.
+    """
+    target = _target(html, time)
+    return _run(
+        browser, [f"--virtual-time-budget={budget_ms}", "--dump-dom"], target, timeout
+    ).stdout
 
 
 def main(argv: Sequence[str] | None = None) -> int:
