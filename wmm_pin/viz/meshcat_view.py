@@ -966,7 +966,7 @@ def _viewer_js() -> str:
 
 def _write_html(path: Path, records: list[tuple[int, bytes]], title: str) -> Path:
     stream = b"".join(struct.pack("<BI", kind, len(p)) + p for kind, p in records)
-    scene = base64.b64encode(gzip.compress(stream, compresslevel=9, mtime=0)).decode("ascii")
+    scene = base64.b64encode(gzip.compress(stream, compresslevel=6, mtime=0)).decode("ascii")
     lines = "\n".join(scene[i : i + 100] for i in range(0, len(scene), 100))
     viewer_js = _viewer_js().replace("</script", "<\\/script")
     page = _PAGE.format(title=html.escape(title), viewer_js=viewer_js, scene=lines)
