@@ -23,16 +23,10 @@ slider and the playback speed. ``file.html#t=4.5`` opens it paused at 4.5 s.
 
 from __future__ import annotations
 
-import base64
-import gzip
-import html
-import json
 import logging
 import math
-import struct
 import time
 from collections.abc import Callable, Sequence
-from importlib import resources
 from pathlib import Path
 
 import meshcat
@@ -40,13 +34,19 @@ import meshcat.geometry as mg
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
-import umsgpack
 from pinocchio.visualize import MeshcatVisualizer
 
 from wmm_pin.errors import InvalidParameter, ViewerError
 from wmm_pin.log import Log
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
+from wmm_pin.viz.meshcat_scene import (
+    SceneRecorder,
+    f32,
+    set_property_command,
+    set_transform_command,
+    write_html,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -60,141 +60,6 @@ EE_TRAIL_COLOR = 0xD62828
 BASE_PATH_WIDTH = 0.02
 #: The end-effector trail becomes visible in pieces of this duration [s].
 TRAIL_PIECE = 0.25
-
-_FLOAT32 = 0x17  # msgpack extension code meshcat's viewer decodes as a Float32Array
-
-
-def _f32(values: npt.ArrayLike) -> umsgpack.Ext:
-    return umsgpack.Ext(_FLOAT32, np.ascontiguousarray(values, dtype="<f4").tobytes())
-
-
-# ---------------------------------------------------------------------------- scene recording
-class _SceneRecorder:
-    """A meshcat window that keeps the scene tree (as the Meshcat server does) and can forward.
-
-    Commands are lowered and packed with msgpack once; the tree keeps, per path, the last
-    object, the last value of each property and the last transform, in the order the paths
-    were first used.
-    """
-
-    def __init__(self, forward: object | None = None) -> None:
-        self.nodes: dict[str, dict] = {}
-        self.animation: bytes | None = None
-        self.forward = forward
-
-    def _node(self, path: str) -> dict:
-        node = self.nodes.get(path)
-        if node is None:
-            node = self.nodes[path] = {
-                "object": None,
-                "lowered": None,
-                "properties": {},
-                "transform": None,
-            }
-        return node
-
-    def send(self, command: object) -> None:
-        """Record (and forward) one command: a meshcat command object or its lowered dict."""
-        data = command if isinstance(command, dict) else command.lower()  # type: ignore[attr-defined]
-        kind, path = data["type"], data.get("path", "")
-        packed = umsgpack.packb(data)
-        if kind == "set_object":
-            node = self._node(path)
-            node["object"], node["lowered"], node["properties"] = packed, data, {}
-        elif kind == "set_property":
-            properties = self._node(path)["properties"]
-            properties.pop(data.get("property"), None)  # the last value of each, in set order
-            properties[data.get("property")] = packed
-        elif kind == "set_transform":
-            self._node(path)["transform"] = packed
-        elif kind == "set_animation":
-            self.animation = packed
-        elif kind == "delete":
-            prefix = path.rstrip("/") + "/"
-            for key in [k for k in self.nodes if k == path or k.startswith(prefix)]:
-                del self.nodes[key]
-        if self.forward is not None:
-            self.forward.send_lowered(kind, path, packed)  # type: ignore[attr-defined]
-
-    def commands(self) -> list[bytes]:
-        """Packed commands that rebuild the scene, the animation last."""
-        return [packed for _, packed in self.records(dedupe=False)]
-
-    def records(self, dedupe: bool = True) -> list[tuple[int, bytes]]:
-        """The scene as records for the HTML page: (kind, payload), in replay order.
-
-        With ``dedupe``, an object holding large data (a mesh file's text or bytes) becomes a
-        JSON command whose large values point into a table of blobs, each blob stored once:
-        two links or two robots with the same mesh carry it once.
-        """
-        records: list[tuple[int, bytes]] = []
-        blobs: dict[tuple[int, bytes], int] = {}
-
-        def blob(kind: int, payload: bytes) -> dict:
-            key = (kind, payload)
-            if key not in blobs:
-                blobs[key] = len(blobs)
-                records.append((kind, payload))
-            return {"$blob": blobs[key]}
-
-        def extract(value: object) -> object:
-            if isinstance(value, umsgpack.Ext):
-                return blob(_RECORD_BYTES, bytes([value.type]) + value.data)
-            if isinstance(value, str) and len(value) >= _BLOB_MIN:
-                return blob(_RECORD_TEXT, value.encode("utf-8"))
-            if isinstance(value, dict):
-                return {str(k): extract(v) for k, v in value.items()}
-            if isinstance(value, list | tuple):
-                return [extract(v) for v in value]
-            if isinstance(value, np.generic):
-                return value.item()
-            return value
-
-        for node in self.nodes.values():
-            if node["object"] is not None:
-                lowered = node["lowered"]
-                packed = None
-                if dedupe and lowered is not None and _has_large_value(lowered):
-                    try:
-                        packed = json.dumps(extract(lowered), allow_nan=False).encode("utf-8")
-                    except (TypeError, ValueError):  # not JSON data: keep msgpack
-                        packed = None
-                if packed is None:
-                    records.append((_RECORD_MSGPACK, node["object"]))
-                else:
-                    records.append((_RECORD_JSON, packed))
-            records.extend((_RECORD_MSGPACK, p) for p in node["properties"].values())
-            if node["transform"] is not None:
-                records.append((_RECORD_MSGPACK, node["transform"]))
-        if self.animation is not None:
-            records.append((_RECORD_MSGPACK, self.animation))
-        return records
-
-
-# Record kinds of the HTML page's stream.
-_RECORD_MSGPACK, _RECORD_JSON, _RECORD_TEXT, _RECORD_BYTES = 0, 1, 2, 3
-#: Values at least this long [characters or bytes] are stored once, in the blob table.
-_BLOB_MIN = 4096
-
-
-def _has_large_value(value: object) -> bool:
-    if isinstance(value, umsgpack.Ext):
-        return len(value.data) >= _BLOB_MIN
-    if isinstance(value, str):
-        return len(value) >= _BLOB_MIN
-    if isinstance(value, dict):
-        return any(_has_large_value(v) for v in value.values())
-    if isinstance(value, list | tuple):
-        return any(_has_large_value(v) for v in value)
-    return False
-
-
-def _set_transform(path: str, matrix: np.ndarray) -> dict:
-    return {"type": "set_transform", "path": path, "matrix": _f32(matrix.T.reshape(-1))}
-
-
-def _set_property(path: str, key: str, value: object) -> dict:
-    return {"type": "set_property", "path": path, "property": key, "value": value}
 
 
 # ---------------------------------------------------------------------------- one drawn robot
@@ -244,7 +109,7 @@ class _DrawnRobot:
         for path, scale, placement in zip(self.paths, self.scales, placements, strict=True):
             matrix = placement.homogeneous.copy()
             matrix[:3, :3] *= scale
-            commands.append(_set_transform(path, matrix))
+            commands.append(set_transform_command(path, matrix))
         return commands
 
 
@@ -319,7 +184,7 @@ class MeshcatView:
         self.server = server
         #: (target, position) of the camera in the world [m], once set.
         self.camera: tuple[np.ndarray, np.ndarray] | None = None
-        self._recorder = _SceneRecorder(forward=server)
+        self._recorder = SceneRecorder(forward=server)
         self._vis = meshcat.Visualizer(window=self._recorder)
         self._drawn: list[_DrawnRobot] = []
         names: set[str] = set()
@@ -365,7 +230,7 @@ class MeshcatView:
             self._vis[path].set_object(
                 mg.Line(mg.PointsGeometry(points.T), mg.LineBasicMaterial(color=EE_TRAIL_COLOR))
             )
-            self._recorder.send(_set_property(f"/meshcat/{path}", "visible", False))
+            self._recorder.send(set_property_command(f"/meshcat/{path}", "visible", False))
             pieces.append((f"/meshcat/{path}", float(log.t[stop])))
         self._trails.append(pieces)
 
@@ -389,10 +254,10 @@ class MeshcatView:
         shift = np.eye(4)
         shift[:3, 3] = -target
         for node in ("/meshcat", "/Grid", "/Axes"):
-            self._recorder.send(_set_transform(node, shift))
+            self._recorder.send(set_transform_command(node, shift))
         # The camera lives in a y-up frame: world (x, y, z) is (x, z, -y) there.
         self._recorder.send(
-            _set_property(
+            set_property_command(
                 "/Cameras/default/rotated/<object>",
                 "position",
                 [float(offset[0]), float(offset[2]), float(-offset[1])],
@@ -474,7 +339,7 @@ class MeshcatView:
         else:
             self._vis[f"wmm/objects/{name}"].set_object(geometry, material)
         if poses.shape == (4, 4):
-            self._recorder.send(_set_transform(path, poses))
+            self._recorder.send(set_transform_command(path, poses))
             return
         if times is None:
             if not self.logs:
@@ -485,7 +350,7 @@ class MeshcatView:
             raise InvalidParameter(
                 "poses", f"expected (4, 4) or ({times.shape[0]}, 4, 4), got {poses.shape}"
             )
-        self._recorder.send(_set_transform(path, poses[0]))
+        self._recorder.send(set_transform_command(path, poses[0]))
         self._animated.append((path, times, poses))
 
     # ------------------------------------------------------------------ poses over time
@@ -505,7 +370,7 @@ class MeshcatView:
             commands += drawn.transform_commands(placements)
         for path, times, poses in self._animated:
             k = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1))
-            commands.append(_set_transform(path, poses[k]))
+            commands.append(set_transform_command(path, poses[k]))
         return commands
 
     def show(self, t: float) -> None:
@@ -514,7 +379,7 @@ class MeshcatView:
             self._recorder.send(command)
         for pieces in self._trails:
             for path, start in pieces:
-                self._recorder.send(_set_property(path, "visible", start <= t))
+                self._recorder.send(set_property_command(path, "visible", start <= t))
 
     def replay(
         self,
@@ -550,7 +415,7 @@ class MeshcatView:
                 for path, begin in pieces:
                     if begin <= t and not shown[path]:
                         shown[path] = True
-                        self._recorder.send(_set_property(path, "visible", True))
+                        self._recorder.send(set_property_command(path, "visible", True))
         return len(frames)
 
     def follow(
@@ -638,7 +503,7 @@ class MeshcatView:
         """
         self.upload_animation(fps)
         title = title or "wmm-pin: " + ", ".join(r.name for r in self.robots)
-        return _write_html(Path(path), self._recorder.records(), title)
+        return write_html(Path(path), self._recorder.records(), title)
 
     def commands(self) -> list[bytes]:
         """The recorded scene as packed meshcat commands (what the HTML file replays)."""
@@ -864,116 +729,12 @@ def _clip_body(tracks: list[dict]) -> dict:
 
 def _clip(path: str, times: np.ndarray, positions: np.ndarray, quaternions: np.ndarray) -> dict:
     tracks = [
-        {"name": ".position", "type": "vector3", "times": _f32(times), "values": _f32(positions)},
+        {"name": ".position", "type": "vector3", "times": f32(times), "values": f32(positions)},
         {
             "name": ".quaternion",
             "type": "quaternion",
-            "times": _f32(times),
-            "values": _f32(quaternions),
+            "times": f32(times),
+            "values": f32(quaternions),
         },
     ]
     return {"path": path, "clip": _clip_body(tracks)}
-
-
-_PAGE = """<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<title>{title}</title>
-<style>
-body {{ margin: 0; }}
-#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-#wmm-status {{ position: absolute; left: 8px; bottom: 8px; font: 12px sans-serif; color: #333; }}
-</style>
-</head>
-<body>
-<div id="meshcat-pane"></div>
-<div id="wmm-status">loading...</div>
-<script>
-{viewer_js}
-</script>
-<script id="wmm-scene" type="application/octet-stream">
-{scene}
-</script>
-<script>
-// wmm-pin: the scene is a gzip-compressed stream of records: kind (uint8), length (uint32,
-// little endian), payload. Kind 0 is a msgpack meshcat command, 1 a JSON command whose
-// {{"$blob": i}} values point to blob i, 2 a text blob, 3 a binary blob (its first byte is the
-// msgpack extension code of its typed array). "#t=SECONDS" opens the animation paused there.
-(async function () {{
-  const status = document.getElementById("wmm-status");
-  const viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-  window.viewer = viewer;
-  const blobs = [];
-  const utf8 = new TextDecoder();
-  const arrays = {{0x12: Uint8Array, 0x15: Int32Array, 0x16: Uint32Array, 0x17: Float32Array}};
-  const revive = (value) => {{
-    if (Array.isArray(value)) return value.map(revive);
-    if (value !== null && typeof value === "object") {{
-      if ("$blob" in value) return blobs[value.$blob];
-      for (const key of Object.keys(value)) value[key] = revive(value[key]);
-    }}
-    return value;
-  }};
-  try {{
-    const text = atob(document.getElementById("wmm-scene").textContent.trim());
-    const packed = new Uint8Array(text.length);
-    for (let i = 0; i < text.length; i++) packed[i] = text.charCodeAt(i);
-    const stream = new Blob([packed]).stream().pipeThrough(new DecompressionStream("gzip"));
-    const bytes = new Uint8Array(await new Response(stream).arrayBuffer());
-    const header = new DataView(bytes.buffer);
-    let offset = 0, count = 0;
-    while (offset < bytes.length) {{
-      const kind = header.getUint8(offset);
-      const n = header.getUint32(offset + 1, true);
-      const payload = bytes.slice(offset + 5, offset + 5 + n);
-      offset += 5 + n;
-      if (kind === 0) {{
-        viewer.handle_command_bytearray(payload);
-        count++;
-      }} else if (kind === 1) {{
-        viewer.handle_command(revive(JSON.parse(utf8.decode(payload))));
-        count++;
-      }} else if (kind === 2) {{
-        blobs.push(utf8.decode(payload));
-      }} else {{
-        const Type = arrays[payload[0]] || Uint8Array;
-        blobs.push(new Type(payload.slice(1).buffer));
-      }}
-    }}
-    const seek = /(?:^#|&)t=([0-9.]+)/.exec(window.location.hash);
-    if (seek) {{
-      viewer.animator.pause();
-      viewer.animator.seek(parseFloat(seek[1]));
-    }}
-    status.textContent = "";
-    document.body.dataset.wmmCommands = String(count);
-    document.body.dataset.wmmReady = "1";
-  }} catch (err) {{
-    status.textContent = "could not load the scene: " + err;
-  }}
-}})();
-</script>
-</body>
-</html>
-"""
-
-
-def _viewer_js() -> str:
-    dist = resources.files("meshcat") / "viewer" / "dist" / "main.min.js"
-    return dist.read_text(encoding="utf-8")
-
-
-def _write_html(path: Path, records: list[tuple[int, bytes]], title: str) -> Path:
-    stream = b"".join(struct.pack("<BI", kind, len(p)) + p for kind, p in records)
-    scene = base64.b64encode(gzip.compress(stream, compresslevel=6, mtime=0)).decode("ascii")
-    lines = "\n".join(scene[i : i + 100] for i in range(0, len(scene), 100))
-    viewer_js = _viewer_js().replace("</script", "<\\/script")
-    page = _PAGE.format(title=html.escape(title), viewer_js=viewer_js, scene=lines)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(page, encoding="utf-8")
-    except OSError as exc:
-        raise InvalidParameter("path", f"cannot write {path}: {exc.strerror or exc}") from None
-    logger.debug("wrote %s: %d records, %d bytes", path, len(records), path.stat().st_size)
-    return path
