@@ -39,3 +39,25 @@ def random_state(robot: WMM, rng: np.random.Generator):
     return State(
         rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-np.pi, np.pi), rng.uniform(lo, hi)
     )
+
+
+# ---------------------------------------------------------------- mounted arms (issue 4)
+#: Robots the arm tests run over: the paper's, three example-robot-data arms on the shipped
+#: base, and the project's compact arm.
+ARM_ROBOTS = ("paper", "panda", "ur5", "kinova", "compact")
+
+
+@pytest.fixture(scope="session")
+def mounted_robots() -> dict[str, WMM]:
+    """Each robot of ``ARM_ROBOTS``, loaded once per test run."""
+    robots = {name: WMM.mount(name) for name in ("panda", "ur5", "kinova")}
+    robots["compact"] = WMM.mount(urdf_path("compact_arm"))
+    robots["paper"] = WMM.paper()
+    return robots
+
+
+def start_state(robot: WMM):
+    """A comfortable start: the ready posture (the paper robot: theta = (pi/4, -1.2))."""
+    if robot.name == "paper_wmm":
+        return robot.neutral_state().replace(q=[np.pi / 4, -1.2])
+    return robot.ready_state()

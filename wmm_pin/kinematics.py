@@ -212,3 +212,21 @@ def _target(target: npt.ArrayLike) -> np.ndarray:
     if not np.all(np.isfinite(point)):
         raise InvalidParameter("ee_target", f"must be finite, got {point}")
     return point
+
+
+def ee_frame_state(robot: WMM, state: State) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """End-effector placement and nonholonomic Jacobian from one Pinocchio call.
+
+    ``pin.computeFrameJacobian`` runs the forward kinematics of the end effector's support and
+    updates its placement, so a controller needs nothing else per step.
+
+    Returns:
+        (position (3,) [m], rotation ``ee_to_world`` (3, 3), Jacobian (6, 2 + n_arm)), as in
+        :func:`ee_position`, :func:`ee_pose` and :func:`ee_jacobian`. The arrays are fresh.
+    """
+    model, data = robot.model, robot.data
+    jac = pin.computeFrameJacobian(
+        model, data, robot.configuration(state), robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
+    )
+    placement = data.oMf[robot.ee_frame_id]
+    return placement.translation.copy(), placement.rotation.copy(), np.delete(jac, 1, axis=1)

@@ -14,7 +14,14 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from wmm_pin.base import DiffDriveBase
-from wmm_pin.errors import FrameNotFound, InvalidParameter, InvalidState, InvalidURDF, NoWheelsFound
+from wmm_pin.errors import (
+    FrameNotFound,
+    InvalidParameter,
+    InvalidState,
+    InvalidURDF,
+    NoWheelsFound,
+    URDFNotFound,
+)
 from wmm_pin.geometry import require_positive
 from wmm_pin.state import State
 from wmm_pin.urdf_io import URDFInfo, parse_urdf_string, read_urdf
@@ -152,6 +159,9 @@ class WMM:
                 )
             locked[name] = value
         self.locked = locked
+        #: Arm names renamed when the arm was mounted (original -> combined); empty otherwise.
+        self.renamed: dict[str, str] = {}
+        self._ready_q: np.ndarray | None = None
 
         q_ref = pin.neutral(full)
         for name, value in locked.items():
@@ -243,6 +253,129 @@ class WMM:
                 Pioneer 3-DX track).
         """
         return cls.from_urdf(urdf_path("paper_wmm.urdf"), "ee_link", **kwargs)  # type: ignore[arg-type]
+
+    @classmethod
+    def mount(
+        cls,
+        arm: str | Path,
+        base: str | Path | None = None,
+        mount: object = None,
+        ee_frame: str | None = None,
+        locked: Mapping[str, float] | None = None,
+        *,
+        mount_frame: str = "arm_mount",
+        prefix: str | None = None,
+        on_clash: str = "prefix",
+        ready: Sequence[float] | None = None,
+        **kwargs: object,
+    ) -> WMM:
+        """Mount an arm on a differential-drive base: one robot from two URDFs.
+
+        The arm's root link is fixed to the base frame ``mount_frame`` at the placement
+        ``mount``; the combined description (meshes resolved to absolute paths) is
+        ``robot.info.xml`` and :meth:`write_urdf` saves it. See :mod:`wmm_pin.mount`.
+
+        Args:
+            arm: A URDF file, or an example-robot-data name (``"panda"``, ``"ur5"``,
+                ``"kinova"``, ...).
+            base: The base URDF (default the shipped ``urdf/diff_drive_base.urdf``).
+            mount: ``arm_root_to_mount_frame``: ``None`` (identity), a ``pin.SE3``, a 4 x 4
+                matrix, (x, y, z) [m] or (x, y, z, roll, pitch, yaw) [m, rad].
+            ee_frame: End-effector frame, an arm name as in the arm's URDF. When ``None``: the
+                known default of an example-robot-data arm, else detected (see
+                :meth:`from_urdf`).
+            locked: Joint positions to hold (arm names as in the arm's URDF); joints off the path
+                to the end effector (fingers) are locked anyway, at 0 or mid-range.
+            mount_frame: Base link or joint the arm hangs from.
+            prefix: Put this in front of every arm link, joint and material name.
+            on_clash: ``"prefix"`` renames arm names the base also uses (``robot.renamed``
+                lists them), ``"raise"`` raises :class:`InvalidURDF`.
+            ready: Default arm posture for :meth:`ready_state`, shape (n_arm,) [rad or m].
+            **kwargs: Passed to :meth:`from_urdf` (``wheel_radius=``, ``max_wheel_speed=``...).
+
+        Raises:
+            FrameNotFound: Unknown example-robot-data name (the message lists the valid ones),
+                unknown end-effector, mount frame or locked joint.
+            URDFNotFound: A path that does not exist.
+            InvalidURDF: A malformed base or arm URDF, or clashing names with ``on_clash="raise"``.
+            InvalidParameter: An end-effector frame that is not part of the arm (not below the
+                mount), a malformed ``mount`` or ``ready``.
+        """
+        from wmm_pin import mount as mounting
+
+        source = mounting.resolve_arm(arm)
+        base_file = Path(base) if base is not None else urdf_path("diff_drive_base.urdf")
+        if not base_file.is_file():
+            raise URDFNotFound(f"base URDF file not found: {base_file}")
+        combined = mounting.combine(
+            base_file,
+            source.path,
+            mounting.placement(mount),
+            mount_frame=mount_frame,
+            prefix=prefix,
+            on_clash=on_clash,
+        )
+        renamed = combined.renamed
+        if ee_frame is None and source.known is not None:
+            ee_frame = source.known.ee_frame
+        if ee_frame is None:
+            ee_frame = mounting.detect_ee_frame(source.path.read_text(encoding="utf-8"))
+        if ee_frame is not None:
+            ee_frame = renamed.get(ee_frame, ee_frame)
+            if ee_frame not in combined.arm_names:
+                info = parse_urdf_string(combined.xml)
+                valid = list(info.links) + list(info.joints)
+                if ee_frame not in valid:
+                    arm_valid = sorted(combined.arm_names)
+                    raise FrameNotFound(ee_frame, arm_valid, what="end-effector frame")
+                raise InvalidParameter(
+                    "ee_frame",
+                    f"{ee_frame!r} belongs to the base, it is not below the mount frame "
+                    f"{combined.mount_frame!r}",
+                )
+        info = parse_urdf_string(combined.xml, source=f"{base_file.name} + {source.path.name}")
+        robot = cls(info, ee_frame, locked=mounting.rename_keys(locked, renamed), **kwargs)  # type: ignore[arg-type]
+        if robot.ee_frame not in combined.arm_names:
+            raise InvalidParameter(
+                "ee_frame",
+                f"the detected end effector {robot.ee_frame!r} is not below the mount; name one",
+            )
+        robot.renamed = dict(renamed)
+        if ready is None and source.known is not None and len(source.known.ready) == robot.n_arm:
+            ready = source.known.ready
+        if ready is not None:
+            robot.set_ready(ready)
+        return robot
+
+    def write_urdf(self, path: str | Path) -> Path:
+        """Save the robot's URDF (mesh file names made absolute) and return the path."""
+        from wmm_pin.mount import resolved_xml
+
+        source = Path(self.source)
+        xml = resolved_xml(self.info.xml, source if source.is_file() else None)
+        out = Path(path)
+        out.write_text('<?xml version="1.0"?>\n' + xml + "\n", encoding="utf-8")
+        return out
+
+    def set_ready(self, q: Sequence[float]) -> None:
+        """Set the posture :meth:`ready_state` returns, shape (n_arm,).
+
+        Raises:
+            InvalidParameter: Wrong size or outside the joint limits (field ``ready``).
+        """
+        values = np.array(q, dtype=float).reshape(-1)
+        if values.shape != (self.n_arm,) or not np.all(np.isfinite(values)):
+            raise InvalidParameter("ready", f"expected {self.n_arm} finite numbers, got {q!r}")
+        if np.any(values < self.q_lower - 1e-9) or np.any(values > self.q_upper + 1e-9):
+            raise InvalidParameter("ready", f"{values} is outside the joint limits")
+        values.flags.writeable = False
+        self._ready_q = values
+
+    def ready_state(self) -> State:
+        """Base at the origin, arm in its ready posture (the neutral one when none is known)."""
+        if self._ready_q is None:
+            return self.neutral_state()
+        return State(0.0, 0.0, 0.0, self._ready_q)
 
     # ------------------------------------------------------------------ sizes and conversions
     @property
