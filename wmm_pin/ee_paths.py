@@ -1,0 +1,374 @@
+r"""End-effector trajectories: a geometric path timed by a rest-to-rest law.
+
+A path is a curve p(s) parametrised by its arc length s in [0, L] [m]; a :class:`TimingLaw`
+gives s(t), s'(t), s''(t) over [0, T]; :class:`EETrajectory` composes them into a
+:class:`~wmm_pin.reference.Reference` with only the end-effector fields set:
+
+.. math::
+
+    \dot p = p_s \, \dot s, \qquad \ddot p = p_{ss} \, \dot s^2 + p_s \, \ddot s
+
+where p_s is the unit tangent and p_ss the curvature vector. Paths: :class:`LinePath`,
+:class:`CirclePath`, :class:`SplinePath` (a cubic spline through waypoints, from a CSV file
+with :func:`read_waypoints`).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from wmm_pin.errors import InvalidParameter
+from wmm_pin.geometry import require_positive
+from wmm_pin.reference import Reference
+
+
+class Path3(Protocol):
+    """A curve in space parametrised by arc length.
+
+    Attributes:
+        length: Its length L [m].
+    """
+
+    length: float
+
+    def point(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position p(s), unit tangent p_s(s) and curvature vector p_ss(s), each shape (3,)."""
+        ...
+
+
+def _vector3(values: npt.ArrayLike, field: str) -> np.ndarray:
+    try:
+        array = np.array(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidParameter(field, f"expected 3 numbers, got {values!r}") from None
+    if array.shape != (3,) or not np.all(np.isfinite(array)):
+        raise InvalidParameter(field, f"expected 3 finite numbers, got {values!r}")
+    return array
+
+
+@dataclass(frozen=True)
+class LinePath:
+    """The straight segment from ``start`` to ``end`` [m]."""
+
+    start: np.ndarray
+    end: np.ndarray
+
+    def __post_init__(self) -> None:
+        """Validate: two distinct finite points."""
+        object.__setattr__(self, "start", _vector3(self.start, "start"))
+        object.__setattr__(self, "end", _vector3(self.end, "end"))
+        if np.linalg.norm(self.end - self.start) < 1e-9:
+            raise InvalidParameter("end", "the segment has zero length")
+
+    @property
+    def length(self) -> float:
+        """Length [m]."""
+        return float(np.linalg.norm(self.end - self.start))
+
+    def point(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :class:`Path3`."""
+        tangent = (self.end - self.start) / self.length
+        return self.start + s * tangent, tangent, np.zeros(3)
+
+
+@dataclass(frozen=True)
+class CirclePath:
+    """One lap of the circle of centre ``centre`` and radius ``radius`` through ``start``.
+
+    The circle lies in the plane through ``centre`` normal to ``normal`` (default z: a horizontal
+    circle), and is run counter-clockwise about ``normal``; ``start`` is projected on it.
+    """
+
+    centre: np.ndarray
+    start: np.ndarray
+    normal: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    laps: float = 1.0
+
+    def __post_init__(self) -> None:
+        """Validate: a start away from the centre, a non-zero normal, laps > 0."""
+        object.__setattr__(self, "centre", _vector3(self.centre, "centre"))
+        object.__setattr__(self, "start", _vector3(self.start, "start"))
+        normal = _vector3(self.normal, "normal")
+        if np.linalg.norm(normal) < 1e-9:
+            raise InvalidParameter("normal", "must not be zero")
+        normal = normal / np.linalg.norm(normal)
+        object.__setattr__(self, "normal", normal)
+        require_positive(self.laps, "laps")
+        radial = self.start - self.centre
+        radial = radial - radial.dot(normal) * normal
+        if np.linalg.norm(radial) < 1e-9:
+            raise InvalidParameter("start", "lies on the circle's axis")
+        object.__setattr__(self, "_u", radial / np.linalg.norm(radial))
+        object.__setattr__(self, "_radius", float(np.linalg.norm(radial)))
+
+    @classmethod
+    def through(cls, start: npt.ArrayLike, radius: float, heading: float, **kwargs) -> CirclePath:
+        """The horizontal circle of ``radius`` [m] that leaves ``start`` along ``heading`` [rad].
+
+        The centre is on the left of the initial direction, so the lap is counter-clockwise.
+        """
+        radius = require_positive(radius, "radius")
+        start = _vector3(start, "start")
+        left = np.array([-math.sin(heading), math.cos(heading), 0.0])
+        return cls(centre=start + radius * left, start=start, **kwargs)
+
+    @property
+    def radius(self) -> float:
+        """Radius [m]."""
+        return self._radius  # type: ignore[attr-defined]
+
+    @property
+    def length(self) -> float:
+        """Length of the laps [m]."""
+        return 2.0 * math.pi * self.radius * self.laps
+
+    def point(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :class:`Path3`."""
+        u = self._u  # type: ignore[attr-defined]
+        v = np.cross(self.normal, u)
+        angle = s / self.radius
+        c, sn = math.cos(angle), math.sin(angle)
+        radial = c * u + sn * v
+        return (
+            self.centre + self.radius * radial,
+            -sn * u + c * v,
+            -radial / self.radius,
+        )
+
+
+class SplinePath:
+    """A C2 cubic spline through waypoints, reparametrised by arc length.
+
+    The spline is a natural cubic spline in the chord-length parameter; the arc length is tabulated
+    on a fine grid (Simpson's rule) and inverted by interpolation and Newton steps.
+    """
+
+    def __init__(self, waypoints: npt.ArrayLike, samples_per_segment: int = 64) -> None:
+        """Build the spline.
+
+        Args:
+            waypoints: Shape (k, 3), k >= 2, consecutive points distinct [m].
+            samples_per_segment: Grid resolution of the arc-length table.
+
+        Raises:
+            InvalidParameter: Fewer than two points, repeated points or non-finite values
+                (field ``waypoints``).
+        """
+        from scipy.interpolate import CubicSpline
+
+        try:
+            points = np.array(waypoints, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidParameter("waypoints", "expected a (k, 3) array of numbers") from None
+        if points.ndim != 2 or points.shape[1] != 3 or points.shape[0] < 2:
+            raise InvalidParameter("waypoints", f"expected shape (k >= 2, 3), got {points.shape}")
+        if not np.all(np.isfinite(points)):
+            raise InvalidParameter("waypoints", "must be finite")
+        chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
+        if np.any(chords < 1e-9):
+            raise InvalidParameter("waypoints", "two consecutive waypoints are equal")
+        self.waypoints = points
+        knots = np.concatenate([[0.0], np.cumsum(chords)])
+        bc = "natural" if points.shape[0] > 2 else "not-a-knot"
+        self._spline = CubicSpline(knots, points, bc_type=bc)
+        self._d1 = self._spline.derivative(1)
+        self._d2 = self._spline.derivative(2)
+        grid = np.concatenate(
+            [
+                np.linspace(a, b, samples_per_segment, endpoint=False)
+                for a, b in zip(knots[:-1], knots[1:], strict=True)
+            ]
+            + [knots[-1:]]
+        )
+        speed = np.linalg.norm(self._d1(grid), axis=1)
+        mids = 0.5 * (grid[:-1] + grid[1:])
+        mid_speed = np.linalg.norm(self._d1(mids), axis=1)
+        pieces = np.diff(grid) / 6.0 * (speed[:-1] + 4.0 * mid_speed + speed[1:])
+        self._grid = grid
+        self._arc = np.concatenate([[0.0], np.cumsum(pieces)])
+        self.length = float(self._arc[-1])
+
+    def _arc_at(self, u: float) -> float:
+        """Arc length at parameter u: the table up to the grid point below, then Simpson."""
+        i = int(np.clip(np.searchsorted(self._grid, u) - 1, 0, self._grid.size - 2))
+        a = self._grid[i]
+        nodes = np.array([a, 0.5 * (a + u), u])
+        speeds = np.linalg.norm(self._d1(nodes), axis=1)
+        return float(self._arc[i] + (u - a) / 6.0 * (speeds[0] + 4.0 * speeds[1] + speeds[2]))
+
+    def point(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """See :class:`Path3`."""
+        s = min(max(s, 0.0), self.length)
+        u = float(np.interp(s, self._arc, self._grid))
+        for _ in range(3):  # Newton on arc(u) = s
+            speed = float(np.linalg.norm(self._d1(u)))
+            u = float(np.clip(u + (s - self._arc_at(u)) / speed, self._grid[0], self._grid[-1]))
+        d1, d2 = self._d1(u), self._d2(u)
+        speed = float(np.linalg.norm(d1))
+        tangent = d1 / speed
+        curvature = (d2 - d2.dot(tangent) * tangent) / speed**2
+        return self._spline(u), tangent, curvature
+
+
+def read_waypoints(path: str | Path) -> np.ndarray:
+    """Waypoints from a CSV file: one ``x,y,z`` row each [m]; a header row is skipped.
+
+    Raises:
+        InvalidParameter: Missing file, a row that is not three numbers (field ``waypoints``).
+    """
+    file = Path(path)
+    if not file.is_file():
+        raise InvalidParameter("waypoints", f"file not found: {file}")
+    rows = []
+    with file.open(newline="", encoding="utf-8") as handle:
+        for number, row in enumerate(csv.reader(handle), start=1):
+            cells = [c.strip() for c in row if c.strip()]
+            if not cells or cells[0].startswith("#"):
+                continue
+            try:
+                values = [float(c) for c in cells]
+            except ValueError:
+                if not rows and number == 1:
+                    continue  # header
+                raise InvalidParameter(
+                    "waypoints", f"{file}:{number}: not numbers: {row!r}"
+                ) from None
+            if len(values) != 3:
+                raise InvalidParameter(
+                    "waypoints", f"{file}:{number}: expected x,y,z, got {len(values)} values"
+                )
+            rows.append(values)
+    return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+@dataclass(frozen=True)
+class TimingLaw:
+    r"""Rest-to-rest timing along a length L: smooth ramps to a cruise speed and back.
+
+    The speed rises from 0 to V over T_a with the smoothstep h(x) = 10x^3 - 15x^4 + 6x^5,
+    cruises, and falls symmetrically, so s, s' and s'' are continuous and s' = s'' = 0 at both
+    ends. The peak acceleration is (15/8) V / T_a. When L < V T_a the cruise is dropped and V
+    lowered to L / T_a.
+
+    Attributes:
+        length: L [m].
+        speed: Cruise speed V [m/s].
+        accel: Largest acceleration [m/s^2].
+    """
+
+    length: float
+    speed: float
+    accel: float = 0.2
+
+    def __post_init__(self) -> None:
+        """Validate: positive length, speed and acceleration."""
+        require_positive(self.length, "length")
+        require_positive(self.speed, "speed")
+        require_positive(self.accel, "accel")
+        ramp = 15.0 / 8.0 * self.speed / self.accel
+        speed = self.speed
+        if self.length < speed * ramp:
+            # shorter path: ramps only, with peak acceleration still accel
+            speed = math.sqrt(self.length * self.accel * 8.0 / 15.0)
+            ramp = self.length / speed
+        object.__setattr__(self, "_ramp", ramp)
+        object.__setattr__(self, "_cruise_speed", speed)
+        object.__setattr__(self, "_cruise", self.length / speed - ramp)
+
+    @property
+    def duration(self) -> float:
+        """Total time T [s]."""
+        return 2.0 * self._ramp + self._cruise  # type: ignore[attr-defined]
+
+    def at(self, t: float) -> tuple[float, float, float]:
+        """(s [m], s' [m/s], s'' [m/s^2]) at time ``t`` [s], clamped to [0, T]."""
+        ramp, cruise, v = self._ramp, self._cruise, self._cruise_speed  # type: ignore[attr-defined]
+        t = min(max(t, 0.0), self.duration)
+        if t < ramp:
+            return self._ramp_up(t)
+        if t <= ramp + cruise:
+            return v * (0.5 * ramp + (t - ramp)), v, 0.0
+        s, sd, sdd = self._ramp_up(self.duration - t)
+        return self.length - s, sd, -sdd
+
+    def _ramp_up(self, t: float) -> tuple[float, float, float]:
+        ramp, v = self._ramp, self._cruise_speed  # type: ignore[attr-defined]
+        x = t / ramp
+        x2, x3 = x * x, x * x * x
+        h = x3 * (10.0 - 15.0 * x + 6.0 * x2)
+        dh = 30.0 * x2 * (1.0 - 2.0 * x + x2)
+        integral = x2 * x2 * (2.5 - 3.0 * x + x2)
+        return v * ramp * integral, v * h, v * dh / ramp
+
+
+class EETrajectory:
+    """An end-effector trajectory: a path timed by a rest-to-rest law (a ``Trajectory``).
+
+    Attributes:
+        path: The geometric path.
+        timing: Its timing law.
+        duration: Length of the motion [s].
+        ee_rot: Constant desired orientation ``ee_to_world``, shape (3, 3), or ``None``.
+    """
+
+    def __init__(
+        self,
+        path: Path3,
+        speed: float = 0.2,
+        accel: float = 0.2,
+        *,
+        ee_rot: npt.ArrayLike | None = None,
+    ) -> None:
+        """Time ``path`` at cruise ``speed`` [m/s] with peak acceleration ``accel`` [m/s^2]."""
+        self.path = path
+        self.timing = TimingLaw(path.length, speed, accel)
+        self.duration = self.timing.duration
+        self.ee_rot = None if ee_rot is None else np.array(ee_rot, dtype=float).reshape(3, 3)
+
+    def at(self, t: float) -> Reference:
+        """The reference at ``t`` [s]; base and arm fields are ``None``."""
+        s, sd, sdd = self.timing.at(t)
+        p, tangent, curvature = self.path.point(s)
+        return Reference(
+            t=float(t),
+            ee=p,
+            ee_vel=tangent * sd,
+            ee_acc=curvature * sd * sd + tangent * sdd,
+            ee_rot=self.ee_rot,
+            ee_omega=None if self.ee_rot is None else np.zeros(3),
+        )
+
+    def sample(self, times: Sequence[float] | np.ndarray) -> list[Reference]:
+        """References at many times."""
+        return [self.at(float(t)) for t in times]
+
+    def points(self, count: int = 200) -> np.ndarray:
+        """Positions along the whole path, shape (count, 3) [m]."""
+        return np.array([self.path.point(s)[0] for s in np.linspace(0, self.path.length, count)])
+
+
+def line(start: npt.ArrayLike, end: npt.ArrayLike, speed: float = 0.2, **kw) -> EETrajectory:
+    """Rest-to-rest motion along the segment from ``start`` to ``end`` [m]."""
+    return EETrajectory(LinePath(start, end), speed, **kw)
+
+
+def circle(
+    start: npt.ArrayLike, radius: float, heading: float = 0.0, speed: float = 0.2, **kw
+) -> EETrajectory:
+    """One rest-to-rest lap of the horizontal circle leaving ``start`` along ``heading``."""
+    return EETrajectory(CirclePath.through(start, radius, heading), speed, **kw)
+
+
+def spline(waypoints: npt.ArrayLike | str | Path, speed: float = 0.2, **kw) -> EETrajectory:
+    """Rest-to-rest motion along a spline through ``waypoints`` (an array or a CSV file)."""
+    if isinstance(waypoints, str | Path):
+        waypoints = read_waypoints(waypoints)
+    return EETrajectory(SplinePath(waypoints), speed, **kw)
