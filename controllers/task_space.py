@@ -1,0 +1,503 @@
+r"""Task-space sliding-mode tracking of the end effector, resolved by one osqp QP per step.
+
+**Sliding surface and reaching law.** With the position error e = p - p_d [m] (and, when an
+orientation is asked for, the rotation error e_R = log(R R_d^T) in the world frame),
+
+.. math::
+
+    s = \dot e + G e, \qquad \dot s = -P s - Q \operatorname{sat}(s / \Phi)
+
+which gives the end-effector acceleration to command,
+
+.. math::
+
+    a_c = \ddot p_d - G \dot e - P s - Q \operatorname{sat}(s / \Phi).
+
+The inputs are velocities, so, as the paper's tracker integrates v', the tracker integrates a_c
+into the commanded task velocity, x_c <- x_c + dt a_c, while e' is measured as J(q) u_{k-1} - p_d'
+(the velocity the last command produces here). The integrator absorbs any constant bias the
+secondary objectives and the QP's trade-offs put between x_c and J u (integral action); it is
+kept within :attr:`TaskSpaceTracker.windup` of J u_{k-1} so that it does not wind up while a
+limit binds.
+
+**The QP.** Over u = (v, w, qdot_arm), shape (n,) with n = 2 + n_arm, with the nonholonomic
+Jacobian J (6, n) of :func:`wmm_pin.kinematics.ee_frame_state`:
+
+.. math::
+
+    \min_u \; \| W^{1/2} (J u - x_c) \|^2
+        + w_p \| \dot q - k_p (q_{nom} - q) \|^2
+        + w_c \| \dot q - k_p (q_{mid} - q) \|^2_{limited}
+        + w_d \| u \|^2
+
+subject to
+
+.. math::
+
+    \max(-\dot q_{max}, k_l (q_{lo} + m - q)) \le \dot q
+        \le \min(\dot q_{max}, k_l (q_{hi} - m - q))
+
+    |v \pm b w| / r \le \omega_{max}, \qquad |u - u_{k-1}| \le a_{max} dt \; (optional)
+
+The posture term (towards the posture the robot had at :meth:`TaskSpaceTracker.reset`, or one
+given) keeps the arm away from its reach boundary: as the end effector moves away, holding the
+arm's posture is only possible by moving the base, so the base carries the arm along. The
+joint-limit bounds are a velocity damper: a joint may approach its limit (less a margin m) at
+most at k_l times its distance to it, so with k_l dt <= 1 it never crosses it.
+
+The matrices keep one dense sparsity pattern (A is constant; P is stored as its full upper
+triangle), so one ``osqp.OSQP`` solver is set up at :meth:`TaskSpaceTracker.reset` and only
+``update``-d each step.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+import osqp
+import pinocchio as pin
+import scipy.sparse as sparse
+
+from wmm_pin.errors import InvalidParameter, UnreachableTarget, WmmError
+from wmm_pin.kinematics import arm_reach, ee_frame_state, mount_position
+from wmm_pin.reference import Reference
+from wmm_pin.robot import WMM
+from wmm_pin.state import Command, State
+
+logger = logging.getLogger(__name__)
+
+#: What osqp treats as infinite.
+OSQP_INFINITY = 1e30
+
+
+class NoSolutionFound(WmmError):
+    """The QP solver did not return a solution.
+
+    Attributes:
+        problem: The :class:`TaskSpaceQP` it was given.
+        result: osqp's result (``result.info.status`` says why).
+    """
+
+    def __init__(self, problem: TaskSpaceQP, result: object) -> None:
+        """Keep the problem and the result; the message gives osqp's status."""
+        self.problem = problem
+        self.result = result
+        info = getattr(result, "info", None)
+        status = getattr(info, "status", "unknown")
+        super().__init__(f"the whole-body QP has no solution: osqp status {status!r}")
+
+
+@dataclass(frozen=True)
+class TaskSpaceGains:
+    """Gains and weights of :class:`TaskSpaceTracker`.
+
+    Attributes:
+        surface: G, slope of the sliding surface [1/s].
+        proportional: P, proportional reaching rate [1/s].
+        switching: Q, gain of the saturated reaching term [m/s^2].
+        boundary: Phi, boundary layer of the saturation [m/s].
+        rotation_weight: Weight of the orientation rows (0: position only).
+        posture_weight: w_p, weight of the posture term.
+        posture_gain: k_p, rate at which the posture term pulls the joints back [1/s].
+        centring_weight: w_c, weight of the pull towards the middle of limited joints.
+        damping: w_d, weight of the small-velocity term.
+        limit_gain: k_l, gain of the joint-limit velocity damper [1/s].
+        limit_margin: m, distance kept from each joint limit [rad or m].
+    """
+
+    surface: float = 3.0
+    proportional: float = 3.0
+    switching: float = 0.02
+    boundary: float = 0.01
+    rotation_weight: float = 0.0
+    posture_weight: float = 0.02
+    posture_gain: float = 1.0
+    centring_weight: float = 0.0
+    damping: float = 1e-4
+    limit_gain: float = 5.0
+    limit_margin: float = 0.02
+
+    def __post_init__(self) -> None:
+        """Validate: every gain finite, positive where a zero makes no sense."""
+        for name in ("surface", "proportional", "boundary", "limit_gain", "damping"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise InvalidParameter(name, f"must be a positive number, got {value!r}")
+        for name in (
+            "switching",
+            "rotation_weight",
+            "posture_weight",
+            "posture_gain",
+            "centring_weight",
+            "limit_margin",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise InvalidParameter(name, f"must be a non-negative number, got {value!r}")
+
+
+class TaskSpaceQP(NamedTuple):
+    """One step's QP: minimise 1/2 u^T P u + q^T u subject to l <= A u <= u_bounds.
+
+    The arrays are the tracker's buffers: copy them to keep them past the next step.
+
+    Attributes:
+        P: Cost Hessian, shape (n, n), symmetric.
+        q: Cost gradient, shape (n,).
+        A: Constraint matrix, shape (n + 2, n): identity rows (input bounds), then the two wheel
+            rows (v +- b w) / r.
+        lower: Constraint lower bounds, shape (n + 2,).
+        upper: Constraint upper bounds, shape (n + 2,).
+        task_velocity: The commanded task velocity x_c, shape (6,) [m/s, rad/s].
+        sliding: The sliding variable s, shape (6,) (rotation part 0 when unused).
+        error: The task error e, shape (6,) [m, rad].
+    """
+
+    P: np.ndarray
+    q: np.ndarray
+    A: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    task_velocity: np.ndarray
+    sliding: np.ndarray
+    error: np.ndarray
+
+    @property
+    def variables(self) -> int:
+        """n, the number of inputs."""
+        return self.P.shape[0]
+
+
+class TaskSpaceTracker:
+    """Track an end-effector trajectory with every input: base (v, w) and arm joint rates.
+
+    Implements the :class:`~wmm_pin.reference.Controller` protocol; the reference must give
+    ``ee``, ``ee_vel`` and ``ee_acc`` (and ``ee_rot``, ``ee_omega`` when the rotation is
+    weighted), as :class:`wmm_pin.ee_paths.EETrajectory` does.
+
+    Attributes:
+        robot: The robot.
+        gains: Gains and weights.
+        problem: The last QP built (see :meth:`build_qp`).
+        diagnostic_names: Names of :attr:`diagnostics`.
+        diagnostics: Sliding variable (3,) and position error norm of the last step.
+    """
+
+    diagnostic_names = ("s_x", "s_y", "s_z", "ee_error")
+
+    def __init__(
+        self,
+        robot: WMM,
+        gains: TaskSpaceGains | None = None,
+        *,
+        posture: npt.ArrayLike | None = None,
+        max_accel: npt.ArrayLike | None = None,
+        period: float = 0.01,
+        osqp_settings: dict | None = None,
+    ) -> None:
+        """Set up the tracker.
+
+        Args:
+            robot: The robot.
+            gains: Gains and weights (defaults when ``None``).
+            posture: q_nom of the posture term, shape (n_arm,); the posture at :meth:`reset`
+                when ``None``.
+            max_accel: Optional acceleration limits of (v, w, qdot_arm), shape (n,) or a scalar
+                [m/s^2, rad/s^2]; ``None`` for none.
+            period: The control period used for the first step and the acceleration limits
+                when the time between calls is not known yet [s].
+            osqp_settings: Extra osqp settings (they override the defaults).
+        """
+        self.robot = robot
+        self.gains = gains or TaskSpaceGains()
+        n = robot.n_inputs
+        self._n = n
+        self._posture_given = None
+        if posture is not None:
+            values = np.array(posture, dtype=float).reshape(-1)
+            if values.shape != (robot.n_arm,) or not np.all(np.isfinite(values)):
+                raise InvalidParameter("posture", f"expected {robot.n_arm} finite numbers")
+            self._posture_given = values
+        if max_accel is None:
+            self._max_accel = None
+        else:
+            acc = np.broadcast_to(np.array(max_accel, dtype=float), (n,)).copy()
+            if not np.all(acc > 0):
+                raise InvalidParameter("max_accel", f"must be positive, got {acc}")
+            self._max_accel = acc
+        if not (math.isfinite(period) and period > 0):
+            raise InvalidParameter("period", f"must be positive, got {period}")
+        self.period = float(period)
+        #: Largest gap kept between the integrated task velocity and the velocity the last
+        #: command achieves [m/s or rad/s] (anti-windup when limits bind).
+        self.windup = 0.05
+        self._settings = {
+            "verbose": False,
+            "polishing": False,
+            "warm_starting": True,
+            "eps_abs": 1e-6,
+            "eps_rel": 1e-6,
+            "max_iter": 4000,
+            "adaptive_rho": True,
+        }
+        self._settings.update(osqp_settings or {})
+
+        base = robot.base
+        g = self.gains
+        self._lo_q = robot.q_lower + g.limit_margin
+        self._hi_q = robot.q_upper - g.limit_margin
+        vmax = np.where(np.isfinite(robot.qdot_max), robot.qdot_max, OSQP_INFINITY)
+        self._qdot_max = vmax
+        limited = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
+        self._limited = limited
+        self._mid = 0.5 * (
+            np.where(limited, robot.q_lower, 0.0) + np.where(limited, robot.q_upper, 0.0)
+        )
+        self._wheel_max = base.max_wheel_speed if math.isfinite(base.max_wheel_speed) else None
+
+        # constant constraint matrix: identity rows then the two wheel rows (eq. 15)
+        a_dense = np.zeros((n + 2, n))
+        a_dense[:n, :n] = np.eye(n)
+        r, b = base.wheel_radius, base.half_track
+        a_dense[n, :2] = (1.0 / r, b / r)
+        a_dense[n + 1, :2] = (1.0 / r, -b / r)
+        self._A = a_dense
+        self._A_csc = _dense_csc(a_dense)
+        rows, cols = np.triu_indices(n)
+        order = np.lexsort((rows, cols))  # CSC: column by column, rows ascending
+        self._triu_rows, self._triu_cols = rows[order], cols[order]
+
+        self._P = np.zeros((n, n))
+        self._q = np.zeros(n)
+        self._lower = np.full(n + 2, -OSQP_INFINITY)
+        self._upper = np.full(n + 2, OSQP_INFINITY)
+        if self._wheel_max is not None:
+            self._lower[n:] = -self._wheel_max
+            self._upper[n:] = self._wheel_max
+        self._weights = np.ones(6)
+        self._weights[3:] = g.rotation_weight
+        self._reg = np.full(n, g.damping)
+        self._reg[2:] += g.posture_weight + g.centring_weight * limited
+        self._task_velocity = np.zeros(6)
+        self._sliding = np.zeros(6)
+        self._error = np.zeros(6)
+        self._u = np.zeros(n)
+        self._t_prev: float | None = None
+        self._solver: osqp.OSQP | None = None
+        self.problem: TaskSpaceQP | None = None
+        self.diagnostics = np.zeros(len(self.diagnostic_names))
+        self._posture = np.zeros(robot.n_arm)
+
+    # ------------------------------------------------------------------ protocol
+    def reset(self, state: State, reference: Reference) -> None:
+        """Start from ``state`` at rest; set up the osqp solver once.
+
+        Raises:
+            InvalidParameter: The reference lacks ``ee``, ``ee_vel`` or ``ee_acc``.
+            UnreachableTarget: The reference starts at a height the arm cannot reach from the
+                base (the base does not change the end effector's height).
+        """
+        self.robot.check_state(state)
+        _require_ee(reference)
+        self.check_reachable([reference], state)
+        self._posture = (
+            self._posture_given.copy() if self._posture_given is not None else state.q.copy()
+        )
+        self._u[:] = 0.0
+        self._t_prev = None
+        problem = self.build_qp(reference.t, state, reference)
+        self._solver = osqp.OSQP()
+        self._solver.setup(
+            _dense_csc(np.triu(problem.P), upper=True),
+            problem.q,
+            self._A_csc,
+            problem.lower,
+            problem.upper,
+            **self._settings,
+        )
+        self._t_prev = None
+
+    def command(self, t: float, state: State, reference: Reference) -> Command:
+        """Build the step's QP, solve it, return (v, w, qdot_arm).
+
+        Raises:
+            NoSolutionFound: osqp did not solve the QP.
+        """
+        if self._solver is None:
+            self.reset(state, reference)
+        problem = self.build_qp(t, state, reference)
+        u = self.solve(problem)
+        self._u[:] = u
+        self._t_prev = float(t)
+        return Command(u[0], u[1], u[2:])
+
+    # ------------------------------------------------------------------ build, then solve
+    def build_qp(self, t: float, state: State, reference: Reference) -> TaskSpaceQP:
+        """The QP of one step (see the module docstring), in the tracker's buffers.
+
+        Computes the end-effector placement and Jacobian (one Pinocchio call), the sliding
+        variable and the commanded task velocity; does not change the tracker's state.
+
+        Args:
+            t: Time [s].
+            state: Current state.
+            reference: Desired end-effector motion at ``t``.
+
+        Returns:
+            The problem, also kept as :attr:`problem`.
+        """
+        g = self.gains
+        n = self._n
+        position, rotation, jac = ee_frame_state(self.robot, state)
+        dt = self.period if self._t_prev is None else t - self._t_prev
+        dt = min(max(dt, 0.0), 10.0 * self.period)
+
+        err, sliding, xc = self._error, self._sliding, self._task_velocity
+        velocity = jac @ self._u  # what the last command does here
+        err[:3] = position - reference.ee
+        err_dot = velocity[:3] - reference.ee_vel
+        sliding[:3] = err_dot + g.surface * err[:3]
+        acc = (
+            reference.ee_acc
+            - g.surface * err_dot
+            - g.proportional * sliding[:3]
+            - g.switching * np.clip(sliding[:3] / g.boundary, -1.0, 1.0)
+        )
+        xc[:3] = self._integrated_velocity(xc[:3], velocity[:3], dt * acc)
+        if g.rotation_weight > 0.0 and reference.ee_rot is not None:
+            omega_d = reference.ee_omega if reference.ee_omega is not None else np.zeros(3)
+            err[3:] = pin.log3(rotation @ np.asarray(reference.ee_rot).T)
+            rot_dot = velocity[3:] - omega_d
+            sliding[3:] = rot_dot + g.surface * err[3:]
+            acc_r = (
+                -g.surface * rot_dot
+                - g.proportional * sliding[3:]
+                - g.switching * np.clip(sliding[3:] / g.boundary, -1.0, 1.0)
+            )
+            xc[3:] = self._integrated_velocity(xc[3:], velocity[3:], dt * acc_r)
+            self._weights[3:] = g.rotation_weight
+        else:
+            err[3:] = 0.0
+            sliding[3:] = 0.0
+            xc[3:] = 0.0
+            self._weights[3:] = 0.0
+
+        weighted = jac * self._weights[:, None]
+        hessian = self._P
+        np.matmul(jac.T, weighted, out=hessian)
+        hessian[np.diag_indices(n)] += self._reg
+        gradient = self._q
+        np.matmul(weighted.T, xc, out=gradient)
+        gradient *= -1.0
+        q_arm = state.q
+        pull = g.posture_weight * g.posture_gain * (self._posture - q_arm)
+        if g.centring_weight > 0.0:
+            pull += g.centring_weight * g.posture_gain * self._limited * (self._mid - q_arm)
+        gradient[2:] -= pull
+
+        lower, upper = self._lower, self._upper
+        k = g.limit_gain
+        lo = np.maximum(-self._qdot_max, k * (self._lo_q - q_arm))
+        hi = np.minimum(self._qdot_max, k * (self._hi_q - q_arm))
+        hi = np.maximum(hi, lo)
+        lower[2:n], upper[2:n] = lo, hi
+        lower[:2], upper[:2] = -OSQP_INFINITY, OSQP_INFINITY
+        if self._max_accel is not None:
+            step = self._max_accel * max(dt, self.period)
+            lower[:n] = np.minimum(np.maximum(lower[:n], self._u - step), upper[:n])
+            upper[:n] = np.maximum(np.minimum(upper[:n], self._u + step), lower[:n])
+        self.diagnostics[:3] = sliding[:3]
+        self.diagnostics[3] = math.sqrt(float(err[:3] @ err[:3]))
+        self.problem = TaskSpaceQP(hessian, gradient, self._A, lower, upper, xc, sliding, err)
+        return self.problem
+
+    def _integrated_velocity(
+        self, previous: np.ndarray, achieved: np.ndarray, increment: np.ndarray
+    ) -> np.ndarray:
+        """x_c of the last step plus a_c dt, kept within ``windup`` of the achieved velocity."""
+        if self._t_prev is None:
+            previous = achieved
+        gap = np.clip(previous - achieved, -self.windup, self.windup)
+        return achieved + gap + increment
+
+    def solve(self, problem: TaskSpaceQP) -> np.ndarray:
+        """Solve ``problem`` with the tracker's osqp solver (updated, not rebuilt).
+
+        The solution is clipped to the bounds (osqp meets them to its tolerance only) and the
+        wheel speeds scaled into their limit, so the limits hold exactly.
+
+        Returns:
+            u = (v, w, qdot_arm), shape (n,).
+
+        Raises:
+            NoSolutionFound: osqp's status is not solved (or solved inaccurately).
+        """
+        solver = self._solver
+        if solver is None:
+            raise InvalidParameter("solver", "call reset() before solve()")
+        solver.update(
+            Px=problem.P[self._triu_rows, self._triu_cols],
+            q=problem.q,
+            l=problem.lower,
+            u=problem.upper,
+        )
+        result = solver.solve(raise_error=False)
+        status = result.info.status_val
+        if status not in (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE):
+            raise NoSolutionFound(problem, result)
+        if status == osqp.SolverStatus.OSQP_SOLVED_INACCURATE:
+            logger.debug("osqp solved the QP inaccurately (%d iterations)", result.info.iter)
+        n = self._n
+        u = np.clip(result.x, problem.lower[:n], problem.upper[:n])
+        if self._wheel_max is not None:
+            u[0], u[1] = self.robot.base.saturate(float(u[0]), float(u[1]))
+        return u
+
+    # ------------------------------------------------------------------ checks
+    def check_reachable(self, references: list[Reference], state: State) -> None:
+        """Raise :class:`UnreachableTarget` if a reference point is out of the arm's height range.
+
+        The base moves in the plane, so the end effector's height is bounded by the arm's
+        outer reach about its first joint (see :func:`wmm_pin.kinematics.arm_reach`).
+        """
+        mount_z = float(mount_position(self.robot, state)[2])
+        _, outer = arm_reach(self.robot)
+        for ref in references:
+            _require_ee(ref)
+            height = float(np.asarray(ref.ee)[2])
+            if abs(height - mount_z) > outer + 1e-9:
+                raise UnreachableTarget(
+                    f"reference at t = {ref.t:.3f} s: end-effector height {height:.3f} m is "
+                    f"more than the arm's reach {outer:.3f} m from its mount height "
+                    f"{mount_z:.3f} m"
+                )
+
+
+def _require_ee(reference: Reference) -> None:
+    for name in ("ee", "ee_vel", "ee_acc"):
+        if getattr(reference, name) is None:
+            raise InvalidParameter(
+                f"reference.{name}", "the task-space tracker needs an end-effector reference"
+            )
+
+
+def _dense_csc(matrix: np.ndarray, upper: bool = False) -> sparse.csc_matrix:
+    """A CSC matrix storing every entry (zeros included), so its sparsity pattern is fixed.
+
+    With ``upper``, only the upper triangle of the square ``matrix`` is stored (osqp's P).
+    """
+    rows, cols = matrix.shape
+    indices, indptr, data = [], [0], []
+    for j in range(cols):
+        top = j + 1 if upper else rows
+        indices.extend(range(top))
+        data.extend(matrix[:top, j])
+        indptr.append(len(indices))
+    return sparse.csc_matrix(
+        (np.array(data, dtype=float), np.array(indices), np.array(indptr)), shape=(rows, cols)
+    )

@@ -1,0 +1,222 @@
+"""TaskSpaceTracker: the issue's tracking figures per robot, the QP, limits and errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import osqp
+import pytest
+
+from controllers.task_space import NoSolutionFound, TaskSpaceGains, TaskSpaceTracker
+from tests.conftest import ARM_ROBOTS, start_state
+from wmm_pin import InvalidParameter, UnreachableTarget
+from wmm_pin.ee_paths import circle, line
+from wmm_pin.kinematics import arm_reach, ee_jacobian, ee_pose, ee_position, mount_position
+from wmm_pin.reference import Controller, Reference
+from wmm_pin.tracking import FIGURE_KEYS, track
+
+DT = 0.01
+#: Initial end-effector error of the issue: 0.1 m (horizontal, so the paper's planar arm can
+#: have it too).
+INITIAL_ERROR = np.array([0.06, -0.08, 0.0])
+
+
+def _path(robot, kind: str, offset=None):
+    state = start_state(robot)
+    start = ee_position(robot, state) + (np.zeros(3) if offset is None else offset)
+    if kind == "line":  # 2 m, at 0.4 rad from the base's heading: the base has to turn
+        direction = np.array([math.cos(0.4), math.sin(0.4), 0.0])
+        return state, line(start, start + 2.0 * direction, speed=0.2)
+    # centre on the far side of the end effector from the mount: the far point is out of reach
+    radial = (ee_position(robot, state) - mount_position(robot, state))[:2]
+    heading = math.atan2(radial[1], radial[0]) - math.pi / 2
+    return state, circle(start, 0.5, heading=heading, speed=0.2)
+
+
+@pytest.fixture(scope="module")
+def runs(mounted_robots):
+    """One run per (robot, path, initial error), computed once for all the figure tests."""
+    cache = {}
+
+    def get(name, kind, with_error=False):
+        key = (name, kind, with_error)
+        if key not in cache:
+            robot = mounted_robots[name]
+            state, traj = _path(robot, kind, INITIAL_ERROR if with_error else np.zeros(3))
+            controller = TaskSpaceTracker(robot, period=DT)
+            cache[key] = (robot, state, traj, track(robot, controller, traj, state, dt=DT))
+        return cache[key]
+
+    return get
+
+
+@pytest.mark.parametrize("kind", ["line", "circle"])
+@pytest.mark.parametrize("name", ARM_ROBOTS)
+def test_tracks_beyond_reach_with_steady_error_below_1mm(runs, name, kind):
+    robot, state, traj, run = runs(name, kind)
+    # the path leaves the arm's reach from the start: the base has to move
+    _, outer = arm_reach(robot)
+    mount = mount_position(robot, state)
+    assert np.linalg.norm(traj.points() - mount, axis=1).max() > outer
+    figures = run.figures()
+    assert figures["steady_ee_error_m"] < 1e-3
+    assert figures["max_ee_error_m"] < 5e-3
+    assert np.linalg.norm(run.ee[-1] - traj.at(traj.duration).ee) < 1e-4
+    assert figures["max_joint_limit_ratio"] <= 1.0
+    assert figures["max_joint_velocity_ratio"] <= 1.0
+    assert figures["max_wheel_speed_ratio"] <= 1.0
+    assert figures["lateral_velocity_residual_max"] < 1e-8  # round-off of the log map
+    assert np.ptp(run.base[:, 0]) + np.ptp(run.base[:, 1]) > 0.5  # the base did move
+
+
+@pytest.mark.parametrize("kind", ["line", "circle"])
+@pytest.mark.parametrize("name", ARM_ROBOTS)
+def test_initial_error_of_10cm_below_1mm_within_5s(runs, name, kind):
+    _, _, _, run = runs(name, kind, with_error=True)
+    assert run.ee_error[0] == pytest.approx(0.1, abs=1e-9)
+    figures = run.figures()
+    assert figures["time_to_1mm_s"] <= 5.0
+    assert figures["max_joint_limit_ratio"] <= 1.0
+    assert figures["max_joint_velocity_ratio"] <= 1.0
+    assert figures["max_wheel_speed_ratio"] <= 1.0
+    assert figures["lateral_velocity_residual_max"] < 1e-8  # round-off of the log map
+
+
+def test_figures_have_the_issue_keys(runs):
+    figures = runs("panda", "circle")[3].figures()
+    assert tuple(figures) == FIGURE_KEYS
+    assert figures["steps"] == len(runs("panda", "circle")[3].commands)
+
+
+def test_is_a_controller_and_keeps_one_solver(mounted_robots):
+    robot = mounted_robots["panda"]
+    state, traj = _path(robot, "line")
+    tracker = TaskSpaceTracker(robot)
+    assert isinstance(tracker, Controller)
+    tracker.reset(state, traj.at(0.0))
+    solver = tracker._solver
+    for k in range(5):
+        tracker.command(k * DT, state, traj.at(k * DT))
+    assert tracker._solver is solver
+
+
+def test_qp_is_inspectable_and_solved_exactly_when_no_bound_binds(mounted_robots):
+    robot = mounted_robots["panda"]
+    state, traj = _path(robot, "line", offset=np.array([0.01, 0.0, 0.0]))
+    tracker = TaskSpaceTracker(robot, period=DT)
+    tracker.reset(state, traj.at(0.0))
+    tracker.command(0.0, state, traj.at(0.0))
+    problem = tracker.build_qp(DT, state, traj.at(DT))
+    n = robot.n_inputs
+    assert problem.P.shape == (n, n) and problem.A.shape == (n + 2, n)
+    np.testing.assert_allclose(problem.P, problem.P.T, atol=1e-12)
+    assert np.linalg.eigvalsh(problem.P).min() > 0
+    b, r = robot.base.half_track, robot.base.wheel_radius
+    np.testing.assert_allclose(problem.A[n, :2], [1 / r, b / r])
+    np.testing.assert_allclose(problem.A[n + 1, :2], [1 / r, -b / r])
+    # the cost's first term is |J u - x_c|^2 with the Jacobian of the kinematics module
+    jac = ee_jacobian(robot, state)
+    np.testing.assert_allclose(
+        problem.P - np.diag(np.diag(problem.P)),
+        (jac[:3].T @ jac[:3]) - np.diag(np.diag(jac[:3].T @ jac[:3])),
+        atol=1e-12,
+    )
+    u = tracker.solve(problem)
+    unconstrained = np.linalg.solve(problem.P, -problem.q)
+    assert np.all(problem.lower[:n] < unconstrained) and np.all(unconstrained < problem.upper[:n])
+    np.testing.assert_allclose(u, unconstrained, atol=1e-5)
+    # sliding variable: s = e' + G e with e' from the last command
+    g = tracker.gains
+    assert np.linalg.norm(problem.sliding[:3] - g.surface * problem.error[:3]) < 1.0
+
+
+def test_failed_solve_raises_no_solution_found_with_status(mounted_robots):
+    robot = mounted_robots["panda"]
+    state, traj = _path(robot, "line", offset=np.array([0.05, 0.0, 0.0]))
+    tracker = TaskSpaceTracker(
+        robot, osqp_settings={"max_iter": 1, "warm_starting": False, "check_termination": 1}
+    )
+    tracker.reset(state, traj.at(0.0))
+    problem = tracker.build_qp(0.5, state, traj.at(0.5))
+    with pytest.raises(NoSolutionFound) as info:
+        tracker.solve(problem)
+    assert info.value.problem is problem
+    assert info.value.result.info.status_val == osqp.SolverStatus.OSQP_MAX_ITER_REACHED
+    assert "status" in str(info.value)
+
+
+def test_joint_limit_bounds_slow_down_near_the_limit(mounted_robots):
+    robot = mounted_robots["compact"]
+    g = TaskSpaceGains()
+    q = robot.ready_state().q.copy()
+    hi = robot.q_upper[1]
+    tracker = TaskSpaceTracker(robot, g)
+    for distance, expected in (
+        (0.5, robot.qdot_max[1]),
+        (0.1, g.limit_gain * (0.1 - g.limit_margin)),
+    ):
+        q[1] = hi - distance
+        state = robot.ready_state().replace(q=q)
+        ref = Reference(0.0, ee=ee_position(robot, state), ee_vel=np.zeros(3), ee_acc=np.zeros(3))
+        tracker.reset(state, ref)
+        problem = tracker.build_qp(0.0, state, ref)
+        assert problem.upper[2 + 1] == pytest.approx(min(expected, robot.qdot_max[1]))
+
+
+def test_wheel_speed_limit_holds_when_the_path_is_too_fast(mounted_robots):
+    robot = mounted_robots["panda"]
+    state = start_state(robot)
+    start = ee_position(robot, state)
+    too_fast = robot.base.max_wheel_speed * robot.base.wheel_radius * 1.5
+    traj = line(start, start + np.array([3.0, 0.0, 0.0]), speed=too_fast, accel=1.0)
+    run = track(robot, TaskSpaceTracker(robot), traj, state, duration=4.0, dt=DT)
+    figures = run.figures()
+    assert figures["max_wheel_speed_ratio"] == pytest.approx(1.0, abs=1e-9)
+    assert figures["max_joint_limit_ratio"] <= 1.0
+    assert figures["max_joint_velocity_ratio"] <= 1.0
+
+
+def test_acceleration_limits(mounted_robots):
+    robot = mounted_robots["ur5"]
+    state, traj = _path(robot, "line", offset=INITIAL_ERROR)
+    limits = np.full(robot.n_inputs, 0.8)
+    run = track(robot, TaskSpaceTracker(robot, max_accel=limits), traj, state, dt=DT)
+    accel = np.abs(np.diff(run.commands, axis=0)) / DT
+    assert accel.max() <= 0.8 + 1e-9
+    assert run.figures()["steady_ee_error_m"] < 1e-3
+
+
+def test_orientation_is_held_when_weighted(mounted_robots):
+    robot = mounted_robots["panda"]
+    state = start_state(robot)
+    pose = ee_pose(robot, state)
+    start = pose[:3, 3]
+    traj = line(start, start + np.array([1.0, 0.3, 0.0]), speed=0.2, ee_rot=pose[:3, :3])
+    tracker = TaskSpaceTracker(robot, TaskSpaceGains(rotation_weight=1.0))
+    run = track(robot, tracker, traj, state, dt=DT)
+    assert run.figures()["steady_ee_error_m"] < 1e-3
+    final = robot.state(
+        robot.configuration(
+            state.replace(x=run.base[-1, 0], y=run.base[-1, 1], phi=run.base[-1, 2], q=run.q[-1])
+        )
+    )
+    rotation = ee_pose(robot, final)[:3, :3]
+    angle = math.acos(np.clip((np.trace(rotation @ pose[:3, :3].T) - 1) / 2, -1, 1))
+    assert angle < 1e-3
+
+
+def test_unreachable_height_and_bad_references_raise(mounted_robots):
+    robot = mounted_robots["panda"]
+    state = start_state(robot)
+    high = ee_position(robot, state) + np.array([0.0, 0.0, 3.0])
+    tracker = TaskSpaceTracker(robot)
+    ref = Reference(0.0, ee=high, ee_vel=np.zeros(3), ee_acc=np.zeros(3))
+    with pytest.raises(UnreachableTarget, match="height"):
+        tracker.reset(state, ref)
+    with pytest.raises(InvalidParameter, match="ee_vel"):
+        tracker.reset(state, Reference(0.0, ee=high))
+    with pytest.raises(InvalidParameter, match="surface"):
+        TaskSpaceGains(surface=-1.0)
+    with pytest.raises(InvalidParameter, match="posture"):
+        TaskSpaceTracker(robot, posture=[0.0])
