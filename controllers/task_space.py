@@ -75,6 +75,16 @@ logger = logging.getLogger(__name__)
 OSQP_INFINITY = 1e30
 
 
+_SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+
+
+class _Result(NamedTuple):
+    """osqp's solution and info, as ``OSQP.solve`` returns them (``x``, ``info``)."""
+
+    x: np.ndarray
+    info: object
+
+
 class NoSolutionFound(WmmError):
     """The QP solver did not return a solution.
 
@@ -240,10 +250,13 @@ class TaskSpaceTracker:
             "verbose": False,
             "polishing": False,
             "warm_starting": True,
-            "eps_abs": 1e-6,
-            "eps_rel": 1e-6,
+            "eps_abs": 1e-5,
+            "eps_rel": 1e-5,
             "max_iter": 4000,
             "adaptive_rho": True,
+            # small and well scaled already: equilibration costs more than it saves here
+            "scaling": 0,
+            "check_termination": 5,
         }
         self._settings.update(osqp_settings or {})
 
@@ -284,6 +297,14 @@ class TaskSpaceTracker:
         self._reg = np.full(n, g.damping)
         self._reg[2:] += g.posture_weight + g.centring_weight * limited
         self._task_velocity = np.zeros(6)
+        self._xc_committed = np.zeros(6)
+        self._err_dot = np.zeros(6)
+        self._acc = np.zeros(6)
+        self._posture_pull = g.posture_weight * g.posture_gain
+        self._centring_pull = g.centring_weight * g.posture_gain * limited
+        self._k_lo = np.where(limited, g.limit_gain * self._lo_q, -OSQP_INFINITY)
+        self._k_hi = np.where(limited, g.limit_gain * self._hi_q, OSQP_INFINITY)
+        self._neg_qdot_max = -vmax
         self._sliding = np.zeros(6)
         self._error = np.zeros(6)
         self._u = np.zeros(n)
@@ -309,6 +330,7 @@ class TaskSpaceTracker:
             self._posture_given.copy() if self._posture_given is not None else state.q.copy()
         )
         self._u[:] = 0.0
+        self._xc_committed[:] = 0.0
         self._t_prev = None
         problem = self.build_qp(reference.t, state, reference)
         self._solver = osqp.OSQP()
@@ -333,7 +355,11 @@ class TaskSpaceTracker:
         problem = self.build_qp(t, state, reference)
         u = self.solve(problem)
         self._u[:] = u
+        self._xc_committed[:] = problem.task_velocity
         self._t_prev = float(t)
+        diagnostics = self.diagnostics
+        diagnostics[:3] = problem.sliding[:3]
+        diagnostics[3] = math.sqrt(float(problem.error[:3] @ problem.error[:3]))
         return Command(u[0], u[1], u[2:])
 
     # ------------------------------------------------------------------ build, then solve
@@ -356,74 +382,90 @@ class TaskSpaceTracker:
         position, rotation, jac = ee_frame_state(self.robot, state)
         dt = self.period if self._t_prev is None else t - self._t_prev
         dt = min(max(dt, 0.0), 10.0 * self.period)
+        rotate = g.rotation_weight > 0.0 and reference.ee_rot is not None
+        rows = 6 if rotate else 3
 
+        # task error, sliding variable and reaching law (the module docstring's equations)
         err, sliding, xc = self._error, self._sliding, self._task_velocity
         velocity = jac @ self._u  # what the last command does here
-        err[:3] = position - reference.ee
-        err_dot = velocity[:3] - reference.ee_vel
-        sliding[:3] = err_dot + g.surface * err[:3]
-        acc = (
-            reference.ee_acc
-            - g.surface * err_dot
-            - g.proportional * sliding[:3]
-            - g.switching * np.clip(sliding[:3] / g.boundary, -1.0, 1.0)
-        )
-        xc[:3] = self._integrated_velocity(xc[:3], velocity[:3], dt * acc)
-        if g.rotation_weight > 0.0 and reference.ee_rot is not None:
-            omega_d = reference.ee_omega if reference.ee_omega is not None else np.zeros(3)
-            err[3:] = pin.log3(rotation @ np.asarray(reference.ee_rot).T)
-            rot_dot = velocity[3:] - omega_d
-            sliding[3:] = rot_dot + g.surface * err[3:]
-            acc_r = (
-                -g.surface * rot_dot
-                - g.proportional * sliding[3:]
-                - g.switching * np.clip(sliding[3:] / g.boundary, -1.0, 1.0)
-            )
-            xc[3:] = self._integrated_velocity(xc[3:], velocity[3:], dt * acc_r)
-            self._weights[3:] = g.rotation_weight
+        if rotate:
+            self._rotation_task(rotation, velocity, reference, dt)
         else:
             err[3:] = 0.0
             sliding[3:] = 0.0
             xc[3:] = 0.0
-            self._weights[3:] = 0.0
+        # the three position rows in floats: cheaper than numpy calls on 3-vectors
+        surface, proportional, switching = g.surface, g.proportional, g.switching
+        inv_boundary, windup = 1.0 / g.boundary, self.windup
+        first = self._t_prev is None
+        achieved = velocity[:3].tolist()
+        previous = self._xc_committed[:3].tolist()
+        for i, (p, p_d, v_d, a_d) in enumerate(
+            zip(
+                position.tolist(),
+                reference.ee.tolist(),
+                reference.ee_vel.tolist(),
+                reference.ee_acc.tolist(),
+                strict=True,
+            )
+        ):
+            e = p - p_d
+            e_dot = achieved[i] - v_d
+            s = e_dot + surface * e
+            sat = min(1.0, max(-1.0, s * inv_boundary))
+            acc = a_d - surface * e_dot - proportional * s - switching * sat
+            gap = 0.0 if first else min(windup, max(-windup, previous[i] - achieved[i]))
+            err[i], sliding[i] = e, s
+            xc[i] = achieved[i] + gap + dt * acc
 
-        weighted = jac * self._weights[:, None]
-        hessian = self._P
-        np.matmul(jac.T, weighted, out=hessian)
-        hessian[np.diag_indices(n)] += self._reg
-        gradient = self._q
-        np.matmul(weighted.T, xc, out=gradient)
-        gradient *= -1.0
+        # cost: |W^1/2 (J u - x_c)|^2 + posture, centring and damping terms
+        task = jac[:rows]
+        hessian, gradient = self._P, self._q
+        if rotate:
+            weighted = task * self._weights[:rows, None]
+        else:
+            weighted = task
+        np.matmul(task.T, weighted, out=hessian)
+        hessian.flat[:: n + 1] += self._reg
+        np.matmul(xc[:rows], weighted, out=gradient)
+        np.negative(gradient, out=gradient)
         q_arm = state.q
-        pull = g.posture_weight * g.posture_gain * (self._posture - q_arm)
+        gradient[2:] -= self._posture_pull * (self._posture - q_arm)
         if g.centring_weight > 0.0:
-            pull += g.centring_weight * g.posture_gain * self._limited * (self._mid - q_arm)
-        gradient[2:] -= pull
+            gradient[2:] -= self._centring_pull * (self._mid - q_arm)
 
+        # bounds: joint-limit velocity damper and velocity limits; wheels are constant rows
         lower, upper = self._lower, self._upper
-        k = g.limit_gain
-        lo = np.maximum(-self._qdot_max, k * (self._lo_q - q_arm))
-        hi = np.minimum(self._qdot_max, k * (self._hi_q - q_arm))
-        hi = np.maximum(hi, lo)
-        lower[2:n], upper[2:n] = lo, hi
-        lower[:2], upper[:2] = -OSQP_INFINITY, OSQP_INFINITY
+        k_q = g.limit_gain * q_arm
+        lo = np.maximum(self._neg_qdot_max, self._k_lo - k_q)
+        hi = np.minimum(self._qdot_max, self._k_hi - k_q)
+        np.maximum(hi, lo, out=upper[2:n])
+        lower[2:n] = lo
         if self._max_accel is not None:
+            lower[:2], upper[:2] = -OSQP_INFINITY, OSQP_INFINITY
             step = self._max_accel * max(dt, self.period)
             lower[:n] = np.minimum(np.maximum(lower[:n], self._u - step), upper[:n])
             upper[:n] = np.maximum(np.minimum(upper[:n], self._u + step), lower[:n])
-        self.diagnostics[:3] = sliding[:3]
-        self.diagnostics[3] = math.sqrt(float(err[:3] @ err[:3]))
         self.problem = TaskSpaceQP(hessian, gradient, self._A, lower, upper, xc, sliding, err)
         return self.problem
 
-    def _integrated_velocity(
-        self, previous: np.ndarray, achieved: np.ndarray, increment: np.ndarray
-    ) -> np.ndarray:
-        """x_c of the last step plus a_c dt, kept within ``windup`` of the achieved velocity."""
+    def _rotation_task(
+        self, rotation: np.ndarray, velocity: np.ndarray, reference: Reference, dt: float
+    ) -> None:
+        """The orientation rows: e_R = log(R R_d^T), the same surface and reaching law."""
+        g = self.gains
+        err, sliding, xc = self._error, self._sliding, self._task_velocity
+        omega_d = 0.0 if reference.ee_omega is None else np.asarray(reference.ee_omega)
+        err[3:] = pin.log3(rotation @ np.asarray(reference.ee_rot).T)
+        e_dot = velocity[3:] - omega_d
+        sliding[3:] = e_dot + g.surface * err[3:]
+        saturated = np.clip(sliding[3:] / g.boundary, -1.0, 1.0)
+        acc = -g.surface * e_dot - g.proportional * sliding[3:] - g.switching * saturated
         if self._t_prev is None:
-            previous = achieved
-        gap = np.clip(previous - achieved, -self.windup, self.windup)
-        return achieved + gap + increment
+            gap = 0.0
+        else:
+            gap = np.clip(self._xc_committed[3:] - velocity[3:], -self.windup, self.windup)
+        xc[3:] = velocity[3:] + gap + dt * acc
 
     def solve(self, problem: TaskSpaceQP) -> np.ndarray:
         """Solve ``problem`` with the tracker's osqp solver (updated, not rebuilt).
@@ -440,20 +482,31 @@ class TaskSpaceTracker:
         solver = self._solver
         if solver is None:
             raise InvalidParameter("solver", "call reset() before solve()")
-        solver.update(
-            Px=problem.P[self._triu_rows, self._triu_cols],
-            q=problem.q,
-            l=problem.lower,
-            u=problem.upper,
-        )
-        result = solver.solve(raise_error=False)
-        status = result.info.status_val
-        if status not in (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE):
-            raise NoSolutionFound(problem, result)
+        p_x = problem.P[self._triu_rows, self._triu_cols]
+        raw = getattr(solver, "_solver", None)
+        if raw is not None:
+            # osqp 1.x: the compiled solver behind osqp.OSQP. Its update and solve are what
+            # OSQP.update and OSQP.solve call, without the wrapper's per-call bookkeeping
+            # (derivative caches, a namespace of every info field), which costs more than the
+            # solve itself at this size. The bounds are already within +-OSQP_INFINITY.
+            raw.update_data_mat(P_x=p_x, P_i=None, A_x=None, A_i=None)
+            raw.update_data_vec(q=problem.q, l=problem.lower, u=problem.upper)
+            raw.solve()
+            info = raw.info
+            status = info.status_val
+            x = raw.solution.x
+            if status not in _SOLVED:
+                raise NoSolutionFound(problem, _Result(x, info))
+        else:  # pragma: no cover - another osqp build
+            solver.update(Px=p_x, q=problem.q, l=problem.lower, u=problem.upper)
+            result = solver.solve(raise_error=False)
+            info, status, x = result.info, result.info.status_val, result.x
+            if status not in _SOLVED:
+                raise NoSolutionFound(problem, result)
         if status == osqp.SolverStatus.OSQP_SOLVED_INACCURATE:
-            logger.debug("osqp solved the QP inaccurately (%d iterations)", result.info.iter)
+            logger.debug("osqp solved the QP inaccurately (%d iterations)", info.iter)
         n = self._n
-        u = np.clip(result.x, problem.lower[:n], problem.upper[:n])
+        u = np.minimum(np.maximum(x, problem.lower[:n]), problem.upper[:n])
         if self._wheel_max is not None:
             u[0], u[1] = self.robot.base.saturate(float(u[0]), float(u[1]))
         return u

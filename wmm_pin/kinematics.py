@@ -229,4 +229,7 @@ def ee_frame_state(robot: WMM, state: State) -> tuple[np.ndarray, np.ndarray, np
         model, data, robot.configuration(state), robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
     )
     placement = data.oMf[robot.ee_frame_id]
-    return placement.translation.copy(), placement.rotation.copy(), np.delete(jac, 1, axis=1)
+    columns = np.empty((6, jac.shape[1] - 1))
+    columns[:, 0] = jac[:, 0]
+    columns[:, 1:] = jac[:, 2:]  # drop the base's lateral velocity
+    return placement.translation.copy(), placement.rotation.copy(), columns
