@@ -298,6 +298,7 @@ class TaskSpaceTracker:
         self._reg[2:] += g.posture_weight + g.centring_weight * limited
         self._task_velocity = np.zeros(6)
         self._xc_committed = np.zeros(6)
+        self._xc_pending = np.zeros(6)
         self._err_dot = np.zeros(6)
         self._acc = np.zeros(6)
         self._posture_pull = g.posture_weight * g.posture_gain
@@ -355,7 +356,7 @@ class TaskSpaceTracker:
         problem = self.build_qp(t, state, reference)
         u = self.solve(problem)
         self._u[:] = u
-        self._xc_committed[:] = problem.task_velocity
+        self._xc_committed[:] = self._xc_pending
         self._t_prev = float(t)
         diagnostics = self.diagnostics
         diagnostics[:3] = problem.sliding[:3]
@@ -394,10 +395,12 @@ class TaskSpaceTracker:
             err[3:] = 0.0
             sliding[3:] = 0.0
             xc[3:] = 0.0
+            self._xc_pending[3:] = 0.0
         # the three position rows in floats: cheaper than numpy calls on 3-vectors
         surface, proportional, switching = g.surface, g.proportional, g.switching
         inv_boundary, windup = 1.0 / g.boundary, self.windup
         first = self._t_prev is None
+        pending, half = self._xc_pending, 0.5 * dt
         achieved = velocity[:3].tolist()
         previous = self._xc_committed[:3].tolist()
         for i, (p, p_d, v_d, a_d) in enumerate(
@@ -416,7 +419,9 @@ class TaskSpaceTracker:
             acc = a_d - surface * e_dot - proportional * s - switching * sat
             gap = 0.0 if first else min(windup, max(-windup, previous[i] - achieved[i]))
             err[i], sliding[i] = e, s
-            xc[i] = achieved[i] + gap + dt * acc
+            integrated = achieved[i] + gap + dt * acc
+            pending[i] = integrated
+            xc[i] = integrated + half * acc
 
         # cost: |W^1/2 (J u - x_c)|^2 + posture, centring and damping terms
         task = jac[:rows]
@@ -465,7 +470,8 @@ class TaskSpaceTracker:
             gap = 0.0
         else:
             gap = np.clip(self._xc_committed[3:] - velocity[3:], -self.windup, self.windup)
-        xc[3:] = velocity[3:] + gap + dt * acc
+        self._xc_pending[3:] = velocity[3:] + gap + dt * acc
+        xc[3:] = self._xc_pending[3:] + (0.5 * dt) * acc
 
     def solve(self, problem: TaskSpaceQP) -> np.ndarray:
         """Solve ``problem`` with the tracker's osqp solver (updated, not rebuilt).

@@ -1,27 +1,23 @@
-"""End-effector tracking runs: a kinematic closed loop and the figures of a run.
+"""Figures of an end-effector tracking run, from its :class:`~wmm_pin.log.Log`.
 
-:func:`track` runs any :class:`~wmm_pin.reference.Controller` against an end-effector
-:class:`~wmm_pin.reference.Trajectory`, integrating the plant exactly on the manifold
-(:func:`wmm_pin.kinematics.integrate`) with the command held over each step, and returns a
-:class:`TrackingRun` whose :meth:`TrackingRun.figures` are the numbers ``wmm track`` reports.
+:func:`tracking_figures` gives the numbers ``wmm track`` reports (keys :data:`FIGURE_KEYS`);
+:class:`TimedController` wraps any controller to measure its calls for ``step_us_median``.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
-from wmm_pin.errors import InvalidParameter
-from wmm_pin.geometry import require_positive
-from wmm_pin.kinematics import ee_position, integrate, lateral_velocity
-from wmm_pin.reference import Controller, Trajectory
+from wmm_pin.log import Log
+from wmm_pin.metrics import settling_time
+from wmm_pin.reference import Controller, Reference
 from wmm_pin.robot import WMM
-from wmm_pin.state import State
+from wmm_pin.state import Command, State
 
-#: Keys of :meth:`TrackingRun.figures`, in the order ``wmm track`` writes them.
+#: Keys of :func:`tracking_figures`, in the order ``wmm track`` writes them.
 FIGURE_KEYS = (
     "steady_ee_error_m",
     "max_ee_error_m",
@@ -36,164 +32,97 @@ FIGURE_KEYS = (
 )
 
 
-@dataclass(frozen=True)
-class TrackingRun:
-    """The arrays of one run (k samples, k - 1 steps).
+class TimedController:
+    """A controller that records how long each :meth:`command` of the one it wraps takes.
 
     Attributes:
-        t: Times, shape (k,) [s].
-        ee: End-effector positions, shape (k, 3) [m].
-        ee_ref: Desired positions, shape (k, 3) [m].
-        base: Base poses (x, y, phi), shape (k, 3) [m, m, rad].
-        q: Arm joints, shape (k, n_arm).
-        commands: (v, w, qdot_arm) held over each step, shape (k - 1, 2 + n_arm).
-        lateral: Lateral velocity residual of each step (eq. 7), shape (k - 1,) [m/s].
-        step_s: Wall time of each controller call, shape (k - 1,) [s].
-        wall_s: Wall time of the whole run [s].
-        settle_from: Time after which the error counts as steady [s].
-        joint_limit_ratio: Largest |q - centre| / half-range per sample, shape (k,).
-        joint_velocity_ratio: Largest |qdot| / limit per step, shape (k - 1,).
-        wheel_speed_ratio: Largest |wheel speed| / limit per step, shape (k - 1,).
+        inner: The wrapped controller.
+        step_s: Wall time of each call [s].
     """
 
-    t: np.ndarray
-    ee: np.ndarray
-    ee_ref: np.ndarray
-    base: np.ndarray
-    q: np.ndarray
-    commands: np.ndarray
-    lateral: np.ndarray
-    step_s: np.ndarray
-    wall_s: float
-    settle_from: float
-    joint_limit_ratio: np.ndarray
-    joint_velocity_ratio: np.ndarray
-    wheel_speed_ratio: np.ndarray
+    def __init__(self, inner: Controller) -> None:
+        """Wrap ``inner`` (its ``period``, ``gains`` and diagnostics show through)."""
+        self.inner = inner
+        self.step_s: list[float] = []
+
+    def __getattr__(self, name: str) -> object:
+        """Everything else is the wrapped controller's."""
+        return getattr(self.inner, name)
+
+    def reset(self, state: State, reference: Reference) -> None:
+        """Reset the wrapped controller and the timings."""
+        self.step_s = []
+        self.inner.reset(state, reference)
+
+    def command(self, t: float, state: State, reference: Reference) -> Command:
+        """The wrapped controller's command, timed."""
+        tick = time.perf_counter()
+        command = self.inner.command(t, state, reference)
+        self.step_s.append(time.perf_counter() - tick)
+        return command
 
     @property
-    def ee_error(self) -> np.ndarray:
-        """|p - p_d| per sample, shape (k,) [m]."""
-        return np.linalg.norm(self.ee - self.ee_ref, axis=1)
-
-    def time_to(self, threshold: float) -> float:
-        """First time after which the error stays below ``threshold`` [m] (``inf`` if never)."""
-        above = np.nonzero(self.ee_error >= threshold)[0]
-        if above.size == 0:
-            return float(self.t[0])
-        if above[-1] + 1 >= self.t.size:
-            return math.inf
-        return float(self.t[above[-1] + 1])
-
-    def figures(self) -> dict[str, float | int]:
-        """The run's figures, keyed as :data:`FIGURE_KEYS`.
-
-        ``steady_ee_error_m`` is the largest error after ``settle_from``;
-        ``max_joint_limit_ratio`` the largest |q - centre| / half-range over the run (at most 1
-        means within limits; joints without limits count 0).
-        """
-        error = self.ee_error
-        steady = error[self.t >= self.settle_from]
-        return {
-            "steady_ee_error_m": float(steady.max()) if steady.size else float("nan"),
-            "max_ee_error_m": float(error.max()),
-            "time_to_1mm_s": self.time_to(1e-3),
-            "max_joint_limit_ratio": float(self.joint_limit_ratio.max(initial=0.0)),
-            "max_joint_velocity_ratio": float(self.joint_velocity_ratio.max(initial=0.0)),
-            "max_wheel_speed_ratio": float(self.wheel_speed_ratio.max(initial=0.0)),
-            "lateral_velocity_residual_max": float(np.abs(self.lateral).max(initial=0.0)),
-            "steps": int(self.commands.shape[0]),
-            "wall_s": float(self.wall_s),
-            "step_us_median": float(np.median(self.step_s) * 1e6) if self.step_s.size else 0.0,
-        }
+    def step_us_median(self) -> float:
+        """Median call time [us] (0 before the first call)."""
+        return float(np.median(self.step_s) * 1e6) if self.step_s else 0.0
 
 
-def _limit_ratios(robot: WMM) -> tuple[np.ndarray, np.ndarray]:
+def joint_limit_ratio(robot: WMM, q: np.ndarray) -> np.ndarray:
+    """|q - centre| / half-range of each sample's worst joint, shape (k,).
+
+    At most 1 means within limits; joints without limits (continuous) count 0.
+
+    Args:
+        robot: The robot (its arm joint limits).
+        q: Arm joints, shape (k, n_arm).
+    """
     limited = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
     lower = np.where(limited, robot.q_lower, 0.0)
     upper = np.where(limited, robot.q_upper, 0.0)
-    centre = 0.5 * (lower + upper)
     half = np.where(limited & (upper > lower), 0.5 * (upper - lower), np.inf)
-    return centre, half
+    ratios = np.abs(q - 0.5 * (lower + upper)) / half
+    return ratios.max(axis=1, initial=0.0)
 
 
-def track(
-    robot: WMM,
-    controller: Controller,
-    trajectory: Trajectory,
-    initial_state: State,
-    *,
-    duration: float | None = None,
-    dt: float = 0.01,
-    settle_from: float = 5.0,
-) -> TrackingRun:
-    """Run ``controller`` from ``initial_state`` along ``trajectory``.
+def tracking_figures(
+    robot: WMM, log: Log, settle_from: float = 5.0, step_us_median: float | None = None
+) -> dict[str, float | int | None]:
+    """The figures of an end-effector tracking run, keyed as :data:`FIGURE_KEYS`.
 
     Args:
-        robot: The robot.
-        controller: Any controller (``reset`` is called first).
-        trajectory: The end-effector reference (``ee`` set at every time).
-        initial_state: Where the robot starts, at rest.
-        duration: Length of the run [s] (default the trajectory's duration plus 3 s).
-        dt: Control and integration step [s].
-        settle_from: Start of the steady part of the run for ``steady_ee_error_m`` [s].
+        robot: The robot that ran.
+        log: Its log (``ee_d`` set at every sample).
+        settle_from: Start of the steady part of the run [s]: ``steady_ee_error_m`` is the
+            largest error after it.
+        step_us_median: Median controller call [us] (see :class:`TimedController`); ``None``
+            when not measured.
 
     Returns:
-        The run.
+        ``steady_ee_error_m``, ``max_ee_error_m`` [m]; ``time_to_1mm_s`` (the error stays
+        below 1 mm after it; ``None`` if it never does); ``max_joint_limit_ratio`` (largest
+        |q - centre| / half-range: at most 1 means within limits), ``max_joint_velocity_ratio``
+        and ``max_wheel_speed_ratio`` (commanded over limit) over the applied commands;
+        ``lateral_velocity_residual_max`` [m/s] (eq. 7), ``steps``, ``wall_s``,
+        ``step_us_median``.
     """
-    dt = require_positive(dt, "dt")
-    if duration is None:
-        duration = trajectory.duration + 3.0
-    duration = require_positive(duration, "duration")
-    if settle_from < 0:
-        raise InvalidParameter("settle_from", f"must be >= 0, got {settle_from}")
-    robot.check_state(initial_state)
-    steps = int(round(duration / dt))
-    times = np.arange(steps + 1) * dt
-    references = trajectory.sample(times)
-    n = robot.n_arm
-    ee = np.empty((steps + 1, 3))
-    ee_ref = np.empty((steps + 1, 3))
-    base = np.empty((steps + 1, 3))
-    q = np.empty((steps + 1, n))
-    commands = np.empty((steps, 2 + n))
-    lateral = np.empty(steps)
-    step_s = np.empty(steps)
-    state = initial_state
-    centre, half = _limit_ratios(robot)
-    qdot_max = robot.qdot_max
-    start = time.perf_counter()
-    controller.reset(state, references[0])
-    for k in range(steps + 1):
-        ref = references[k]
-        ee[k] = ee_position(robot, state)
-        ee_ref[k] = ref.ee
-        base[k] = state.pose
-        q[k] = state.q
-        if k == steps:
-            break
-        tick = time.perf_counter()
-        command = controller.command(float(times[k]), state, ref)
-        step_s[k] = time.perf_counter() - tick
-        commands[k, 0], commands[k, 1], commands[k, 2:] = command.v, command.w, command.qdot
-        new = integrate(robot, state, command, dt)
-        lateral[k] = lateral_velocity(state, new, dt)
-        state = new
-    wall = time.perf_counter() - start
-    joint_limit = np.abs(q - centre) / half if n else np.zeros((steps + 1, 0))
-    joint_velocity = np.abs(commands[:, 2:]) / qdot_max if n else np.zeros((steps, 0))
-    wheel = np.array([robot.base.wheel_speed_ratio(v, w) for v, w in commands[:, :2]])
-    return TrackingRun(
-        t=times,
-        ee=ee,
-        ee_ref=ee_ref,
-        base=base,
-        q=q,
-        commands=commands,
-        lateral=lateral,
-        step_s=step_s,
-        wall_s=wall,
-        settle_from=settle_from,
-        joint_limit_ratio=joint_limit.max(axis=1, initial=0.0),
-        joint_velocity_ratio=joint_velocity.max(axis=1, initial=0.0),
-        wheel_speed_ratio=wheel,
-    )
+    error = np.linalg.norm(log.ee - log.ee_d, axis=1)
+    steady = error[log.t >= settle_from]
+    applied = slice(0, log.steps)  # the last row's command is never applied
+    qdot = log.qdot[applied]
+    velocity_ratio = np.abs(qdot) / np.asarray(robot.qdot_max) if qdot.size else np.zeros((0, 0))
+    wheels = np.maximum(np.abs(log.wheel_right[applied]), np.abs(log.wheel_left[applied]))
+    limit = robot.base.max_wheel_speed
+    return {
+        "steady_ee_error_m": float(steady.max()) if steady.size else None,
+        "max_ee_error_m": float(error.max()),
+        "time_to_1mm_s": settling_time(log.t, error, 1e-3),
+        "max_joint_limit_ratio": float(joint_limit_ratio(robot, log.q).max(initial=0.0)),
+        "max_joint_velocity_ratio": float(velocity_ratio.max(initial=0.0)),
+        "max_wheel_speed_ratio": float(wheels.max(initial=0.0) / limit)
+        if math.isfinite(limit)
+        else 0.0,
+        "lateral_velocity_residual_max": float(np.abs(log.lateral_residual).max(initial=0.0)),
+        "steps": log.steps,
+        "wall_s": float(log.meta.get("wall_s", math.nan)),
+        "step_us_median": step_us_median,
+    }

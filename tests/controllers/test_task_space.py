@@ -14,9 +14,18 @@ from wmm_pin import InvalidParameter, UnreachableTarget
 from wmm_pin.ee_paths import circle, line
 from wmm_pin.kinematics import arm_reach, ee_jacobian, ee_pose, ee_position, mount_position
 from wmm_pin.reference import Controller, Reference
-from wmm_pin.tracking import FIGURE_KEYS, track
+from wmm_pin.sim import simulate
+from wmm_pin.tracking import FIGURE_KEYS, TimedController, tracking_figures
 
 DT = 0.01
+
+
+def run(robot, controller, traj, state, duration=None):
+    if duration is None:
+        duration = traj.duration + 3.0
+    return simulate(robot, controller, traj, duration=duration, dt=DT, initial_state=state)
+
+
 #: Initial end-effector error of the issue: 0.1 m (horizontal, so the paper's planar arm can
 #: have it too).
 INITIAL_ERROR = np.array([0.06, -0.08, 0.0])
@@ -45,7 +54,8 @@ def runs(mounted_robots):
             robot = mounted_robots[name]
             state, traj = _path(robot, kind, INITIAL_ERROR if with_error else np.zeros(3))
             controller = TaskSpaceTracker(robot, period=DT)
-            cache[key] = (robot, state, traj, track(robot, controller, traj, state, dt=DT))
+            log = run(robot, controller, traj, state)
+            cache[key] = (robot, state, traj, log, tracking_figures(robot, log))
         return cache[key]
 
     return get
@@ -54,28 +64,27 @@ def runs(mounted_robots):
 @pytest.mark.parametrize("kind", ["line", "circle"])
 @pytest.mark.parametrize("name", ARM_ROBOTS)
 def test_tracks_beyond_reach_with_steady_error_below_1mm(runs, name, kind):
-    robot, state, traj, run = runs(name, kind)
+    robot, state, traj, log, figures = runs(name, kind)
     # the path leaves the arm's reach from the start: the base has to move
     _, outer = arm_reach(robot)
     mount = mount_position(robot, state)
     assert np.linalg.norm(traj.points() - mount, axis=1).max() > outer
-    figures = run.figures()
     assert figures["steady_ee_error_m"] < 1e-3
     assert figures["max_ee_error_m"] < 5e-3
-    assert np.linalg.norm(run.ee[-1] - traj.at(traj.duration).ee) < 1e-4
+    assert np.linalg.norm(log.ee[-1] - traj.at(traj.duration).ee) < 1e-4
     assert figures["max_joint_limit_ratio"] <= 1.0
     assert figures["max_joint_velocity_ratio"] <= 1.0
     assert figures["max_wheel_speed_ratio"] <= 1.0
     assert figures["lateral_velocity_residual_max"] < 1e-8  # round-off of the log map
-    assert np.ptp(run.base[:, 0]) + np.ptp(run.base[:, 1]) > 0.5  # the base did move
+    assert np.ptp(log.x) + np.ptp(log.y) > 0.5  # the base did move
+    assert not log.saturated.any()  # the plant never had to saturate a wheel
 
 
 @pytest.mark.parametrize("kind", ["line", "circle"])
 @pytest.mark.parametrize("name", ARM_ROBOTS)
 def test_initial_error_of_10cm_below_1mm_within_5s(runs, name, kind):
-    _, _, _, run = runs(name, kind, with_error=True)
-    assert run.ee_error[0] == pytest.approx(0.1, abs=1e-9)
-    figures = run.figures()
+    _, _, _, log, figures = runs(name, kind, with_error=True)
+    assert np.linalg.norm(log.ee[0] - log.ee_d[0]) == pytest.approx(0.1, abs=1e-9)
     assert figures["time_to_1mm_s"] <= 5.0
     assert figures["max_joint_limit_ratio"] <= 1.0
     assert figures["max_joint_velocity_ratio"] <= 1.0
@@ -83,10 +92,14 @@ def test_initial_error_of_10cm_below_1mm_within_5s(runs, name, kind):
     assert figures["lateral_velocity_residual_max"] < 1e-8  # round-off of the log map
 
 
-def test_figures_have_the_issue_keys(runs):
-    figures = runs("panda", "circle")[3].figures()
+def test_figures_have_the_issue_keys(runs, mounted_robots):
+    robot, state, traj, log, figures = runs("panda", "circle")
     assert tuple(figures) == FIGURE_KEYS
-    assert figures["steps"] == len(runs("panda", "circle")[3].commands)
+    assert figures["steps"] == log.steps
+    timed = TimedController(TaskSpaceTracker(robot, period=DT))
+    short = run(robot, timed, traj, state, duration=0.5)
+    assert len(timed.step_s) == short.steps + 1
+    assert tracking_figures(robot, short, step_us_median=timed.step_us_median)["step_us_median"] > 0
 
 
 def test_is_a_controller_and_keeps_one_solver(mounted_robots):
@@ -170,8 +183,8 @@ def test_wheel_speed_limit_holds_when_the_path_is_too_fast(mounted_robots):
     start = ee_position(robot, state)
     too_fast = robot.base.max_wheel_speed * robot.base.wheel_radius * 1.5
     traj = line(start, start + np.array([3.0, 0.0, 0.0]), speed=too_fast, accel=1.0)
-    run = track(robot, TaskSpaceTracker(robot), traj, state, duration=4.0, dt=DT)
-    figures = run.figures()
+    log = run(robot, TaskSpaceTracker(robot, period=DT), traj, state, duration=4.0)
+    figures = tracking_figures(robot, log)
     assert figures["max_wheel_speed_ratio"] == pytest.approx(1.0, abs=1e-9)
     assert figures["max_joint_limit_ratio"] <= 1.0
     assert figures["max_joint_velocity_ratio"] <= 1.0
@@ -181,10 +194,11 @@ def test_acceleration_limits(mounted_robots):
     robot = mounted_robots["ur5"]
     state, traj = _path(robot, "line", offset=INITIAL_ERROR)
     limits = np.full(robot.n_inputs, 0.8)
-    run = track(robot, TaskSpaceTracker(robot, max_accel=limits), traj, state, dt=DT)
-    accel = np.abs(np.diff(run.commands, axis=0)) / DT
+    log = run(robot, TaskSpaceTracker(robot, max_accel=limits, period=DT), traj, state)
+    commands = np.column_stack([log.v, log.w, log.qdot])
+    accel = np.abs(np.diff(commands, axis=0)) / DT
     assert accel.max() <= 0.8 + 1e-9
-    assert run.figures()["steady_ee_error_m"] < 1e-3
+    assert tracking_figures(robot, log)["steady_ee_error_m"] < 1e-3
 
 
 def test_orientation_is_held_when_weighted(mounted_robots):
@@ -193,14 +207,10 @@ def test_orientation_is_held_when_weighted(mounted_robots):
     pose = ee_pose(robot, state)
     start = pose[:3, 3]
     traj = line(start, start + np.array([1.0, 0.3, 0.0]), speed=0.2, ee_rot=pose[:3, :3])
-    tracker = TaskSpaceTracker(robot, TaskSpaceGains(rotation_weight=1.0))
-    run = track(robot, tracker, traj, state, dt=DT)
-    assert run.figures()["steady_ee_error_m"] < 1e-3
-    final = robot.state(
-        robot.configuration(
-            state.replace(x=run.base[-1, 0], y=run.base[-1, 1], phi=run.base[-1, 2], q=run.q[-1])
-        )
-    )
+    tracker = TaskSpaceTracker(robot, TaskSpaceGains(rotation_weight=1.0), period=DT)
+    log = run(robot, tracker, traj, state)
+    assert tracking_figures(robot, log)["steady_ee_error_m"] < 1e-3
+    final = state.replace(x=log.x[-1], y=log.y[-1], phi=log.phi[-1], q=log.q[-1])
     rotation = ee_pose(robot, final)[:3, :3]
     angle = math.acos(np.clip((np.trace(rotation @ pose[:3, :3].T) - 1) / 2, -1, 1))
     assert angle < 1e-3
