@@ -135,6 +135,7 @@ def resolve_arm(arm: str | os.PathLike) -> ArmSource:
     loader = ROBOTS.get(text)
     if loader is None or not getattr(loader, "urdf_filename", ""):
         valid = [n for n, cls in ROBOTS.items() if getattr(cls, "urdf_filename", "")]
+        valid += [n for n in KNOWN_ARMS if (urdf_dir() / f"{n}.urdf").is_file()]
         raise FrameNotFound(text, valid, what="example-robot-data robot")
     sub = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
     try:

@@ -1,0 +1,60 @@
+"""``wmm track``, run as a user runs it."""
+
+from __future__ import annotations
+
+import json
+
+from tests.wmm_pin.test_cli import run_wmm
+from wmm_pin.tracking import FIGURE_KEYS
+
+
+def test_acceptance_command_meets_the_figures():
+    result = run_wmm("track", "--arm", "panda", "--path", "circle", "--json", "/dev/stdout")
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(result.stdout)
+    assert tuple(figures) == FIGURE_KEYS
+    assert figures["steady_ee_error_m"] < 1e-3
+    assert figures["max_joint_limit_ratio"] <= 1 and figures["max_joint_velocity_ratio"] <= 1
+    assert figures["max_wheel_speed_ratio"] <= 1
+    assert figures["lateral_velocity_residual_max"] < 1e-8
+    assert "panda circle" in result.stderr  # the summary goes to stderr when JSON is on stdout
+
+
+def test_from_a_toml_file_with_flags_overriding(tmp_path):
+    config = tmp_path / "exp.toml"
+    config.write_text(
+        '[robot]\narm = "compact_arm"\n[path]\nkind = "line"\nlength = 1.0\n'
+        "initial_error = [0.06, -0.08, 0.0]\n[gains]\nsurface = 3.0\n[sim]\ndt = 0.01\n"
+    )
+    out = tmp_path / "figures.json"
+    result = run_wmm("track", "--config", str(config), "--speed", "0.15", "--json", str(out),
+                     "--plots", str(tmp_path / "plots"))  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(out.read_text())
+    assert figures["max_ee_error_m"] > 0.099  # the initial error
+    assert figures["time_to_1mm_s"] <= 5.0
+    assert (tmp_path / "plots" / "path.png").is_file()
+    assert (tmp_path / "plots" / "tracking.png").is_file()
+
+
+def test_waypoints_from_csv(tmp_path):
+    csv = tmp_path / "wp.csv"
+    csv.write_text("x,y,z\n0,0,0\n0.5,0.2,0\n1.0,-0.1,0.05\n")
+    result = run_wmm("track", "--arm", "ur5", "--path", str(csv), "--json", "-")
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["steady_ee_error_m"] < 1e-3
+
+
+def test_errors_are_one_line(tmp_path):
+    for args, words in (
+        (("--arm", "pandax", "--path", "line"), "valid example-robot-data robots"),
+        (("--arm", "panda", "--path", "line", "--initial-error", "0", "0", "3"), "height"),
+        (("--arm", "panda", "--ee-frame", "left_wheel", "--path", "line"), "ee_frame"),
+        (("--arm", str(tmp_path / "none.urdf"), "--path", "line"), "not found"),
+        (("--config", str(tmp_path / "none.toml")), "config"),
+    ):
+        result = run_wmm("track", *args)
+        assert result.returncode == 2, (args, result.stderr)
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and words in lines[0], (args, result.stderr)
+        assert "Traceback" not in result.stderr
