@@ -361,7 +361,9 @@ class TaskSpaceTracker:
         diagnostics = self.diagnostics
         diagnostics[:3] = problem.sliding[:3]
         diagnostics[3] = math.sqrt(float(problem.error[:3] @ problem.error[:3]))
-        return Command(u[0], u[1], u[2:])
+        qdot = u[2:]
+        qdot.flags.writeable = False  # u is this step's own array: nobody mutates it later
+        return Command.trusted(float(u[0]), float(u[1]), qdot)
 
     # ------------------------------------------------------------------ build, then solve
     def build_qp(self, t: float, state: State, reference: Reference) -> TaskSpaceQP:
