@@ -354,6 +354,7 @@ class WMM:
         source = Path(self.source)
         xml = resolved_xml(self.info.xml, source if source.is_file() else None)
         out = Path(path)
+        out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text('<?xml version="1.0"?>\n' + xml + "\n", encoding="utf-8")
         return out
 
