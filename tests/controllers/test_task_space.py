@@ -230,3 +230,20 @@ def test_unreachable_height_and_bad_references_raise(mounted_robots):
         TaskSpaceGains(surface=-1.0)
     with pytest.raises(InvalidParameter, match="posture"):
         TaskSpaceTracker(robot, posture=[0.0])
+
+
+def test_joint_limit_damper_holds_a_joint_pulled_past_its_limit(mounted_robots):
+    """A posture term that pulls the wrist past its limit: it stops at the limit less the margin."""
+    robot = mounted_robots["compact"]
+    state = start_state(robot)
+    start = ee_position(robot, state)
+    traj = line(start, start + np.array([1.0, 0.0, 0.0]), speed=0.2)
+    posture = state.q.copy()
+    posture[3] = robot.q_upper[3] + 0.7
+    gains = TaskSpaceGains(posture_weight=1.0, posture_gain=2.0)
+    tracker = TaskSpaceTracker(robot, gains, posture=posture, period=DT)
+    log = run(robot, tracker, traj, state)
+    figures = tracking_figures(robot, log)
+    assert log.q[:, 3].max() == pytest.approx(robot.q_upper[3] - gains.limit_margin, abs=1e-6)
+    assert figures["max_joint_limit_ratio"] < 1.0
+    assert figures["max_joint_velocity_ratio"] <= 1.0
