@@ -299,6 +299,8 @@ class TaskSpaceTracker:
         self._task_velocity = np.zeros(6)
         self._xc_committed = np.zeros(6)
         self._xc_pending = np.zeros(6)
+        self._rotation_rows_used = False
+        self._error_norm = 0.0
         self._err_dot = np.zeros(6)
         self._acc = np.zeros(6)
         self._posture_pull = g.posture_weight * g.posture_gain
@@ -360,7 +362,7 @@ class TaskSpaceTracker:
         self._t_prev = float(t)
         diagnostics = self.diagnostics
         diagnostics[:3] = problem.sliding[:3]
-        diagnostics[3] = math.sqrt(float(problem.error[:3] @ problem.error[:3]))
+        diagnostics[3] = self._error_norm
         qdot = u[2:]
         qdot.flags.writeable = False  # u is this step's own array: nobody mutates it later
         return Command.trusted(float(u[0]), float(u[1]), qdot)
@@ -390,21 +392,27 @@ class TaskSpaceTracker:
 
         # task error, sliding variable and reaching law (the module docstring's equations)
         err, sliding, xc = self._error, self._sliding, self._task_velocity
-        velocity = jac @ self._u  # what the last command does here
         if rotate:
+            velocity = jac @ self._u  # what the last command does here
             self._rotation_task(rotation, velocity, reference, dt)
+            self._rotation_rows_used = True
         else:
-            err[3:] = 0.0
-            sliding[3:] = 0.0
-            xc[3:] = 0.0
-            self._xc_pending[3:] = 0.0
+            velocity = jac[:3] @ self._u
+            if self._rotation_rows_used:
+                err[3:] = 0.0
+                sliding[3:] = 0.0
+                xc[3:] = 0.0
+                self._xc_pending[3:] = 0.0
+                self._rotation_rows_used = False
         # the three position rows in floats: cheaper than numpy calls on 3-vectors
         surface, proportional, switching = g.surface, g.proportional, g.switching
         inv_boundary, windup = 1.0 / g.boundary, self.windup
         first = self._t_prev is None
         pending, half = self._xc_pending, 0.5 * dt
-        achieved = velocity[:3].tolist()
+        achieved = velocity[:3].tolist()  # e' = J u_{k-1} - p_d'
+
         previous = self._xc_committed[:3].tolist()
+        squared = 0.0
         for i, (p, p_d, v_d, a_d) in enumerate(
             zip(
                 position.tolist(),
@@ -421,9 +429,12 @@ class TaskSpaceTracker:
             acc = a_d - surface * e_dot - proportional * s - switching * sat
             gap = 0.0 if first else min(windup, max(-windup, previous[i] - achieved[i]))
             err[i], sliding[i] = e, s
+            squared += e * e
             integrated = achieved[i] + gap + dt * acc
             pending[i] = integrated
             xc[i] = integrated + half * acc
+
+        self._error_norm = math.sqrt(squared)
 
         # cost: |W^1/2 (J u - x_c)|^2 + posture, centring and damping terms
         task = jac[:rows]
