@@ -43,20 +43,26 @@ def test_jacobian_matches_finite_differences_on_the_manifold(arm_robot, rng):
             angular = pin.log3(moved_pose.rotation @ pose.rotation.T) / eps
             numeric = np.concatenate([linear, angular])
             worst = max(worst, float(np.abs(numeric - jac[:, col]).max()))
-    assert worst < 1e-5 * 1.0  # first-order differences: error ~ eps * curvature
-    # central differences reach the 1e-6 figure
+    assert worst < 1e-5  # first-order differences: error ~ eps * curvature
+    # central differences, linear and angular rows, reach the issue's 1e-6
     worst_central = 0.0
-    state = random_state(robot, rng)
-    config = robot.configuration(state)
-    jac = ee_jacobian(robot, state)
-    for col in range(robot.n_inputs):
-        velocity = np.zeros(model.nv)
-        velocity[0 if col == 0 else col + 1] = 1.0
-        plus = ee_position(robot, robot.state(pin.integrate(model, config, velocity * eps)))
-        minus = ee_position(robot, robot.state(pin.integrate(model, config, -velocity * eps)))
-        worst_central = max(
-            worst_central, float(np.abs((plus - minus) / (2 * eps) - jac[:3, col]).max())
-        )
+    for _ in range(3):
+        state = random_state(robot, rng)
+        config = robot.configuration(state)
+        jac = ee_jacobian(robot, state)
+        for col in range(robot.n_inputs):
+            velocity = np.zeros(model.nv)
+            velocity[0 if col == 0 else col + 1] = 1.0
+            plus = pin.SE3(
+                ee_pose(robot, robot.state(pin.integrate(model, config, velocity * eps)))
+            )
+            minus = pin.SE3(
+                ee_pose(robot, robot.state(pin.integrate(model, config, -velocity * eps)))
+            )
+            linear = (plus.translation - minus.translation) / (2 * eps)
+            angular = pin.log3(plus.rotation @ minus.rotation.T) / (2 * eps)
+            numeric = np.concatenate([linear, angular])
+            worst_central = max(worst_central, float(np.abs(numeric - jac[:, col]).max()))
     assert worst_central < 1e-6
 
 
@@ -168,6 +174,23 @@ def test_mounting_the_same_arm_twice_onto_itself_is_refused(tmp_path):
         WMM.mount(urdf_path("compact_arm"), base=base, on_clash="raise")
     again = WMM.mount(urdf_path("compact_arm"), base=base, ee_frame="tool")
     assert again.ee_frame == "arm_tool"
+
+
+def test_any_base_urdf_with_wheels_and_a_mount_frame():
+    """The spatial WMM as the base: its own arm is off the Panda's path, so it is locked."""
+    robot = WMM.mount("panda", base=urdf_path("spatial_wmm"), mount_frame="base_link",
+                      mount=(-0.1, 0.0, 0.12, 0.0, 0.0, 0.0))  # fmt: skip
+    assert robot.arm_joints[0] == "panda_joint1" and robot.n_arm == 7
+    spatial = WMM.from_urdf(urdf_path("spatial_wmm"), "tool")
+    assert set(spatial.arm_joints) <= set(robot.locked)
+    state = State(0.3, -0.2, 0.5, robot.ready_state().q)
+    first = mount_position(robot, state)
+    np.testing.assert_allclose(
+        first[:2], [0.3 - 0.1 * math.cos(0.5), -0.2 - 0.1 * math.sin(0.5)], atol=1e-12
+    )
+    assert first[2] == pytest.approx(0.12 + 0.333, abs=1e-12)  # panda_joint1 is 0.333 m up
+    with pytest.raises(FrameNotFound, match="mount frame"):
+        WMM.mount("panda", mount_frame="roof")
 
 
 def test_unknown_example_robot_data_name_lists_the_valid_ones():
