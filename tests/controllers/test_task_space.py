@@ -247,3 +247,13 @@ def test_joint_limit_damper_holds_a_joint_pulled_past_its_limit(mounted_robots):
     assert log.q[:, 3].max() == pytest.approx(robot.q_upper[3] - gains.limit_margin, abs=1e-6)
     assert figures["max_joint_limit_ratio"] < 1.0
     assert figures["max_joint_velocity_ratio"] <= 1.0
+
+
+def test_joint_centring_moves_limited_joints_towards_mid_range(mounted_robots):
+    robot = mounted_robots["ur5"]
+    state, traj = _path(robot, "line")
+    gains = TaskSpaceGains(posture_weight=0.0, centring_weight=0.05)
+    log = run(robot, TaskSpaceTracker(robot, gains, period=DT), traj, state)
+    mid = 0.5 * (robot.q_lower + robot.q_upper)
+    assert np.linalg.norm(log.q[-1] - mid) < 0.8 * np.linalg.norm(log.q[0] - mid)
+    assert tracking_figures(robot, log)["steady_ee_error_m"] < 1e-3

@@ -58,3 +58,17 @@ def test_errors_are_one_line(tmp_path):
         lines = result.stderr.strip().splitlines()
         assert len(lines) == 1 and words in lines[0], (args, result.stderr)
         assert "Traceback" not in result.stderr
+
+
+def test_experiment_file_errors_name_the_key(tmp_path):
+    for text, words in (
+        ('[path]\nkind = "line"\nradiuss = 1.0\n', "path.radiuss"),
+        ('[robots]\narm = "panda"\n', "robots"),
+        ("[sim]\ndt = 'fast'\n", "sim.dt"),
+        ("[gains]\nsurfac = 1.0\n", "gains.surfac"),
+    ):
+        config = tmp_path / "bad.toml"
+        config.write_text(text)
+        result = run_wmm("track", "--config", str(config))
+        assert result.returncode == 2, (text, result.stderr)
+        assert words in result.stderr and "Traceback" not in result.stderr
