@@ -195,7 +195,8 @@ class TaskSpaceTracker:
         gains: Gains and weights.
         problem: The last QP built (see :meth:`build_qp`).
         diagnostic_names: Names of :attr:`diagnostics`.
-        diagnostics: Sliding variable (3,) and position error norm of the last step.
+        diagnostics: Sliding variable (s_x, s_y, s_z) [m/s] and position error norm [m] of the
+            last command, a new tuple each step.
     """
 
     diagnostic_names = ("s_x", "s_y", "s_z", "ee_error")
@@ -314,7 +315,8 @@ class TaskSpaceTracker:
         self._t_prev: float | None = None
         self._solver: osqp.OSQP | None = None
         self.problem: TaskSpaceQP | None = None
-        self.diagnostics = np.zeros(len(self.diagnostic_names))
+        self.diagnostics: tuple[float, ...] = (0.0,) * len(self.diagnostic_names)
+        self._sliding_position = [0.0, 0.0, 0.0]
         self._posture = np.zeros(robot.n_arm)
 
     # ------------------------------------------------------------------ protocol
@@ -360,9 +362,8 @@ class TaskSpaceTracker:
         self._u[:] = u
         self._xc_committed[:] = self._xc_pending
         self._t_prev = float(t)
-        diagnostics = self.diagnostics
-        diagnostics[:3] = problem.sliding[:3]
-        diagnostics[3] = self._error_norm
+        s_x, s_y, s_z = self._sliding_position
+        self.diagnostics = (s_x, s_y, s_z, self._error_norm)  # a new tuple: the log keeps it
         qdot = u[2:]
         qdot.flags.writeable = False  # u is this step's own array: nobody mutates it later
         return Command.trusted(float(u[0]), float(u[1]), qdot)
@@ -413,6 +414,7 @@ class TaskSpaceTracker:
 
         previous = self._xc_committed[:3].tolist()
         squared = 0.0
+        sliding_position = [0.0, 0.0, 0.0]
         for i, (p, p_d, v_d, a_d) in enumerate(
             zip(
                 position.tolist(),
@@ -430,11 +432,13 @@ class TaskSpaceTracker:
             gap = 0.0 if first else min(windup, max(-windup, previous[i] - achieved[i]))
             err[i], sliding[i] = e, s
             squared += e * e
+            sliding_position[i] = s
             integrated = achieved[i] + gap + dt * acc
             pending[i] = integrated
             xc[i] = integrated + half * acc
 
         self._error_norm = math.sqrt(squared)
+        self._sliding_position = sliding_position
 
         # cost: |W^1/2 (J u - x_c)|^2 + posture, centring and damping terms
         task = jac[:rows]

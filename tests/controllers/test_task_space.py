@@ -257,3 +257,14 @@ def test_joint_centring_moves_limited_joints_towards_mid_range(mounted_robots):
     mid = 0.5 * (robot.q_lower + robot.q_upper)
     assert np.linalg.norm(log.q[-1] - mid) < 0.8 * np.linalg.norm(log.q[0] - mid)
     assert tracking_figures(robot, log)["steady_ee_error_m"] < 1e-3
+
+
+def test_diagnostics_are_logged_each_step(runs):
+    robot, state, traj, log, figures = runs("panda", "line", with_error=True)
+    assert log.diagnostic_names == ("s_x", "s_y", "s_z", "ee_error")
+    error = np.linalg.norm(log.ee - log.ee_d, axis=1)
+    np.testing.assert_allclose(log.diagnostics[:, 3], error, atol=1e-12)
+    # the sliding variable decreases in norm once the robot is moving
+    s = np.linalg.norm(log.diagnostics[:, :3], axis=1)
+    late = log.t > 3.0
+    assert s[late].max() < 0.1 * s[(log.t > 0.1) & (log.t < 0.5)].max()
