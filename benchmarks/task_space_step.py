@@ -1,67 +1,87 @@
-"""Time one TaskSpaceTracker step against Pinocchio's bare kinematics call, in one run.
+"""Time one TaskSpaceTracker step against Pinocchio's bare kinematics, measured in one run.
 
-The tracker step (QP included) runs for the Panda on the diff-drive base; the bare call is
-Pinocchio's forward kinematics + frame Jacobian of the same model (one computeFrameJacobian).
+Prints medians of:
 
-    python benchmarks/task_space_step.py [--repeats N]
+- bare: ``pin.forwardKinematics`` + ``pin.computeFrameJacobian`` of the end-effector frame of the
+  Panda on the diff-drive base (what any Jacobian-based controller pays at least once a step);
+- tracker step: one ``TaskSpaceTracker.command`` (sliding surface, QP build, osqp update and
+  solve, the command), replayed along the states of a real run of the 0.5 m circle at 0.2 m/s,
+  so that the warm starts are those of a run;
 
-Prints the two medians [us] and their ratio. Target (issue 4): a step under 60 us.
+and their ratio. Target (issue 4): a step under 60 us, at most 50 times the bare call.
+
+Usage: ``python benchmarks/task_space_step.py [--repeat N]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 
-import numpy as np
 import pinocchio as pin
 
 from controllers.task_space import TaskSpaceTracker
-from wmm_pin import WMM
+from wmm_pin import WMM, State
 from wmm_pin.ee_paths import circle
-from wmm_pin.kinematics import ee_position, integrate
+from wmm_pin.kinematics import ee_position
+from wmm_pin.sim import simulate
+
+DT = 0.01
 
 
-def median_us(samples: list[float]) -> float:
-    return float(np.median(samples) * 1e6)
+def per_call(fn, number: int, repeat: int, setup=None) -> float:
+    """Median over ``repeat`` batches of the time of one call [s]."""
+    samples = []
+    for _ in range(repeat):
+        if setup is not None:
+            setup()
+        start = time.perf_counter()
+        for k in range(number):
+            fn(k)
+        samples.append((time.perf_counter() - start) / number)
+    return statistics.median(samples)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=3000)
+    parser.add_argument("--repeat", type=int, default=7, help="batches per measurement")
     args = parser.parse_args()
 
     robot = WMM.mount("panda")
-    state = robot.ready_state()
-    trajectory = circle(ee_position(robot, state), 0.5, speed=0.2)
-    dt = 0.01
-    references = trajectory.sample(np.arange(args.repeats) * dt)
-    tracker = TaskSpaceTracker(robot, period=dt)
-    tracker.reset(state, references[0])
+    start = robot.ready_state()
+    trajectory = circle(ee_position(robot, start), 0.5, heading=-1.5708, speed=0.2)
 
-    # 1. the tracker: one command() per step along the circle (the plant step is not timed)
-    step = []
-    for k, ref in enumerate(references):
-        tick = time.perf_counter()
-        command = tracker.command(k * dt, state, ref)
-        step.append(time.perf_counter() - tick)
-        state = integrate(robot, state, command, dt)
+    # the states and references of a real run, to replay
+    log = simulate(
+        robot, TaskSpaceTracker(robot, period=DT), trajectory, dt=DT, initial_state=start
+    )
+    rows = zip(log.x, log.y, log.phi, log.q, strict=True)
+    states = [State(x, y, phi, q) for x, y, phi, q in rows]
+    references = trajectory.sample(log.t)
+    steps = len(states)
 
-    # 2. bare Pinocchio: forward kinematics + frame Jacobian (one call) on the same model
-    model, data = robot.model, robot.data
-    config = robot.configuration(state)
-    frame = robot.ee_frame_id
-    bare = []
-    for _ in range(args.repeats):
-        tick = time.perf_counter()
+    tracker = TaskSpaceTracker(robot, period=DT)
+
+    def reset():
+        tracker.reset(states[0], references[0])
+
+    def step(k):
+        tracker.command(k * DT, states[k], references[k])
+
+    model, data, frame = robot.model, robot.data, robot.ee_frame_id
+    config = robot.configuration(states[steps // 2])
+
+    def bare(_k):
+        pin.forwardKinematics(model, data, config)
         pin.computeFrameJacobian(model, data, config, frame, pin.LOCAL_WORLD_ALIGNED)
-        bare.append(time.perf_counter() - tick)
 
-    step_us, bare_us = median_us(step), median_us(bare)
+    bare_s = per_call(bare, steps, args.repeat)
+    step_s = per_call(step, steps, args.repeat, setup=reset)
     print(f"robot            {robot.name} ({robot.n_arm} arm joints, {robot.n_inputs} inputs)")
-    print(f"tracker step     {step_us:8.1f} us  (median of {len(step)}, QP included)")
-    print(f"bare FK+Jacobian {bare_us:8.1f} us  (median of {len(bare)})")
-    print(f"ratio            {step_us / bare_us:8.1f} x")
+    print(f"bare FK+Jacobian {bare_s * 1e6:8.2f} us")
+    print(f"tracker step     {step_s * 1e6:8.2f} us  (QP included, {steps} steps per batch)")
+    print(f"ratio            {step_s / bare_s:8.1f} x")
 
 
 if __name__ == "__main__":
