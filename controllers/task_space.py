@@ -46,8 +46,8 @@ joint-limit bounds are a velocity damper: a joint may approach its limit (less a
 most at k_l times its distance to it, so with k_l dt <= 1 it never crosses it.
 
 The matrices keep one dense sparsity pattern (A is constant; P is stored as its full upper
-triangle), so one ``osqp.OSQP`` solver is set up at :meth:`TaskSpaceTracker.reset` and only
-``update``-d each step.
+triangle), so one ``osqp.OSQP`` solver is set up when the tracker is made and only updated each
+step.
 """
 
 from __future__ import annotations
@@ -313,15 +313,32 @@ class TaskSpaceTracker:
         self._error = np.zeros(6)
         self._u = np.zeros(n)
         self._t_prev: float | None = None
-        self._solver: osqp.OSQP | None = None
         self.problem: TaskSpaceQP | None = None
         self.diagnostics: tuple[float, ...] = (0.0,) * len(self.diagnostic_names)
         self._sliding_position = [0.0, 0.0, 0.0]
         self._posture = np.zeros(robot.n_arm)
+        # continuous joints: posture differences are angles, taken the short way round
+        self._continuous = np.array(
+            [robot.info.joints[name].type == "continuous" for name in robot.arm_joints], bool
+        )
+        self._any_continuous = bool(self._continuous.any())
+
+        # the one osqp solver of this tracker: set up now with the fixed sparsity pattern
+        # (dense upper triangle of P, constant A); every step only updates its data
+        self._solver = osqp.OSQP()
+        self._solver.setup(
+            _dense_csc(np.eye(n), upper=True),
+            np.zeros(n),
+            self._A_csc,
+            self._lower,
+            self._upper,
+            **self._settings,
+        )
+        self._ready = False
 
     # ------------------------------------------------------------------ protocol
     def reset(self, state: State, reference: Reference) -> None:
-        """Start from ``state`` at rest; set up the osqp solver once.
+        """Start from ``state`` at rest (the osqp solver set up in ``__init__`` is kept).
 
         Raises:
             InvalidParameter: The reference lacks ``ee``, ``ee_vel`` or ``ee_acc``.
@@ -336,18 +353,10 @@ class TaskSpaceTracker:
         )
         self._u[:] = 0.0
         self._xc_committed[:] = 0.0
+        self._xc_pending[:] = 0.0
         self._t_prev = None
-        problem = self.build_qp(reference.t, state, reference)
-        self._solver = osqp.OSQP()
-        self._solver.setup(
-            _dense_csc(np.triu(problem.P), upper=True),
-            problem.q,
-            self._A_csc,
-            problem.lower,
-            problem.upper,
-            **self._settings,
-        )
-        self._t_prev = None
+        self._solver.warm_start(x=np.zeros(self._n), y=np.zeros(self._n + 2))
+        self._ready = True
 
     def command(self, t: float, state: State, reference: Reference) -> Command:
         """Build the step's QP, solve it, return (v, w, qdot_arm).
@@ -355,7 +364,7 @@ class TaskSpaceTracker:
         Raises:
             NoSolutionFound: osqp did not solve the QP.
         """
-        if self._solver is None:
+        if not self._ready:
             self.reset(state, reference)
         problem = self.build_qp(t, state, reference)
         u = self.solve(problem)
@@ -452,7 +461,11 @@ class TaskSpaceTracker:
         np.matmul(xc[:rows], weighted, out=gradient)
         np.negative(gradient, out=gradient)
         q_arm = state.q
-        gradient[2:] -= self._posture_pull * (self._posture - q_arm)
+        to_posture = self._posture - q_arm
+        if self._any_continuous:
+            wrapped = (to_posture + math.pi) % (2.0 * math.pi) - math.pi
+            to_posture = np.where(self._continuous, wrapped, to_posture)
+        gradient[2:] -= self._posture_pull * to_posture
         if g.centring_weight > 0.0:
             gradient[2:] -= self._centring_pull * (self._mid - q_arm)
 
@@ -491,7 +504,7 @@ class TaskSpaceTracker:
         xc[3:] = self._xc_pending[3:] + (0.5 * dt) * acc
 
     def solve(self, problem: TaskSpaceQP) -> np.ndarray:
-        """Solve ``problem`` with the tracker's osqp solver (updated, not rebuilt).
+        """Solve ``problem`` with the tracker's osqp solver (updated, never set up again).
 
         The solution is clipped to the bounds (osqp meets them to its tolerance only) and the
         wheel speeds scaled into their limit, so the limits hold exactly.
@@ -503,8 +516,6 @@ class TaskSpaceTracker:
             NoSolutionFound: osqp's status is not solved (or solved inaccurately).
         """
         solver = self._solver
-        if solver is None:
-            raise InvalidParameter("solver", "call reset() before solve()")
         p_x = problem.P[self._triu_rows, self._triu_cols]
         raw = getattr(solver, "_solver", None)
         if raw is not None:

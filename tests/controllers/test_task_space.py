@@ -107,10 +107,12 @@ def test_is_a_controller_and_keeps_one_solver(mounted_robots):
     state, traj = _path(robot, "line")
     tracker = TaskSpaceTracker(robot)
     assert isinstance(tracker, Controller)
+    solver = tracker._solver  # set up once, when the tracker is made
     tracker.reset(state, traj.at(0.0))
-    solver = tracker._solver
     for k in range(5):
         tracker.command(k * DT, state, traj.at(k * DT))
+    tracker.reset(state, traj.at(0.0))
+    tracker.command(0.0, state, traj.at(0.0))
     assert tracker._solver is solver
 
 
@@ -268,3 +270,17 @@ def test_diagnostics_are_logged_each_step(runs):
     s = np.linalg.norm(log.diagnostics[:, :3], axis=1)
     late = log.t > 3.0
     assert s[late].max() < 0.1 * s[(log.t > 0.1) & (log.t < 0.5)].max()
+
+
+def test_posture_of_continuous_joints_is_taken_the_short_way(mounted_robots):
+    robot = mounted_robots["kinova"]  # joints 1, 4 and 6 are continuous
+    state = start_state(robot)
+    ref = Reference(0.0, ee=ee_position(robot, state), ee_vel=np.zeros(3), ee_acc=np.zeros(3))
+    turned = state.q.copy()
+    turned[0] += 2.0 * math.pi
+    gradients = []
+    for posture in (state.q, turned):
+        tracker = TaskSpaceTracker(robot, posture=posture)
+        tracker.reset(state, ref)
+        gradients.append(tracker.build_qp(0.0, state, ref).q.copy())
+    np.testing.assert_allclose(gradients[0], gradients[1], atol=1e-12)
