@@ -7,9 +7,10 @@ arm's root link attached to the mount frame by a fixed joint at a given placemen
 
 Names are never merged: a link, joint or material name of the arm that the base already uses is
 either prefixed (``on_clash="prefix"``, the default; the renames are returned) or reported
-(``on_clash="raise"``). The arm's ``<transmission>`` and ``<gazebo>`` elements are dropped (they
-only matter to simulators and would refer to renamed joints); ``<mimic>`` references follow the
-renames.
+(``on_clash="raise"``). An arm joint named like one of the arm's own links gets ``_joint``
+after its name (Pinocchio's frames of links and joints share one namespace). The arm's
+``<transmission>`` and ``<gazebo>`` elements are dropped (they only matter to simulators and
+would refer to renamed joints); ``<mimic>`` references follow the renames.
 """
 
 from __future__ import annotations
@@ -89,13 +90,18 @@ class Combined:
     Attributes:
         xml: The combined URDF, meshes resolved to absolute paths.
         arm_names: The arm's link and joint names in the combined description (after renames).
-        renamed: Original arm name -> name in the combined description, for every rename.
+        renamed: Original arm link or joint name -> its name in the combined description, for
+            every rename (the link's when a link and a joint of the arm share a name).
+        renamed_links: The renamed links only.
+        renamed_joints: The renamed joints only.
         mount_frame: The base frame the arm hangs from.
     """
 
     xml: str
     arm_names: frozenset[str]
     renamed: dict[str, str]
+    renamed_links: dict[str, str]
+    renamed_joints: dict[str, str]
     mount_frame: str
 
 
@@ -302,46 +308,58 @@ def combine(
     else:
         raise FrameNotFound(mount_frame, base_links + base_joints, what="mount frame")
 
-    taken = set(base_links) | set(base_joints) | set(_names(base, "material"))
+    frames_taken = set(base_links) | set(base_joints)  # Pinocchio frames: one namespace
     mount_joint, count = MOUNT_JOINT, 1
-    while mount_joint in taken:
+    while mount_joint in frames_taken:
         count += 1
         mount_joint = f"{MOUNT_JOINT}_{count}"
-    taken.add(mount_joint)
-    arm_link_names, arm_joint_names = _names(arm, "link"), _names(arm, "joint")
-    arm_material_names = {el.get("name") for el in arm.iter("material") if el.get("name")}
-    arm_all = set(arm_link_names) | set(arm_joint_names) | arm_material_names
-    renamed: dict[str, str] = {}
-    if prefix is not None:
-        renamed = {n: prefix + n for n in arm_all}
-    clashes = sorted(n for n in arm_all if renamed.get(n, n) in taken)
+    frames_taken.add(mount_joint)
+    materials_taken = set(_names(base, "material"))
+    arm_links, arm_joints = _names(arm, "link"), _names(arm, "joint")
+    arm_materials = sorted({el.get("name") for el in arm.iter("material") if el.get("name")})
+    start = prefix or ""
+    maps: dict[str, dict[str, str]] = {"link": {}, "joint": {}, "material": {}}
+    clashes: list[str] = []
+    for kind, names, taken in (
+        ("link", arm_links, frames_taken),
+        ("joint", arm_joints, frames_taken),
+        ("material", arm_materials, materials_taken),
+    ):
+        for original in names:
+            new = start + original
+            if kind == "joint" and original in arm_links:
+                # a joint named like a link of its own arm: Pinocchio's frames would clash
+                new += "_joint"
+                logger.info("arm joint %r renamed %r: a link has its name", original, new)
+            if new in taken:
+                clashes.append(original)
+                extra = prefix if prefix is not None else "arm_"
+                while new in taken:
+                    new = extra + new
+            taken.add(new)
+            if new != original:
+                maps[kind][original] = new
+    if clashes and on_clash == "raise":
+        raise InvalidURDF(
+            f"{arm_file}: names also used by the base {base_file.name}: "
+            f"{', '.join(sorted(set(clashes)))}; pass prefix= or on_clash='prefix'"
+        )
     if clashes:
-        if on_clash == "raise":
-            raise InvalidURDF(
-                f"{arm_file}: names also used by the base {base_file.name}: {', '.join(clashes)}; "
-                "pass prefix= or on_clash='prefix'"
-            )
-        extra = prefix if prefix is not None else "arm_"
-        for original in clashes:
-            new = extra + renamed.get(original, original)
-            while new in taken or new in arm_all:
-                new = extra + new
-            renamed[original] = new
-        logger.info("renamed arm names that the base also uses: %s", renamed)
+        logger.info("renamed arm names that the base also uses: %s", sorted(set(clashes)))
 
-    def rn(value: str | None) -> str | None:
-        return renamed.get(value, value) if value is not None else None
+    def rename(kind: str, value: str) -> str:
+        return maps[kind].get(value, value)
 
     for el in list(arm):
         if el.tag in ("transmission", "gazebo"):
             arm.remove(el)
     for el in arm.iter():
         if el.tag in ("link", "joint", "material") and el.get("name"):
-            el.set("name", rn(el.get("name")))
+            el.set("name", rename(el.tag, el.get("name")))
         elif el.tag in ("parent", "child") and el.get("link"):
-            el.set("link", rn(el.get("link")))
+            el.set("link", rename("link", el.get("link")))
         elif el.tag == "mimic" and el.get("joint"):
-            el.set("joint", rn(el.get("joint")))
+            el.set("joint", rename("joint", el.get("joint")))
 
     arm_info = parse_urdf_string(ET.tostring(arm, encoding="unicode"), source=str(arm_file))
     combined = ET.Element("robot", {"name": name or f"{base.get('name', 'base')}_{arm_info.name}"})
@@ -364,7 +382,14 @@ def combine(
     xml = ET.tostring(combined, encoding="unicode")
     parse_urdf_string(xml, source=f"{base_file.name} + {arm_file.name}")
     arm_names = frozenset(arm_info.links) | frozenset(arm_info.joints)
-    return Combined(xml=xml, arm_names=arm_names, renamed=renamed, mount_frame=parent_link)
+    return Combined(
+        xml=xml,
+        arm_names=arm_names,
+        renamed={**maps["joint"], **maps["link"]},
+        renamed_links=maps["link"],
+        renamed_joints=maps["joint"],
+        mount_frame=parent_link,
+    )
 
 
 def _rpy_text(rpy: Sequence[float]) -> str:

@@ -134,7 +134,7 @@ class WMM:
         self.base = self._base_parameters(left, right, wheel_radius, half_track, max_wheel_speed)
 
         self.ee_frame = self._choose_ee_frame(ee_frame, {left.joint, right.joint})
-        full_frame = full.frames[full.getFrameId(self.ee_frame)]
+        full_frame = full.frames[_frame_id(full, self.ee_frame)]
         support = [
             full.names[j] for j in full.supports[full_frame.parentJoint] if j > 1
         ]  # 0 universe, 1 root_joint
@@ -168,9 +168,14 @@ class WMM:
             _set_joint(full, q_ref, name, value)
         self._full_reference = q_ref
         lock_ids = [full.getJointId(name) for name in locked]
-        self.model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
+        try:
+            self.model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
+        except (RuntimeError, ValueError) as exc:
+            raise InvalidURDF(
+                f"{info.source}: Pinocchio cannot lock {sorted(locked)} ({exc})"
+            ) from None
         self.data = self.model.createData()
-        self.ee_frame_id = self.model.getFrameId(self.ee_frame)
+        self.ee_frame_id = _frame_id(self.model, self.ee_frame)
 
         self._arm_idx_q = [self.model.idx_qs[self.model.getJointId(n)] for n in self.arm_joints]
         self._arm_nq = [self.model.nqs[self.model.getJointId(n)] for n in self.arm_joints]
@@ -316,6 +321,7 @@ class WMM:
             on_clash=on_clash,
         )
         renamed = combined.renamed
+        joints_renamed = combined.renamed_joints
         if ee_frame is None and source.known is not None:
             ee_frame = source.known.ee_frame
         if ee_frame is None:
@@ -334,7 +340,7 @@ class WMM:
                     f"{combined.mount_frame!r}",
                 )
         info = parse_urdf_string(combined.xml, source=f"{base_file.name} + {source.path.name}")
-        robot = cls(info, ee_frame, locked=mounting.rename_keys(locked, renamed), **kwargs)  # type: ignore[arg-type]
+        robot = cls(info, ee_frame, locked=mounting.rename_keys(locked, joints_renamed), **kwargs)  # type: ignore[arg-type]
         if robot.ee_frame not in combined.arm_names:
             raise InvalidParameter(
                 "ee_frame",
@@ -633,6 +639,13 @@ class WMM:
                 f"several leaf links could be the end effector ({', '.join(tied)}); name one",
             )
         return best[0][1]
+
+
+def _frame_id(model: pin.Model, name: str) -> int:
+    """Id of the frame ``name``: the link's when a link and a joint share the name."""
+    if model.existFrame(name, pin.FrameType.BODY):
+        return model.getFrameId(name, pin.FrameType.BODY)
+    return model.getFrameId(name)
 
 
 def _frame_names(model: pin.Model) -> list[str]:

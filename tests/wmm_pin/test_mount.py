@@ -249,3 +249,34 @@ def test_complete_mobile_manipulator_urdf_loads(tiago):
 def test_mounted_start_states_are_inside_the_limits(arm_robot):
     state = start_state(arm_robot)
     assert np.all(state.q >= arm_robot.q_lower) and np.all(state.q <= arm_robot.q_upper)
+
+
+ARM_WITH_SHARED_NAME = """<robot name="shared">
+  <link name="root"/>
+  <link name="elbow"/>
+  <link name="hand"/>
+  <link name="finger"/>
+  <joint name="shoulder" type="revolute"><parent link="root"/><child link="elbow"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" velocity="1" effort="1"/>
+  </joint>
+  <joint name="elbow" type="revolute"><parent link="elbow"/><child link="hand"/>
+    <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" velocity="1" effort="1"/>
+  </joint>
+  <joint name="finger" type="prismatic"><parent link="hand"/><child link="finger"/>
+    <origin xyz="0.1 0 0"/> <axis xyz="0 1 0"/>
+   <limit lower="0" upper="0.02" velocity="1" effort="1"/>
+  </joint>
+</robot>
+"""
+
+
+def test_arm_joint_named_like_its_own_link_is_renamed(tmp_path):
+    arm = tmp_path / "shared.urdf"
+    arm.write_text(ARM_WITH_SHARED_NAME)
+    robot = WMM.mount(arm, ee_frame="hand", locked={"finger": 0.01})
+    assert robot.renamed == {"elbow": "elbow_joint", "finger": "finger_joint"}
+    assert robot.arm_joints == ("shoulder", "elbow_joint")
+    assert robot.locked["finger_joint"] == 0.01
+    # the hand is 0.3 m from the shoulder along the upper arm: straight out at q = 0
+    state = State(0.0, 0.0, 0.0, [0.0, 0.0])
+    np.testing.assert_allclose(ee_position(robot, state), [0.25 + 0.3, 0.0, 0.1 + 0.1], atol=1e-12)
