@@ -244,6 +244,12 @@ class TaskSpaceTracker:
         if not (math.isfinite(period) and period > 0):
             raise InvalidParameter("period", f"must be positive, got {period}")
         self.period = float(period)
+        if self.gains.limit_gain * self.period > 1.0:
+            raise InvalidParameter(
+                "limit_gain",
+                f"{self.gains.limit_gain} 1/s times the period {self.period} s exceeds 1: the "
+                "joint-limit damper would overshoot; lower it or the period",
+            )
         #: Largest gap kept between the integrated task velocity and the velocity the last
         #: command achieves [m/s or rad/s] (anti-windup when limits bind).
         self.windup = 0.05
@@ -471,9 +477,11 @@ class TaskSpaceTracker:
 
         # bounds: joint-limit velocity damper and velocity limits; wheels are constant rows
         lower, upper = self._lower, self._upper
+        # a joint inside its margin is pushed out, never faster than its velocity limit
         k_q = g.limit_gain * q_arm
-        lo = np.maximum(self._neg_qdot_max, self._k_lo - k_q)
-        hi = np.minimum(self._qdot_max, self._k_hi - k_q)
+        vmax, neg_vmax = self._qdot_max, self._neg_qdot_max
+        lo = np.minimum(np.maximum(neg_vmax, self._k_lo - k_q), vmax)
+        hi = np.maximum(np.minimum(vmax, self._k_hi - k_q), neg_vmax)
         np.maximum(hi, lo, out=upper[2:n])
         lower[2:n] = lo
         if self._max_accel is not None:

@@ -232,6 +232,8 @@ def test_unreachable_height_and_bad_references_raise(mounted_robots):
         TaskSpaceGains(surface=-1.0)
     with pytest.raises(InvalidParameter, match="posture"):
         TaskSpaceTracker(robot, posture=[0.0])
+    with pytest.raises(InvalidParameter, match="limit_gain"):
+        TaskSpaceTracker(robot, TaskSpaceGains(limit_gain=200.0), period=0.01)
 
 
 def test_joint_limit_damper_holds_a_joint_pulled_past_its_limit(mounted_robots):
@@ -284,3 +286,25 @@ def test_posture_of_continuous_joints_is_taken_the_short_way(mounted_robots):
         tracker.reset(state, ref)
         gradients.append(tracker.build_qp(0.0, state, ref).q.copy())
     np.testing.assert_allclose(gradients[0], gradients[1], atol=1e-12)
+
+
+def test_a_joint_starting_inside_its_margin_leaves_it_within_its_velocity_limit(mounted_robots):
+    robot = mounted_robots["compact"]
+    state = start_state(robot)
+    q = state.q.copy()
+    q[1] = robot.q_lower[1]  # shoulder on its lower limit, inside the margin
+    state = state.replace(q=q)
+    gains = TaskSpaceGains(limit_margin=0.5)  # the damper asks 5 x 0.5 = 2.5 rad/s: too fast
+    start = ee_position(robot, state)
+    traj = line(start, start + np.array([1.0, 0.0, 0.0]), speed=0.2)
+    tracker = TaskSpaceTracker(robot, gains, period=DT)
+    tracker.reset(state, traj.at(0.0))
+    problem = tracker.build_qp(0.0, state, traj.at(0.0))
+    n = robot.n_inputs
+    assert np.all(problem.lower[2:n] >= -robot.qdot_max - 1e-12)
+    assert np.all(problem.upper[2:n] <= robot.qdot_max + 1e-12)
+    assert problem.lower[3] == pytest.approx(robot.qdot_max[1])  # out at full speed
+    log = run(robot, TaskSpaceTracker(robot, gains, period=DT), traj, state)
+    figures = tracking_figures(robot, log)
+    assert figures["max_joint_velocity_ratio"] <= 1.0
+    assert figures["max_joint_limit_ratio"] <= 1.0

@@ -72,3 +72,13 @@ def test_experiment_file_errors_name_the_key(tmp_path):
         result = run_wmm("track", "--config", str(config))
         assert result.returncode == 2, (text, result.stderr)
         assert words in result.stderr and "Traceback" not in result.stderr
+
+
+def test_complete_robot_from_example_robot_data():
+    result = run_wmm("track", "--robot", "tiago", "--ee-frame", "arm_tool_link", "--path", "line",
+                     "--json", "-")  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(result.stdout)
+    assert figures["steady_ee_error_m"] < 1e-3
+    assert figures["max_joint_limit_ratio"] < 1.0
+    assert figures["max_joint_velocity_ratio"] <= 1.0

@@ -4,7 +4,7 @@ From flags, or from a TOML experiment file (``--config``; flags given on the com
 
     [robot]
     arm = "panda"                 # example-robot-data name, arm URDF, "compact_arm" or "paper"
-    # urdf = "my_robot.urdf"      # or a complete mobile manipulator (then no arm/base/mount)
+    # urdf = "my_robot.urdf"      # or a complete mobile manipulator (a file or "tiago")
     # base = "urdf/diff_drive_base.urdf"
     # ee_frame = "panda_hand_tcp"
     # mount = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]      # x y z roll pitch yaw on the mount frame
@@ -129,7 +129,12 @@ class TrackExperiment:
         if self.urdf is not None:
             if self.arm is not None:
                 raise InvalidParameter("robot.urdf", "give an arm to mount or a complete URDF")
-            return WMM.from_urdf(self.urdf, self.ee_frame, locked=self.locked or None)
+            urdf = Path(self.urdf)
+            if not urdf.is_file() and urdf.suffix != ".urdf":
+                from wmm_pin.mount import resolve_arm
+
+                urdf = resolve_arm(self.urdf).path  # an example-robot-data robot ("tiago")
+            return WMM.from_urdf(urdf, self.ee_frame, locked=self.locked or None)
         if self.arm == "paper":
             return WMM.paper()
         return WMM.mount(
@@ -142,13 +147,23 @@ class TrackExperiment:
 
     def start_state(self, robot):
         """The robot's start: base at the origin, arm in ``posture`` (or its ready posture)."""
+        import numpy as np
+
         from wmm_pin.state import State
 
         if self.posture is not None:
             return State(0.0, 0.0, 0.0, self.posture)
         if robot.name == "paper_wmm":
             return State(0.0, 0.0, 0.0, (math.pi / 4, -1.2))
-        return robot.ready_state()
+        ready = robot.ready_state()
+        if np.array_equal(ready.q, robot.neutral_state().q):
+            # no known ready posture: limited joints mid-range, away from their limits
+            limited = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
+            middle = 0.5 * (
+                np.where(limited, robot.q_lower, 0.0) + np.where(limited, robot.q_upper, 0.0)
+            )
+            return State(0.0, 0.0, 0.0, np.where(limited, middle, ready.q))
+        return ready
 
     def trajectory(self, robot, state):
         """The end-effector path of this experiment, from ``state``."""
@@ -211,7 +226,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--config", metavar="FILE", help="TOML experiment file")
     parser.add_argument("--arm", help="example-robot-data name, arm URDF, 'compact_arm' or 'paper'")
-    parser.add_argument("--robot", metavar="URDF", help="a complete mobile manipulator URDF")
+    parser.add_argument(
+        "--robot", metavar="URDF", help="a complete mobile manipulator: URDF or 'tiago'"
+    )
     parser.add_argument("--base", metavar="URDF", help="base URDF (default: diff_drive_base)")
     parser.add_argument("--ee-frame", help="end-effector frame")
     parser.add_argument(
