@@ -399,3 +399,62 @@ def _rpy_text(rpy: Sequence[float]) -> str:
 def rename_keys(mapping: Mapping[str, float] | None, renamed: Mapping[str, str]) -> dict:
     """``mapping`` with its keys (arm joint names) renamed as in the combined description."""
     return {renamed.get(k, k): v for k, v in (mapping or {}).items()}
+
+
+def mount_arm(
+    cls: type,
+    arm: str | os.PathLike,
+    *,
+    base: str | os.PathLike | None,
+    mount: object,
+    ee_frame: str | None,
+    locked: Mapping[str, float] | None,
+    mount_frame: str,
+    prefix: str | None,
+    on_clash: str,
+    ready: Sequence[float] | None,
+    **kwargs: object,
+):
+    """The work of :meth:`wmm_pin.robot.WMM.mount` (see there): combine, check, build."""
+    from wmm_pin.robot import urdf_path
+
+    source = resolve_arm(arm)
+    base_file = Path(base) if base is not None else urdf_path("diff_drive_base.urdf")
+    if not base_file.is_file():
+        raise URDFNotFound(f"base URDF file not found: {base_file}")
+    combined = combine(
+        base_file,
+        source.path,
+        placement(mount),
+        mount_frame=mount_frame,
+        prefix=prefix,
+        on_clash=on_clash,
+    )
+    renamed = combined.renamed
+    if ee_frame is None and source.known is not None:
+        ee_frame = source.known.ee_frame
+    if ee_frame is None:
+        ee_frame = detect_ee_frame(source.path.read_text(encoding="utf-8"))
+    info = parse_urdf_string(combined.xml, source=f"{base_file.name} + {source.path.name}")
+    if ee_frame is not None:
+        ee_frame = renamed.get(ee_frame, ee_frame)
+        if ee_frame not in combined.arm_names:
+            if ee_frame not in set(info.links) | set(info.joints):
+                raise FrameNotFound(ee_frame, combined.arm_names, what="end-effector frame")
+            raise InvalidParameter(
+                "ee_frame",
+                f"{ee_frame!r} belongs to the base, it is not below the mount frame "
+                f"{combined.mount_frame!r}",
+            )
+    robot = cls(info, ee_frame, locked=rename_keys(locked, combined.renamed_joints), **kwargs)
+    if robot.ee_frame not in combined.arm_names:
+        raise InvalidParameter(
+            "ee_frame",
+            f"the detected end effector {robot.ee_frame!r} is not below the mount; name one",
+        )
+    robot.renamed = dict(renamed)
+    if ready is None and source.known is not None and len(source.known.ready) == robot.n_arm:
+        ready = source.known.ready
+    if ready is not None:
+        robot.set_ready(ready)
+    return robot

@@ -14,14 +14,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from wmm_pin.base import DiffDriveBase
-from wmm_pin.errors import (
-    FrameNotFound,
-    InvalidParameter,
-    InvalidState,
-    InvalidURDF,
-    NoWheelsFound,
-    URDFNotFound,
-)
+from wmm_pin.errors import FrameNotFound, InvalidParameter, InvalidState, InvalidURDF, NoWheelsFound
 from wmm_pin.geometry import require_positive
 from wmm_pin.state import State
 from wmm_pin.urdf_io import URDFInfo, parse_urdf_string, read_urdf
@@ -306,52 +299,21 @@ class WMM:
             InvalidParameter: An end-effector frame that is not part of the arm (not below the
                 mount), a malformed ``mount`` or ``ready``.
         """
-        from wmm_pin import mount as mounting
+        from wmm_pin.mount import mount_arm
 
-        source = mounting.resolve_arm(arm)
-        base_file = Path(base) if base is not None else urdf_path("diff_drive_base.urdf")
-        if not base_file.is_file():
-            raise URDFNotFound(f"base URDF file not found: {base_file}")
-        combined = mounting.combine(
-            base_file,
-            source.path,
-            mounting.placement(mount),
+        return mount_arm(
+            cls,
+            arm,
+            base=base,
+            mount=mount,
+            ee_frame=ee_frame,
+            locked=locked,
             mount_frame=mount_frame,
             prefix=prefix,
             on_clash=on_clash,
+            ready=ready,
+            **kwargs,
         )
-        renamed = combined.renamed
-        joints_renamed = combined.renamed_joints
-        if ee_frame is None and source.known is not None:
-            ee_frame = source.known.ee_frame
-        if ee_frame is None:
-            ee_frame = mounting.detect_ee_frame(source.path.read_text(encoding="utf-8"))
-        if ee_frame is not None:
-            ee_frame = renamed.get(ee_frame, ee_frame)
-            if ee_frame not in combined.arm_names:
-                info = parse_urdf_string(combined.xml)
-                valid = list(info.links) + list(info.joints)
-                if ee_frame not in valid:
-                    arm_valid = sorted(combined.arm_names)
-                    raise FrameNotFound(ee_frame, arm_valid, what="end-effector frame")
-                raise InvalidParameter(
-                    "ee_frame",
-                    f"{ee_frame!r} belongs to the base, it is not below the mount frame "
-                    f"{combined.mount_frame!r}",
-                )
-        info = parse_urdf_string(combined.xml, source=f"{base_file.name} + {source.path.name}")
-        robot = cls(info, ee_frame, locked=mounting.rename_keys(locked, joints_renamed), **kwargs)  # type: ignore[arg-type]
-        if robot.ee_frame not in combined.arm_names:
-            raise InvalidParameter(
-                "ee_frame",
-                f"the detected end effector {robot.ee_frame!r} is not below the mount; name one",
-            )
-        robot.renamed = dict(renamed)
-        if ready is None and source.known is not None and len(source.known.ready) == robot.n_arm:
-            ready = source.known.ready
-        if ready is not None:
-            robot.set_ready(ready)
-        return robot
 
     def write_urdf(self, path: str | Path) -> Path:
         """Save the robot's URDF (mesh file names made absolute) and return the path."""
