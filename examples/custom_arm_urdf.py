@@ -32,17 +32,16 @@ def main(argv: list[str] | None = None) -> int:
 
     # 1. Mount the arm 5 cm behind the mount frame, turned by 0.1 rad, gripper half open.
     #    The end effector is found from the leaf names ("tool"); pass ee_frame= to choose.
-    robot = WMM.mount(
-        args.arm,
-        mount=(-0.05, 0.0, 0.0, 0.0, 0.0, 0.1),
-        locked={"finger_left_slide": 0.015, "finger_right_slide": 0.015},
-    )
+    ours = Path(args.arm).resolve() == urdf_path("compact_arm").resolve()
+    fingers = {"finger_left_slide": 0.015, "finger_right_slide": 0.015} if ours else None
+    robot = WMM.mount(args.arm, mount=(-0.05, 0.0, 0.0, 0.0, 0.0, 0.1), locked=fingers)
     print(robot.summary())
     print("renamed to keep base and arm names apart:", robot.renamed or "nothing")
     inner, outer = arm_reach(robot)
     print(f"arm reach about its first joint: {inner:.3f} .. {outer:.3f} m")
 
-    # 2. A start posture: elbow bent, tool pointing forward (the ready posture of compact_arm).
+    # 2. A start posture: elbow bent, tool pointing forward (the ready posture of compact_arm;
+    #    for an arm of yours, give WMM.mount(..., ready=[...]) or build the State yourself).
     state = State(0.0, 0.0, 0.0, robot.ready_state().q)
 
     # 3. Waypoints as offsets from the start of the end effector [m]: a 2 m S-curve that climbs
