@@ -308,3 +308,23 @@ def test_a_joint_starting_inside_its_margin_leaves_it_within_its_velocity_limit(
     figures = tracking_figures(robot, log)
     assert figures["max_joint_velocity_ratio"] <= 1.0
     assert figures["max_joint_limit_ratio"] <= 1.0
+
+
+def test_posture_term_makes_the_base_carry_the_arm(mounted_robots):
+    """Without it the arm stretches towards its reach boundary; with it the base does the work."""
+    robot = mounted_robots["panda"]
+    state = start_state(robot)
+    start = ee_position(robot, state)
+    direction = np.array([math.cos(1.2), math.sin(1.2), 0.0])  # mostly sideways: hard for a base
+    traj = line(start, start + 2.0 * direction, speed=0.2)
+
+    def stretch(gains):
+        log = run(robot, TaskSpaceTracker(robot, gains, period=DT), traj, state)
+        assert tracking_figures(robot, log)["steady_ee_error_m"] < 1e-3
+        rows = zip(log.x[::25], log.y[::25], log.phi[::25], log.q[::25], strict=True)
+        states = [state.replace(x=x, y=y, phi=phi, q=q) for x, y, phi, q in rows]
+        return max(np.linalg.norm(ee_position(robot, s) - mount_position(robot, s)) for s in states)
+
+    reach0 = np.linalg.norm(ee_position(robot, state) - mount_position(robot, state))
+    assert stretch(TaskSpaceGains()) < reach0 + 0.01
+    assert stretch(TaskSpaceGains(posture_weight=0.0)) > reach0 + 0.1
