@@ -1,7 +1,8 @@
 r"""End-effector trajectories: a geometric path timed by a rest-to-rest law.
 
 A path is a curve p(s) parametrised by its arc length s in [0, L] [m]; a :class:`TimingLaw`
-gives s(t), s'(t), s''(t) over [0, T]; :class:`EETrajectory` composes them into a
+(the comfort profile of :class:`wmm_pin.trajectory.SpeedProfile`) gives s(t), s'(t), s''(t)
+over [0, T]; :class:`EETrajectory` composes them into a
 :class:`~wmm_pin.reference.Reference` with only the end-effector fields set:
 
 .. math::
@@ -251,62 +252,47 @@ def read_waypoints(path: str | Path) -> np.ndarray:
 
 @dataclass(frozen=True)
 class TimingLaw:
-    r"""Rest-to-rest timing along a length L: smooth ramps to a cruise speed and back.
+    r"""Rest-to-rest timing along a length L: the project's comfort speed profile.
 
-    The speed rises from 0 to V over T_a with the smoothstep h(x) = 10x^3 - 15x^4 + 6x^5,
-    cruises, and falls symmetrically, so s, s' and s'' are continuous and s' = s'' = 0 at both
-    ends. The peak acceleration is (15/8) V / T_a. When L < V T_a the cruise is dropped and V
-    lowered to L / T_a.
+    The speed rises from 0 to the cruise speed V with the septic smooth step of
+    :class:`wmm_pin.trajectory.SpeedProfile` (speed, acceleration and jerk continuous,
+    acceleration and jerk zero at both ends), cruises and falls symmetrically; V and the ramp
+    time are the fastest that keep the acceleration and jerk limits (a lower V on short paths).
 
     Attributes:
         length: L [m].
-        speed: Cruise speed V [m/s].
+        speed: Largest (cruise) speed [m/s].
         accel: Largest acceleration [m/s^2].
+        jerk: Largest jerk [m/s^3].
     """
 
     length: float
     speed: float
     accel: float = 0.2
+    jerk: float = 1.0
 
     def __post_init__(self) -> None:
-        """Validate: positive length, speed and acceleration."""
-        require_positive(self.length, "length")
-        require_positive(self.speed, "speed")
-        require_positive(self.accel, "accel")
-        ramp = 15.0 / 8.0 * self.speed / self.accel
-        speed = self.speed
-        if self.length < speed * ramp:
-            # shorter path: ramps only, with peak acceleration still accel
-            speed = math.sqrt(self.length * self.accel * 8.0 / 15.0)
-            ramp = self.length / speed
-        object.__setattr__(self, "_ramp", ramp)
-        object.__setattr__(self, "_cruise_speed", speed)
-        object.__setattr__(self, "_cruise", self.length / speed - ramp)
+        """Validate: positive length, speed, acceleration and jerk; fit the profile."""
+        from wmm_pin.trajectory import SpeedProfile
+
+        for name in ("length", "speed", "accel", "jerk"):
+            object.__setattr__(self, name, require_positive(getattr(self, name), name))
+        profile = SpeedProfile.fit(self.length, self.speed, self.accel, self.jerk)
+        object.__setattr__(self, "_profile", profile)
 
     @property
     def duration(self) -> float:
         """Total time T [s]."""
-        return 2.0 * self._ramp + self._cruise  # type: ignore[attr-defined]
+        return self._profile.duration  # type: ignore[attr-defined]
 
     def at(self, t: float) -> tuple[float, float, float]:
         """(s [m], s' [m/s], s'' [m/s^2]) at time ``t`` [s], clamped to [0, T]."""
-        ramp, cruise, v = self._ramp, self._cruise, self._cruise_speed  # type: ignore[attr-defined]
-        t = min(max(t, 0.0), self.duration)
-        if t < ramp:
-            return self._ramp_up(t)
-        if t <= ramp + cruise:
-            return v * (0.5 * ramp + (t - ramp)), v, 0.0
-        s, sd, sdd = self._ramp_up(self.duration - t)
-        return self.length - s, sd, -sdd
+        s, sd, sdd = self.evaluate(np.array([float(t)]))
+        return float(s[0]), float(sd[0]), float(sdd[0])
 
-    def _ramp_up(self, t: float) -> tuple[float, float, float]:
-        ramp, v = self._ramp, self._cruise_speed  # type: ignore[attr-defined]
-        x = t / ramp
-        x2, x3 = x * x, x * x * x
-        h = x3 * (10.0 - 15.0 * x + 6.0 * x2)
-        dh = 30.0 * x2 * (1.0 - 2.0 * x + x2)
-        integral = x2 * x2 * (2.5 - 3.0 * x + x2)
-        return v * ramp * integral, v * h, v * dh / ramp
+    def evaluate(self, times: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s, s', s'' at many times, each shape (k,)."""
+        return self._profile.evaluate(times)  # type: ignore[attr-defined]
 
 
 class EETrajectory:
@@ -325,11 +311,12 @@ class EETrajectory:
         speed: float = 0.2,
         accel: float = 0.2,
         *,
+        jerk: float = 1.0,
         ee_rot: npt.ArrayLike | None = None,
     ) -> None:
-        """Time ``path`` at cruise ``speed`` [m/s] with peak acceleration ``accel`` [m/s^2]."""
+        """Time ``path`` at cruise ``speed`` [m/s], peak ``accel`` [m/s^2] and ``jerk`` [m/s^3]."""
         self.path = path
-        self.timing = TimingLaw(path.length, speed, accel)
+        self.timing = TimingLaw(path.length, speed, accel, jerk)
         self.duration = self.timing.duration
         self.ee_rot = None if ee_rot is None else np.array(ee_rot, dtype=float).reshape(3, 3)
 
@@ -347,8 +334,25 @@ class EETrajectory:
         )
 
     def sample(self, times: Sequence[float] | np.ndarray) -> list[Reference]:
-        """References at many times."""
-        return [self.at(float(t)) for t in times]
+        """References at many times (the timing law evaluated once for all of them)."""
+        times = np.asarray(times, dtype=float)
+        arc, rate, rate_dot = self.timing.evaluate(times)
+        omega = None if self.ee_rot is None else np.zeros(3)
+        references = []
+        for t, s, sd, sdd in zip(times.tolist(), arc.tolist(), rate.tolist(), rate_dot.tolist(),
+                                 strict=True):  # fmt: skip
+            p, tangent, curvature = self.path.point(s)
+            references.append(
+                Reference(
+                    t=t,
+                    ee=p,
+                    ee_vel=tangent * sd,
+                    ee_acc=curvature * (sd * sd) + tangent * sdd,
+                    ee_rot=self.ee_rot,
+                    ee_omega=omega,
+                )
+            )
+        return references
 
     def points(self, count: int = 200) -> np.ndarray:
         """Positions along the whole path, shape (count, 3) [m]."""

@@ -184,7 +184,7 @@ def test_wheel_speed_limit_holds_when_the_path_is_too_fast(mounted_robots):
     state = start_state(robot)
     start = ee_position(robot, state)
     too_fast = robot.base.max_wheel_speed * robot.base.wheel_radius * 1.5
-    traj = line(start, start + np.array([3.0, 0.0, 0.0]), speed=too_fast, accel=1.0)
+    traj = line(start, start + np.array([4.0, 0.0, 0.0]), speed=too_fast, accel=2.0, jerk=10.0)
     log = run(robot, TaskSpaceTracker(robot, period=DT), traj, state, duration=4.0)
     figures = tracking_figures(robot, log)
     assert figures["max_wheel_speed_ratio"] == pytest.approx(1.0, abs=1e-9)

@@ -131,3 +131,18 @@ def test_short_paths_lower_the_cruise_speed():
 def test_bad_paths_raise_named_errors(make):
     with pytest.raises(InvalidParameter):
         make()
+
+
+def test_sample_equals_at_and_jerk_is_bounded(trajectory):
+    times = np.linspace(0.0, trajectory.duration + 1.0, 301)
+    for ref, t in zip(trajectory.sample(times), times, strict=True):
+        one = trajectory.at(t)
+        np.testing.assert_allclose(ref.ee, one.ee, atol=1e-12)
+        np.testing.assert_allclose(ref.ee_vel, one.ee_vel, atol=1e-12)
+        np.testing.assert_allclose(ref.ee_acc, one.ee_acc, atol=1e-12)
+    law, h = trajectory.timing, 1e-4
+    jerks = [
+        abs(law.at(t + h)[2] - law.at(t - h)[2]) / (2 * h)
+        for t in np.linspace(h, law.duration - h, 2001)
+    ]
+    assert max(jerks) <= law.jerk * (1 + 1e-3)

@@ -17,6 +17,7 @@ From flags, or from a TOML experiment file (``--config``; flags given on the com
     length = 2.0                  # line [m]
     speed = 0.2                   # cruise speed [m/s]
     accel = 0.2                   # peak acceleration [m/s^2]
+    jerk = 1.0                    # peak jerk [m/s^3]
     # heading = 0.0               # direction the path leaves in [rad]
     initial_error = [0.0, 0.0, 0.0]
 
@@ -48,7 +49,7 @@ from wmm_pin.errors import InvalidParameter
 
 SECTIONS = {
     "robot": ("arm", "urdf", "base", "ee_frame", "mount", "locked", "posture"),
-    "path": ("kind", "radius", "length", "speed", "accel", "heading", "initial_error"),
+    "path": ("kind", "radius", "length", "speed", "accel", "jerk", "heading", "initial_error"),
     "gains": None,  # TaskSpaceGains fields, checked when building them
     "sim": ("dt", "duration", "settle_from"),
 }
@@ -70,6 +71,7 @@ class TrackExperiment:
     length: float = 2.0
     speed: float = 0.2
     accel: float = 0.2
+    jerk: float = 1.0
     heading: float | None = None
     initial_error: tuple[float, float, float] = (0.0, 0.0, 0.0)
     gains: dict = field(default_factory=dict)
@@ -173,7 +175,7 @@ class TrackExperiment:
         from wmm_pin.kinematics import ee_position, mount_position
 
         start = ee_position(robot, state) + np.asarray(self.initial_error, dtype=float)
-        options = {"speed": self.speed, "accel": self.accel}
+        options = {"speed": self.speed, "accel": self.accel, "jerk": self.jerk}
         if self.kind == "line":
             heading = state.phi if self.heading is None else self.heading
             end = start + self.length * np.array([math.cos(heading), math.sin(heading), 0.0])
