@@ -14,8 +14,10 @@ which gives the end-effector acceleration to command,
     a_c = \ddot p_d - G \dot e - P s - Q \operatorname{sat}(s / \Phi).
 
 The inputs are velocities, so, as the paper's tracker integrates v', the tracker integrates a_c
-into the commanded task velocity, x_c <- x_c + dt a_c, while e' is measured as J(q) u_{k-1} - p_d'
-(the velocity the last command produces here). The integrator absorbs any constant bias the
+into the commanded task velocity, x_c <- x_c + dt a_c, and sends its value at the middle of the
+step, x_c + dt/2 a_c (the mean of the continuous command over the hold); e' is measured as
+J(q) u_{k-1} + dt/2 a_{k-1} - p_d' (the velocity the last command produces here, carried to the
+end of its step). The integrator absorbs any constant bias the
 secondary objectives and the QP's trade-offs put between x_c and J u (integral action); it is
 kept within :attr:`TaskSpaceTracker.windup` of J u_{k-1} so that it does not wind up while a
 limit binds.
@@ -306,6 +308,8 @@ class TaskSpaceTracker:
         self._task_velocity = np.zeros(6)
         self._xc_committed = np.zeros(6)
         self._xc_pending = np.zeros(6)
+        self._half_step_pending = np.zeros(6)
+        self._half_step_committed = np.zeros(6)
         self._rotation_rows_used = False
         self._error_norm = 0.0
         self._err_dot = np.zeros(6)
@@ -360,6 +364,7 @@ class TaskSpaceTracker:
         self._u[:] = 0.0
         self._xc_committed[:] = 0.0
         self._xc_pending[:] = 0.0
+        self._half_step_committed[:] = 0.0
         self._t_prev = None
         self._solver.warm_start(x=np.zeros(self._n), y=np.zeros(self._n + 2))
         self._ready = True
@@ -376,6 +381,7 @@ class TaskSpaceTracker:
         u = self.solve(problem)
         self._u[:] = u
         self._xc_committed[:] = self._xc_pending
+        self._half_step_committed[:] = self._half_step_pending
         self._t_prev = float(t)
         s_x, s_y, s_z = self._sliding_position
         self.diagnostics = (s_x, s_y, s_z, self._error_norm)  # a new tuple: the log keeps it
@@ -425,7 +431,10 @@ class TaskSpaceTracker:
         inv_boundary, windup = 1.0 / g.boundary, self.windup
         first = self._t_prev is None
         pending, half = self._xc_pending, 0.5 * dt
-        achieved = velocity[:3].tolist()  # e' = J u_{k-1} - p_d'
+        # the last command was the midpoint velocity of its step: at its end, the velocity is
+        # that plus half a step of its acceleration (e' = J u_{k-1} + dt/2 a_{k-1} - p_d')
+        achieved = (velocity[:3] + self._half_step_committed[:3]).tolist()
+        half_step = self._half_step_pending
 
         previous = self._xc_committed[:3].tolist()
         squared = 0.0
@@ -450,6 +459,7 @@ class TaskSpaceTracker:
             sliding_position[i] = s
             integrated = achieved[i] + gap + dt * acc
             pending[i] = integrated
+            half_step[i] = half * acc
             xc[i] = integrated + half * acc
 
         self._error_norm = math.sqrt(squared)
