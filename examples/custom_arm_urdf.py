@@ -60,12 +60,15 @@ def main(argv: list[str] | None = None) -> int:
 
     # 5. Figures, and the combined URDF to look at in any viewer.
     if not args.no_viz:
+        from wmm_pin.viz.meshcat_view import export_html
         from wmm_pin.viz.tracking_figures import write_tracking_figures
 
         out = Path(args.out)
         print("wrote", robot.write_urdf(out / "compact_arm_on_base.urdf"))
         for path in write_tracking_figures(robot, log, out, "Custom arm on the diff-drive base"):
             print("wrote", path)
+        # a self-contained Meshcat animation of the run (open it in a browser)
+        print("wrote", export_html(robot, log, Path(args.out) / "compact_arm_on_base.html"))
     return 0
 
 

@@ -68,10 +68,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"full model: nq = {full.shape[0]} (reduced model nq = {robot.model.nq})")
 
     if not args.no_viz:
+        from wmm_pin.viz.meshcat_view import export_html
         from wmm_pin.viz.tracking_figures import write_tracking_figures
 
         for path in write_tracking_figures(robot, log, Path(args.out), "TIAGo"):
             print("wrote", path)
+        # a self-contained Meshcat animation of the run (open it in a browser)
+        print("wrote", export_html(robot, log, Path(args.out) / "tiago.html"))
     return 0
 
 

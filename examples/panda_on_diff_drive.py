@@ -57,10 +57,13 @@ def main(argv: list[str] | None = None) -> int:
 
     # 6. Figures: top view of the base and end-effector paths, error and limit ratios.
     if not args.no_viz:
+        from wmm_pin.viz.meshcat_view import export_html
         from wmm_pin.viz.tracking_figures import write_tracking_figures
 
         for path in write_tracking_figures(robot, log, out, "Panda on the diff-drive base"):
             print("wrote", path)
+        # a self-contained Meshcat animation of the run (open it in a browser)
+        print("wrote", export_html(robot, log, Path(args.out) / "panda_on_diff_drive.html"))
     return 0
 
 

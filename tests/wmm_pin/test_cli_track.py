@@ -27,14 +27,16 @@ def test_from_a_toml_file_with_flags_overriding(tmp_path):
         "initial_error = [0.06, -0.08, 0.0]\n[gains]\nsurface = 3.0\n[sim]\ndt = 0.01\n"
     )
     out = tmp_path / "figures.json"
+    plots, html = str(tmp_path / "plots"), str(tmp_path / "run.html")
     result = run_wmm("track", "--config", str(config), "--speed", "0.15", "--json", str(out),
-                     "--plots", str(tmp_path / "plots"))  # fmt: skip
+                     "--plots", plots, "--html", html)  # fmt: skip
     assert result.returncode == 0, result.stderr
     figures = json.loads(out.read_text())
     assert figures["max_ee_error_m"] > 0.099  # the initial error
     assert figures["time_to_1mm_s"] <= 5.0
     assert (tmp_path / "plots" / "path.png").is_file()
     assert (tmp_path / "plots" / "tracking.png").is_file()
+    assert (tmp_path / "run.html").stat().st_size > 1000
 
 
 def test_waypoints_from_csv(tmp_path):
