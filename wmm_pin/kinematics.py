@@ -263,3 +263,24 @@ def arm_points(robot: WMM, state: State) -> np.ndarray:
     points += [data.oMi[model.getJointId(n)].translation.copy() for n in robot.arm_joints]
     points.append(pin.updateFramePlacement(model, data, robot.ee_frame_id).translation.copy())
     return np.array(points)
+
+
+def ee_frame_state(robot: WMM, state: State) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """End-effector placement and nonholonomic Jacobian from one Pinocchio call.
+
+    ``pin.computeFrameJacobian`` runs the forward kinematics of the end effector's support and
+    updates its placement, so a controller needs nothing else per step.
+
+    Returns:
+        (position (3,) [m], rotation ``ee_to_world`` (3, 3), Jacobian (6, 2 + n_arm)), as in
+        :func:`ee_position`, :func:`ee_pose` and :func:`ee_jacobian`. The arrays are fresh.
+    """
+    model, data = robot.model, robot.data
+    jac = pin.computeFrameJacobian(
+        model, data, robot.configuration(state), robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
+    )
+    placement = data.oMf[robot.ee_frame_id]
+    columns = np.empty((6, jac.shape[1] - 1))
+    columns[:, 0] = jac[:, 0]
+    columns[:, 1:] = jac[:, 2:]  # drop the base's lateral velocity
+    return placement.translation.copy(), placement.rotation.copy(), columns

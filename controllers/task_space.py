@@ -1,0 +1,608 @@
+r"""Task-space sliding-mode tracking of the end effector, resolved by one osqp QP per step.
+
+**Sliding surface and reaching law.** With the position error e = p - p_d [m] (and, when an
+orientation is asked for, the rotation error e_R = log(R R_d^T) in the world frame),
+
+.. math::
+
+    s = \dot e + G e, \qquad \dot s = -P s - Q \operatorname{sat}(s / \Phi)
+
+which gives the end-effector acceleration to command,
+
+.. math::
+
+    a_c = \ddot p_d - G \dot e - P s - Q \operatorname{sat}(s / \Phi).
+
+The inputs are velocities, so, as the paper's tracker integrates v', the tracker integrates a_c
+into the commanded task velocity, x_c <- x_c + dt a_c, and sends its value at the middle of the
+step, x_c + dt/2 a_c (the mean of the continuous command over the hold); e' is measured as
+J(q) u_{k-1} + dt/2 a_{k-1} - p_d' (the velocity the last command produces here, carried to the
+end of its step). The integrator absorbs any constant bias the
+secondary objectives and the QP's trade-offs put between x_c and J u (integral action); it is
+kept within :attr:`TaskSpaceTracker.windup` of J u_{k-1} so that it does not wind up while a
+limit binds.
+
+**The QP.** Over u = (v, w, qdot_arm), shape (n,) with n = 2 + n_arm, with the nonholonomic
+Jacobian J (6, n) of :func:`wmm_pin.kinematics.ee_frame_state`:
+
+.. math::
+
+    \min_u \; \| W^{1/2} (J u - x_c) \|^2
+        + w_p \| \dot q - k_p (q_{nom} - q) \|^2
+        + w_c \| \dot q - k_p (q_{mid} - q) \|^2_{limited}
+        + w_d \| u \|^2
+
+subject to
+
+.. math::
+
+    \max(-\dot q_{max}, k_l (q_{lo} + m - q)) \le \dot q
+        \le \min(\dot q_{max}, k_l (q_{hi} - m - q))
+
+    |v \pm b w| / r \le \omega_{max}, \qquad |u - u_{k-1}| \le a_{max} dt \; (optional)
+
+The posture term (towards the posture the robot had at :meth:`TaskSpaceTracker.reset`, or one
+given) keeps the arm away from its reach boundary: as the end effector moves away, holding the
+arm's posture is only possible by moving the base, so the base carries the arm along. The
+joint-limit bounds are a velocity damper: a joint may approach its limit (less a margin m) at
+most at k_l times its distance to it, so with k_l dt <= 1 it never crosses it.
+
+The matrices keep one dense sparsity pattern (A is constant; P is stored as its full upper
+triangle), so one ``osqp.OSQP`` solver is set up when the tracker is made and only updated each
+step.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+import osqp
+import pinocchio as pin
+import scipy.sparse as sparse
+
+from wmm_pin.errors import InvalidParameter, UnreachableTarget, WmmError
+from wmm_pin.kinematics import arm_reach, ee_frame_state, mount_position
+from wmm_pin.reference import Reference
+from wmm_pin.robot import WMM
+from wmm_pin.state import Command, State
+
+logger = logging.getLogger(__name__)
+
+#: What osqp treats as infinite.
+OSQP_INFINITY = 1e30
+
+
+_SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+
+
+class _Result(NamedTuple):
+    """osqp's solution and info, as ``OSQP.solve`` returns them (``x``, ``info``)."""
+
+    x: np.ndarray
+    info: object
+
+
+class NoSolutionFound(WmmError):
+    """The QP solver did not return a solution.
+
+    Attributes:
+        problem: The :class:`TaskSpaceQP` it was given.
+        result: osqp's result (``result.info.status`` says why).
+    """
+
+    def __init__(self, problem: TaskSpaceQP, result: object) -> None:
+        """Keep the problem and the result; the message gives osqp's status."""
+        self.problem = problem
+        self.result = result
+        info = getattr(result, "info", None)
+        status = getattr(info, "status", "unknown")
+        super().__init__(f"the whole-body QP has no solution: osqp status {status!r}")
+
+
+@dataclass(frozen=True)
+class TaskSpaceGains:
+    """Gains and weights of :class:`TaskSpaceTracker`.
+
+    Attributes:
+        surface: G, slope of the sliding surface [1/s].
+        proportional: P, proportional reaching rate [1/s].
+        switching: Q, gain of the saturated reaching term [m/s^2].
+        boundary: Phi, boundary layer of the saturation [m/s].
+        rotation_weight: Weight of the orientation rows (0: position only).
+        posture_weight: w_p, weight of the posture term.
+        posture_gain: k_p, rate at which the posture term pulls the joints back [1/s].
+        centring_weight: w_c, weight of the pull towards the middle of limited joints.
+        damping: w_d, weight of the small-velocity term.
+        limit_gain: k_l, gain of the joint-limit velocity damper [1/s].
+        limit_margin: m, distance kept from each joint limit [rad or m].
+    """
+
+    surface: float = 3.0
+    proportional: float = 3.0
+    switching: float = 0.02
+    boundary: float = 0.01
+    rotation_weight: float = 0.0
+    posture_weight: float = 0.02
+    posture_gain: float = 1.0
+    centring_weight: float = 0.0
+    damping: float = 1e-4
+    limit_gain: float = 5.0
+    limit_margin: float = 0.02
+
+    def __post_init__(self) -> None:
+        """Validate: every gain finite, positive where a zero makes no sense."""
+        for name in ("surface", "proportional", "boundary", "limit_gain", "damping"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise InvalidParameter(name, f"must be a positive number, got {value!r}")
+        for name in (
+            "switching",
+            "rotation_weight",
+            "posture_weight",
+            "posture_gain",
+            "centring_weight",
+            "limit_margin",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise InvalidParameter(name, f"must be a non-negative number, got {value!r}")
+
+
+class TaskSpaceQP(NamedTuple):
+    """One step's QP: minimise 1/2 u^T P u + q^T u subject to l <= A u <= u_bounds.
+
+    The arrays are the tracker's buffers: copy them to keep them past the next step.
+
+    Attributes:
+        P: Cost Hessian, shape (n, n), symmetric.
+        q: Cost gradient, shape (n,).
+        A: Constraint matrix, shape (n + 2, n): identity rows (input bounds), then the two wheel
+            rows (v +- b w) / r.
+        lower: Constraint lower bounds, shape (n + 2,).
+        upper: Constraint upper bounds, shape (n + 2,).
+        task_velocity: The commanded task velocity x_c, shape (6,) [m/s, rad/s].
+        sliding: The sliding variable s, shape (6,) (rotation part 0 when unused).
+        error: The task error e, shape (6,) [m, rad].
+    """
+
+    P: np.ndarray
+    q: np.ndarray
+    A: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    task_velocity: np.ndarray
+    sliding: np.ndarray
+    error: np.ndarray
+
+    @property
+    def variables(self) -> int:
+        """n, the number of inputs."""
+        return self.P.shape[0]
+
+
+class TaskSpaceTracker:
+    """Track an end-effector trajectory with every input: base (v, w) and arm joint rates.
+
+    Implements the :class:`~wmm_pin.reference.Controller` protocol; the reference must give
+    ``ee``, ``ee_vel`` and ``ee_acc`` (and ``ee_rot``, ``ee_omega`` when the rotation is
+    weighted), as :class:`wmm_pin.ee_paths.EETrajectory` does.
+
+    Attributes:
+        robot: The robot.
+        gains: Gains and weights.
+        problem: The last QP built (see :meth:`build_qp`).
+        diagnostic_names: Names of :attr:`diagnostics`.
+        diagnostics: Sliding variable (s_x, s_y, s_z) [m/s] and position error norm [m] of the
+            last command, a new tuple each step.
+    """
+
+    diagnostic_names = ("s_x", "s_y", "s_z", "ee_error")
+
+    def __init__(
+        self,
+        robot: WMM,
+        gains: TaskSpaceGains | None = None,
+        *,
+        posture: npt.ArrayLike | None = None,
+        max_accel: npt.ArrayLike | None = None,
+        period: float = 0.01,
+        osqp_settings: dict | None = None,
+    ) -> None:
+        """Set up the tracker.
+
+        Args:
+            robot: The robot.
+            gains: Gains and weights (defaults when ``None``).
+            posture: q_nom of the posture term, shape (n_arm,); the posture at :meth:`reset`
+                when ``None``.
+            max_accel: Optional acceleration limits of (v, w, qdot_arm), shape (n,) or a scalar
+                [m/s^2, rad/s^2]; ``None`` for none.
+            period: The control period used for the first step and the acceleration limits
+                when the time between calls is not known yet [s].
+            osqp_settings: Extra osqp settings (they override the defaults).
+        """
+        self.robot = robot
+        self.gains = gains or TaskSpaceGains()
+        n = robot.n_inputs
+        self._n = n
+        self._posture_given = None
+        if posture is not None:
+            values = np.array(posture, dtype=float).reshape(-1)
+            if values.shape != (robot.n_arm,) or not np.all(np.isfinite(values)):
+                raise InvalidParameter("posture", f"expected {robot.n_arm} finite numbers")
+            self._posture_given = values
+        if max_accel is None:
+            self._max_accel = None
+        else:
+            acc = np.broadcast_to(np.array(max_accel, dtype=float), (n,)).copy()
+            if not np.all(acc > 0):
+                raise InvalidParameter("max_accel", f"must be positive, got {acc}")
+            self._max_accel = acc
+        if not (math.isfinite(period) and period > 0):
+            raise InvalidParameter("period", f"must be positive, got {period}")
+        self.period = float(period)
+        if self.gains.limit_gain * self.period > 1.0:
+            raise InvalidParameter(
+                "limit_gain",
+                f"{self.gains.limit_gain} 1/s times the period {self.period} s exceeds 1: the "
+                "joint-limit damper would overshoot; lower it or the period",
+            )
+        #: Largest gap kept between the integrated task velocity and the velocity the last
+        #: command achieves [m/s or rad/s] (anti-windup when limits bind).
+        self.windup = 0.05
+        self._settings = {
+            "verbose": False,
+            "polishing": False,
+            "warm_starting": True,
+            "eps_abs": 1e-5,
+            "eps_rel": 1e-5,
+            "max_iter": 4000,
+            "adaptive_rho": True,
+            # small and well scaled already: equilibration costs more than it saves here
+            "scaling": 0,
+            "check_termination": 5,
+        }
+        self._settings.update(osqp_settings or {})
+
+        base = robot.base
+        g = self.gains
+        self._lo_q = robot.q_lower + g.limit_margin
+        self._hi_q = robot.q_upper - g.limit_margin
+        vmax = np.where(np.isfinite(robot.qdot_max), robot.qdot_max, OSQP_INFINITY)
+        self._qdot_max = vmax
+        limited = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
+        self._limited = limited
+        self._mid = 0.5 * (
+            np.where(limited, robot.q_lower, 0.0) + np.where(limited, robot.q_upper, 0.0)
+        )
+        self._wheel_max = base.max_wheel_speed if math.isfinite(base.max_wheel_speed) else None
+
+        # constant constraint matrix: identity rows then the two wheel rows (eq. 15)
+        a_dense = np.zeros((n + 2, n))
+        a_dense[:n, :n] = np.eye(n)
+        r, b = base.wheel_radius, base.half_track
+        a_dense[n, :2] = (1.0 / r, b / r)
+        a_dense[n + 1, :2] = (1.0 / r, -b / r)
+        self._A = a_dense
+        self._A_csc = _dense_csc(a_dense)
+        rows, cols = np.triu_indices(n)
+        order = np.lexsort((rows, cols))  # CSC: column by column, rows ascending
+        self._triu_rows, self._triu_cols = rows[order], cols[order]
+
+        self._P = np.zeros((n, n))
+        self._q = np.zeros(n)
+        self._lower = np.full(n + 2, -OSQP_INFINITY)
+        self._upper = np.full(n + 2, OSQP_INFINITY)
+        if self._wheel_max is not None:
+            self._lower[n:] = -self._wheel_max
+            self._upper[n:] = self._wheel_max
+        self._weights = np.ones(6)
+        self._weights[3:] = g.rotation_weight
+        self._reg = np.full(n, g.damping)
+        self._reg[2:] += g.posture_weight + g.centring_weight * limited
+        self._task_velocity = np.zeros(6)
+        self._xc_committed = np.zeros(6)
+        self._xc_pending = np.zeros(6)
+        self._half_step_pending = np.zeros(6)
+        self._half_step_committed = np.zeros(6)
+        self._rotation_rows_used = False
+        self._error_norm = 0.0
+        self._err_dot = np.zeros(6)
+        self._acc = np.zeros(6)
+        self._posture_pull = g.posture_weight * g.posture_gain
+        self._centring_pull = g.centring_weight * g.posture_gain * limited
+        self._k_lo = np.where(limited, g.limit_gain * self._lo_q, -OSQP_INFINITY)
+        self._k_hi = np.where(limited, g.limit_gain * self._hi_q, OSQP_INFINITY)
+        self._neg_qdot_max = -vmax
+        self._sliding = np.zeros(6)
+        self._error = np.zeros(6)
+        self._u = np.zeros(n)
+        self._t_prev: float | None = None
+        self.problem: TaskSpaceQP | None = None
+        self.diagnostics: tuple[float, ...] = (0.0,) * len(self.diagnostic_names)
+        self._sliding_position = [0.0, 0.0, 0.0]
+        self._posture = np.zeros(robot.n_arm)
+        # continuous joints: posture differences are angles, taken the short way round
+        self._continuous = np.array(
+            [robot.info.joints[name].type == "continuous" for name in robot.arm_joints], bool
+        )
+        self._any_continuous = bool(self._continuous.any())
+
+        # the one osqp solver of this tracker: set up now with the fixed sparsity pattern
+        # (dense upper triangle of P, constant A); every step only updates its data
+        self._solver = osqp.OSQP()
+        self._solver.setup(
+            _dense_csc(np.eye(n), upper=True),
+            np.zeros(n),
+            self._A_csc,
+            self._lower,
+            self._upper,
+            **self._settings,
+        )
+        self._ready = False
+
+    # ------------------------------------------------------------------ protocol
+    def reset(self, state: State, reference: Reference) -> None:
+        """Start from ``state`` at rest (the osqp solver set up in ``__init__`` is kept).
+
+        Raises:
+            InvalidParameter: The reference lacks ``ee``, ``ee_vel`` or ``ee_acc``.
+            UnreachableTarget: The reference starts at a height the arm cannot reach from the
+                base (the base does not change the end effector's height).
+        """
+        self.robot.check_state(state)
+        _require_ee(reference)
+        self.check_reachable([reference], state)
+        self._posture = (
+            self._posture_given.copy() if self._posture_given is not None else state.q.copy()
+        )
+        self._u[:] = 0.0
+        self._xc_committed[:] = 0.0
+        self._xc_pending[:] = 0.0
+        self._half_step_committed[:] = 0.0
+        self._t_prev = None
+        self._solver.warm_start(x=np.zeros(self._n), y=np.zeros(self._n + 2))
+        self._ready = True
+
+    def command(self, t: float, state: State, reference: Reference) -> Command:
+        """Build the step's QP, solve it, return (v, w, qdot_arm).
+
+        Raises:
+            NoSolutionFound: osqp did not solve the QP.
+        """
+        if not self._ready:
+            self.reset(state, reference)
+        problem = self.build_qp(t, state, reference)
+        u = self.solve(problem)
+        self._u[:] = u
+        self._xc_committed[:] = self._xc_pending
+        self._half_step_committed[:] = self._half_step_pending
+        self._t_prev = float(t)
+        s_x, s_y, s_z = self._sliding_position
+        self.diagnostics = (s_x, s_y, s_z, self._error_norm)  # a new tuple: the log keeps it
+        qdot = u[2:]
+        qdot.flags.writeable = False  # u is this step's own array: nobody mutates it later
+        return Command.trusted(float(u[0]), float(u[1]), qdot)
+
+    # ------------------------------------------------------------------ build, then solve
+    def build_qp(self, t: float, state: State, reference: Reference) -> TaskSpaceQP:
+        """The QP of one step (see the module docstring), in the tracker's buffers.
+
+        Computes the end-effector placement and Jacobian (one Pinocchio call), the sliding
+        variable and the commanded task velocity; does not change the tracker's state.
+
+        Args:
+            t: Time [s].
+            state: Current state.
+            reference: Desired end-effector motion at ``t``.
+
+        Returns:
+            The problem, also kept as :attr:`problem`.
+        """
+        g = self.gains
+        n = self._n
+        position, rotation, jac = ee_frame_state(self.robot, state)
+        dt = self.period if self._t_prev is None else t - self._t_prev
+        dt = min(max(dt, 0.0), 10.0 * self.period)
+        rotate = g.rotation_weight > 0.0 and reference.ee_rot is not None
+        rows = 6 if rotate else 3
+
+        # task error, sliding variable and reaching law (the module docstring's equations)
+        err, sliding, xc = self._error, self._sliding, self._task_velocity
+        if rotate:
+            velocity = jac @ self._u  # what the last command does here
+            self._rotation_task(rotation, velocity, reference, dt)
+            self._rotation_rows_used = True
+        else:
+            velocity = jac[:3] @ self._u
+            if self._rotation_rows_used:
+                err[3:] = 0.0
+                sliding[3:] = 0.0
+                xc[3:] = 0.0
+                self._xc_pending[3:] = 0.0
+                self._rotation_rows_used = False
+        # the three position rows in floats: cheaper than numpy calls on 3-vectors
+        surface, proportional, switching = g.surface, g.proportional, g.switching
+        inv_boundary, windup = 1.0 / g.boundary, self.windup
+        first = self._t_prev is None
+        pending, half = self._xc_pending, 0.5 * dt
+        # the last command was the midpoint velocity of its step: at its end, the velocity is
+        # that plus half a step of its acceleration (e' = J u_{k-1} + dt/2 a_{k-1} - p_d')
+        achieved = (velocity[:3] + self._half_step_committed[:3]).tolist()
+        half_step = self._half_step_pending
+
+        previous = self._xc_committed[:3].tolist()
+        squared = 0.0
+        sliding_position = [0.0, 0.0, 0.0]
+        for i, (p, p_d, v_d, a_d) in enumerate(
+            zip(
+                position.tolist(),
+                reference.ee.tolist(),
+                reference.ee_vel.tolist(),
+                reference.ee_acc.tolist(),
+                strict=True,
+            )
+        ):
+            e = p - p_d
+            e_dot = achieved[i] - v_d
+            s = e_dot + surface * e
+            sat = min(1.0, max(-1.0, s * inv_boundary))
+            acc = a_d - surface * e_dot - proportional * s - switching * sat
+            gap = 0.0 if first else min(windup, max(-windup, previous[i] - achieved[i]))
+            err[i], sliding[i] = e, s
+            squared += e * e
+            sliding_position[i] = s
+            integrated = achieved[i] + gap + dt * acc
+            pending[i] = integrated
+            half_step[i] = half * acc
+            xc[i] = integrated + half * acc
+
+        self._error_norm = math.sqrt(squared)
+        self._sliding_position = sliding_position
+
+        # cost: |W^1/2 (J u - x_c)|^2 + posture, centring and damping terms
+        task = jac[:rows]
+        hessian, gradient = self._P, self._q
+        if rotate:
+            weighted = task * self._weights[:rows, None]
+        else:
+            weighted = task
+        np.matmul(task.T, weighted, out=hessian)
+        hessian.flat[:: n + 1] += self._reg
+        np.matmul(xc[:rows], weighted, out=gradient)
+        np.negative(gradient, out=gradient)
+        q_arm = state.q
+        to_posture = self._posture - q_arm
+        if self._any_continuous:
+            wrapped = (to_posture + math.pi) % (2.0 * math.pi) - math.pi
+            to_posture = np.where(self._continuous, wrapped, to_posture)
+        gradient[2:] -= self._posture_pull * to_posture
+        if g.centring_weight > 0.0:
+            gradient[2:] -= self._centring_pull * (self._mid - q_arm)
+
+        # bounds: joint-limit velocity damper and velocity limits; wheels are constant rows
+        lower, upper = self._lower, self._upper
+        # a joint inside its margin is pushed out, never faster than its velocity limit
+        k_q = g.limit_gain * q_arm
+        vmax, neg_vmax = self._qdot_max, self._neg_qdot_max
+        lo = np.minimum(np.maximum(neg_vmax, self._k_lo - k_q), vmax)
+        hi = np.maximum(np.minimum(vmax, self._k_hi - k_q), neg_vmax)
+        np.maximum(hi, lo, out=upper[2:n])
+        lower[2:n] = lo
+        if self._max_accel is not None:
+            lower[:2], upper[:2] = -OSQP_INFINITY, OSQP_INFINITY
+            step = self._max_accel * max(dt, self.period)
+            lower[:n] = np.minimum(np.maximum(lower[:n], self._u - step), upper[:n])
+            upper[:n] = np.maximum(np.minimum(upper[:n], self._u + step), lower[:n])
+        self.problem = TaskSpaceQP(hessian, gradient, self._A, lower, upper, xc, sliding, err)
+        return self.problem
+
+    def _rotation_task(
+        self, rotation: np.ndarray, velocity: np.ndarray, reference: Reference, dt: float
+    ) -> None:
+        """The orientation rows: e_R = log(R R_d^T), the same surface and reaching law."""
+        g = self.gains
+        err, sliding, xc = self._error, self._sliding, self._task_velocity
+        omega_d = 0.0 if reference.ee_omega is None else np.asarray(reference.ee_omega)
+        err[3:] = pin.log3(rotation @ np.asarray(reference.ee_rot).T)
+        e_dot = velocity[3:] - omega_d
+        sliding[3:] = e_dot + g.surface * err[3:]
+        saturated = np.clip(sliding[3:] / g.boundary, -1.0, 1.0)
+        acc = -g.surface * e_dot - g.proportional * sliding[3:] - g.switching * saturated
+        if self._t_prev is None:
+            gap = 0.0
+        else:
+            gap = np.clip(self._xc_committed[3:] - velocity[3:], -self.windup, self.windup)
+        self._xc_pending[3:] = velocity[3:] + gap + dt * acc
+        xc[3:] = self._xc_pending[3:] + (0.5 * dt) * acc
+
+    def solve(self, problem: TaskSpaceQP) -> np.ndarray:
+        """Solve ``problem`` with the tracker's osqp solver (updated, never set up again).
+
+        The solution is clipped to the bounds (osqp meets them to its tolerance only) and the
+        wheel speeds scaled into their limit, so the limits hold exactly.
+
+        Returns:
+            u = (v, w, qdot_arm), shape (n,).
+
+        Raises:
+            NoSolutionFound: osqp's status is not solved (or solved inaccurately).
+        """
+        solver = self._solver
+        p_x = problem.P[self._triu_rows, self._triu_cols]
+        raw = getattr(solver, "_solver", None)
+        if raw is not None:
+            # osqp 1.x: the compiled solver behind osqp.OSQP. Its update and solve are what
+            # OSQP.update and OSQP.solve call, without the wrapper's per-call bookkeeping
+            # (derivative caches, a namespace of every info field), which costs more than the
+            # solve itself at this size. The bounds are already within +-OSQP_INFINITY.
+            raw.update_data_mat(P_x=p_x, P_i=None, A_x=None, A_i=None)
+            raw.update_data_vec(q=problem.q, l=problem.lower, u=problem.upper)
+            raw.solve()
+            info = raw.info
+            status = info.status_val
+            x = raw.solution.x
+            if status not in _SOLVED:
+                raise NoSolutionFound(problem, _Result(x, info))
+        else:  # pragma: no cover - another osqp build
+            solver.update(Px=p_x, q=problem.q, l=problem.lower, u=problem.upper)
+            result = solver.solve(raise_error=False)
+            info, status, x = result.info, result.info.status_val, result.x
+            if status not in _SOLVED:
+                raise NoSolutionFound(problem, result)
+        if status == osqp.SolverStatus.OSQP_SOLVED_INACCURATE:
+            logger.debug("osqp solved the QP inaccurately (%d iterations)", info.iter)
+        n = self._n
+        u = np.minimum(np.maximum(x, problem.lower[:n]), problem.upper[:n])
+        if self._wheel_max is not None:
+            u[0], u[1] = self.robot.base.saturate(float(u[0]), float(u[1]))
+        return u
+
+    # ------------------------------------------------------------------ checks
+    def check_reachable(self, references: list[Reference], state: State) -> None:
+        """Raise :class:`UnreachableTarget` if a reference point is out of the arm's height range.
+
+        The base moves in the plane, so the end effector's height is bounded by the arm's
+        outer reach about its first joint (see :func:`wmm_pin.kinematics.arm_reach`).
+        """
+        mount_z = float(mount_position(self.robot, state)[2])
+        _, outer = arm_reach(self.robot)
+        for ref in references:
+            _require_ee(ref)
+            height = float(np.asarray(ref.ee)[2])
+            if abs(height - mount_z) > outer + 1e-9:
+                raise UnreachableTarget(
+                    f"reference at t = {ref.t:.3f} s: end-effector height {height:.3f} m is "
+                    f"more than the arm's reach {outer:.3f} m from its mount height "
+                    f"{mount_z:.3f} m"
+                )
+
+
+def _require_ee(reference: Reference) -> None:
+    for name in ("ee", "ee_vel", "ee_acc"):
+        if getattr(reference, name) is None:
+            raise InvalidParameter(
+                f"reference.{name}", "the task-space tracker needs an end-effector reference"
+            )
+
+
+def _dense_csc(matrix: np.ndarray, upper: bool = False) -> sparse.csc_matrix:
+    """A CSC matrix storing every entry (zeros included), so its sparsity pattern is fixed.
+
+    With ``upper``, only the upper triangle of the square ``matrix`` is stored (osqp's P).
+    """
+    rows, cols = matrix.shape
+    indices, indptr, data = [], [0], []
+    for j in range(cols):
+        top = j + 1 if upper else rows
+        indices.extend(range(top))
+        data.extend(matrix[:top, j])
+        indptr.append(len(indices))
+    return sparse.csc_matrix(
+        (np.array(data, dtype=float), np.array(indices), np.array(indptr)), shape=(rows, cols)
+    )
