@@ -115,7 +115,9 @@ class _Limits:
         lower = np.where(limited, robot.q_lower, 0.0)
         upper = np.where(limited, robot.q_upper, 0.0)
         self.mid = (0.5 * (lower + upper)).tolist()
-        self.inv_half = np.where(limited & (upper > lower), 2.0 / (upper - lower), 0.0).tolist()
+        span = upper - lower
+        usable = limited & (span > 0)
+        self.inv_half = np.where(usable, 2.0 / np.where(usable, span, 1.0), 0.0).tolist()
         self.inv_reach = 1.0 / max(arm_reach(robot)[1], 1e-9)
 
     def uses(self, command: Command, q: list[float], ee, mount) -> tuple[float, float]:

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from wmm_pin.errors import WmmError
 
 #: Subcommand modules, in the order ``wmm --help`` lists them.
-SUBCOMMANDS = ("inspect", "scenario", "track", "demo")
+SUBCOMMANDS = ("inspect", "scenario", "track", "team", "demo")
 
 
 def build_parser() -> argparse.ArgumentParser:
