@@ -7,9 +7,10 @@ arm's root link attached to the mount frame by a fixed joint at a given placemen
 
 Names are never merged: a link, joint or material name of the arm that the base already uses is
 either prefixed (``on_clash="prefix"``, the default; the renames are returned) or reported
-(``on_clash="raise"``). The arm's ``<transmission>`` and ``<gazebo>`` elements are dropped (they
-only matter to simulators and would refer to renamed joints); ``<mimic>`` references follow the
-renames.
+(``on_clash="raise"``). An arm joint named like one of the arm's own links gets ``_joint``
+after its name (Pinocchio's frames of links and joints share one namespace). The arm's
+``<transmission>`` and ``<gazebo>`` elements are dropped (they only matter to simulators and
+would refer to renamed joints); ``<mimic>`` references follow the renames.
 """
 
 from __future__ import annotations
@@ -89,13 +90,18 @@ class Combined:
     Attributes:
         xml: The combined URDF, meshes resolved to absolute paths.
         arm_names: The arm's link and joint names in the combined description (after renames).
-        renamed: Original arm name -> name in the combined description, for every rename.
+        renamed: Original arm link or joint name -> its name in the combined description, for
+            every rename (the link's when a link and a joint of the arm share a name).
+        renamed_links: The renamed links only.
+        renamed_joints: The renamed joints only.
         mount_frame: The base frame the arm hangs from.
     """
 
     xml: str
     arm_names: frozenset[str]
     renamed: dict[str, str]
+    renamed_links: dict[str, str]
+    renamed_joints: dict[str, str]
     mount_frame: str
 
 
@@ -302,46 +308,58 @@ def combine(
     else:
         raise FrameNotFound(mount_frame, base_links + base_joints, what="mount frame")
 
-    taken = set(base_links) | set(base_joints) | set(_names(base, "material"))
+    frames_taken = set(base_links) | set(base_joints)  # Pinocchio frames: one namespace
     mount_joint, count = MOUNT_JOINT, 1
-    while mount_joint in taken:
+    while mount_joint in frames_taken:
         count += 1
         mount_joint = f"{MOUNT_JOINT}_{count}"
-    taken.add(mount_joint)
-    arm_link_names, arm_joint_names = _names(arm, "link"), _names(arm, "joint")
-    arm_material_names = {el.get("name") for el in arm.iter("material") if el.get("name")}
-    arm_all = set(arm_link_names) | set(arm_joint_names) | arm_material_names
-    renamed: dict[str, str] = {}
-    if prefix is not None:
-        renamed = {n: prefix + n for n in arm_all}
-    clashes = sorted(n for n in arm_all if renamed.get(n, n) in taken)
+    frames_taken.add(mount_joint)
+    materials_taken = set(_names(base, "material"))
+    arm_links, arm_joints = _names(arm, "link"), _names(arm, "joint")
+    arm_materials = sorted({el.get("name") for el in arm.iter("material") if el.get("name")})
+    start = prefix or ""
+    maps: dict[str, dict[str, str]] = {"link": {}, "joint": {}, "material": {}}
+    clashes: list[str] = []
+    for kind, names, taken in (
+        ("link", arm_links, frames_taken),
+        ("joint", arm_joints, frames_taken),
+        ("material", arm_materials, materials_taken),
+    ):
+        for original in names:
+            new = start + original
+            if kind == "joint" and original in arm_links:
+                # a joint named like a link of its own arm: Pinocchio's frames would clash
+                new += "_joint"
+                logger.info("arm joint %r renamed %r: a link has its name", original, new)
+            if new in taken:
+                clashes.append(original)
+                extra = prefix if prefix is not None else "arm_"
+                while new in taken:
+                    new = extra + new
+            taken.add(new)
+            if new != original:
+                maps[kind][original] = new
+    if clashes and on_clash == "raise":
+        raise InvalidURDF(
+            f"{arm_file}: names also used by the base {base_file.name}: "
+            f"{', '.join(sorted(set(clashes)))}; pass prefix= or on_clash='prefix'"
+        )
     if clashes:
-        if on_clash == "raise":
-            raise InvalidURDF(
-                f"{arm_file}: names also used by the base {base_file.name}: {', '.join(clashes)}; "
-                "pass prefix= or on_clash='prefix'"
-            )
-        extra = prefix if prefix is not None else "arm_"
-        for original in clashes:
-            new = extra + renamed.get(original, original)
-            while new in taken or new in arm_all:
-                new = extra + new
-            renamed[original] = new
-        logger.info("renamed arm names that the base also uses: %s", renamed)
+        logger.info("renamed arm names that the base also uses: %s", sorted(set(clashes)))
 
-    def rn(value: str | None) -> str | None:
-        return renamed.get(value, value) if value is not None else None
+    def rename(kind: str, value: str) -> str:
+        return maps[kind].get(value, value)
 
     for el in list(arm):
         if el.tag in ("transmission", "gazebo"):
             arm.remove(el)
     for el in arm.iter():
         if el.tag in ("link", "joint", "material") and el.get("name"):
-            el.set("name", rn(el.get("name")))
+            el.set("name", rename(el.tag, el.get("name")))
         elif el.tag in ("parent", "child") and el.get("link"):
-            el.set("link", rn(el.get("link")))
+            el.set("link", rename("link", el.get("link")))
         elif el.tag == "mimic" and el.get("joint"):
-            el.set("joint", rn(el.get("joint")))
+            el.set("joint", rename("joint", el.get("joint")))
 
     arm_info = parse_urdf_string(ET.tostring(arm, encoding="unicode"), source=str(arm_file))
     combined = ET.Element("robot", {"name": name or f"{base.get('name', 'base')}_{arm_info.name}"})
@@ -364,7 +382,14 @@ def combine(
     xml = ET.tostring(combined, encoding="unicode")
     parse_urdf_string(xml, source=f"{base_file.name} + {arm_file.name}")
     arm_names = frozenset(arm_info.links) | frozenset(arm_info.joints)
-    return Combined(xml=xml, arm_names=arm_names, renamed=renamed, mount_frame=parent_link)
+    return Combined(
+        xml=xml,
+        arm_names=arm_names,
+        renamed={**maps["joint"], **maps["link"]},
+        renamed_links=maps["link"],
+        renamed_joints=maps["joint"],
+        mount_frame=parent_link,
+    )
 
 
 def _rpy_text(rpy: Sequence[float]) -> str:
@@ -374,3 +399,62 @@ def _rpy_text(rpy: Sequence[float]) -> str:
 def rename_keys(mapping: Mapping[str, float] | None, renamed: Mapping[str, str]) -> dict:
     """``mapping`` with its keys (arm joint names) renamed as in the combined description."""
     return {renamed.get(k, k): v for k, v in (mapping or {}).items()}
+
+
+def mount_arm(
+    cls: type,
+    arm: str | os.PathLike,
+    *,
+    base: str | os.PathLike | None,
+    mount: object,
+    ee_frame: str | None,
+    locked: Mapping[str, float] | None,
+    mount_frame: str,
+    prefix: str | None,
+    on_clash: str,
+    ready: Sequence[float] | None,
+    **kwargs: object,
+):
+    """The work of :meth:`wmm_pin.robot.WMM.mount` (see there): combine, check, build."""
+    from wmm_pin.robot import urdf_path
+
+    source = resolve_arm(arm)
+    base_file = Path(base) if base is not None else urdf_path("diff_drive_base.urdf")
+    if not base_file.is_file():
+        raise URDFNotFound(f"base URDF file not found: {base_file}")
+    combined = combine(
+        base_file,
+        source.path,
+        placement(mount),
+        mount_frame=mount_frame,
+        prefix=prefix,
+        on_clash=on_clash,
+    )
+    renamed = combined.renamed
+    if ee_frame is None and source.known is not None:
+        ee_frame = source.known.ee_frame
+    if ee_frame is None:
+        ee_frame = detect_ee_frame(source.path.read_text(encoding="utf-8"))
+    info = parse_urdf_string(combined.xml, source=f"{base_file.name} + {source.path.name}")
+    if ee_frame is not None:
+        ee_frame = renamed.get(ee_frame, ee_frame)
+        if ee_frame not in combined.arm_names:
+            if ee_frame not in set(info.links) | set(info.joints):
+                raise FrameNotFound(ee_frame, combined.arm_names, what="end-effector frame")
+            raise InvalidParameter(
+                "ee_frame",
+                f"{ee_frame!r} belongs to the base, it is not below the mount frame "
+                f"{combined.mount_frame!r}",
+            )
+    robot = cls(info, ee_frame, locked=rename_keys(locked, combined.renamed_joints), **kwargs)
+    if robot.ee_frame not in combined.arm_names:
+        raise InvalidParameter(
+            "ee_frame",
+            f"the detected end effector {robot.ee_frame!r} is not below the mount; name one",
+        )
+    robot.renamed = dict(renamed)
+    if ready is None and source.known is not None and len(source.known.ready) == robot.n_arm:
+        ready = source.known.ready
+    if ready is not None:
+        robot.set_ready(ready)
+    return robot

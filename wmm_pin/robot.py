@@ -14,14 +14,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from wmm_pin.base import DiffDriveBase
-from wmm_pin.errors import (
-    FrameNotFound,
-    InvalidParameter,
-    InvalidState,
-    InvalidURDF,
-    NoWheelsFound,
-    URDFNotFound,
-)
+from wmm_pin.errors import FrameNotFound, InvalidParameter, InvalidState, InvalidURDF, NoWheelsFound
 from wmm_pin.geometry import require_positive
 from wmm_pin.state import State
 from wmm_pin.urdf_io import URDFInfo, parse_urdf_string, read_urdf
@@ -134,7 +127,7 @@ class WMM:
         self.base = self._base_parameters(left, right, wheel_radius, half_track, max_wheel_speed)
 
         self.ee_frame = self._choose_ee_frame(ee_frame, {left.joint, right.joint})
-        full_frame = full.frames[full.getFrameId(self.ee_frame)]
+        full_frame = full.frames[_frame_id(full, self.ee_frame)]
         support = [
             full.names[j] for j in full.supports[full_frame.parentJoint] if j > 1
         ]  # 0 universe, 1 root_joint
@@ -168,9 +161,14 @@ class WMM:
             _set_joint(full, q_ref, name, value)
         self._full_reference = q_ref
         lock_ids = [full.getJointId(name) for name in locked]
-        self.model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
+        try:
+            self.model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
+        except (RuntimeError, ValueError) as exc:
+            raise InvalidURDF(
+                f"{info.source}: Pinocchio cannot lock {sorted(locked)} ({exc})"
+            ) from None
         self.data = self.model.createData()
-        self.ee_frame_id = self.model.getFrameId(self.ee_frame)
+        self.ee_frame_id = _frame_id(self.model, self.ee_frame)
 
         self._arm_idx_q = [self.model.idx_qs[self.model.getJointId(n)] for n in self.arm_joints]
         self._arm_nq = [self.model.nqs[self.model.getJointId(n)] for n in self.arm_joints]
@@ -301,51 +299,21 @@ class WMM:
             InvalidParameter: An end-effector frame that is not part of the arm (not below the
                 mount), a malformed ``mount`` or ``ready``.
         """
-        from wmm_pin import mount as mounting
+        from wmm_pin.mount import mount_arm
 
-        source = mounting.resolve_arm(arm)
-        base_file = Path(base) if base is not None else urdf_path("diff_drive_base.urdf")
-        if not base_file.is_file():
-            raise URDFNotFound(f"base URDF file not found: {base_file}")
-        combined = mounting.combine(
-            base_file,
-            source.path,
-            mounting.placement(mount),
+        return mount_arm(
+            cls,
+            arm,
+            base=base,
+            mount=mount,
+            ee_frame=ee_frame,
+            locked=locked,
             mount_frame=mount_frame,
             prefix=prefix,
             on_clash=on_clash,
+            ready=ready,
+            **kwargs,
         )
-        renamed = combined.renamed
-        if ee_frame is None and source.known is not None:
-            ee_frame = source.known.ee_frame
-        if ee_frame is None:
-            ee_frame = mounting.detect_ee_frame(source.path.read_text(encoding="utf-8"))
-        if ee_frame is not None:
-            ee_frame = renamed.get(ee_frame, ee_frame)
-            if ee_frame not in combined.arm_names:
-                info = parse_urdf_string(combined.xml)
-                valid = list(info.links) + list(info.joints)
-                if ee_frame not in valid:
-                    arm_valid = sorted(combined.arm_names)
-                    raise FrameNotFound(ee_frame, arm_valid, what="end-effector frame")
-                raise InvalidParameter(
-                    "ee_frame",
-                    f"{ee_frame!r} belongs to the base, it is not below the mount frame "
-                    f"{combined.mount_frame!r}",
-                )
-        info = parse_urdf_string(combined.xml, source=f"{base_file.name} + {source.path.name}")
-        robot = cls(info, ee_frame, locked=mounting.rename_keys(locked, renamed), **kwargs)  # type: ignore[arg-type]
-        if robot.ee_frame not in combined.arm_names:
-            raise InvalidParameter(
-                "ee_frame",
-                f"the detected end effector {robot.ee_frame!r} is not below the mount; name one",
-            )
-        robot.renamed = dict(renamed)
-        if ready is None and source.known is not None and len(source.known.ready) == robot.n_arm:
-            ready = source.known.ready
-        if ready is not None:
-            robot.set_ready(ready)
-        return robot
 
     def write_urdf(self, path: str | Path) -> Path:
         """Save the robot's URDF (mesh file names made absolute) and return the path."""
@@ -633,6 +601,13 @@ class WMM:
                 f"several leaf links could be the end effector ({', '.join(tied)}); name one",
             )
         return best[0][1]
+
+
+def _frame_id(model: pin.Model, name: str) -> int:
+    """Id of the frame ``name``: the link's when a link and a joint share the name."""
+    if model.existFrame(name, pin.FrameType.BODY):
+        return model.getFrameId(name, pin.FrameType.BODY)
+    return model.getFrameId(name)
 
 
 def _frame_names(model: pin.Model) -> list[str]:
