@@ -103,6 +103,37 @@ class SlowingLaw:
                 raise InvalidTeam(f"slowing.{name}", f"must be positive, got {value!r}")
 
 
+def grasp_motion(
+    offset: list[float], ref: ObjectReference, pose: tuple[float, float, float, float] | None = None
+) -> tuple[list[float], list[float], list[float]]:
+    r"""Position, velocity and acceleration of a grasp point carried by the object.
+
+    .. math::
+
+        g = o + a, \quad \dot g = \dot o + \dot\psi\, \hat z \times a, \quad
+        \ddot g = \ddot o + \ddot\psi\, \hat z \times a - \dot\psi^2 a_{xy},
+        \qquad a = R_z(\psi) r
+
+    Args:
+        offset: r, ``grasp_in_object`` (3 floats) [m].
+        ref: The object's motion (velocity, acceleration, yaw rate and acceleration).
+        pose: The object pose (x, y, z, psi) to place the grasp at; ``ref``'s own by default.
+
+    Returns:
+        (g, g', g''), three lists of 3 floats [m, m/s, m/s^2].
+    """
+    x, y, z, psi = ref.pose if pose is None else pose
+    c, s = math.cos(psi), math.sin(psi)
+    r = offset
+    ax, ay = c * r[0] - s * r[1], s * r[0] + c * r[1]
+    rate, acc = ref.psi_dot, ref.psi_ddot
+    return (
+        [x + ax, y + ay, z + r[2]],
+        [ref.vx - rate * ay, ref.vy + rate * ax, 0.0],
+        [ref.ax - acc * ay - rate * rate * ax, ref.ay + acc * ax - rate * rate * ay, 0.0],
+    )
+
+
 class _Limits:
     """Per-robot constants of the limit-use measures, as lists of floats."""
 
@@ -167,17 +198,7 @@ class _Base:
         self.object_reference = self.team.trajectory.at(0.0, 0.0)
 
     def _grasp(self, i: int, ref: ObjectReference, pose) -> tuple[list, list, list]:
-        """(g, g', g'') of robot i's grasp for the position ``pose`` and the motion of ``ref``."""
-        x, y, z, psi = pose
-        c, s = math.cos(psi), math.sin(psi)
-        r = self._offsets[i]
-        ax, ay = c * r[0] - s * r[1], s * r[0] + c * r[1]
-        rate, acc = ref.psi_dot, ref.psi_ddot
-        return (
-            [x + ax, y + ay, z + r[2]],
-            [ref.vx - rate * ay, ref.vy + rate * ax, 0.0],
-            [ref.ax - acc * ay - rate * rate * ax, ref.ay + acc * ax - rate * rate * ay, 0.0],
-        )
+        return grasp_motion(self._offsets[i], ref, pose)
 
     def _advance(self, commands, qs, points, mounts) -> None:
         """Measure the limit uses, update lambda and advance the virtual time by lambda dt."""

@@ -33,7 +33,25 @@ import numpy.typing as npt
 
 from multi.errors import InvalidTeam
 from wmm_pin.ee_paths import TimingLaw
-from wmm_pin.geometry import require_finite, require_positive
+from wmm_pin.errors import InvalidParameter
+from wmm_pin.geometry import require_finite as _finite
+from wmm_pin.geometry import require_positive as _positive
+
+
+def require_finite(value: float, field: str) -> float:
+    """``value`` as a float, or :class:`InvalidTeam` naming ``field``."""
+    try:
+        return _finite(value, field)
+    except InvalidParameter as exc:
+        raise InvalidTeam(field, str(exc).split(": ", 1)[1]) from None
+
+
+def require_positive(value: float, field: str) -> float:
+    """``value`` as a positive float, or :class:`InvalidTeam` naming ``field``."""
+    try:
+        return _positive(value, field)
+    except InvalidParameter as exc:
+        raise InvalidTeam(field, str(exc).split(": ", 1)[1]) from None
 
 
 class ObjectReference(NamedTuple):
