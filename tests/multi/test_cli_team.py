@@ -1,0 +1,69 @@
+"""``wmm team``: the issue's command in both modes, experiment files, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from multi.team_sim import METRIC_KEYS
+from wmm_pin.cli import main
+
+
+@pytest.mark.parametrize("extra", [[], ["--centralised"]])
+def test_issue_command_meets_the_figures(extra, tmp_path, capsys):
+    out = tmp_path / "figures.json"
+    argv = ["team", "--robots", "3", "--payload", "plate", "--path", "s-curve", "--json", str(out)]
+    assert main(argv + extra) == 0
+    figures = json.loads(out.read_text())
+    assert tuple(figures) == METRIC_KEYS
+    assert figures["object_max_pos_error_m"] < 5e-3
+    assert figures["object_final_pos_error_m"] < 1e-3
+    assert figures["object_max_heading_error_rad"] < 5e-3
+    assert figures["max_grasp_distance_deviation_m"] < 2e-3
+    assert figures["max_internal_force_n"] < 20.0
+    assert figures["lateral_velocity_residual_max"] < 1e-9
+    assert "centralised" in capsys.readouterr().out or not extra
+
+
+def test_experiment_file_plots_and_logs(tmp_path, capsys):
+    config = tmp_path / "team.toml"
+    config.write_text(
+        '[team]\nrobots = 2\narm = "compact_arm"\n[payload]\nkind = "bar"\n'
+        '[path]\nkind = "line"\nlength = 1.0\n[sim]\ndt = 0.01\nduration = 2.0\n'
+    )
+    out = tmp_path / "f.json"
+    code = main(["team", "--config", str(config), "--json", str(out),
+                 "--plots", str(tmp_path / "plots"), "--log", str(tmp_path / "logs")])  # fmt: skip
+    assert code == 0
+    figures = json.loads(out.read_text())
+    assert figures["steps"] == 200
+    assert len(figures["per_robot_max_ee_error_m"]) == 2
+    assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == [
+        "errors.png", "forces.png", "paths.png",
+    ]  # fmt: skip
+    with np.load(tmp_path / "logs" / "object.npz") as data:
+        assert data["forces"].shape == (201, 2, 3)
+    assert (tmp_path / "logs" / "robot_1.npz").is_file()
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["--robots", "0"], "robots: a team needs at least one robot"),
+        (["--payload", "sphere"], "--payload: 'sphere'; valid: bar, plate, table"),
+        (["--robots", "3", "--payload", "bar"], "3 robots but the payload has only 2 grasps"),
+        (["--robots", "2", "--arm", "panda,ur5,panda"], "team.arm: 3 arms listed for 2 robots"),
+    ],
+)
+def test_bad_input_is_a_clear_error(argv, message, capsys):
+    assert main(["team", *argv]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_bad_experiment_file(tmp_path, capsys):
+    config = tmp_path / "team.toml"
+    config.write_text("[team]\nrobtos = 3\n")
+    assert main(["team", "--config", str(config)]) == 2
+    assert "team.robtos: unknown key" in capsys.readouterr().err

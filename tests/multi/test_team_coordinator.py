@@ -1,0 +1,125 @@
+"""Coordinators: the centralised QP's rows against kinematics, its solver, the limit uses."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from controllers.task_space import NoSolutionFound
+from multi import CentralisedCoordinator, Coordinator, InvalidTeam, SlowingLaw
+from multi.coordinator import grasp_motion
+from multi.experiment import TeamExperiment
+from wmm_pin.kinematics import ee_jacobian, ee_position, mount_position
+
+
+@pytest.fixture(scope="module")
+def team():
+    exp = TeamExperiment()
+    exp.set("arm", ["panda", "ur5", "compact_arm"])
+    return exp.build()[0]
+
+
+def _measure(team, states):
+    points = [ee_position(r, s).tolist() for r, s in zip(team.robots, states, strict=True)]
+    mounts = [mount_position(r, s).tolist() for r, s in zip(team.robots, states, strict=True)]
+    return [s.q.tolist() for s in states], points, mounts
+
+
+def _moved(team, rng):
+    return [
+        s.replace(x=s.x + rng.normal(0, 0.01), phi=s.phi + rng.normal(0, 0.05),
+                  q=s.q + rng.normal(0, 0.05, s.q.shape))
+        for s in team.start
+    ]  # fmt: skip
+
+
+def test_centralised_rows_are_the_jacobians_and_the_rigid_grasp_map(team, rng):
+    coordinator = CentralisedCoordinator(team)
+    coordinator.reset(list(team.start))
+    states = _moved(team, rng)
+    qs, points, mounts = _measure(team, states)
+    pose = team.springs.equilibrium(points)
+    commands = coordinator.step(0.0, states, qs, points, mounts, pose)
+    problem = coordinator.problem
+    n, starts = team.size, coordinator._starts
+    xi_col = coordinator._xi
+    for i, (robot, state) in enumerate(zip(team.robots, states, strict=True)):
+        block = problem.A[3 * i : 3 * i + 3, starts[i] : starts[i + 1]]
+        np.testing.assert_allclose(block, ee_jacobian(robot, state, position_only=True), atol=1e-12)
+        # -G_i xi is minus the velocity of the grasp point of the rigid object moving with xi
+        xi = np.array([0.3, -0.2, 0.05, 0.4])
+        h = 1e-6
+        ahead = team.grasp_points(np.array(pose) + h * xi)[i]
+        behind = team.grasp_points(np.array(pose) - h * xi)[i]
+        rate = (ahead - behind) / (2 * h)
+        np.testing.assert_allclose(-problem.A[3 * i : 3 * i + 3, xi_col : xi_col + 4] @ xi, rate,
+                                   atol=1e-7)  # fmt: skip
+        # equalities l = u: the rigid-grasp constraint, softened by the slack only
+        np.testing.assert_array_equal(
+            problem.lower[3 * i : 3 * i + 3], problem.upper[3 * i : 3 * i + 3]
+        )
+        u = np.concatenate([[commands[i].v, commands[i].w], commands[i].qdot])
+        achieved = block @ u
+        assert np.all(np.isfinite(achieved))
+    assert problem.A.shape == (3 * n + problem.P.shape[0] + 2 * n, problem.P.shape[0])
+
+
+def test_centralised_keeps_one_solver_and_raises_no_solution_found(team):
+    coordinator = CentralisedCoordinator(team)
+    states = list(team.start)
+    coordinator.reset(states)
+    solver = coordinator._solver
+    qs, points, mounts = _measure(team, states)
+    pose = team.springs.equilibrium(points)
+    for k in range(3):
+        coordinator.step(k * 0.01, states, qs, points, mounts, pose)
+    assert coordinator._solver is solver
+    stubborn = CentralisedCoordinator(team, osqp_settings={"max_iter": 1, "check_termination": 1})
+    stubborn.reset(states)
+    moved = [s.replace(x=s.x + 0.05) for s in states]
+    qs, points, mounts = _measure(team, moved)
+    with pytest.raises(NoSolutionFound, match="osqp status"):
+        stubborn.step(0.0, moved, qs, points, mounts, team.springs.equilibrium(points))
+
+
+def test_decentralised_references_are_one_rigid_body(team, rng):
+    coordinator = Coordinator(team, consistency=0.3)
+    coordinator.reset(list(team.start))
+    states = _moved(team, rng)
+    qs, points, mounts = _measure(team, states)
+    pose = team.springs.equilibrium(points)
+    commands = coordinator.step(0.0, states, qs, points, mounts, pose)
+    assert len(commands) == team.size
+    ref = coordinator.object_reference
+    blend = [r + 0.3 * (p - r) for r, p in zip(ref.pose[:3], pose[:3], strict=True)]
+    blend.append(ref.psi + 0.3 * math.remainder(pose[3] - ref.psi, 2 * math.pi))
+    for i, tracker in enumerate(coordinator.trackers):
+        # the tracker's error is its end effector minus the grasp of the commanded pose
+        expected = np.array(points[i]) - np.array(
+            grasp_motion(team.offsets[i].tolist(), ref, blend)[0]
+        )
+        np.testing.assert_allclose(tracker.problem.error[:3], expected, atol=1e-12)
+
+
+def test_limit_uses_match_the_wheel_and_joint_ratios(team, rng):
+    coordinator = Coordinator(team)
+    coordinator.reset(list(team.start))
+    states = _moved(team, rng)
+    qs, points, mounts = _measure(team, states)
+    commands = coordinator.step(0.0, states, qs, points, mounts, team.springs.equilibrium(points))
+    for robot, command, (rate, position) in zip(
+        team.robots, commands, coordinator.uses, strict=True
+    ):
+        wheel = robot.base.wheel_speed_ratio(command.v, command.w)
+        joint = float(np.max(np.abs(command.qdot) / robot.qdot_max))
+        assert rate == pytest.approx(max(wheel, joint), rel=1e-12)
+        assert 0.0 < position < 1.0
+
+
+def test_slowing_law_is_validated():
+    with pytest.raises(InvalidTeam, match="slowing.target"):
+        SlowingLaw(target=1.5)
+    with pytest.raises(InvalidTeam, match="slowing.lag"):
+        SlowingLaw(lag=0.0)
