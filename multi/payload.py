@@ -115,7 +115,7 @@ class Payload:
     def bar(cls, length: float = 1.2, **kwargs: object) -> Payload:
         """A bar along the object's x axis with a grasp near each end (5 cm in)."""
         half = 0.5 * float(length) - 0.05
-        grasps = (Grasp("left", (-half, 0.0, 0.0)), Grasp("right", (half, 0.0, 0.0)))
+        grasps = (Grasp("back", (-half, 0.0, 0.0)), Grasp("front", (half, 0.0, 0.0)))
         return cls("bar", (float(length), 0.04, 0.04), grasps, **kwargs)  # type: ignore[arg-type]
 
     @classmethod

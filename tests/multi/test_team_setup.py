@@ -48,7 +48,7 @@ def test_paper_robot_joins_when_the_height_fits(mixed):
         ee_position(paper, team.start[0]), team.grasp_points(team.trajectory.start_pose())[0],
         atol=1e-9,
     )  # fmt: skip
-    with pytest.raises(GraspOutOfReach, match=r"grasps\[left\]") as info:
+    with pytest.raises(GraspOutOfReach, match=r"grasps\[back\]") as info:
         Team([paper, mixed[0]], Payload.bar(), _trajectory(height + 0.2))
     assert isinstance(info.value, UnreachableTarget)
 
