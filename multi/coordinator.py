@@ -265,8 +265,8 @@ class Coordinator(_Base):
         ref = self.object_reference
         for i, (tracker, state) in enumerate(zip(self.trackers, states, strict=True)):
             g, gd, gdd = self._grasp(i, ref, ref.pose)
-            tracker.reset(state, Reference(0.0, ee=np.array(g), ee_vel=np.array(gd),
-                                           ee_acc=np.array(gdd)))  # fmt: skip
+            start = Reference(0.0, ee=np.array(g), ee_vel=np.array(gd), ee_acc=np.array(gdd))
+            tracker.reset(state, start)
 
     def step(self, t, states, qs, points, mounts, pose_hat) -> list[Command]:
         """Every robot's command for this step; then advance the timing law.
@@ -281,6 +281,8 @@ class Coordinator(_Base):
         """
         ref = self.team.trajectory.at(t, self.tau, self.time_scale, self.time_scale_rate)
         self.object_reference = ref
+        # the commanded pose, between the desired one and the estimate; the velocity and
+        # acceleration fed forward are the desired motion's
         beta = self.consistency
         dpsi = math.remainder(pose_hat[3] - ref.psi, 2.0 * math.pi)
         pose = (

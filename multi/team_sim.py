@@ -113,6 +113,14 @@ class ObjectLog:
         np.savez_compressed(path, meta=np.array(json.dumps(self.meta)), **arrays)
         return path
 
+    @classmethod
+    def load_npz(cls, path: str | Path) -> ObjectLog:
+        """Read a log written by :meth:`save_npz`."""
+        with np.load(path, allow_pickle=False) as data:
+            values = {name: data[name] for name in data.files}
+        values["meta"] = json.loads(str(values["meta"]))
+        return cls(**values)
+
 
 @dataclass
 class TeamLog:
