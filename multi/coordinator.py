@@ -466,7 +466,7 @@ class CentralisedCoordinator(_Base):
         self._postures = [np.array(s.q) for s in states]
         ref = self.object_reference
         pose = ref.pose
-        self._fill(0.0, states, [self._grasp(i, ref, pose)[0] for i in range(len(states))], pose)
+        self.build_qp(0.0, states, [self._grasp(i, ref, pose)[0] for i in range(len(states))], pose)
         self._solver = osqp.OSQP()
         self._solver.setup(
             sparse.csc_matrix(np.triu(self._P)),
@@ -477,8 +477,15 @@ class CentralisedCoordinator(_Base):
             **self._settings,
         )
 
-    def _fill(self, t, states, points, pose_hat) -> None:
-        """Build the step's QP in the buffers (the Jacobians, the right-hand sides, bounds)."""
+    def build_qp(self, t, states, points, pose_hat) -> CentralQP:
+        """Build the step's QP in the buffers (the Jacobians, the right-hand sides, bounds).
+
+        Uses :attr:`object_reference` (the object's desired motion at this step); does not
+        solve. The arguments are those of :meth:`Coordinator.step`.
+
+        Returns:
+            The problem, also kept as :attr:`problem`.
+        """
         g = self.gains
         team, n = self.team, self.team.size
         ref = self.object_reference
@@ -521,6 +528,7 @@ class CentralisedCoordinator(_Base):
             lower[3 * n + c0 + 2 : 3 * n + c1] = lo
             upper[3 * n + c0 + 2 : 3 * n + c1] = hi
         self.problem = CentralQP(self._P, q, a, lower, upper)
+        return self.problem
 
     def step(self, t, states, qs, points, mounts, pose_hat) -> list[Command]:
         """Every robot's command from one QP; then advance the timing law.
@@ -532,7 +540,7 @@ class CentralisedCoordinator(_Base):
         """
         ref = self.team.trajectory.at(t, self.tau, self.time_scale, self.time_scale_rate)
         self.object_reference = ref
-        self._fill(t, states, points, pose_hat)
+        self.build_qp(t, states, points, pose_hat)
         solver = self._solver
         if solver is None:
             raise InvalidTeam("coordinator", "call reset() before step()")
