@@ -23,9 +23,17 @@ Both coordinators share the loop closed on the object and the slowing of its tim
 
 :class:`Coordinator` (decentralised) gives each robot its own
 :class:`~controllers.task_space.TaskSpaceTracker`. It closes the loop on the object through the
-references: they are the grasps of one commanded pose, o_c = o_d + beta (o_hat - o_d), between the
-desired pose and the estimate, so all references stay one rigid body and, when one robot lags,
-the others wait for it in proportion beta.
+references: they are the grasps of one commanded pose between the desired pose and the estimate,
+
+.. math::
+
+    o_c = o_d + \beta (\hat o - o_d), \qquad
+    \beta = \beta_{max} \min(1, \rho / \rho_{ref}), \qquad
+    \rho = \max_i \| p_i - \hat g_i \|,
+
+so all references stay one rigid body; rho, the residual of the rigid fit (the largest spring
+stretch), is small while the grasps are consistent (beta near 0: each robot tracks the desired
+grasp) and grows when one robot lags, and then the others wait for it.
 
 :class:`CentralisedCoordinator` solves one osqp QP per step over every robot's inputs u_i, the
 object twist xi = (v_x, v_y, v_z, r) and slacks sigma_i:
@@ -236,7 +244,10 @@ class Coordinator(_Base):
     Attributes:
         team: The team.
         trackers: Each robot's tracker.
-        consistency: beta in [0, 1), the weight of the estimated pose in the commanded one.
+        consistency: beta_max in [0, 1), the largest weight of the estimated pose in the
+            commanded one.
+        consistency_residual: rho_ref, the fit residual at which beta reaches beta_max [m].
+        beta: beta of the last step.
         slowing: The slowing law.
         period: Control period [s].
     """
@@ -248,7 +259,8 @@ class Coordinator(_Base):
         team: Team,
         gains: TaskSpaceGains | None = None,
         *,
-        consistency: float = 0.3,
+        consistency: float = 0.9,
+        consistency_residual: float = 2e-3,
         slowing: SlowingLaw | None = None,
         period: float = 0.01,
     ) -> None:
@@ -256,7 +268,17 @@ class Coordinator(_Base):
         super().__init__(team, slowing, period)
         if not (isinstance(consistency, int | float) and 0.0 <= consistency < 1.0):
             raise InvalidTeam("consistency", f"must be in [0, 1), got {consistency!r}")
+        if not (
+            isinstance(consistency_residual, int | float)
+            and math.isfinite(consistency_residual)
+            and consistency_residual > 0
+        ):
+            raise InvalidTeam(
+                "consistency_residual", f"must be positive, got {consistency_residual!r}"
+            )
         self.consistency = float(consistency)
+        self.consistency_residual = float(consistency_residual)
+        self.beta = 0.0
         self.trackers = [TaskSpaceTracker(r, gains, period=period) for r in team.robots]
 
     def reset(self, states: list[State]) -> None:
@@ -281,9 +303,18 @@ class Coordinator(_Base):
         """
         ref = self.team.trajectory.at(t, self.tau, self.time_scale, self.time_scale_rate)
         self.object_reference = ref
-        # the commanded pose, between the desired one and the estimate; the velocity and
-        # acceleration fed forward are the desired motion's
-        beta = self.consistency
+        # the commanded pose, between the desired one and the estimate (beta from the fit's
+        # residual); the velocity and acceleration fed forward are the desired motion's
+        x, y, z, psi = pose_hat
+        c, s = math.cos(psi), math.sin(psi)
+        worst = 0.0
+        for p, r in zip(points, self._offsets, strict=True):
+            dx = p[0] - x - c * r[0] + s * r[1]
+            dy = p[1] - y - s * r[0] - c * r[1]
+            dz = p[2] - z - r[2]
+            worst = max(worst, dx * dx + dy * dy + dz * dz)
+        beta = self.consistency * min(1.0, math.sqrt(worst) / self.consistency_residual)
+        self.beta = beta
         dpsi = math.remainder(pose_hat[3] - ref.psi, 2.0 * math.pi)
         pose = (
             ref.x + beta * (pose_hat[0] - ref.x),

@@ -26,7 +26,7 @@ A file holds everything a run needs (every key optional; these are the defaults)
     [coordinator]
     mode = "decentralised"        # or "centralised"
     slowing = true                # slow the timing law near a limit
-    consistency = 0.3             # decentralised: beta
+    consistency = 0.9             # decentralised: beta_max (see multi.coordinator)
 
     [sim]
     dt = 0.01
@@ -96,7 +96,7 @@ class TeamExperiment:
     accel: float = 0.25
     mode: str = "decentralised"
     slowing: bool = True
-    consistency: float = 0.3
+    consistency: float = 0.9
     dt: float = 0.01
     duration: float | None = None
     settle: float = 2.0

@@ -85,16 +85,22 @@ def test_centralised_keeps_one_solver_and_raises_no_solution_found(team):
 
 
 def test_decentralised_references_are_one_rigid_body(team, rng):
-    coordinator = Coordinator(team, consistency=0.3)
+    coordinator = Coordinator(team, consistency=0.6, consistency_residual=0.5)
     coordinator.reset(list(team.start))
     states = _moved(team, rng)
     qs, points, mounts = _measure(team, states)
     pose = team.springs.equilibrium(points)
     commands = coordinator.step(0.0, states, qs, points, mounts, pose)
     assert len(commands) == team.size
+    # beta from the fit's residual: the largest distance of an end effector from its grasp on
+    # the fitted object
+    residual = np.linalg.norm(np.array(points) - team.grasp_points(pose), axis=1).max()
+    beta = 0.6 * min(1.0, residual / 0.5)
+    assert 0.0 < beta < 0.6
+    assert coordinator.beta == pytest.approx(beta, rel=1e-12)
     ref = coordinator.object_reference
-    blend = [r + 0.3 * (p - r) for r, p in zip(ref.pose[:3], pose[:3], strict=True)]
-    blend.append(ref.psi + 0.3 * math.remainder(pose[3] - ref.psi, 2 * math.pi))
+    blend = [r + beta * (p - r) for r, p in zip(ref.pose[:3], pose[:3], strict=True)]
+    blend.append(ref.psi + beta * math.remainder(pose[3] - ref.psi, 2 * math.pi))
     for i, tracker in enumerate(coordinator.trackers):
         # the tracker's error is its end effector minus the grasp of the commanded pose
         expected = np.array(points[i]) - np.array(
