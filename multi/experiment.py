@@ -219,7 +219,9 @@ class TeamExperiment:
     def build(self):
         """(team, coordinator, initial states) of this experiment."""
         robots = self.build_robots()
-        team = Team(robots, self.build_payload(), self.build_trajectory(robots))
+        team = Team(
+            robots, self.build_payload(), self.build_trajectory(robots), stiffness=self.stiffness
+        )
         slowing = SlowingLaw(enabled=self.slowing)
         if self.mode == "centralised":
             coordinator = CentralisedCoordinator(team, slowing=slowing, period=self.dt)

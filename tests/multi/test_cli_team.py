@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -67,3 +68,10 @@ def test_bad_experiment_file(tmp_path, capsys):
     config.write_text("[team]\nrobtos = 3\n")
     assert main(["team", "--config", str(config)]) == 2
     assert "team.robtos: unknown key" in capsys.readouterr().err
+
+
+def test_shipped_experiment_file_runs(tmp_path):
+    config = Path(__file__).resolve().parents[2] / "examples" / "team_halved_wheels.toml"
+    out = tmp_path / "f.json"
+    assert main(["team", "--config", str(config), "--duration", "1.0", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["steps"] == 100

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from controllers.task_space import NoSolutionFound
@@ -60,9 +61,16 @@ def test_centralised_rows_are_the_jacobians_and_the_rigid_grasp_map(team, rng):
         np.testing.assert_array_equal(
             problem.lower[3 * i : 3 * i + 3], problem.upper[3 * i : 3 * i + 3]
         )
+        # J_i u_i is the end effector's velocity under the command: central differences on the
+        # manifold (pin.integrate of the planar base and the arm)
         u = np.concatenate([[commands[i].v, commands[i].w], commands[i].qdot])
-        achieved = block @ u
-        assert np.all(np.isfinite(achieved))
+        velocity = np.concatenate([[u[0], 0.0, u[1]], u[2:]])
+        config = robot.configuration(state)
+        ends = []
+        for sign in (1.0, -1.0):
+            moved = pin.integrate(robot.model, config, sign * h * velocity)
+            ends.append(ee_position(robot, robot.state(moved)))
+        np.testing.assert_allclose(block @ u, (ends[0] - ends[1]) / (2 * h), atol=1e-6)
     assert problem.A.shape == (3 * n + problem.P.shape[0] + 2 * n, problem.P.shape[0])
 
 

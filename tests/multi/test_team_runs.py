@@ -131,3 +131,14 @@ def test_mixed_arms(team_run):
     assert figures["object_max_pos_error_m"] < 5e-3
     assert figures["max_internal_force_n"] < FORCE_BOUND
     _check_log_consistency(team, log)
+
+
+def test_forces_scale_with_a_uniform_stiffness(team_run):
+    # one stiffness for every grasp leaves the equilibrium (and so the run) unchanged: the
+    # forces scale with it
+    short = {"robots": 3, "arm": "compact_arm", "initial_error": 0.01, "duration": 1.0}
+    _, soft, _ = team_run(**short)
+    _, stiff, figures = team_run(**short, stiffness=2.5e4)
+    np.testing.assert_allclose(stiff.object.pose, soft.object.pose, atol=1e-12)
+    np.testing.assert_allclose(stiff.object.forces, 2.5 * soft.object.forces, rtol=1e-9, atol=1e-9)
+    assert stiff.meta["stiffness_n_per_m"] == [2.5e4] * 3
