@@ -47,8 +47,8 @@ def main(argv: list[str] | None = None) -> int:
         coordinator = Coordinator(team, period=0.01)
     log = simulate_team(team, coordinator, dt=0.01, duration=args.duration)
 
-    # 5. The figures. The Panda's posture at the plate's height is nearer a joint limit: the
-    #    coordinator slows the plate a little for it (min_time_scale below 1).
+    # 5. The figures: object errors, grasp consistency, internal forces, time scale (1: the
+    #    team never had to slow down), and how often a wheel saturated.
     for key, value in team_metrics(log).items():
         print(f"{key:32s} {value}")
     print(f"{'saturation_steps':32s} {saturation_steps(log)}")

@@ -43,8 +43,10 @@ def posture_at_height(
 ) -> np.ndarray:
     """Arm joints near ``q0`` that put the end effector at ``height`` [m].
 
-    Gauss-Newton on the height alone: q <- q + J_z^T (z* - z) / |J_z|^2 with J_z the height row
-    of the arm columns of the end-effector Jacobian, kept within the joint limits (less 0.05).
+    Weighted Gauss-Newton on the height alone, q <- q + W J_z^T (z* - z) / (J_z W J_z^T), with
+    J_z the height row of the arm columns of the end-effector Jacobian and W_jj the square of
+    joint j's room to its nearer limit over its half-range (1 for an unlimited joint), so joints
+    near a limit move least; q is kept within the limits (less 0.05).
 
     Raises:
         UnreachableTarget: The height is not reached (out of the arm's vertical range).
@@ -52,16 +54,20 @@ def posture_at_height(
     q = np.array(q0, dtype=float)
     lo = robot.q_lower + 0.05
     hi = robot.q_upper - 0.05
+    limited = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
+    half = np.where(limited, 0.5 * (robot.q_upper - robot.q_lower), 1.0)
     state = State(0.0, 0.0, 0.0, q)
     for _ in range(iterations):
         error = height - float(ee_position(robot, state)[2])
         if abs(error) < HEIGHT_TOLERANCE:
             return q
         row = ee_jacobian(robot, state, position_only=True)[2, 2:]
-        norm = float(row @ row)
+        room = np.where(limited, np.minimum(q - robot.q_lower, robot.q_upper - q) / half, 1.0)
+        weighted = row * np.maximum(room, 1e-3) ** 2
+        norm = float(row @ weighted)
         if norm < 1e-10:
             break
-        step = row * (error / norm)
+        step = weighted * (error / norm)
         largest = float(np.abs(step).max())
         if largest > 0.3:
             step *= 0.3 / largest
