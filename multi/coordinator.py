@@ -110,6 +110,29 @@ class SlowingLaw:
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise InvalidTeam(f"slowing.{name}", f"must be positive, got {value!r}")
 
+    def allowed(self, scale: float, uses: list[tuple[float, float]]) -> float:
+        """The largest time scale the robots' limit uses allow, in [floor, 1].
+
+        Args:
+            scale: The time scale the uses were measured at.
+            uses: (rate use, position use) of each robot.
+        """
+        allowed = 1.0
+        for rate, position in uses:
+            if rate > 1e-12:
+                allowed = min(allowed, scale * self.target / rate)
+            if position > self.position_start:
+                fall = (position - self.position_start) / (1.0 - self.position_start)
+                allowed = min(allowed, 1.0 - (1.0 - self.floor) * fall)
+        return min(1.0, max(self.floor, allowed))
+
+    def follow(self, scale: float, allowed: float, dt: float) -> float:
+        """The time scale after ``dt`` [s] of first-order lag towards ``allowed``, rate-limited."""
+        if not self.enabled:
+            return scale
+        rate = min(self.rate_up, max(-self.rate_down, (allowed - scale) / self.lag))
+        return min(1.0, max(self.floor, scale + rate * dt))
+
 
 def grasp_motion(
     offset: list[float], ref: ObjectReference, pose: tuple[float, float, float, float] | None = None
@@ -211,25 +234,14 @@ class _Base:
     def _advance(self, commands, qs, points, mounts) -> None:
         """Measure the limit uses, update lambda and advance the virtual time by lambda dt."""
         law, lam, dt = self.slowing, self.time_scale, self.period
-        allowed = 1.0
-        uses = []
-        for limits, command, q, ee, mount in zip(
-            self._limits, commands, qs, points, mounts, strict=True
-        ):
-            rate, position = limits.uses(command, q, ee, mount)
-            uses.append((rate, position))
-            if rate > 1e-12:
-                allowed = min(allowed, lam * law.target / rate)
-            if position > law.position_start:
-                fall = (position - law.position_start) / (1.0 - law.position_start)
-                allowed = min(allowed, 1.0 - (1.0 - law.floor) * fall)
-        self.uses = uses
+        self.uses = [
+            limits.uses(command, q, ee, mount)
+            for limits, command, q, ee, mount in zip(
+                self._limits, commands, qs, points, mounts, strict=True
+            )
+        ]
         self.tau = min(self.tau + lam * dt, self.team.trajectory.duration)
-        if not law.enabled:
-            return
-        allowed = min(1.0, max(law.floor, allowed))
-        rate = min(law.rate_up, max(-law.rate_down, (allowed - lam) / law.lag))
-        self.time_scale = min(1.0, max(law.floor, lam + rate * dt))
+        self.time_scale = law.follow(lam, law.allowed(lam, self.uses), dt)
         self.time_scale_rate = (self.time_scale - lam) / dt
 
     def desired_points(self) -> list[list[float]]:

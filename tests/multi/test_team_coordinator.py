@@ -137,3 +137,18 @@ def test_slowing_law_is_validated():
         SlowingLaw(target=1.5)
     with pytest.raises(InvalidTeam, match="slowing.lag"):
         SlowingLaw(lag=0.0)
+
+
+def test_slowing_law_allows_what_the_most_constrained_robot_can_follow():
+    law = SlowingLaw(target=0.8, position_start=0.92, floor=0.05)
+    assert law.allowed(1.0, [(0.4, 0.5), (0.5, 0.5)]) == 1.0  # room everywhere
+    # rate uses scale with the time scale: a robot at its wheel limit at lambda = 0.9 allows
+    # 0.9 * 0.8 / 1.0; the most constrained robot sets the team's pace
+    assert law.allowed(0.9, [(0.4, 0.5), (1.0, 0.5), (0.85, 0.5)]) == pytest.approx(0.72)
+    # position uses (joint position, reach) bring it down linearly from 0.92 to the floor at 1
+    assert law.allowed(1.0, [(0.1, 0.96)]) == pytest.approx(1.0 - 0.95 * 0.5)
+    assert law.allowed(1.0, [(0.1, 1.2)]) == 0.05
+    # lambda follows with a lag, rate-limited, and not at all when disabled
+    assert law.follow(1.0, 0.5, 0.01) == pytest.approx(1.0 - 2.0 * 0.01)
+    assert law.follow(0.5, 1.0, 0.01) == pytest.approx(0.5 + 0.3 * 0.01)
+    assert SlowingLaw(enabled=False).follow(1.0, 0.1, 0.01) == 1.0
