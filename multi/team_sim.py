@@ -205,7 +205,7 @@ def simulate_team(
                 "data": robot.data,
                 "frame": robot.ee_frame_id,
                 "mount": robot.model.getJointId(robot.arm_joints[0]),
-                "simple": robot._simple_arm,
+                "simple": robot.model.nq == 4 + robot.n_arm,  # one coordinate per joint
                 "config": config,
                 "pose": [state.x, state.y, state.phi],
                 "q": q,
