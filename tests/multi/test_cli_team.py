@@ -49,6 +49,18 @@ def test_experiment_file_plots_and_logs(tmp_path, capsys):
     assert (tmp_path / "logs" / "robot_1.npz").is_file()
 
 
+def test_html_export_draws_the_payload_and_grasps(tmp_path, capsys):
+    from tests.wmm_pin.test_meshcat_view import decode_html
+
+    page = tmp_path / "team.html"
+    argv = ["team", "--robots", "2", "--arm", "compact_arm", "--payload", "bar", "--path", "line",
+            "--dt", "0.01", "--duration", "2", "--html", str(page)]  # fmt: skip
+    assert main(argv) == 0
+    paths = {c.get("path", "") for c in decode_html(page) if isinstance(c, dict)}
+    assert any("objects/payload" in p for p in paths)
+    assert any("objects/grasps/1" in p for p in paths)
+
+
 @pytest.mark.parametrize(
     "argv,message",
     [

@@ -20,7 +20,7 @@ from wmm_pin.errors import InvalidParameter
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--view``, ``--port``, ``--speed``, ``--html`` and ``--fps`` to ``parser``."""
+    """Add ``--view``, ``--port``, ``--replay-speed``, ``--html`` and ``--fps`` to ``parser``."""
     group = parser.add_argument_group("viewing")
     group.add_argument(
         "--view",
@@ -32,7 +32,10 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
         "--port", type=int, default=None, help="Meshcat web port (default: first free from 7000)"
     )
     group.add_argument(
-        "--speed", type=float, default=1.0, help="replay speed of --view, times real time"
+        "--replay-speed",
+        type=float,
+        default=1.0,
+        help="replay speed of --view, times real time",
     )
     group.add_argument(
         "--html",
@@ -69,8 +72,8 @@ def show(
     from wmm_pin.viz.meshcat_server import MeshcatServer, check_port
     from wmm_pin.viz.meshcat_view import MeshcatView
 
-    if not (args.speed > 0):
-        raise InvalidParameter("speed", f"must be positive, got {args.speed}")
+    if not (args.replay_speed > 0):
+        raise InvalidParameter("replay_speed", f"must be positive, got {args.replay_speed}")
     check_port(args.port)
     if args.html:
         start = time.perf_counter()
@@ -100,7 +103,7 @@ def show(
             view.upload_animation(args.fps, play=False)
             while True:
                 server.wait_for_browser()
-                view.replay(speed=args.speed, fps=args.fps)
+                view.replay(speed=args.replay_speed, fps=args.fps)
                 print(
                     "replayed; meshcat's Animations panel plays it again; Ctrl-C stops",
                     file=file,

@@ -9,6 +9,7 @@ import argparse
 from pathlib import Path
 
 from wmm_pin.cli._output import ProgressBar, report_stream, write_json
+from wmm_pin.cli._view import add_view_arguments, show
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -32,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", metavar="FILE", help="write the figures as JSON ('-': stdout)")
     parser.add_argument("--plots", metavar="DIR", help="write figures as PNG here (matplotlib)")
     parser.add_argument("--log", metavar="DIR", help="write every robot's and the object's log")
+    add_view_arguments(parser)
     parser.set_defaults(func=run)
 
 
@@ -98,4 +100,27 @@ def run(args: argparse.Namespace) -> int:
         for i, robot_log in enumerate(log.robots):
             print(f"wrote {robot_log.save_npz(folder / f'robot_{i}.npz')}", file=out)
         print(f"wrote {log.object.save_npz(folder / 'object.npz')}", file=out)
+    show(args, team.robots, log.robots, setup=lambda view: draw_payload(view, team, log), file=out)
     return 0
+
+
+def draw_payload(view, team, log) -> None:
+    """Add the carried object and its grasp frames to a Meshcat view of a team run."""
+    import numpy as np
+
+    poses = log.object.pose  # (N+1, 4): x, y, z, psi
+    c, s = np.cos(poses[:, 3]), np.sin(poses[:, 3])
+    object_to_world = np.zeros((poses.shape[0], 4, 4))
+    object_to_world[:, 0, 0], object_to_world[:, 0, 1] = c, -s
+    object_to_world[:, 1, 0], object_to_world[:, 1, 1] = s, c
+    object_to_world[:, 2, 2] = object_to_world[:, 3, 3] = 1.0
+    object_to_world[:, :3, 3] = poses[:, :3]
+    size = [max(v, 0.01) for v in team.payload.size]
+    view.add_box("payload", size, object_to_world, times=log.object.t, opacity=0.6)
+    grasps = []
+    for grasp in team.payload.grasps:
+        frame = object_to_world.copy()
+        frame[:, :3, 3] = np.einsum("nij,j->ni", object_to_world[:, :3, :3], grasp.position)
+        frame[:, :3, 3] += poses[:, :3]
+        grasps.append(frame)
+    view.add_frames("grasps", np.array(grasps), times=log.object.t, length=0.08)

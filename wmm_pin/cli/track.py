@@ -45,6 +45,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from wmm_pin.cli._output import ProgressBar, report_stream, write_json
+from wmm_pin.cli._view import add_view_arguments, show
 from wmm_pin.errors import InvalidParameter
 
 SECTIONS = {
@@ -251,9 +252,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--json", metavar="FILE", help="write the figures as JSON ('-': stdout)")
     parser.add_argument("--plots", metavar="DIR", help="write figures as PNG here (matplotlib)")
     parser.add_argument("--log", metavar="FILE", help="write the full log (.npz or .csv)")
-    parser.add_argument(
-        "--html", metavar="FILE", help="write the run as one self-contained Meshcat animation"
-    )
+    add_view_arguments(parser)
     parser.set_defaults(func=run)
 
 
@@ -346,12 +345,5 @@ def run(args: argparse.Namespace) -> int:
         path = Path(args.log)
         log.save_csv(path) if path.suffix == ".csv" else log.save_npz(path)
         print(f"wrote {path}", file=out)
-    if args.html:
-        from wmm_pin.cli._view import show
-
-        # --speed is the path's cruise speed here, so only the HTML export of the viewer
-        view_options = argparse.Namespace(
-            view=False, html=args.html, fps=30.0, speed=1.0, port=None
-        )
-        show(view_options, [robot], [log], file=out)
+    show(args, [robot], [log], file=out)
     return 0
