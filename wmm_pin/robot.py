@@ -127,7 +127,7 @@ class WMM:
         self.base = self._base_parameters(left, right, wheel_radius, half_track, max_wheel_speed)
 
         self.ee_frame = self._choose_ee_frame(ee_frame, {left.joint, right.joint})
-        full_frame = full.frames[full.getFrameId(self.ee_frame)]
+        full_frame = full.frames[_frame_id(full, self.ee_frame)]
         support = [
             full.names[j] for j in full.supports[full_frame.parentJoint] if j > 1
         ]  # 0 universe, 1 root_joint
@@ -152,15 +152,23 @@ class WMM:
                 )
             locked[name] = value
         self.locked = locked
+        #: Arm names renamed when the arm was mounted (original -> combined); empty otherwise.
+        self.renamed: dict[str, str] = {}
+        self._ready_q: np.ndarray | None = None
 
         q_ref = pin.neutral(full)
         for name, value in locked.items():
             _set_joint(full, q_ref, name, value)
         self._full_reference = q_ref
         lock_ids = [full.getJointId(name) for name in locked]
-        self.model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
+        try:
+            self.model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
+        except (RuntimeError, ValueError) as exc:
+            raise InvalidURDF(
+                f"{info.source}: Pinocchio cannot lock {sorted(locked)} ({exc})"
+            ) from None
         self.data = self.model.createData()
-        self.ee_frame_id = self.model.getFrameId(self.ee_frame)
+        self.ee_frame_id = _frame_id(self.model, self.ee_frame)
 
         self._arm_idx_q = [self.model.idx_qs[self.model.getJointId(n)] for n in self.arm_joints]
         self._arm_nq = [self.model.nqs[self.model.getJointId(n)] for n in self.arm_joints]
@@ -243,6 +251,100 @@ class WMM:
                 Pioneer 3-DX track).
         """
         return cls.from_urdf(urdf_path("paper_wmm.urdf"), "ee_link", **kwargs)  # type: ignore[arg-type]
+
+    @classmethod
+    def mount(
+        cls,
+        arm: str | Path,
+        base: str | Path | None = None,
+        mount: object = None,
+        ee_frame: str | None = None,
+        locked: Mapping[str, float] | None = None,
+        *,
+        mount_frame: str = "arm_mount",
+        prefix: str | None = None,
+        on_clash: str = "prefix",
+        ready: Sequence[float] | None = None,
+        **kwargs: object,
+    ) -> WMM:
+        """Mount an arm on a differential-drive base: one robot from two URDFs.
+
+        The arm's root link is fixed to the base frame ``mount_frame`` at the placement
+        ``mount``; the combined description (meshes resolved to absolute paths) is
+        ``robot.info.xml`` and :meth:`write_urdf` saves it. See :mod:`wmm_pin.mount`.
+
+        Args:
+            arm: A URDF file, or an example-robot-data name (``"panda"``, ``"ur5"``,
+                ``"kinova"``, ...).
+            base: The base URDF (default the shipped ``urdf/diff_drive_base.urdf``).
+            mount: ``arm_root_to_mount_frame``: ``None`` (identity), a ``pin.SE3``, a 4 x 4
+                matrix, (x, y, z) [m] or (x, y, z, roll, pitch, yaw) [m, rad].
+            ee_frame: End-effector frame, an arm name as in the arm's URDF. When ``None``: the
+                known default of an example-robot-data arm, else detected (see
+                :meth:`from_urdf`).
+            locked: Joint positions to hold (arm names as in the arm's URDF); joints off the path
+                to the end effector (fingers) are locked anyway, at 0 or mid-range.
+            mount_frame: Base link or joint the arm hangs from.
+            prefix: Put this in front of every arm link, joint and material name.
+            on_clash: ``"prefix"`` renames arm names the base also uses (``robot.renamed``
+                lists them), ``"raise"`` raises :class:`InvalidURDF`.
+            ready: Default arm posture for :meth:`ready_state`, shape (n_arm,) [rad or m].
+            **kwargs: Passed to :meth:`from_urdf` (``wheel_radius=``, ``max_wheel_speed=``...).
+
+        Raises:
+            FrameNotFound: Unknown example-robot-data name (the message lists the valid ones),
+                unknown end-effector, mount frame or locked joint.
+            URDFNotFound: A path that does not exist.
+            InvalidURDF: A malformed base or arm URDF, or clashing names with ``on_clash="raise"``.
+            InvalidParameter: An end-effector frame that is not part of the arm (not below the
+                mount), a malformed ``mount`` or ``ready``.
+        """
+        from wmm_pin.mount import mount_arm
+
+        return mount_arm(
+            cls,
+            arm,
+            base=base,
+            mount=mount,
+            ee_frame=ee_frame,
+            locked=locked,
+            mount_frame=mount_frame,
+            prefix=prefix,
+            on_clash=on_clash,
+            ready=ready,
+            **kwargs,
+        )
+
+    def write_urdf(self, path: str | Path) -> Path:
+        """Save the robot's URDF (mesh file names made absolute) and return the path."""
+        from wmm_pin.mount import resolved_xml
+
+        source = Path(self.source)
+        xml = resolved_xml(self.info.xml, source if source.is_file() else None)
+        out = Path(path)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text('<?xml version="1.0"?>\n' + xml + "\n", encoding="utf-8")
+        return out
+
+    def set_ready(self, q: Sequence[float]) -> None:
+        """Set the posture :meth:`ready_state` returns, shape (n_arm,).
+
+        Raises:
+            InvalidParameter: Wrong size or outside the joint limits (field ``ready``).
+        """
+        values = np.array(q, dtype=float).reshape(-1)
+        if values.shape != (self.n_arm,) or not np.all(np.isfinite(values)):
+            raise InvalidParameter("ready", f"expected {self.n_arm} finite numbers, got {q!r}")
+        if np.any(values < self.q_lower - 1e-9) or np.any(values > self.q_upper + 1e-9):
+            raise InvalidParameter("ready", f"{values} is outside the joint limits")
+        values.flags.writeable = False
+        self._ready_q = values
+
+    def ready_state(self) -> State:
+        """Base at the origin, arm in its ready posture (the neutral one when none is known)."""
+        if self._ready_q is None:
+            return self.neutral_state()
+        return State(0.0, 0.0, 0.0, self._ready_q)
 
     # ------------------------------------------------------------------ sizes and conversions
     @property
@@ -499,6 +601,13 @@ class WMM:
                 f"several leaf links could be the end effector ({', '.join(tied)}); name one",
             )
         return best[0][1]
+
+
+def _frame_id(model: pin.Model, name: str) -> int:
+    """Id of the frame ``name``: the link's when a link and a joint share the name."""
+    if model.existFrame(name, pin.FrameType.BODY):
+        return model.getFrameId(name, pin.FrameType.BODY)
+    return model.getFrameId(name)
 
 
 def _frame_names(model: pin.Model) -> list[str]:
