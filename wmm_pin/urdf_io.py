@@ -169,10 +169,6 @@ def parse_urdf_string(xml: str, source: str = "<string>") -> URDFInfo:
                 raise InvalidURDF(
                     f"{source}: joint {joint.name!r}: {role} link {link!r} is not defined"
                 )
-        if joint.name in links:
-            raise InvalidURDF(
-                f"{source}: joint {joint.name!r} has the name of a link; frame names must be unique"
-            )
         joints[joint.name] = joint
 
     parent_of: dict[str, str] = {}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from controllers.sliding_mode import SlidingModeGains
@@ -13,7 +14,6 @@ from wmm_pin import (
     Command,
     InfeasibleTrajectory,
     InvalidParameter,
-    InvalidURDF,
     WmmError,
     urdf_path,
 )
@@ -27,9 +27,13 @@ SHORT = {"dt": 0.002, "duration": 0.02}
 
 
 def test_a_joint_named_like_a_link():
-    text = urdf_path("paper_wmm").read_text().replace('joint name="ee_joint"', 'joint name="link2"')
-    with pytest.raises(InvalidURDF, match="'link2' has the name of a link"):
-        WMM.from_urdf_string(text)
+    """Pinocchio's frames share one namespace: the link's frame is the one meant."""
+    text = (
+        urdf_path("paper_wmm").read_text().replace('joint name="ee_joint"', 'joint name="ee_link"')
+    )
+    robot = WMM.from_urdf_string(text)
+    assert robot.ee_frame == "ee_link" and robot.n_arm == 2
+    assert robot.model.frames[robot.ee_frame_id].type == pin.FrameType.BODY
 
 
 @pytest.mark.parametrize(

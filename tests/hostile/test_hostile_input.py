@@ -215,6 +215,7 @@ def short_run(exp: Experiment) -> None:
     run_experiment(exp)
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # overflows on the way to an error
 def test_mutated_experiment_files():
     folder = Path(tempfile.mkdtemp())
 
@@ -304,6 +305,7 @@ def api_call(draw):
     return target, values
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
 def test_api_values(paper_robot):
     def check(case):
         target, values = case
