@@ -334,3 +334,45 @@ def test_api_values(paper_robot):
 @pytest.fixture(scope="module")
 def paper_robot():
     return WMM.paper()
+
+
+# ----------------------------------------------------------------------------- team files
+TEAM_FILE = Path(__file__).parents[2] / "examples" / "team_halved_wheels.toml"
+TEAM_VALUES = TOML_VALUES + ['"bar"', '"table"', '"line"', '"centralised"', "1", "[0.0, 0.0]"]
+
+
+@st.composite
+def mutated_team(draw):
+    # the shipped team file with the project's own compact arm (no example-robot-data meshes)
+    text = TEAM_FILE.read_text().replace('arm = "panda"', 'arm = "compact_arm"')
+    for _ in range(draw(st.integers(1, 2))):
+        op = draw(st.sampled_from(["number", "value", "line", "truncate"]))
+        if op == "truncate":
+            text = text[: draw(st.integers(0, len(text)))]
+        elif op == "line":
+            lines = text.splitlines()
+            del lines[draw(st.integers(0, len(lines) - 1))]
+            text = "\n".join(lines) + "\n"
+        else:
+            pattern = TOML_NUMBER if op == "number" else TOML_LINE_VALUE
+            spans = [m.span(0 if op == "number" else 1) for m in pattern.finditer(text)]
+            if spans:
+                a, b = draw(st.sampled_from(spans))
+                text = text[:a] + draw(st.sampled_from(TEAM_VALUES)) + text[b:]
+    return text
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_mutated_team_files():
+    """Team experiment files (robots, payload and its grasps, path, coordinator), built."""
+    from multi.experiment import TeamExperiment
+
+    folder = Path(tempfile.mkdtemp())
+
+    def check(text):
+        path = folder / "team.toml"
+        path.write_text(text)
+        TeamExperiment.from_toml(path).build()
+
+    counts = run_suite("team-file", mutated_team(), check, 300)
+    assert counts["valid"] > 0
