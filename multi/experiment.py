@@ -73,6 +73,8 @@ _ATTRIBUTE = {
 PAYLOADS = ("bar", "plate", "table")
 PATHS = ("s-curve", "line")
 MODES = ("decentralised", "centralised")
+#: Largest team an experiment file may ask for (a guard against a typo building millions).
+MAX_ROBOTS = 64
 
 
 @dataclass
@@ -143,8 +145,9 @@ class TeamExperiment:
             if not isinstance(value, bool):
                 raise InvalidTeam(name, f"expected true or false, got {value!r}")
         elif attribute == "robots":
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise InvalidTeam(name, f"expected a count, got {value!r}")
+            count = isinstance(value, int) and not isinstance(value, bool)
+            if not count or not 0 <= value <= MAX_ROBOTS:
+                raise InvalidTeam(name, f"expected a count from 0 to {MAX_ROBOTS}, got {value!r}")
         elif attribute == "arm":
             arms = value if isinstance(value, list) else [value]
             if not arms or not all(isinstance(a, str) and a for a in arms):

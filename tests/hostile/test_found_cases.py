@@ -117,3 +117,13 @@ def test_vanishing_limits_are_infeasible(limits, message):
     exp = Experiment.from_dict({"scenario": {"name": "2"}, "limits": limits, "sim": SHORT})
     with pytest.raises(InfeasibleTrajectory, match=message):
         run_experiment(exp)
+
+
+def test_a_team_of_too_many_robots(tmp_path):
+    from multi.errors import InvalidTeam
+    from multi.experiment import MAX_ROBOTS, TeamExperiment
+
+    path = tmp_path / "team.toml"
+    path.write_text("[team]\nrobots = 99999999999999999999\n")
+    with pytest.raises(InvalidTeam, match=f"^team.robots: expected a count from 0 to {MAX_ROBOTS}"):
+        TeamExperiment.from_toml(path)

@@ -351,7 +351,8 @@ def mutated_team(draw):
             text = text[: draw(st.integers(0, len(text)))]
         elif op == "line":
             lines = text.splitlines()
-            del lines[draw(st.integers(0, len(lines) - 1))]
+            if lines:
+                del lines[draw(st.integers(0, len(lines) - 1))]
             text = "\n".join(lines) + "\n"
         else:
             pattern = TOML_NUMBER if op == "number" else TOML_LINE_VALUE
