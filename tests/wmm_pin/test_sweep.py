@@ -306,3 +306,25 @@ def test_bad_sweep_arguments(tmp_path, capsys, args, message):
 
     assert main(["sweep", *args, "--out", str(tmp_path / "o")]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_interrupted_sweep_stops_cleanly_and_resumes(tmp_path):
+    args = [sys.executable, "-m", "wmm_pin.cli", "sweep", *SWEEP_FLAGS, "--samples", "24",
+            "--duration", "4", "--workers", "2", "--out", str(tmp_path)]  # fmt: skip
+    process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    results = tmp_path / RESULTS_FILE
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if results.is_file() and results.read_text().count("\n") >= 4:
+            break
+        time.sleep(0.05)
+    process.send_signal(signal.SIGINT)  # Ctrl-C: the sweep's own process only
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130 and "interrupted" in stderr
+    before = lines(tmp_path)  # every line whole
+    assert 4 <= len(before) < 24
+    result = wmm("sweep", *SWEEP_FLAGS, "--samples", "24", "--duration", "4", "--workers", "2",
+                 "--out", str(tmp_path))  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    ids = [r["id"] for r in lines(tmp_path)]
+    assert len(ids) == len(set(ids)) == 24
