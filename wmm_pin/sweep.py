@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wmm_pin.errors import InvalidParameter
+from wmm_pin.errors import InvalidParameter, WmmError
 
 logger = logging.getLogger(__name__)
 
@@ -51,6 +51,13 @@ CONVERGENCE_KEYS = {"1mm": "time_to_1mm_s", "1cm": "time_to_1cm_s"}
 MAX_RUNS = 1_000_000
 
 RunFunction = Callable[[dict], dict]
+
+
+class SweepInterrupted(WmmError):
+    """The executor stopped running runs (a worker died, a future was cancelled).
+
+    The runs recorded so far are kept; starting the sweep again resumes it.
+    """
 
 
 def canonical_json(value: object) -> str:
@@ -438,9 +445,20 @@ def _fill(executor, task, queue, pending: dict, window: int) -> None:
 
 
 def _outcome(future: cf.Future, run: SweepRun) -> dict:
-    """The record of a finished future; an executor failure (a worker died) is a failed run."""
+    """The record of a finished future.
+
+    A run's own exceptions are already records (:func:`execute_run`); an exception here comes
+    from the executor. A broken pool or a cancelled future stops the sweep (the runs it took
+    down never ran, so recording them as failed would keep them from being resumed); any
+    other executor error is recorded as the run's failure.
+    """
     try:
         return future.result()
+    except (cf.CancelledError, cf.BrokenExecutor) as exc:
+        raise SweepInterrupted(
+            f"the executor stopped at run {run.index} ({type(exc).__name__}: {exc}); the runs "
+            "recorded so far are kept, start the sweep again to resume"
+        ) from exc
     except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
         return _record(run, "failed", None, f"{type(exc).__name__}: {exc}", math.nan)
 

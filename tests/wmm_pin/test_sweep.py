@@ -17,6 +17,7 @@ from wmm_pin.cli.sweep import load_sweep, run_point
 from wmm_pin.sweep import (
     RESULTS_FILE,
     Sweep,
+    SweepInterrupted,
     read_results,
     run_id,
     run_sweep,
@@ -48,6 +49,13 @@ def fake_run(experiment):
 
 
 BASE = {"scenario": {"name": "2"}, "sim": {"dt": 0.002}}
+
+
+def dying_run(experiment):
+    """Kills its worker process on the first grid point (as an out-of-memory kill would)."""
+    if experiment["gains"]["gamma_y"] < 0:
+        os._exit(1)
+    return fake_run(experiment)
 
 
 def fake_sweep(samples=3, gains=(-1.0, 4.0, 6.0)):
@@ -121,6 +129,17 @@ def test_results_stream_failures_are_recorded_and_resume_skips_done_runs(tmp_pat
     with cf.ThreadPoolExecutor(2) as pool:
         retried = run_sweep(sweep, counting, tmp_path, executor=pool, retry_failed=True)
     assert retried.ran == 3 and len(calls) == 3
+
+
+def test_a_dead_worker_stops_the_sweep_without_recording_runs_that_never_ran(tmp_path):
+    sweep = fake_sweep(samples=2, gains=(4.0, 6.0, -1.0))  # the dying runs come last
+    with pytest.raises(SweepInterrupted, match="start the sweep again"):
+        run_sweep(sweep, dying_run, tmp_path, workers=2)
+    records = lines(tmp_path)
+    assert all(r["status"] == "ok" for r in records) and len(records) <= 4
+    outcome = run_sweep(sweep, fake_run, tmp_path, workers=2)  # resumed with a working function
+    assert outcome.skipped == len(records) and outcome.ran == 6 - len(records)
+    assert outcome.failed == 2
 
 
 def test_a_truncated_last_line_is_dropped_and_that_run_redone(tmp_path):
