@@ -298,6 +298,7 @@ def simulate(
     rate_limit = options.joint_rate_limit
     plant_perturbed = disturbed or slipping
     velocity = np.zeros(model.nv)
+    arm_velocity = velocity[3:]  # a view: the arm's part of the step
     stride = max(1, steps // 100)
     has_diag = bool(rec.diagnostic_names)
     t_list = times.tolist()
@@ -354,7 +355,8 @@ def simulate(
                 progress(k, steps)
             if k == steps:
                 break
-            if not math.isfinite(v + w):  # before the wheel angles and encoders see it
+            # before the wheel angles, the encoders and the arm see it
+            if not math.isfinite(v + w + sum(qdot.tolist())):
                 raise InvalidState("command", f"is non-finite: {command}")
             if plant_perturbed:
                 if slipping:
@@ -372,12 +374,15 @@ def simulate(
                 ds, dphi = v * dt, w * dt
             velocity[0] = ds
             velocity[2] = dphi
-            velocity[3:] = qdot
-            if rate_limit is not None:
-                np.clip(velocity[3:], -rate_limit, rate_limit, out=velocity[3:])
-            if joint_disturbed:
-                velocity[3:] += joint_dist[k]
-            velocity[3:] *= dt
+            if rate_limit is None and not joint_disturbed:
+                np.multiply(qdot, dt, out=arm_velocity)
+            else:
+                arm_velocity[:] = qdot
+                if rate_limit is not None:
+                    np.clip(arm_velocity, -rate_limit, rate_limit, out=arm_velocity)
+                if joint_disturbed:
+                    arm_velocity += joint_dist[k]
+                arm_velocity *= dt
             config = integrate(model, config, velocity)
             # the base translation from the exact arc (see kinematics.arc_step)
             x, y = arc_step(x, y, phi, ds, dphi)
@@ -397,7 +402,7 @@ def simulate(
                     )
                 else:
                     odometry.update(encoder.count(angle_right), encoder.count(angle_left))
-            if not math.isfinite(x + y + phi + float(velocity @ velocity)):
+            if not math.isfinite(x + y + phi):
                 raise InvalidState("state", f"became non-finite: pose ({x}, {y}, {phi}), {command}")
     except WmmError as exc:
         meta = _meta(robot, controller, trajectory, dt, options, seed, wall_start)

@@ -52,10 +52,7 @@ class State:
         ``q`` must be a read-only float array of the robot's arm size; nothing is copied.
         """
         state = object.__new__(cls)
-        object.__setattr__(state, "x", x)
-        object.__setattr__(state, "y", y)
-        object.__setattr__(state, "phi", phi)
-        object.__setattr__(state, "q", q)
+        state.__dict__.update(x=x, y=y, phi=phi, q=q)
         return state
 
     @property
@@ -105,9 +102,7 @@ class Command:
         ``qdot`` must be a read-only float array that nobody mutates afterwards.
         """
         command = object.__new__(cls)
-        object.__setattr__(command, "v", v)
-        object.__setattr__(command, "w", w)
-        object.__setattr__(command, "qdot", qdot)
+        command.__dict__.update(v=v, w=w, qdot=qdot)
         return command
 
     def wheel_speeds(self, base: DiffDriveBase) -> tuple[float, float]:
