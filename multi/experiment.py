@@ -53,6 +53,7 @@ from multi.object_path import LinePath2, ObjectTrajectory, SCurvePath
 from multi.payload import Payload
 from multi.team import Team
 from multi.team_sim import TeamLog, saturation_steps, simulate_team, team_metrics
+from wmm_pin.geometry import require_number
 from wmm_pin.kinematics import ee_position
 from wmm_pin.robot import WMM
 
@@ -264,6 +265,4 @@ def fan_offsets(count: int, size: float, centre: float = 0.5, spread: float = 0.
 
 
 def _number(value: object, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise InvalidTeam(name, f"expected a finite number, got {value!r}")
-    return float(value)
+    return require_number(value, name, InvalidTeam)

@@ -50,6 +50,18 @@ def require_finite(
     return number
 
 
+def require_number(
+    value: object, field: str, error: type[InvalidParameter] = InvalidParameter
+) -> float:
+    """``value`` as a float if it is a finite int or float (not a bool, not a string).
+
+    For values read from files (TOML), where a string or a boolean is a mistake to report.
+    """
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise error(field, f"expected a finite number, got {value!r}")
+    return float(value)
+
+
 def require_positive(value: float, field: str, allow_inf: bool = False) -> float:
     """``value`` as a float if > 0 (finite unless ``allow_inf``), else raise naming ``field``."""
     if allow_inf and isinstance(value, int | float) and value == math.inf:

@@ -82,7 +82,7 @@ def test_experiment_file_with_postures_and_robot(tmp_path):
     ("text", "message"),
     [
         ("[gains]\ngama_x = 1.0\n", "gains.gama_x: unknown key"),
-        ("[sim]\ndt = 'fast'\n", "sim.dt: expected a number"),
+        ("[sim]\ndt = 'fast'\n", "sim.dt: expected a finite number"),
         ('[scenario]\nname = "7"\n', "unknown scenario '7'"),
         ("[scenario\n", "not valid TOML"),
         ("[extra]\n", "extra: unknown section"),

@@ -39,13 +39,13 @@ An experiment file holds everything a run needs, so that the run is reproducible
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from controllers.sliding_mode import SlidingModeGains, SlidingModeTracker
 from wmm_pin.errors import InvalidParameter
+from wmm_pin.geometry import require_number
 from wmm_pin.log import Log
 from wmm_pin.metrics import metrics
 from wmm_pin.odometry import WheelEncoder
@@ -278,11 +278,7 @@ def _known(table: dict, section: str, valid: tuple[str, ...]) -> None:
 
 
 def _number(value: object, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InvalidParameter(name, f"expected a number, got {value!r}")
-    if not math.isfinite(value):
-        raise InvalidParameter(name, f"must be finite, got {value}")
-    return float(value)
+    return require_number(value, name)
 
 
 def _positive(value: object, name: str) -> float:

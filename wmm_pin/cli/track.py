@@ -47,6 +47,7 @@ from pathlib import Path
 from wmm_pin.cli._output import ProgressBar, report_stream, write_json
 from wmm_pin.cli._view import add_view_arguments, show
 from wmm_pin.errors import InvalidParameter
+from wmm_pin.geometry import require_number
 
 SECTIONS = {
     "robot": ("arm", "urdf", "base", "ee_frame", "mount", "locked", "posture"),
@@ -217,9 +218,7 @@ def _value(exp: TrackExperiment, key: str, value: object, name: str) -> object:
 
 
 def _number(value: object, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise InvalidParameter(name, f"expected a finite number, got {value!r}")
-    return float(value)
+    return require_number(value, name)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
