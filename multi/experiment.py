@@ -41,7 +41,6 @@ URDF's 30 rad/s so that, at a walking-pace object, the wheel limits matter.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,6 +52,7 @@ from multi.object_path import LinePath2, ObjectTrajectory, SCurvePath
 from multi.payload import Payload
 from multi.team import Team
 from multi.team_sim import TeamLog, saturation_steps, simulate_team, team_metrics
+from wmm_pin.config import read_toml
 from wmm_pin.geometry import require_number
 from wmm_pin.kinematics import ee_position
 from wmm_pin.robot import WMM
@@ -114,12 +114,7 @@ class TeamExperiment:
                 wrong kind (the message names it).
         """
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InvalidTeam("config", f"file not found: {path}") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise InvalidTeam("config", f"{path}: not valid TOML ({exc})") from None
+        data = read_toml(path, "config", InvalidTeam)
         exp = cls()
         for section, table in data.items():
             if section not in SECTIONS:

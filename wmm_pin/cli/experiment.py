@@ -39,11 +39,11 @@ An experiment file holds everything a run needs, so that the run is reproducible
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from controllers.sliding_mode import SlidingModeGains, SlidingModeTracker
+from wmm_pin.config import read_toml
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.geometry import require_number
 from wmm_pin.log import Log
@@ -92,12 +92,7 @@ class Experiment:
                 a value of the wrong kind (the message names it).
         """
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InvalidParameter("experiment", f"file not found: {path}") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise InvalidParameter("experiment", f"{path}: not valid TOML ({exc})") from None
+        data = read_toml(path, "experiment")
         experiment = cls.from_dict(data)
         urdf = experiment.robot.get("urdf")
         if urdf is not None and not Path(urdf).is_absolute():

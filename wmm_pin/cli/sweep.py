@@ -27,11 +27,11 @@ from __future__ import annotations
 
 import argparse
 import copy
-import tomllib
 from pathlib import Path
 
 from wmm_pin.cli._output import ProgressBar, clean_json, report_stream, write_json
 from wmm_pin.cli.scenario import add_perturbation_arguments, perturbations_from_args
+from wmm_pin.config import read_toml
 from wmm_pin.errors import InvalidParameter
 
 SWEEP_SECTIONS = ("sweep", "experiment", "grid", "random")
@@ -133,12 +133,7 @@ def load_sweep(path: str | Path):
     from wmm_pin.sweep import Sweep
 
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InvalidParameter("sweep", f"file not found: {path}") from None
-    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InvalidParameter("sweep", f"{path}: not valid TOML ({exc})") from None
+    data = read_toml(path, "sweep")
     for key in data:
         if key not in SWEEP_SECTIONS:
             valid = ", ".join(SWEEP_SECTIONS)

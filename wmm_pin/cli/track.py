@@ -40,12 +40,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from wmm_pin.cli._output import ProgressBar, report_stream, write_json
 from wmm_pin.cli._view import add_view_arguments, show
+from wmm_pin.config import read_toml
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.geometry import require_number
 
@@ -90,12 +90,7 @@ class TrackExperiment:
                 the wrong kind (the message names it).
         """
         path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InvalidParameter("config", f"file not found: {path}") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise InvalidParameter("config", f"{path}: not valid TOML ({exc})") from None
+        data = read_toml(path, "config")
         exp = cls()
         for section, table in data.items():
             if section not in SECTIONS:
