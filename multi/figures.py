@@ -12,25 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
-from multi.errors import InvalidTeam
 from multi.team import Team
 from multi.team_sim import TeamLog
-
-
-def _pyplot():
-    try:
-        import matplotlib
-    except ImportError:  # pragma: no cover - depends on the install
-        raise InvalidTeam("plots", "figures need matplotlib: pip install 'wmm-pin[viz]'") from None
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from wmm_pin.viz.figures import pyplot, save_figures
 
 
 def paths_figure(team: Team, log: TeamLog, title: str, snapshots: int = 6):
     """Top view: object (desired, actual), bases and end effectors, payload outlines."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8.0, 6.5))
     obj = log.object
     ax.plot(obj.pose_d[:, 0], obj.pose_d[:, 1], "--", color="k", lw=1.2, label="object, desired")
@@ -59,7 +48,7 @@ def paths_figure(team: Team, log: TeamLog, title: str, snapshots: int = 6):
 
 def errors_figure(team: Team, log: TeamLog, title: str):
     """Object position and heading error, end-effector errors (log scale), the time scale."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.5), sharex=True)
     obj = log.object
     floor = 1e-12
@@ -87,7 +76,7 @@ def errors_figure(team: Team, log: TeamLog, title: str):
 
 def forces_figure(team: Team, log: TeamLog, title: str):
     """Each grasp's internal force and stretch, and the largest grasp-distance deviation."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.5), sharex=True)
     obj = log.object
     names = team.grasp_names
@@ -111,18 +100,14 @@ def forces_figure(team: Team, log: TeamLog, title: str):
 
 def write_team_figures(team: Team, log: TeamLog, folder: str | Path, label: str) -> list[Path]:
     """Write ``paths.png``, ``errors.png`` and ``forces.png`` into ``folder``; return the paths."""
-    plt = _pyplot()
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, build, subject in (
-        ("paths", paths_figure, "paths of the object, bases and end effectors"),
-        ("errors", errors_figure, "errors and time scale"),
-        ("forces", forces_figure, "internal forces"),
-    ):
-        fig = build(team, log, f"{label} - {subject}")
-        path = folder / f"{name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
-    return written
+    return save_figures(
+        folder,
+        [
+            (name, lambda build=build, subject=subject: build(team, log, f"{label} - {subject}"))
+            for name, build, subject in (
+                ("paths", paths_figure, "paths of the object, bases and end effectors"),
+                ("errors", errors_figure, "errors and time scale"),
+                ("forces", forces_figure, "internal forces"),
+            )
+        ],
+    )

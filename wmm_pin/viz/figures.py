@@ -18,7 +18,8 @@ from wmm_pin.robot import WMM
 from wmm_pin.state import State
 
 
-def _pyplot():
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg backend, or a named error when matplotlib is missing."""
     try:
         import matplotlib
     except ImportError:  # pragma: no cover - depends on the install
@@ -46,7 +47,7 @@ def _draw_robot(ax, robot: WMM, state: State, color: str, alpha: float) -> None:
 
 def path_figure(robot: WMM, log: Log, title: str, snapshots: int = 8):
     """Base path (desired and real) and end-effector path, the robot drawn at intervals."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 6.0))
     ax.plot(log.x_d, log.y_d, "--", color="tab:blue", lw=1.2, label="base, desired")
     ax.plot(log.x, log.y, "-", color="tab:blue", lw=1.8, alpha=0.8, label="base, real")
@@ -87,7 +88,7 @@ def path_figure(robot: WMM, log: Log, title: str, snapshots: int = 8):
 
 def velocity_figure(robot: WMM, log: Log, title: str):
     """Desired and real v, w and the arm joint angles over time."""
-    plt = _pyplot()
+    plt = pyplot()
     rows = 3 if robot.n_arm else 2
     fig, axes = plt.subplots(rows, 1, figsize=(7.5, 2.4 * rows), sharex=True)
     axes[0].plot(log.t, log.v_d, "--", label="v_d")
@@ -112,7 +113,7 @@ def velocity_figure(robot: WMM, log: Log, title: str):
 
 def error_figure(robot: WMM, log: Log, title: str):
     """Tracking errors x_e, y_e, phi_e, theta_e over time, and |position error| on a log scale."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.2), sharex=True)
     axes[0].plot(log.t, log.x_e, label="x_e [m]")
     axes[0].plot(log.t, log.y_e, label="y_e [m]")
@@ -154,9 +155,6 @@ def write_figures(robot: WMM, log: Log, folder: str | Path, figure_numbers=(None
     Returns:
         The paths written.
     """
-    plt = _pyplot()
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
     names = ("path", "velocities", "errors")
     subjects = (
         "path of the mobile manipulator",
@@ -164,11 +162,30 @@ def write_figures(robot: WMM, log: Log, folder: str | Path, figure_numbers=(None
         "evolution of the errors",
     )
     builders = (path_figure, velocity_figure, error_figure)
-    written = []
+    figures = []
     for name, subject, number, build in zip(names, subjects, figure_numbers, builders, strict=True):
         prefix = f"Fig. {number}: " if number else ""
         title = f"{prefix}{label} - {subject}" if label else f"{prefix}{subject}"
-        fig = build(robot, log, title)
+        figures.append((name, lambda build=build, title=title: build(robot, log, title)))
+    return save_figures(folder, figures)
+
+
+def save_figures(folder: str | Path, figures) -> list[Path]:
+    """Build each figure, write it as ``folder/NAME.png`` and close it.
+
+    Args:
+        folder: Output folder (created).
+        figures: (name, build) pairs; ``build()`` returns a matplotlib figure.
+
+    Returns:
+        The paths written, in order.
+    """
+    plt = pyplot()
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, build in figures:
+        fig = build()
         path = folder / f"{name}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from wmm_pin.viz.figures import _pyplot
+from wmm_pin.viz.figures import pyplot
 
 
 def write_sweep_figures(summary: dict, records: list[dict], folder: str | Path) -> list[Path]:
@@ -18,7 +18,7 @@ def write_sweep_figures(summary: dict, records: list[dict], folder: str | Path) 
     Returns:
         The files written.
     """
-    plt = _pyplot()
+    plt = pyplot()
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     written = []

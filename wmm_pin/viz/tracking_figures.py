@@ -9,12 +9,12 @@ import numpy as np
 from wmm_pin.log import Log
 from wmm_pin.robot import WMM
 from wmm_pin.tracking import joint_limit_ratio
-from wmm_pin.viz.figures import _pyplot, path_figure
+from wmm_pin.viz.figures import path_figure, pyplot, save_figures
 
 
 def tracking_figure(robot: WMM, log: Log, title: str):
     """End-effector error (log scale) and the limit ratios over time."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
     error = np.linalg.norm(log.ee - log.ee_d, axis=1)
     axes[0].semilogy(log.t, np.maximum(error, 1e-12), label="|end-effector error| [m]")
@@ -39,17 +39,16 @@ def tracking_figure(robot: WMM, log: Log, title: str):
 
 def write_tracking_figures(robot: WMM, log: Log, folder: str | Path, label: str) -> list[Path]:
     """Write ``path.png`` (top view) and ``tracking.png`` into ``folder``; return the paths."""
-    plt = _pyplot()
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, build, subject in (
-        ("path", path_figure, "path of the base and the end effector"),
-        ("tracking", tracking_figure, "end-effector error and limits"),
-    ):
-        fig = build(robot, log, f"{label} - {subject}")
-        path = folder / f"{name}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
-    return written
+    return save_figures(
+        folder,
+        [
+            (
+                "path",
+                lambda: path_figure(robot, log, f"{label} - path of the base and the end effector"),
+            ),
+            (
+                "tracking",
+                lambda: tracking_figure(robot, log, f"{label} - end-effector error and limits"),
+            ),
+        ],
+    )
