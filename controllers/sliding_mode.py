@@ -85,8 +85,8 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.geometry import TWO_PI, require_positive
-from wmm_pin.reference import Reference
+from wmm_pin.geometry import require_positive, wrap_angle
+from wmm_pin.reference import PostureReference, Reference, require_posture
 from wmm_pin.robot import WMM
 from wmm_pin.state import Command, State
 
@@ -213,14 +213,18 @@ class SlidingModeTracker:
         self.saturated = False
 
     def reset(self, state: State, reference: Reference, v: float = 0.0) -> None:
-        """Start from ``state`` moving at forward speed ``v`` with the arm at rest."""
+        """Start from ``state`` moving at forward speed ``v`` with the arm at rest.
+
+        Raises:
+            WrongReference: ``reference`` is not a :class:`~wmm_pin.reference.PostureReference`.
+        """
+        ref = require_posture(reference, "SlidingModeTracker")
         self.robot.check_state(state)
         self.v = float(v)
-        self._dv = self.v - (reference.v or 0.0)
+        self._dv = self.v - ref.v
         n = self.robot.n_arm
         self._qdot = [0.0] * n
-        qd = [0.0] * n if reference.qd is None else reference.qd.tolist()
-        self._dq = [-rate for rate in qd]
+        self._dq = [-rate for rate in ref.qdot.tolist()]
         self.diagnostics = (0.0,) * (2 + n)
         self.saturated = False
 
@@ -229,17 +233,23 @@ class SlidingModeTracker:
         """The joint rates at the start of the next period (the integrator state), (n_arm,)."""
         return np.array(self._qdot)
 
-    def base_errors(self, state: State, ref: Reference) -> tuple[float, float, float]:
+    def base_errors(self, state: State, ref: PostureReference) -> tuple[float, float, float]:
         """(x_e, y_e, phi_e) of ``state`` against ``ref``, phi_e wrapped to [-pi, pi)."""
         c, s = math.cos(ref.phi), math.sin(ref.phi)
         dx, dy = state.x - ref.x, state.y - ref.y
-        phi_e = (state.phi - ref.phi + math.pi) % TWO_PI - math.pi
+        phi_e = wrap_angle(state.phi - ref.phi)
         return c * dx + s * dy, -s * dx + c * dy, phi_e
 
     def command(self, t: float, state: State, reference: Reference) -> Command:
-        """The (v, w, qdot) to hold over the next period."""
+        """The (v, w, qdot) to hold over the next period.
+
+        Raises:
+            WrongReference: ``reference`` is not a :class:`~wmm_pin.reference.PostureReference`.
+        """
         g = self.gains
         ref = reference
+        if type(ref) is not PostureReference:
+            ref = require_posture(reference, "SlidingModeTracker")
         x_e, y_e, phi_e = self.base_errors(state, ref)
         v = self.v
         v_d, w_d, vd_dot, wd_dot = ref.v, ref.w, ref.v_dot, ref.w_dot
@@ -305,14 +315,16 @@ class SlidingModeTracker:
             self.diagnostics = (s1, s2)
         return Command.trusted(v_new, w_new, qdot)
 
-    def _joint_rates(self, q: np.ndarray, ref: Reference) -> tuple[np.ndarray, list[float]]:
+    def _joint_rates(
+        self, q: np.ndarray, ref: PostureReference
+    ) -> tuple[np.ndarray, list[float]]:
         # Plain floats: for a handful of joints this is several times faster than numpy.
         g = self.gains
         h = self.period
         gt, pt, qt, width = g.gamma_theta, g.p_theta, g.q_theta, g.boundary_theta
         sent, speeds, integrals, sliding = [], [], [], []
         for i, (qi, qref, qdi, qddi) in enumerate(
-            zip(q.tolist(), ref.q.tolist(), ref.qd.tolist(), ref.qdd.tolist(), strict=True)
+            zip(q.tolist(), ref.q.tolist(), ref.qdot.tolist(), ref.qddot.tolist(), strict=True)
         ):
             e = qi - qref
             e_dot = self._qdot[i] - qdi

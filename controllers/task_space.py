@@ -56,53 +56,22 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
-import osqp
 import pinocchio as pin
-import scipy.sparse as sparse
 
-from wmm_pin.errors import InvalidParameter, UnreachableTarget, WmmError
+from controllers.qp import OSQP_INFINITY, FixedPatternQP, dense_csc
+from wmm_pin.errors import InvalidParameter, UnreachableTarget
 from wmm_pin.kinematics import arm_reach, ee_frame_state, mount_position
-from wmm_pin.reference import Reference
+from wmm_pin.reference import EEReference, Reference, require_ee
 from wmm_pin.robot import WMM
 from wmm_pin.state import Command, State
 
 logger = logging.getLogger(__name__)
-
-#: What osqp treats as infinite.
-OSQP_INFINITY = 1e30
-
-
-_SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
-
-
-class _Result(NamedTuple):
-    """osqp's solution and info, as ``OSQP.solve`` returns them (``x``, ``info``)."""
-
-    x: np.ndarray
-    info: object
-
-
-class NoSolutionFound(WmmError):
-    """The QP solver did not return a solution.
-
-    Attributes:
-        problem: The :class:`TaskSpaceQP` it was given.
-        result: osqp's result (``result.info.status`` says why).
-    """
-
-    def __init__(self, problem: TaskSpaceQP, result: object) -> None:
-        """Keep the problem and the result; the message gives osqp's status."""
-        self.problem = problem
-        self.result = result
-        info = getattr(result, "info", None)
-        status = getattr(info, "status", "unknown")
-        super().__init__(f"the whole-body QP has no solution: osqp status {status!r}")
-
 
 @dataclass(frozen=True)
 class TaskSpaceGains:
@@ -188,9 +157,9 @@ class TaskSpaceQP(NamedTuple):
 class TaskSpaceTracker:
     """Track an end-effector trajectory with every input: base (v, w) and arm joint rates.
 
-    Implements the :class:`~wmm_pin.reference.Controller` protocol; the reference must give
-    ``ee``, ``ee_vel`` and ``ee_acc`` (and ``ee_rot``, ``ee_omega`` when the rotation is
-    weighted), as :class:`wmm_pin.ee_paths.EETrajectory` does.
+    Implements the :class:`~wmm_pin.reference.Controller` protocol for an
+    :class:`~wmm_pin.reference.EEReference` (its ``rotation`` is tracked when the rotation is
+    weighted), as :class:`wmm_pin.ee_paths.EETrajectory` gives.
 
     Attributes:
         robot: The robot.
@@ -209,7 +178,7 @@ class TaskSpaceTracker:
         gains: TaskSpaceGains | None = None,
         *,
         posture: npt.ArrayLike | None = None,
-        max_accel: npt.ArrayLike | None = None,
+        accel_max: npt.ArrayLike | None = None,
         period: float = 0.01,
         osqp_settings: dict | None = None,
     ) -> None:
@@ -220,7 +189,7 @@ class TaskSpaceTracker:
             gains: Gains and weights (defaults when ``None``).
             posture: q_nom of the posture term, shape (n_arm,); the posture at :meth:`reset`
                 when ``None``.
-            max_accel: Optional acceleration limits of (v, w, qdot_arm), shape (n,) or a scalar
+            accel_max: Optional acceleration limits of (v, w, qdot_arm), shape (n,) or a scalar
                 [m/s^2, rad/s^2]; ``None`` for none.
             period: The control period used for the first step and the acceleration limits
                 when the time between calls is not known yet [s].
@@ -236,13 +205,13 @@ class TaskSpaceTracker:
             if values.shape != (robot.n_arm,) or not np.all(np.isfinite(values)):
                 raise InvalidParameter("posture", f"expected {robot.n_arm} finite numbers")
             self._posture_given = values
-        if max_accel is None:
-            self._max_accel = None
+        if accel_max is None:
+            self._accel_max = None
         else:
-            acc = np.broadcast_to(np.array(max_accel, dtype=float), (n,)).copy()
+            acc = np.broadcast_to(np.array(accel_max, dtype=float), (n,)).copy()
             if not np.all(acc > 0):
-                raise InvalidParameter("max_accel", f"must be positive, got {acc}")
-            self._max_accel = acc
+                raise InvalidParameter("accel_max", f"must be positive, got {acc}")
+            self._accel_max = acc
         if not (math.isfinite(period) and period > 0):
             raise InvalidParameter("period", f"must be positive, got {period}")
         self.period = float(period)
@@ -277,19 +246,17 @@ class TaskSpaceTracker:
         self._qdot_max = vmax
         limited = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
         self._limited = limited
-        self._mid = 0.5 * (
-            np.where(limited, robot.q_lower, 0.0) + np.where(limited, robot.q_upper, 0.0)
-        )
+        self._mid = robot.q_mid
         self._wheel_max = base.max_wheel_speed if math.isfinite(base.max_wheel_speed) else None
 
         # constant constraint matrix: identity rows then the two wheel rows (eq. 15)
         a_dense = np.zeros((n + 2, n))
         a_dense[:n, :n] = np.eye(n)
         r, b = base.wheel_radius, base.half_track
-        a_dense[n, :2] = (1.0 / r, b / r)
-        a_dense[n + 1, :2] = (1.0 / r, -b / r)
+        a_dense[n, :2] = (1.0 / r, -b / r)  # left wheel, then right (eq. 15)
+        a_dense[n + 1, :2] = (1.0 / r, b / r)
         self._A = a_dense
-        self._A_csc = _dense_csc(a_dense)
+        self._A_csc = dense_csc(a_dense)
         rows, cols = np.triu_indices(n)
         order = np.lexsort((rows, cols))  # CSC: column by column, rows ascending
         self._triu_rows, self._triu_cols = rows[order], cols[order]
@@ -335,14 +302,13 @@ class TaskSpaceTracker:
 
         # the one osqp solver of this tracker: set up now with the fixed sparsity pattern
         # (dense upper triangle of P, constant A); every step only updates its data
-        self._solver = osqp.OSQP()
-        self._solver.setup(
-            _dense_csc(np.eye(n), upper=True),
+        self._solver = FixedPatternQP(
+            dense_csc(np.eye(n), upper=True),
             np.zeros(n),
             self._A_csc,
             self._lower,
             self._upper,
-            **self._settings,
+            self._settings,
         )
         self._ready = False
 
@@ -351,13 +317,12 @@ class TaskSpaceTracker:
         """Start from ``state`` at rest (the osqp solver set up in ``__init__`` is kept).
 
         Raises:
-            InvalidParameter: The reference lacks ``ee``, ``ee_vel`` or ``ee_acc``.
+            WrongReference: The reference is not an :class:`~wmm_pin.reference.EEReference`.
             UnreachableTarget: The reference starts at a height the arm cannot reach from the
                 base (the base does not change the end effector's height).
         """
         self.robot.check_state(state)
-        _require_ee(reference)
-        self.check_reachable([reference], state)
+        self.check_reachable([require_ee(reference, "TaskSpaceTracker")], state)
         self._posture = (
             self._posture_given.copy() if self._posture_given is not None else state.q.copy()
         )
@@ -373,10 +338,13 @@ class TaskSpaceTracker:
         """Build the step's QP, solve it, return (v, w, qdot_arm).
 
         Raises:
+            WrongReference: The reference is not an :class:`~wmm_pin.reference.EEReference`.
             NoSolutionFound: osqp did not solve the QP.
         """
         if not self._ready:
             self.reset(state, reference)
+        if type(reference) is not EEReference:
+            reference = require_ee(reference, "TaskSpaceTracker")
         problem = self.build_qp(t, state, reference)
         u = self.solve(problem)
         self._u[:] = u
@@ -390,7 +358,7 @@ class TaskSpaceTracker:
         return Command.trusted(float(u[0]), float(u[1]), qdot)
 
     # ------------------------------------------------------------------ build, then solve
-    def build_qp(self, t: float, state: State, reference: Reference) -> TaskSpaceQP:
+    def build_qp(self, t: float, state: State, reference: EEReference) -> TaskSpaceQP:
         """The QP of one step (see the module docstring), in the tracker's buffers.
 
         Computes the end-effector placement and Jacobian (one Pinocchio call), the sliding
@@ -406,10 +374,10 @@ class TaskSpaceTracker:
         """
         g = self.gains
         n = self._n
-        position, rotation, jac = ee_frame_state(self.robot, state)
+        position, rotation, jac, _ = ee_frame_state(self.robot, state)
         dt = self.period if self._t_prev is None else t - self._t_prev
         dt = min(max(dt, 0.0), 10.0 * self.period)
-        rotate = g.rotation_weight > 0.0 and reference.ee_rot is not None
+        rotate = g.rotation_weight > 0.0 and reference.rotation is not None
         rows = 6 if rotate else 3
 
         # task error, sliding variable and reaching law (the module docstring's equations)
@@ -442,9 +410,9 @@ class TaskSpaceTracker:
         for i, (p, p_d, v_d, a_d) in enumerate(
             zip(
                 position.tolist(),
-                reference.ee.tolist(),
-                reference.ee_vel.tolist(),
-                reference.ee_acc.tolist(),
+                reference.position.tolist(),
+                reference.velocity.tolist(),
+                reference.acceleration.tolist(),
                 strict=True,
             )
         ):
@@ -494,22 +462,23 @@ class TaskSpaceTracker:
         hi = np.maximum(np.minimum(vmax, self._k_hi - k_q), neg_vmax)
         np.maximum(hi, lo, out=upper[2:n])
         lower[2:n] = lo
-        if self._max_accel is not None:
+        if self._accel_max is not None:
             lower[:2], upper[:2] = -OSQP_INFINITY, OSQP_INFINITY
-            step = self._max_accel * max(dt, self.period)
+            step = self._accel_max * max(dt, self.period)
             lower[:n] = np.minimum(np.maximum(lower[:n], self._u - step), upper[:n])
             upper[:n] = np.maximum(np.minimum(upper[:n], self._u + step), lower[:n])
         self.problem = TaskSpaceQP(hessian, gradient, self._A, lower, upper, xc, sliding, err)
         return self.problem
 
     def _rotation_task(
-        self, rotation: np.ndarray, velocity: np.ndarray, reference: Reference, dt: float
+        self, rotation: np.ndarray, velocity: np.ndarray, reference: EEReference, dt: float
     ) -> None:
         """The orientation rows: e_R = log(R R_d^T), the same surface and reaching law."""
         g = self.gains
         err, sliding, xc = self._error, self._sliding, self._task_velocity
-        omega_d = 0.0 if reference.ee_omega is None else np.asarray(reference.ee_omega)
-        err[3:] = pin.log3(rotation @ np.asarray(reference.ee_rot).T)
+        omega = reference.angular_velocity
+        omega_d = 0.0 if omega is None else np.asarray(omega)
+        err[3:] = pin.log3(rotation @ np.asarray(reference.rotation).T)
         e_dot = velocity[3:] - omega_d
         sliding[3:] = e_dot + g.surface * err[3:]
         saturated = np.clip(sliding[3:] / g.boundary, -1.0, 1.0)
@@ -533,30 +502,10 @@ class TaskSpaceTracker:
         Raises:
             NoSolutionFound: osqp's status is not solved (or solved inaccurately).
         """
-        solver = self._solver
         p_x = problem.P[self._triu_rows, self._triu_cols]
-        raw = getattr(solver, "_solver", None)
-        if raw is not None:
-            # osqp 1.x: the compiled solver behind osqp.OSQP. Its update and solve are what
-            # OSQP.update and OSQP.solve call, without the wrapper's per-call bookkeeping
-            # (derivative caches, a namespace of every info field), which costs more than the
-            # solve itself at this size. The bounds are already within +-OSQP_INFINITY.
-            raw.update_data_mat(P_x=p_x, P_i=None, A_x=None, A_i=None)
-            raw.update_data_vec(q=problem.q, l=problem.lower, u=problem.upper)
-            raw.solve()
-            info = raw.info
-            status = info.status_val
-            x = raw.solution.x
-            if status not in _SOLVED:
-                raise NoSolutionFound(problem, _Result(x, info))
-        else:  # pragma: no cover - another osqp build
-            solver.update(Px=p_x, q=problem.q, l=problem.lower, u=problem.upper)
-            result = solver.solve(raise_error=False)
-            info, status, x = result.info, result.info.status_val, result.x
-            if status not in _SOLVED:
-                raise NoSolutionFound(problem, result)
-        if status == osqp.SolverStatus.OSQP_SOLVED_INACCURATE:
-            logger.debug("osqp solved the QP inaccurately (%d iterations)", info.iter)
+        x = self._solver.solve(
+            problem, P_x=p_x, q=problem.q, lower=problem.lower, upper=problem.upper
+        )
         n = self._n
         u = np.minimum(np.maximum(x, problem.lower[:n]), problem.upper[:n])
         if self._wheel_max is not None:
@@ -564,7 +513,7 @@ class TaskSpaceTracker:
         return u
 
     # ------------------------------------------------------------------ checks
-    def check_reachable(self, references: list[Reference], state: State) -> None:
+    def check_reachable(self, references: Sequence[EEReference], state: State) -> None:
         """Raise :class:`UnreachableTarget` if a reference point is out of the arm's height range.
 
         The base moves in the plane, so the end effector's height is bounded by the arm's
@@ -573,36 +522,10 @@ class TaskSpaceTracker:
         mount_z = float(mount_position(self.robot, state)[2])
         _, outer = arm_reach(self.robot)
         for ref in references:
-            _require_ee(ref)
-            height = float(np.asarray(ref.ee)[2])
+            height = float(require_ee(ref, "TaskSpaceTracker").position[2])
             if abs(height - mount_z) > outer + 1e-9:
                 raise UnreachableTarget(
                     f"reference at t = {ref.t:.3f} s: end-effector height {height:.3f} m is "
                     f"more than the arm's reach {outer:.3f} m from its mount height "
                     f"{mount_z:.3f} m"
                 )
-
-
-def _require_ee(reference: Reference) -> None:
-    for name in ("ee", "ee_vel", "ee_acc"):
-        if getattr(reference, name) is None:
-            raise InvalidParameter(
-                f"reference.{name}", "the task-space tracker needs an end-effector reference"
-            )
-
-
-def _dense_csc(matrix: np.ndarray, upper: bool = False) -> sparse.csc_matrix:
-    """A CSC matrix storing every entry (zeros included), so its sparsity pattern is fixed.
-
-    With ``upper``, only the upper triangle of the square ``matrix`` is stored (osqp's P).
-    """
-    rows, cols = matrix.shape
-    indices, indptr, data = [], [0], []
-    for j in range(cols):
-        top = j + 1 if upper else rows
-        indices.extend(range(top))
-        data.extend(matrix[:top, j])
-        indptr.append(len(indices))
-    return sparse.csc_matrix(
-        (np.array(data, dtype=float), np.array(indices), np.array(indptr)), shape=(rows, cols)
-    )

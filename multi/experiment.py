@@ -46,12 +46,15 @@ from pathlib import Path
 
 import numpy as np
 
-from multi.coordinator import CentralisedCoordinator, Coordinator, SlowingLaw
+from multi.centralised import CentralisedCoordinator
+from multi.coordination import SlowingLaw
+from multi.decentralised import DecentralisedCoordinator
 from multi.errors import InvalidTeam
 from multi.object_path import LinePath2, ObjectTrajectory, SCurvePath
 from multi.payload import Payload
 from multi.team import Team
-from multi.team_sim import TeamLog, saturation_steps, simulate_team, team_metrics
+from multi.team_log import TeamLog, team_metrics
+from multi.team_sim import simulate_team
 from wmm_pin.config import read_toml
 from wmm_pin.geometry import require_number
 from wmm_pin.kinematics import ee_position
@@ -225,7 +228,7 @@ class TeamExperiment:
         if self.mode == "centralised":
             coordinator = CentralisedCoordinator(team, slowing=slowing, period=self.dt)
         else:
-            coordinator = Coordinator(
+            coordinator = DecentralisedCoordinator(
                 team, consistency=self.consistency, slowing=slowing, period=self.dt
             )
         states = None
@@ -245,7 +248,6 @@ class TeamExperiment:
             initial_states=states,
             progress=progress,
         )
-        log.meta["saturation_steps"] = saturation_steps(log)
         return team, log, team_metrics(log)
 
 

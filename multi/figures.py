@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from multi.team import Team
-from multi.team_sim import TeamLog
+from multi.team_log import TeamLog
 from wmm_pin.viz.figures import pyplot, save_figures
 
 
@@ -52,18 +52,19 @@ def errors_figure(team: Team, log: TeamLog, title: str):
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.5), sharex=True)
     obj = log.object
     floor = 1e-12
-    axes[0].semilogy(obj.t, np.maximum(obj.position_error, floor), label="object position [m]")
+    axes[0].semilogy(log.t, np.maximum(obj.position_error, floor), label="object position [m]")
     axes[0].semilogy(
-        obj.t, np.maximum(np.abs(obj.heading_error), floor), label="object heading [rad]"
+        log.t, np.maximum(np.abs(obj.heading_error), floor), label="object heading [rad]"
     )
     axes[0].axhline(1e-3, color="0.6", lw=0.8, ls=":")
     for i, robot_log in enumerate(log.robots):
-        error = np.linalg.norm(robot_log.ee - robot_log.ee_d, axis=1)
+        error = robot_log.ee_error
         axes[1].semilogy(robot_log.t, np.maximum(error, floor), lw=0.9, label=f"robot {i}")
     axes[1].set_ylabel("|ee - grasp| [m]")
-    axes[2].plot(obj.t, obj.time_scale, color="k", label="time scale")
-    axes[2].plot(obj.t, obj.rate_use.max(axis=1), lw=0.9, label="largest rate use")
-    axes[2].plot(obj.t, obj.position_use.max(axis=1), lw=0.9, label="largest position use")
+    coordinator = log.coordinator
+    axes[2].plot(log.t, coordinator.time_scale, color="k", label="time scale")
+    axes[2].plot(log.t, coordinator.rate_use.max(axis=1), lw=0.9, label="largest rate use")
+    axes[2].plot(log.t, coordinator.position_use.max(axis=1), lw=0.9, label="largest position use")
     axes[2].set_ylabel("ratio")
     for ax in axes:
         ax.grid(True, alpha=0.3)
@@ -82,11 +83,11 @@ def forces_figure(team: Team, log: TeamLog, title: str):
     names = team.grasp_names
     magnitude = np.linalg.norm(obj.forces, axis=2)
     for i, name in enumerate(names):
-        axes[0].plot(obj.t, magnitude[:, i], lw=0.9, label=f"|f| {name}")
-        axes[1].plot(obj.t, obj.stretch[:, i], lw=0.9, label=f"stretch {name}")
+        axes[0].plot(log.t, magnitude[:, i], lw=0.9, label=f"|f| {name}")
+        axes[1].plot(log.t, obj.stretch[:, i], lw=0.9, label=f"stretch {name}")
     axes[0].set_ylabel("force [N]")
     axes[1].set_ylabel("stretch (+) / squeeze (-) [N]")
-    axes[2].plot(obj.t, obj.grasp_distance_deviation * 1e3, color="k")
+    axes[2].plot(log.t, obj.grasp_distance_deviation * 1e3, color="k")
     axes[2].set_ylabel("grasp distance deviation [mm]")
     for ax in axes:
         ax.grid(True, alpha=0.3)

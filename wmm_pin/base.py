@@ -16,7 +16,9 @@ class DiffDriveBase:
 
     .. math::
 
-        \omega_{right} = (v + b\,\omega) / r, \qquad \omega_{left} = (v - b\,\omega) / r
+        \omega_{left} = (v - b\,\omega) / r, \qquad \omega_{right} = (v + b\,\omega) / r
+
+    Wheel pairs are ordered (left, right) everywhere.
 
     Attributes:
         wheel_radius: Wheel radius r [m].
@@ -45,18 +47,17 @@ class DiffDriveBase:
             w: Yaw rate [rad/s].
 
         Returns:
-            (right, left) wheel speeds [rad/s].
+            (left, right) wheel speeds [rad/s].
         """
-        return (v + self.half_track * w) / self.wheel_radius, (
-            v - self.half_track * w
-        ) / self.wheel_radius
+        r, b = self.wheel_radius, self.half_track
+        return (v - b * w) / r, (v + b * w) / r
 
-    def body_velocity(self, right: float, left: float) -> tuple[float, float]:
+    def body_velocity(self, left: float, right: float) -> tuple[float, float]:
         """Base velocity from wheel speeds (the inverse of eq. 15).
 
         Args:
-            right: Right wheel speed [rad/s].
             left: Left wheel speed [rad/s].
+            right: Right wheel speed [rad/s].
 
         Returns:
             (v [m/s], w [rad/s]).
@@ -66,8 +67,8 @@ class DiffDriveBase:
 
     def wheel_speed_ratio(self, v: float, w: float) -> float:
         """Largest |wheel speed| over the limit (at most 1 means within limits)."""
-        right, left = self.wheel_speeds(v, w)
-        return max(abs(right), abs(left)) / self.max_wheel_speed
+        r, b = self.wheel_radius, self.half_track
+        return (abs(v) + b * abs(w)) / (r * self.max_wheel_speed)
 
     def saturate(self, v: float, w: float) -> tuple[float, float]:
         """Scale (v, w) down uniformly so that no wheel exceeds its limit.

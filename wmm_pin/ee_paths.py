@@ -28,7 +28,7 @@ import numpy.typing as npt
 
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.geometry import require_positive
-from wmm_pin.reference import Reference
+from wmm_pin.reference import EEReference
 
 
 class Path3(Protocol):
@@ -320,38 +320,24 @@ class EETrajectory:
         self.duration = self.timing.duration
         self.ee_rot = None if ee_rot is None else np.array(ee_rot, dtype=float).reshape(3, 3)
 
-    def at(self, t: float) -> Reference:
-        """The reference at ``t`` [s]; base and arm fields are ``None``."""
-        s, sd, sdd = self.timing.at(t)
-        p, tangent, curvature = self.path.point(s)
-        return Reference(
-            t=float(t),
-            ee=p,
-            ee_vel=tangent * sd,
-            ee_acc=curvature * sd * sd + tangent * sdd,
-            ee_rot=self.ee_rot,
-            ee_omega=None if self.ee_rot is None else np.zeros(3),
-        )
+    def at(self, t: float) -> EEReference:
+        """The reference at ``t`` [s]."""
+        return self.sample([t])[0]
 
-    def sample(self, times: Sequence[float] | np.ndarray) -> list[Reference]:
+    def sample(self, times: Sequence[float] | np.ndarray) -> list[EEReference]:
         """References at many times (the timing law evaluated once for all of them)."""
-        times = np.asarray(times, dtype=float)
+        times = np.asarray(times, dtype=float).reshape(-1)
         arc, rate, rate_dot = self.timing.evaluate(times)
         omega = None if self.ee_rot is None else np.zeros(3)
         references = []
         for t, s, sd, sdd in zip(times.tolist(), arc.tolist(), rate.tolist(), rate_dot.tolist(),
                                  strict=True):  # fmt: skip
             p, tangent, curvature = self.path.point(s)
-            references.append(
-                Reference(
-                    t=t,
-                    ee=p,
-                    ee_vel=tangent * sd,
-                    ee_acc=curvature * (sd * sd) + tangent * sdd,
-                    ee_rot=self.ee_rot,
-                    ee_omega=omega,
-                )
-            )
+            velocity = tangent * sd
+            acceleration = curvature * (sd * sd) + tangent * sdd
+            for array in (p, velocity, acceleration):
+                array.flags.writeable = False
+            references.append(EEReference(t, p, velocity, acceleration, self.ee_rot, omega))
         return references
 
     def points(self, count: int = 200) -> np.ndarray:

@@ -1,4 +1,8 @@
-"""The exception tree of wmm-pin: every error it raises on purpose is a :class:`WmmError`."""
+"""The exception tree of wmm-pin: every error it raises on purpose is a :class:`WmmError`.
+
+Team errors (:mod:`multi.errors`) derive from these. Messages name the field at fault and never
+quote the content of a file they reject.
+"""
 
 from __future__ import annotations
 
@@ -13,13 +17,21 @@ class InvalidParameter(WmmError, ValueError):
     """A value given to the library is out of its domain.
 
     Attributes:
-        field: Name of the offending field (for example ``"wheel_radius"``).
+        field: Name of the offending field (for example ``"wheel_radius"``, ``"sim.dt"``).
+        reason: What is wrong with it (the message without the field).
     """
 
-    def __init__(self, field: str, message: str) -> None:
+    def __init__(self, field: str, reason: str) -> None:
         """Name the field and say what is wrong with it."""
         self.field = field
-        super().__init__(f"{field}: {message}")
+        self.reason = reason
+        super().__init__(f"{field}: {reason}")
+
+    def renamed(self, field: str) -> InvalidParameter:
+        """The same error (same class, same reason) for another field name."""
+        error = type(self).__new__(type(self))
+        InvalidParameter.__init__(error, field, self.reason)
+        return error
 
 
 class InvalidState(InvalidParameter):
@@ -63,6 +75,43 @@ class UnreachableTarget(WmmError):
 
 class InfeasibleTrajectory(WmmError):
     """A trajectory request whose limits or end postures cannot be met."""
+
+
+class WrongReference(InvalidParameter):
+    """A controller was given a kind of reference it cannot track (field ``reference``)."""
+
+
+class NoSolutionFound(WmmError):
+    """A QP solver did not return a solution.
+
+    Attributes:
+        problem: The problem it was given (a ``TaskSpaceQP`` or a ``CentralQP``).
+        result: The solver's result (``result.info.status`` says why).
+    """
+
+    def __init__(self, problem: object, result: object) -> None:
+        """Keep the problem and the result; the message gives the solver's status."""
+        self.problem = problem
+        self.result = result
+        info = getattr(result, "info", None)
+        status = getattr(info, "status", "unknown")
+        super().__init__(f"the QP has no solution: osqp status {status!r}")
+
+
+class SimulationError(WmmError):
+    """A run could not go on (a non-finite command or state); ``log`` holds it up to there."""
+
+    def __init__(self, message: str, log: object) -> None:
+        """Keep the partial log (a ``Log``, or a ``TeamLog`` for a team run)."""
+        super().__init__(message)
+        self.log = log
+
+
+class SweepInterrupted(WmmError):
+    """The executor stopped running runs (a worker died, a future was cancelled).
+
+    The runs recorded so far are kept; starting the sweep again resumes it.
+    """
 
 
 class ViewerError(WmmError):

@@ -15,12 +15,14 @@ columns and drops v_y:
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
 from wmm_pin.errors import InvalidParameter, UnreachableTarget
+from wmm_pin.geometry import arc_step, lateral_velocities
 from wmm_pin.robot import WMM
 from wmm_pin.state import Command, State
 
@@ -78,27 +80,6 @@ def body_velocity(robot: WMM, command: Command) -> np.ndarray:
     return velocity
 
 
-def arc_step(x: float, y: float, phi: float, ds: float, dphi: float) -> tuple[float, float]:
-    """Position after moving ``ds`` along an arc that turns by ``dphi``, from (x, y, phi).
-
-    The exact exponential of SE(2) for the body twist (ds, 0, dphi), with series expansions
-    of sin(dphi)/dphi and (1 - cos(dphi))/dphi for small turns (exact to round-off).
-    Pinocchio 4.1's planar ``integrate`` drops the (1 - cos)/dphi term for turns below about
-    1e-8 rad, which moves the base ds * dphi / 2 sideways; the simulator uses this instead for
-    the base translation.
-    """
-    if abs(dphi) < 1e-4:
-        d2 = dphi * dphi
-        sinc = 1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)
-        cosc = dphi * (0.5 - d2 / 24.0 * (1.0 - d2 / 30.0))
-    else:
-        sinc = math.sin(dphi) / dphi
-        cosc = (1.0 - math.cos(dphi)) / dphi
-    bx, by = ds * sinc, ds * cosc
-    c, s = math.cos(phi), math.sin(phi)
-    return x + c * bx - s * by, y + s * bx + c * by
-
-
 def integrate(robot: WMM, state: State, command: Command, dt: float) -> State:
     """The state after holding ``command`` for ``dt`` seconds, integrated exactly on the manifold.
 
@@ -137,25 +118,11 @@ def lateral_velocity(start: State, end: State, dt: float) -> float:
     )
 
 
-def lateral_velocities(x: np.ndarray, y: np.ndarray, phi: np.ndarray, dt: float) -> np.ndarray:
-    """:func:`lateral_velocity` over consecutive samples of a trajectory, shape (N - 1,)."""
-    dx, dy, dphi = np.diff(x), np.diff(y), np.diff(phi)
-    c, s = np.cos(phi[:-1]), np.sin(phi[:-1])
-    bx, by = c * dx + s * dy, -s * dx + c * dy
-    # log map of SE(2): v_y = -(dphi / 2) bx + (dphi / 2) cot(dphi / 2) by
-    half = 0.5 * dphi
-    small = np.abs(half) < 1e-4
-    safe = np.where(small, 1.0, half)
-    h2 = half * half
-    half_cot = np.where(small, 1.0 - h2 / 3.0 * (1.0 + h2 / 15.0), safe / np.tan(safe))
-    return (-half * bx + half_cot * by) / dt
-
-
 def mount_position(robot: WMM, state: State) -> np.ndarray:
     """World position of the first arm joint (the paper's mount point M, eq. 4), shape (3,) [m]."""
     config = robot.configuration(state)
     pin.forwardKinematics(robot.model, robot.data, config)
-    return robot.data.oMi[robot.model.getJointId(robot.arm_joints[0])].translation.copy()
+    return robot.data.oMi[robot.mount_joint_id].translation.copy()
 
 
 def arm_reach(robot: WMM) -> tuple[float, float]:
@@ -265,16 +232,36 @@ def arm_points(robot: WMM, state: State) -> np.ndarray:
     return np.array(points)
 
 
-def ee_frame_state(robot: WMM, state: State) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """End-effector placement and nonholonomic Jacobian from one Pinocchio call.
+class FrameState(NamedTuple):
+    """What one Pinocchio pass gives a controller about the end effector (arrays read-only).
 
-    ``pin.computeFrameJacobian`` runs the forward kinematics of the end effector's support and
-    updates its placement, so a controller needs nothing else per step.
+    Attributes:
+        position: End-effector position in the world frame, shape (3,) [m].
+        rotation: ``ee_to_world``, shape (3, 3).
+        jacobian: The nonholonomic Jacobian (6, 2 + n_arm), as :func:`ee_jacobian`.
+        mount: World position of the first arm joint (the mount point M), shape (3,) [m].
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    jacobian: np.ndarray
+    mount: np.ndarray
+
+
+def ee_frame_state(robot: WMM, state: State) -> FrameState:
+    """End-effector placement, nonholonomic Jacobian and mount point from one Pinocchio call.
+
+    ``pin.computeFrameJacobian`` runs the forward kinematics of the end effector's support (the
+    mount joint included) and updates its placement, so a controller needs nothing else per
+    step. The result for the last ``state`` object is kept: a coordinator and the trackers it
+    drives, asking about the same (immutable) state, share one pass.
 
     Returns:
-        (position (3,) [m], rotation ``ee_to_world`` (3, 3), Jacobian (6, 2 + n_arm)), as in
-        :func:`ee_position`, :func:`ee_pose` and :func:`ee_jacobian`. The arrays are fresh.
+        The :class:`FrameState`; its arrays are read-only and are not reused.
     """
+    cached = robot._frame_cache
+    if cached is not None and cached[0] is state:
+        return cached[1]
     model, data = robot.model, robot.data
     jac = pin.computeFrameJacobian(
         model, data, robot.configuration(state), robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
@@ -283,4 +270,13 @@ def ee_frame_state(robot: WMM, state: State) -> tuple[np.ndarray, np.ndarray, np
     columns = np.empty((6, jac.shape[1] - 1))
     columns[:, 0] = jac[:, 0]
     columns[:, 1:] = jac[:, 2:]  # drop the base's lateral velocity
-    return placement.translation.copy(), placement.rotation.copy(), columns
+    result = FrameState(
+        placement.translation.copy(),
+        placement.rotation.copy(),
+        columns,
+        data.oMi[robot.mount_joint_id].translation.copy(),
+    )
+    for array in result:
+        array.flags.writeable = False
+    robot._frame_cache = (state, result)
+    return result

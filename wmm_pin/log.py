@@ -4,20 +4,30 @@ from __future__ import annotations
 
 import csv
 import json
-from dataclasses import dataclass, field
+import zipfile
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
-#: Fields with one row per sample and one column each.
-SCALAR_FIELDS = (
-    "t", "x", "y", "phi", "x_d", "y_d", "phi_d", "v_d", "w_d", "v", "w",
-    "wheel_right", "wheel_left", "x_e", "y_e", "phi_e",
+from wmm_pin.errors import InvalidParameter
+from wmm_pin.geometry import lateral_velocities, wrap_angles
+
+#: Fields every log has, one row per sample.
+REQUIRED_FIELDS = (
+    "t", "x", "y", "phi", "q", "est", "v", "w", "qdot", "wheel_speeds", "wheel_angles", "ee",
+    "saturated", "diagnostics",
 )  # fmt: skip
-#: Fields with one row per sample and several columns.
-VECTOR_FIELDS = (
-    "q", "q_d", "qdot", "theta_e", "ee", "ee_d", "est", "wheel_angles", "diagnostics",
-)  # fmt: skip
+#: Fields of a run that tracked a posture reference (``None`` otherwise).
+POSTURE_FIELDS = ("x_d", "y_d", "phi_d", "v_d", "w_d", "q_d")
+#: Column labels of the fields with several columns (CSV), when not numbered.
+_LABELS = {
+    "est": ("est_x", "est_y", "est_phi"),
+    "wheel_speeds": ("wheel_speed_left", "wheel_speed_right"),
+    "wheel_angles": ("wheel_angle_left", "wheel_angle_right"),
+    "ee": ("ee_x", "ee_y", "ee_z"),
+    "ee_d": ("ee_d_x", "ee_d_y", "ee_d_z"),
+}
 
 
 @dataclass
@@ -25,28 +35,26 @@ class Log:
     """Every signal of a run, one row per sample k = 0..N (time t_k = k dt).
 
     The command in row k is the one held over [t_k, t_k+1]; the last row's command was computed
-    but not applied. Angles are unwrapped (continuous).
+    but not applied. Angles are unwrapped (continuous). Wheel pairs are (left, right).
 
     Attributes:
         t: Times, shape (N+1,) [s].
         x, y, phi: True base pose, shape (N+1,).
         q: True arm joints, shape (N+1, n_arm).
-        est: Pose the controller was given (odometry, noise), shape (N+1, 3).
-        x_d, y_d, phi_d, v_d, w_d: Base reference, shape (N+1,).
-        q_d: Joint reference, shape (N+1, n_arm).
-        v, w: Commanded base velocity, shape (N+1,).
+        est: Pose the controller was last given (odometry, noise, delay), shape (N+1, 3).
+        v, w: Base velocity the plant applied, shape (N+1,).
         qdot: Commanded joint rates, shape (N+1, n_arm).
-        wheel_right, wheel_left: Commanded wheel speeds (eq. 15), shape (N+1,) [rad/s].
-        wheel_angles: Integrated (left, right) wheel angles, shape (N+1, 2) [rad].
-        x_e, y_e, phi_e: Base tracking errors in the desired frame, shape (N+1,).
-        theta_e: Joint errors, shape (N+1, n_arm).
-        ee, ee_d: True and desired end-effector positions, shape (N+1, 3) (NaN where the
-            reference gives none).
+        wheel_speeds: Wheel speeds the plant applied (eq. 15), shape (N+1, 2) [rad/s].
+        wheel_angles: Wheel angles at each sample, shape (N+1, 2) [rad].
+        ee: True end-effector position, shape (N+1, 3) [m].
+        saturated: Whether the plant had to saturate a wheel, shape (N+1,).
         diagnostics: The controller's diagnostics (sliding variables), shape (N+1, k).
         diagnostic_names: Their names, length k.
-        lateral_residual: Body-frame lateral velocity of each step, shape (N,) [m/s].
-        saturated: Whether the plant had to saturate a wheel, shape (N+1,).
-        meta: Run parameters (robot, dt, options, seed, wall time...), JSON-serialisable.
+        meta: Run parameters (robot, dt, plant, options, seed, wall time...), JSON-serialisable.
+        x_d, y_d, phi_d, v_d, w_d: Base reference, shape (N+1,) (posture references only).
+        q_d: Joint reference, shape (N+1, n_arm) (posture references only).
+        ee_d: Desired end-effector position, shape (N+1, 3): the reference's, or the forward
+            kinematics of the desired posture.
     """
 
     t: np.ndarray
@@ -55,29 +63,23 @@ class Log:
     phi: np.ndarray
     q: np.ndarray
     est: np.ndarray
-    x_d: np.ndarray
-    y_d: np.ndarray
-    phi_d: np.ndarray
-    v_d: np.ndarray
-    w_d: np.ndarray
-    q_d: np.ndarray
     v: np.ndarray
     w: np.ndarray
     qdot: np.ndarray
-    wheel_right: np.ndarray
-    wheel_left: np.ndarray
+    wheel_speeds: np.ndarray
     wheel_angles: np.ndarray
-    x_e: np.ndarray
-    y_e: np.ndarray
-    phi_e: np.ndarray
-    theta_e: np.ndarray
     ee: np.ndarray
-    ee_d: np.ndarray
-    diagnostics: np.ndarray
-    diagnostic_names: tuple[str, ...]
-    lateral_residual: np.ndarray
     saturated: np.ndarray
+    diagnostics: np.ndarray
+    diagnostic_names: tuple[str, ...] = ()
     meta: dict = field(default_factory=dict)
+    x_d: np.ndarray | None = None
+    y_d: np.ndarray | None = None
+    phi_d: np.ndarray | None = None
+    v_d: np.ndarray | None = None
+    w_d: np.ndarray | None = None
+    q_d: np.ndarray | None = None
+    ee_d: np.ndarray | None = None
 
     @property
     def steps(self) -> int:
@@ -85,50 +87,154 @@ class Log:
         return int(self.t.shape[0] - 1)
 
     @property
+    def dt(self) -> float:
+        """Step length [s] (``meta["dt"]``, else the first interval)."""
+        if "dt" in self.meta:
+            return float(self.meta["dt"])
+        return float(self.t[1] - self.t[0]) if self.t.shape[0] > 1 else 1.0
+
+    @property
+    def has_posture_reference(self) -> bool:
+        """Whether the run tracked a posture reference (base errors are defined)."""
+        return all(getattr(self, name) is not None for name in POSTURE_FIELDS)
+
+    def _posture(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        if not self.has_posture_reference:
+            raise InvalidParameter(
+                "log", "the run tracked no posture reference: it has no base or joint errors"
+            )
+        return self.x_d, self.y_d, self.phi_d, self.q_d  # type: ignore[return-value]
+
+    @property
+    def x_e(self) -> np.ndarray:
+        """Along-track base error in the desired frame, shape (N+1,) [m]."""
+        x_d, y_d, phi_d, _ = self._posture()
+        return np.cos(phi_d) * (self.x - x_d) + np.sin(phi_d) * (self.y - y_d)
+
+    @property
+    def y_e(self) -> np.ndarray:
+        """Cross-track base error in the desired frame, shape (N+1,) [m]."""
+        x_d, y_d, phi_d, _ = self._posture()
+        return -np.sin(phi_d) * (self.x - x_d) + np.cos(phi_d) * (self.y - y_d)
+
+    @property
+    def phi_e(self) -> np.ndarray:
+        """Heading error wrapped to [-pi, pi), shape (N+1,) [rad]."""
+        _, _, phi_d, _ = self._posture()
+        return wrap_angles(self.phi - phi_d)
+
+    @property
+    def theta_e(self) -> np.ndarray:
+        """Joint errors, shape (N+1, n_arm)."""
+        return self.q - self._posture()[3]
+
+    @property
     def position_error(self) -> np.ndarray:
         """Base position error |(x, y) - (x_d, y_d)|, shape (N+1,) [m]."""
-        return np.hypot(self.x_e, self.y_e)
+        x_d, y_d, _, _ = self._posture()
+        return np.hypot(self.x - x_d, self.y - y_d)
+
+    @property
+    def ee_error(self) -> np.ndarray:
+        """|ee - ee_d|, shape (N+1,) [m]."""
+        if self.ee_d is None:
+            raise InvalidParameter("log", "the run has no desired end-effector position")
+        return np.linalg.norm(self.ee - self.ee_d, axis=1)
+
+    @property
+    def lateral_residual(self) -> np.ndarray:
+        """Body-frame lateral velocity of each step (eq. 7's residual), shape (N,) [m/s]."""
+        return lateral_velocities(self.x, self.y, self.phi, self.dt)
+
+    # ------------------------------------------------------------------ files
+    def arrays(self, prefix: str = "") -> dict[str, np.ndarray]:
+        """Every array of the log (``meta`` as JSON text), keyed ``prefix + name``."""
+        out = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if value is None:
+                continue
+            if f.name == "diagnostic_names":
+                value = np.array(value, dtype=str)
+            elif f.name == "meta":
+                value = np.array(json.dumps(value))
+            out[prefix + f.name] = np.asarray(value)
+        return out
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], prefix: str = "", source: str = "log") -> Log:
+        """The log whose :meth:`arrays` these are.
+
+        Raises:
+            InvalidParameter: A missing or malformed array (the field names ``source``).
+        """
+        values: dict[str, object] = {}
+        for f in fields(cls):
+            key = prefix + f.name
+            if key not in arrays:
+                if f.name in REQUIRED_FIELDS:
+                    raise InvalidParameter(source, f"has no array {key!r}")
+                continue
+            values[f.name] = arrays[key]
+        try:
+            values["diagnostic_names"] = tuple(str(n) for n in values.get("diagnostic_names", ()))
+            values["meta"] = json.loads(str(values.get("meta", "{}")))
+        except (TypeError, ValueError):
+            raise InvalidParameter(source, "its meta is not JSON") from None
+        log = cls(**values)  # type: ignore[arg-type]
+        log.check(source)
+        return log
+
+    def check(self, source: str = "log") -> None:
+        """Raise :class:`InvalidParameter` unless every array has one row per sample."""
+        if self.t.ndim != 1 or self.t.shape[0] < 1 or not isinstance(self.meta, dict):
+            raise InvalidParameter(source, "malformed: no time samples")
+        n = self.t.shape[0]
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray) and f.name != "diagnostic_names":
+                if value.shape[:1] != (n,) or value.dtype.kind not in "fbiu":
+                    raise InvalidParameter(source, f"array {f.name!r} has the wrong shape or type")
 
     def save_npz(self, path: str | Path) -> Path:
-        """Write every array (and ``meta`` as JSON) to a compressed ``.npz``."""
+        """Write every array (and ``meta`` as JSON) to a compressed ``.npz`` at ``path``."""
         path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_name(path.name + ".npz")
         path.parent.mkdir(parents=True, exist_ok=True)
-        arrays = {name: getattr(self, name) for name in (*SCALAR_FIELDS, *VECTOR_FIELDS)}
-        arrays["lateral_residual"] = self.lateral_residual
-        arrays["saturated"] = self.saturated
-        arrays["diagnostic_names"] = np.array(self.diagnostic_names, dtype=str)
-        arrays["meta"] = np.array(json.dumps(self.meta))
-        np.savez_compressed(path, **arrays)
+        np.savez_compressed(path, **self.arrays())  # type: ignore[arg-type]
         return path
 
     @classmethod
     def load_npz(cls, path: str | Path) -> Log:
-        """Read a log written by :meth:`save_npz`."""
-        with np.load(path, allow_pickle=False) as data:
-            values = {name: data[name] for name in data.files}
-        values["diagnostic_names"] = tuple(str(n) for n in values["diagnostic_names"])
-        values["meta"] = json.loads(str(values["meta"]))
-        return cls(**values)
+        """Read a log written by :meth:`save_npz`.
+
+        Raises:
+            InvalidParameter: The file is missing, not an ``.npz`` or not a log (field ``log``).
+        """
+        return cls.from_arrays(read_npz(path), source="log")
 
     def save_csv(self, path: str | Path) -> Path:
         """Write one row per sample; vector fields become columns ``q_1, q_2, ...``."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        columns: list[tuple[str, np.ndarray]] = [(n, getattr(self, n)) for n in SCALAR_FIELDS]
-        for name in VECTOR_FIELDS:
-            array = getattr(self, name)
+        columns: list[tuple[str, np.ndarray]] = []
+        derived = {}
+        if self.has_posture_reference:
+            derived = {"x_e": self.x_e, "y_e": self.y_e, "phi_e": self.phi_e}
+            derived["theta_e"] = self.theta_e
+        for name, value in [*self.arrays().items(), *derived.items()]:
+            if name in ("meta", "diagnostic_names"):
+                continue
+            array = np.asarray(value, dtype=float)
+            if array.ndim == 1:
+                columns.append((name, array))
+                continue
             if name == "diagnostics":
-                labels = list(self.diagnostic_names)
-            elif name in ("ee", "ee_d"):
-                labels = [f"{name}_{axis}" for axis in "xyz"]
-            elif name == "est":
-                labels = ["est_x", "est_y", "est_phi"]
-            elif name == "wheel_angles":
-                labels = ["wheel_angle_left", "wheel_angle_right"]
+                labels: tuple[str, ...] = self.diagnostic_names
             else:
-                labels = [f"{name}_{i + 1}" for i in range(array.shape[1])]
+                labels = _LABELS.get(name, tuple(f"{name}_{i + 1}" for i in range(array.shape[1])))
             columns.extend((label, array[:, i]) for i, label in enumerate(labels))
-        columns.append(("saturated", self.saturated.astype(int)))
         with path.open("w", newline="") as handle:
             writer = csv.writer(handle)
             writer.writerow([name for name, _ in columns])
@@ -136,3 +242,21 @@ class Log:
             for row in data:
                 writer.writerow([f"{value:.12g}" for value in row])
         return path
+
+
+def read_npz(path: str | Path, field: str = "log") -> dict[str, np.ndarray]:
+    """Every array of an ``.npz`` file, without pickles.
+
+    Raises:
+        InvalidParameter: Missing, unreadable, truncated or not an ``.npz`` (naming ``field``).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidParameter(field, f"file not found: {path}")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {name: data[name] for name in data.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
+        raise InvalidParameter(field, f"{path} is not a readable .npz log") from None
+
+

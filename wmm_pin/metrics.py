@@ -41,21 +41,20 @@ def metrics(log: Log) -> dict:
     ``wall_s``.
     """
     pos_error = log.position_error
-    final_ee = log.ee[-1] - log.ee_d[-1]
+    final_ee = log.ee_error[-1]
     tv_wd = total_variation(log.w_d)
-    posture = [abs(float(log.phi_e[-1]))] + [abs(float(e)) for e in log.theta_e[-1]]
+    phi_e = log.phi_e
+    posture = [abs(float(phi_e[-1]))] + [abs(float(e)) for e in log.theta_e[-1]]
     result = {
-        "final_ee_error_m": float(np.linalg.norm(final_ee))
-        if np.all(np.isfinite(final_ee))
-        else None,
+        "final_ee_error_m": float(final_ee),
         "final_posture_error_rad": posture,
         "max_pos_error_m": float(pos_error.max()),
-        "max_heading_error_rad": float(np.abs(log.phi_e).max()),
+        "max_heading_error_rad": float(np.abs(phi_e).max()),
         "time_to_1cm_s": settling_time(log.t, pos_error, 0.01),
         "time_to_1mm_s": settling_time(log.t, pos_error, 0.001),
         "peak_v": float(np.abs(log.v).max()),
         "peak_w": float(np.abs(log.w).max()),
-        "peak_wheel_speed": float(max(np.abs(log.wheel_right).max(), np.abs(log.wheel_left).max())),
+        "peak_wheel_speed": float(np.abs(log.wheel_speeds).max()),
         "tv_w_over_tv_wd": total_variation(log.w) / tv_wd if tv_wd > 0 else math.inf,
         "lateral_velocity_residual_max": float(np.abs(log.lateral_residual).max(initial=0.0)),
         "saturation_steps": int(log.saturated.sum()),

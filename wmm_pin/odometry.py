@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from wmm_pin.base import DiffDriveBase
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.geometry import TWO_PI, require_finite
+from wmm_pin.geometry import TWO_PI, arc_step, require_finite
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,7 @@ class Odometry:
         self.reset(pose)
 
     def reset(self, pose: tuple[float, float, float], counts: tuple[int, int] = (0, 0)) -> None:
-        """Restart the estimate at ``pose`` with the counters reading ``counts`` (right, left)."""
+        """Restart the estimate at ``pose`` with the counters reading ``counts`` (left, right)."""
         self.x, self.y, self.phi = (
             require_finite(pose[0], "pose.x"),
             require_finite(pose[1], "pose.y"),
@@ -85,23 +85,16 @@ class Odometry:
         """The current estimate (x, y, phi)."""
         return (self.x, self.y, self.phi)
 
-    def update(self, count_right: int, count_left: int) -> tuple[float, float, float]:
-        """Take a new pair of counter readings and return the updated pose estimate."""
+    def update(self, count_left: int, count_right: int) -> tuple[float, float, float]:
+        """Take a new pair of counter readings (left, right) and return the updated estimate."""
         res = self.encoder.resolution
-        d_right = (count_right - self._last[0]) * res
-        d_left = (count_left - self._last[1]) * res
-        self._last = (count_right, count_left)
+        d_left = (count_left - self._last[0]) * res
+        d_right = (count_right - self._last[1]) * res
+        self._last = (count_left, count_right)
         r, b = self.base.wheel_radius, self.base.half_track
         ds = 0.5 * r * (d_right + d_left)
         dphi = 0.5 * r * (d_right - d_left) / b
-        if abs(dphi) < 1e-12:
-            mid = self.phi
-            self.x += ds * math.cos(mid)
-            self.y += ds * math.sin(mid)
-        else:
-            radius = ds / dphi
-            self.x += radius * (math.sin(self.phi + dphi) - math.sin(self.phi))
-            self.y -= radius * (math.cos(self.phi + dphi) - math.cos(self.phi))
+        self.x, self.y = arc_step(self.x, self.y, self.phi, ds, dphi)
         self.phi += dphi
         return self.pose
 

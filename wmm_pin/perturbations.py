@@ -1,8 +1,9 @@
-r"""Perturbation signals of the simulator, drawn for a whole run before it starts.
+r"""Perturbation signals of the kinematic plant, drawn as the run goes.
 
-Every signal is an array with one row per simulation step, drawn from a generator the simulator
-spawns from its one seeded generator, so a run is reproducible from its seed and the hot loop
-only reads rows. The kinds of bounded additive disturbance :math:`d(t)` of amplitude :math:`a`:
+Each signal is sampled once per plant step with the step's start time t and length dt, in the
+order of the steps, and returns a tuple of floats (one per channel). Random signals draw from
+the generator they are given, in blocks, so a run is reproducible from its seed whatever the
+step. The kinds of bounded additive disturbance :math:`d(t)` of amplitude :math:`a`:
 
 - ``"uniform"``: piecewise constant, uniform in :math:`[-a, a]`, drawn anew every period T;
 - ``"constant"``: :math:`d = a`;
@@ -15,76 +16,129 @@ only reads rows. The kinds of bounded additive disturbance :math:`d(t)` of ampli
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
-import numpy.typing as npt
 
 #: Kinds of additive disturbance.
 DISTURBANCE_KINDS = ("uniform", "constant", "sine", "random_walk")
 
+#: Rows drawn at a time by the random signals.
+BLOCK = 256
 
-def reflect(values: np.ndarray, bound: float) -> np.ndarray:
-    """Fold ``values`` into [-bound, bound] by reflection at both ends (a triangle wave).
+
+class Signal(Protocol):
+    """A perturbation sampled step by step."""
+
+    def sample(self, t: float, dt: float) -> tuple[float, ...]:
+        """The value over the step [t, t + dt] (steps come in order)."""
+        ...
+
+
+def reflect(value: float, bound: float) -> float:
+    """Fold ``value`` into [-bound, bound] by reflection at both ends (a triangle wave).
 
     A random walk folded this way is the same walk reflected at each bound it reaches.
     """
     if bound <= 0.0:
-        return np.zeros_like(values)
+        return 0.0
     period = 4.0 * bound
-    y = np.mod(values + bound, period)
-    return np.where(y > 2.0 * bound, period - y, y) - bound
+    y = (value + bound) % period
+    return (period - y if y > 2.0 * bound else y) - bound
+
+
+class _Held:
+    """Uniform draws in [low, high] per channel, each held for ``period`` seconds."""
+
+    def __init__(
+        self, low: np.ndarray, high: np.ndarray, period: float, rng: np.random.Generator
+    ) -> None:
+        self._low, self._span = low, high - low
+        self._period = period
+        self._rng = rng
+        self._rows: list[tuple[float, ...]] = []
+
+    def sample(self, t: float, dt: float) -> tuple[float, ...]:
+        index = int(math.floor(t / self._period + 1e-9))
+        while index >= len(self._rows):
+            draws = self._rng.uniform(0.0, 1.0, (BLOCK, self._low.shape[0]))
+            self._rows.extend(map(tuple, (self._low + draws * self._span).tolist()))
+        return self._rows[index]
+
+
+class _Constant:
+    def __init__(self, values: np.ndarray) -> None:
+        self._values = tuple(values.tolist())
+
+    def sample(self, t: float, dt: float) -> tuple[float, ...]:
+        return self._values
+
+
+class _Sine:
+    def __init__(self, amplitudes: np.ndarray, frequency: float, rng: np.random.Generator):
+        self._amp = amplitudes.tolist()
+        self._omega = 2.0 * math.pi * frequency
+        self._phase = rng.uniform(0.0, 2.0 * math.pi, amplitudes.shape[0]).tolist()
+
+    def sample(self, t: float, dt: float) -> tuple[float, ...]:
+        wt = self._omega * t
+        return tuple(a * math.sin(wt + p) for a, p in zip(self._amp, self._phase, strict=True))
+
+
+class _RandomWalk:
+    def __init__(self, amplitudes: np.ndarray, period: float, rng: np.random.Generator):
+        self._amp = amplitudes.tolist()
+        self._period = period
+        self._rng = rng
+        self._walk = [0.0] * amplitudes.shape[0]
+        self._draws: list[list[float]] = []
+
+    def sample(self, t: float, dt: float) -> tuple[float, ...]:
+        if not self._draws:
+            self._draws = self._rng.normal(0.0, 1.0, (BLOCK, len(self._amp))).tolist()[::-1]
+        draw = self._draws.pop()
+        scale = math.sqrt(dt / self._period)
+        self._walk = [w + d * a * scale for w, d, a in zip(self._walk, draw, self._amp, strict=True)]
+        return tuple(reflect(w, a) for w, a in zip(self._walk, self._amp, strict=True))
 
 
 def disturbance(
     kind: str,
-    amplitudes: npt.ArrayLike,
-    steps: int,
-    dt: float,
+    amplitudes: Sequence[float] | np.ndarray,
     period: float,
     frequency: float,
     rng: np.random.Generator,
-) -> np.ndarray:
-    """A bounded additive disturbance for each channel, shape (steps, channels).
+) -> Signal:
+    """A bounded additive disturbance of each channel (see the module docstring).
 
     Args:
         kind: One of :data:`DISTURBANCE_KINDS`.
         amplitudes: Bound a of each channel, shape (channels,).
-        steps: Number of simulation steps.
-        dt: Step length [s].
         period: Hold time of a ``"uniform"`` draw; time scale of a ``"random_walk"`` [s].
         frequency: Frequency of a ``"sine"`` [Hz].
         rng: Where the draws come from.
 
     Returns:
-        Row k holds the disturbance over step k; every entry lies in [-a, a].
+        A signal whose every sample lies in [-a, a].
     """
     amp = np.asarray(amplitudes, dtype=float).reshape(-1)
-    channels = amp.shape[0]
     if kind == "uniform":
-        hold = max(1, round(period / dt))
-        draws = rng.uniform(-1.0, 1.0, (math.ceil(steps / hold), channels)) * amp
-        return np.repeat(draws, hold, axis=0)[:steps]
+        return _Held(-amp, amp, period, rng)
     if kind == "constant":
-        return np.broadcast_to(amp, (steps, channels)).copy()
+        return _Constant(amp)
     if kind == "sine":
-        phase = rng.uniform(0.0, 2.0 * math.pi, channels)
-        t = np.arange(steps)[:, None] * dt
-        return amp * np.sin(2.0 * math.pi * frequency * t + phase)
+        return _Sine(amp, frequency, rng)
     if kind == "random_walk":
-        increments = rng.normal(0.0, 1.0, (steps, channels)) * (amp * math.sqrt(dt / period))
-        walk = np.cumsum(increments, axis=0)
-        return np.column_stack([reflect(walk[:, i], amp[i]) for i in range(channels)])
+        return _RandomWalk(amp, period, rng)
     raise ValueError(f"unknown disturbance kind {kind!r}")
 
 
-def slip_factors(
-    slip: float, spread: float, steps: int, dt: float, period: float, rng: np.random.Generator
-) -> np.ndarray:
-    """Share of each wheel's speed that reaches the ground, shape (steps, 2) (right, left).
+def slip_factors(slip: float, spread: float, period: float, rng: np.random.Generator) -> Signal:
+    """Share of each wheel's speed that reaches the ground, (left, right).
 
     Each wheel loses ``slip`` plus a random share uniform in [0, ``spread``], drawn anew every
     ``period`` [s].
     """
-    hold = max(1, round(period / dt))
-    lost = slip + spread * rng.uniform(0.0, 1.0, (math.ceil(steps / hold), 2))
-    return 1.0 - np.repeat(lost, hold, axis=0)[:steps]
+    keep = np.full(2, 1.0 - slip)
+    return _Held(keep - spread, keep, period, rng)

@@ -1,4 +1,10 @@
-"""The desired motion sampled at one instant, and the protocols of trajectories and controllers."""
+"""What a controller tracks: the two kinds of reference, and the protocols of trajectories and
+controllers.
+
+A :class:`PostureReference` prescribes the whole robot (base pose and velocities, arm joints);
+an :class:`EEReference` prescribes only the end effector. Controllers say which kind they track
+and raise :class:`~wmm_pin.errors.WrongReference` for the other.
+"""
 
 from __future__ import annotations
 
@@ -7,14 +13,12 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+from wmm_pin.errors import WrongReference
 from wmm_pin.state import Command, State
 
 
-class Reference(NamedTuple):
-    """The desired motion at time ``t``.
-
-    Base and arm fields are ``None`` for references that prescribe only the end effector
-    (task-space paths); end-effector fields are ``None`` where a planner does not give them.
+class PostureReference(NamedTuple):
+    """The desired base and arm motion at time ``t`` (the paper's manoeuvre).
 
     Attributes:
         t: Time [s].
@@ -25,37 +29,82 @@ class Reference(NamedTuple):
         v_dot: Its derivative [m/s^2].
         w: Desired yaw rate w_d [rad/s].
         w_dot: Its derivative [rad/s^2].
-        q: Desired arm joints, shape (n_arm,).
-        qd: Their velocities, shape (n_arm,).
-        qdd: Their accelerations, shape (n_arm,).
-        ee: Desired end-effector position, shape (3,) [m].
-        ee_vel: Its velocity, shape (3,) [m/s].
-        ee_acc: Its acceleration, shape (3,) [m/s^2].
-        ee_rot: Desired end-effector orientation ``ee_to_world``, shape (3, 3), or ``None``.
-        ee_omega: Its angular velocity in the world frame, shape (3,) [rad/s], or ``None``.
+        q: Desired arm joints, shape (n_arm,) [rad or m].
+        qdot: Their desired rates, shape (n_arm,).
+        qddot: Their desired accelerations, shape (n_arm,).
     """
 
     t: float
-    x: float | None = None
-    y: float | None = None
-    phi: float | None = None
-    v: float | None = None
-    v_dot: float | None = None
-    w: float | None = None
-    w_dot: float | None = None
-    q: np.ndarray | None = None
-    qd: np.ndarray | None = None
-    qdd: np.ndarray | None = None
-    ee: np.ndarray | None = None
-    ee_vel: np.ndarray | None = None
-    ee_acc: np.ndarray | None = None
-    ee_rot: np.ndarray | None = None
-    ee_omega: np.ndarray | None = None
+    x: float
+    y: float
+    phi: float
+    v: float
+    v_dot: float
+    w: float
+    w_dot: float
+    q: np.ndarray
+    qdot: np.ndarray
+    qddot: np.ndarray
+
+
+class EEReference(NamedTuple):
+    """The desired end-effector motion at time ``t`` (world frame).
+
+    Attributes:
+        t: Time [s].
+        position: Desired position, shape (3,) [m].
+        velocity: Its velocity, shape (3,) [m/s].
+        acceleration: Its acceleration, shape (3,) [m/s^2].
+        rotation: Desired orientation ``ee_to_world``, shape (3, 3), or ``None`` (position only).
+        angular_velocity: Its angular velocity, shape (3,) [rad/s], or ``None``.
+    """
+
+    t: float
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    rotation: np.ndarray | None = None
+    angular_velocity: np.ndarray | None = None
+
+
+#: Either kind of reference.
+Reference = PostureReference | EEReference
+
+
+def require_posture(reference: object, who: str) -> PostureReference:
+    """``reference`` if it is a :class:`PostureReference`, else a :class:`WrongReference`.
+
+    Args:
+        reference: What the controller was given.
+        who: The controller's name, for the message.
+    """
+    if isinstance(reference, PostureReference):
+        return reference
+    raise WrongReference(
+        "reference",
+        f"{who} tracks a PostureReference (base pose x, y, phi, v, w and arm joints q); "
+        f"got {_kind(reference)}",
+    )
+
+
+def require_ee(reference: object, who: str) -> EEReference:
+    """``reference`` if it is an :class:`EEReference`, else a :class:`WrongReference`."""
+    if isinstance(reference, EEReference):
+        return reference
+    raise WrongReference(
+        "reference",
+        f"{who} tracks an EEReference (end-effector position, velocity, acceleration); "
+        f"got {_kind(reference)}",
+    )
+
+
+def _kind(reference: object) -> str:
+    return f"a {type(reference).__name__}"
 
 
 @runtime_checkable
 class Trajectory(Protocol):
-    """Anything that gives a :class:`Reference` at a time.
+    """Anything that gives a reference at a time.
 
     Attributes:
         duration: Length of the motion [s]; after it, the reference rests at its end.
@@ -67,19 +116,25 @@ class Trajectory(Protocol):
         """The reference at time ``t`` [s] (clamped to [0, duration])."""
         ...
 
-    def sample(self, times: Sequence[float] | np.ndarray) -> list[Reference]:
+    def sample(self, times: Sequence[float] | np.ndarray) -> Sequence[Reference]:
         """References at many times (a simulator calls this once, before its loop)."""
         ...
 
 
 @runtime_checkable
 class Controller(Protocol):
-    """A tracking law: the simulator runs any object with these two methods.
+    """A tracking law: the simulator runs any object with these members.
 
-    A controller may also expose ``diagnostic_names`` (a tuple of str) and ``diagnostics``
-    (a sequence of that many floats, replaced by each :meth:`command`), which the simulator logs;
-    the sliding-mode trackers log their sliding variables this way.
+    Attributes:
+        period: The control period it was designed for [s]; the simulator calls it every
+            ``period`` and holds its command in between.
+        diagnostic_names: Names of :attr:`diagnostics`.
+        diagnostics: Floats the simulator logs after each command (sliding variables).
     """
+
+    period: float
+    diagnostic_names: tuple[str, ...]
+    diagnostics: tuple[float, ...]
 
     def reset(self, state: State, reference: Reference) -> None:
         """Start (or restart) from ``state`` at rest, tracking ``reference``."""

@@ -84,6 +84,7 @@ class WMM:
         locked: Value of every locked joint, by name [rad or m].
         wheels: (left, right) wheels.
         q_lower, q_upper: Arm joint position limits, shape (n_arm,) (``+-inf`` where none).
+        q_mid: Middle of each limited joint's range (0 where unlimited), shape (n_arm,).
         qdot_max: Arm joint velocity limits, shape (n_arm,) (``inf`` where none).
     """
 
@@ -169,6 +170,10 @@ class WMM:
             ) from None
         self.data = self.model.createData()
         self.ee_frame_id = _frame_id(self.model, self.ee_frame)
+        #: Pinocchio id of the first arm joint (the mount point M), the root joint without arm.
+        self.mount_joint_id = self.model.getJointId(self.arm_joints[0]) if self.arm_joints else 1
+        #: The last (state, FrameState) of :func:`wmm_pin.kinematics.ee_frame_state`.
+        self._frame_cache: tuple[object, object] | None = None
 
         self._arm_idx_q = [self.model.idx_qs[self.model.getJointId(n)] for n in self.arm_joints]
         self._arm_nq = [self.model.nqs[self.model.getJointId(n)] for n in self.arm_joints]
@@ -176,7 +181,14 @@ class WMM:
         self.q_lower = np.array([info.joints[n].lower for n in self.arm_joints], dtype=float)
         self.q_upper = np.array([info.joints[n].upper for n in self.arm_joints], dtype=float)
         self.qdot_max = np.array([info.joints[n].velocity for n in self.arm_joints], dtype=float)
-        for array in (self.q_lower, self.q_upper, self.qdot_max):
+        limited = np.isfinite(self.q_lower) & np.isfinite(self.q_upper)
+        #: Middle of each limited joint's range (0 for unlimited joints), shape (n_arm,).
+        self.q_mid = np.where(
+            limited,
+            0.5 * (np.where(limited, self.q_lower, 0.0) + np.where(limited, self.q_upper, 0.0)),
+            0.0,
+        )
+        for array in (self.q_lower, self.q_upper, self.qdot_max, self.q_mid):
             array.flags.writeable = False
         logger.debug(
             "loaded %s: arm joints %s, end effector %s, locked %s",

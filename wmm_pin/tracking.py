@@ -1,21 +1,16 @@
 """Figures of an end-effector tracking run, from its :class:`~wmm_pin.log.Log`.
 
-:func:`tracking_figures` gives the numbers ``wmm track`` reports (keys :data:`FIGURE_KEYS`);
-:class:`TimedController` wraps any controller to measure its calls for ``step_us_median``.
+:func:`tracking_figures` gives the numbers ``wmm track`` reports (keys :data:`FIGURE_KEYS`).
 """
 
 from __future__ import annotations
 
 import math
-import time
-
 import numpy as np
 
 from wmm_pin.log import Log
 from wmm_pin.metrics import settling_time
-from wmm_pin.reference import Controller, Reference
 from wmm_pin.robot import WMM
-from wmm_pin.state import Command, State
 
 #: Keys of :func:`tracking_figures`, in the order ``wmm track`` writes them.
 FIGURE_KEYS = (
@@ -32,41 +27,6 @@ FIGURE_KEYS = (
 )
 
 
-class TimedController:
-    """A controller that records how long each :meth:`command` of the one it wraps takes.
-
-    Attributes:
-        inner: The wrapped controller.
-        step_s: Wall time of each call [s].
-    """
-
-    def __init__(self, inner: Controller) -> None:
-        """Wrap ``inner`` (its ``period``, ``gains`` and diagnostics show through)."""
-        self.inner = inner
-        self.step_s: list[float] = []
-
-    def __getattr__(self, name: str) -> object:
-        """Everything else is the wrapped controller's."""
-        return getattr(self.inner, name)
-
-    def reset(self, state: State, reference: Reference) -> None:
-        """Reset the wrapped controller and the timings."""
-        self.step_s = []
-        self.inner.reset(state, reference)
-
-    def command(self, t: float, state: State, reference: Reference) -> Command:
-        """The wrapped controller's command, timed."""
-        tick = time.perf_counter()
-        command = self.inner.command(t, state, reference)
-        self.step_s.append(time.perf_counter() - tick)
-        return command
-
-    @property
-    def step_us_median(self) -> float:
-        """Median call time [us] (0 before the first call)."""
-        return float(np.median(self.step_s) * 1e6) if self.step_s else 0.0
-
-
 def joint_limit_ratio(robot: WMM, q: np.ndarray) -> np.ndarray:
     """|q - centre| / half-range of each sample's worst joint, shape (k,).
 
@@ -77,16 +37,13 @@ def joint_limit_ratio(robot: WMM, q: np.ndarray) -> np.ndarray:
         q: Arm joints, shape (k, n_arm).
     """
     limited = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
-    lower = np.where(limited, robot.q_lower, 0.0)
-    upper = np.where(limited, robot.q_upper, 0.0)
-    half = np.where(limited & (upper > lower), 0.5 * (upper - lower), np.inf)
-    ratios = np.abs(q - 0.5 * (lower + upper)) / half
+    span = np.where(limited, robot.q_upper - robot.q_lower, 0.0)
+    half = np.where(limited & (span > 0), 0.5 * span, np.inf)
+    ratios = np.abs(q - robot.q_mid) / half
     return ratios.max(axis=1, initial=0.0)
 
 
-def tracking_figures(
-    robot: WMM, log: Log, settle_from: float = 5.0, step_us_median: float | None = None
-) -> dict[str, float | int | None]:
+def tracking_figures(robot: WMM, log: Log, settle_from: float = 5.0) -> dict[str, object]:
     """The figures of an end-effector tracking run, keyed as :data:`FIGURE_KEYS`.
 
     Args:
@@ -94,8 +51,6 @@ def tracking_figures(
         log: Its log (``ee_d`` set at every sample).
         settle_from: Start of the steady part of the run [s]: ``steady_ee_error_m`` is the
             largest error after it.
-        step_us_median: Median controller call [us] (see :class:`TimedController`); ``None``
-            when not measured.
 
     Returns:
         ``steady_ee_error_m``, ``max_ee_error_m`` [m]; ``time_to_1mm_s`` (the error stays
@@ -103,14 +58,14 @@ def tracking_figures(
         |q - centre| / half-range: at most 1 means within limits), ``max_joint_velocity_ratio``
         and ``max_wheel_speed_ratio`` (commanded over limit) over the applied commands;
         ``lateral_velocity_residual_max`` [m/s] (eq. 7), ``steps``, ``wall_s``,
-        ``step_us_median``.
+        ``step_us_median`` (the median controller call, as the simulator timed it) [us].
     """
-    error = np.linalg.norm(log.ee - log.ee_d, axis=1)
+    error = log.ee_error
     steady = error[log.t >= settle_from]
     applied = slice(0, log.steps)  # the last row's command is never applied
     qdot = log.qdot[applied]
     velocity_ratio = np.abs(qdot) / np.asarray(robot.qdot_max) if qdot.size else np.zeros((0, 0))
-    wheels = np.maximum(np.abs(log.wheel_right[applied]), np.abs(log.wheel_left[applied]))
+    wheels = np.abs(log.wheel_speeds[applied]).max(axis=1, initial=0.0)
     limit = robot.base.max_wheel_speed
     return {
         "steady_ee_error_m": float(steady.max()) if steady.size else None,
@@ -124,5 +79,5 @@ def tracking_figures(
         "lateral_velocity_residual_max": float(np.abs(log.lateral_residual).max(initial=0.0)),
         "steps": log.steps,
         "wall_s": float(log.meta.get("wall_s", math.nan)),
-        "step_us_median": step_us_median,
+        "step_us_median": log.meta.get("controller_us_median"),
     }

@@ -32,12 +32,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 
 from wmm_pin.errors import InfeasibleTrajectory, InvalidParameter
 from wmm_pin.geometry import require_finite, require_positive
 from wmm_pin.kinematics import base_pose_for
-from wmm_pin.reference import Reference
+from wmm_pin.reference import PostureReference
 from wmm_pin.robot import WMM
 
 # sigma and its derivatives (septic smooth step): sigma(0) = 0, sigma(1) = 1, the first three
@@ -427,44 +426,29 @@ class PostureTrajectory:
         """Length of the base path [m]."""
         return 0.0 if self.path is None else self.path.length
 
-    def at(self, t: float) -> Reference:
+    def at(self, t: float) -> PostureReference:
         """The reference at time ``t`` [s]."""
         return self.sample([t])[0]
 
-    def sample(self, times: Sequence[float] | np.ndarray) -> list[Reference]:
-        """References at many times, computed together (one Pinocchio call per sample)."""
+    def sample(self, times: Sequence[float] | np.ndarray) -> list[PostureReference]:
+        """References at many times, computed together."""
         a = self.sample_arrays(times)
-        robot = self.robot
-        model, data, frame = robot.model, robot.data, robot.ee_frame_id
-        configs = robot.configurations(a["x"], a["y"], a["phi"], a["q"])
-        n = a["t"].shape[0]
-        velocity = np.zeros((n, model.nv))
-        velocity[:, 0] = a["v"]
-        velocity[:, 2] = a["w"]
-        velocity[:, 3:] = a["qd"]
-        for name in ("q", "qd", "qdd"):
+        for name in ("q", "qdot", "qddot"):
             a[name].flags.writeable = False
         columns = [a[k].tolist() for k in ("t", "x", "y", "phi", "v", "v_dot", "w", "w_dot")]
-        refs = []
-        for k, (t, x, y, phi, v, v_dot, w, w_dot) in enumerate(zip(*columns, strict=True)):
-            jac = pin.computeFrameJacobian(model, data, configs[k], frame, pin.LOCAL_WORLD_ALIGNED)
-            ee = data.oMf[frame].translation.copy()
-            ee_vel = jac[:3] @ velocity[k]
-            ee.flags.writeable = False
-            ee_vel.flags.writeable = False
-            refs.append(
-                Reference(
-                    t, x, y, phi, v, v_dot, w, w_dot, a["q"][k], a["qd"][k], a["qdd"][k], ee, ee_vel
-                )
+        return [
+            PostureReference(t, x, y, phi, v, v_dot, w, w_dot, q, qdot, qddot)
+            for (t, x, y, phi, v, v_dot, w, w_dot), q, qdot, qddot in zip(
+                zip(*columns, strict=True), a["q"], a["qdot"], a["qddot"], strict=True
             )
-        return refs
+        ]
 
     def sample_arrays(self, times: Sequence[float] | np.ndarray) -> dict[str, np.ndarray]:
         """The base and joint references at many times, as arrays (no end-effector fields).
 
         Returns:
-            Arrays keyed ``t, x, y, phi, v, v_dot, w, w_dot`` of shape (N,) and ``q, qd, qdd`` of
-            shape (N, n_arm).
+            Arrays keyed ``t, x, y, phi, v, v_dot, w, w_dot`` of shape (N,) and ``q, qdot, qddot``
+            of shape (N, n_arm).
         """
         t = np.asarray(times, dtype=float).reshape(-1)
         if not np.all(np.isfinite(t)):
@@ -501,8 +485,8 @@ class PostureTrajectory:
             "w": w,
             "w_dot": w_dot,
             "q": self._q0 + shape[:, None] * delta,
-            "qd": rate[:, None] * delta,
-            "qdd": acc[:, None] * delta,
+            "qdot": rate[:, None] * delta,
+            "qddot": acc[:, None] * delta,
         }
 
 

@@ -32,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--duration", type=float, help="simulated time [s]")
     parser.add_argument("--json", metavar="FILE", help="write the figures as JSON ('-': stdout)")
     parser.add_argument("--plots", metavar="DIR", help="write figures as PNG here (matplotlib)")
-    parser.add_argument("--log", metavar="DIR", help="write every robot's and the object's log")
+    parser.add_argument("--log", metavar="FILE", help="write the team log (.npz)")
     add_view_arguments(parser)
     parser.set_defaults(func=run)
 
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         f"{f['object_max_heading_error_rad']:.3g} rad; grasp distances "
         f"{f['max_grasp_distance_deviation_m']:.3g} m, internal force "
         f"{f['max_internal_force_n']:.3g} N; time scale >= {f['min_time_scale']:.3f}; "
-        f"wheel saturation steps {log.meta['saturation_steps']}; {f['wall_s']:.2f} s",
+        f"wheel saturation steps {f['saturation_steps']}; {f['wall_s']:.2f} s",
         file=out,
     )
     if args.json:
@@ -96,10 +96,7 @@ def run(args: argparse.Namespace) -> int:
         for path in write_team_figures(team, log, args.plots, label):
             print(f"wrote {path}", file=out)
     if args.log:
-        folder = Path(args.log)
-        for i, robot_log in enumerate(log.robots):
-            print(f"wrote {robot_log.save_npz(folder / f'robot_{i}.npz')}", file=out)
-        print(f"wrote {log.object.save_npz(folder / 'object.npz')}", file=out)
+        print(f"wrote {log.save_npz(args.log)}", file=out)
     show(args, team.robots, log.robots, setup=lambda view: draw_payload(view, team, log), file=out)
     return 0
 
@@ -116,11 +113,11 @@ def draw_payload(view, team, log) -> None:
     object_to_world[:, 2, 2] = object_to_world[:, 3, 3] = 1.0
     object_to_world[:, :3, 3] = poses[:, :3]
     size = [max(v, 0.01) for v in team.payload.size]
-    view.add_box("payload", size, object_to_world, times=log.object.t, opacity=0.6)
+    view.add_box("payload", size, object_to_world, times=log.t, opacity=0.6)
     grasps = []
     for grasp in team.payload.grasps:
         frame = object_to_world.copy()
         frame[:, :3, 3] = np.einsum("nij,j->ni", object_to_world[:, :3, :3], grasp.position)
         frame[:, :3, 3] += poses[:, :3]
         grasps.append(frame)
-    view.add_frames("grasps", np.array(grasps), times=log.object.t, length=0.08)
+    view.add_frames("grasps", np.array(grasps), times=log.t, length=0.08)

@@ -282,7 +282,7 @@ def run_track(exp: TrackExperiment, progress=None):
     """Build the robot, path and tracker of ``exp``, simulate; return (robot, log, figures)."""
     from controllers.task_space import TaskSpaceGains, TaskSpaceTracker
     from wmm_pin.sim import simulate
-    from wmm_pin.tracking import TimedController, tracking_figures
+    from wmm_pin.tracking import tracking_figures
 
     robot = exp.build_robot()
     state = exp.start_state(robot)
@@ -294,7 +294,7 @@ def run_track(exp: TrackExperiment, progress=None):
                 f"gains.{key}", f"unknown gain; valid: {', '.join(sorted(valid))}"
             )
     gains = TaskSpaceGains(**{k: float(v) for k, v in exp.gains.items()})
-    tracker = TimedController(TaskSpaceTracker(robot, gains, period=exp.dt))
+    tracker = TaskSpaceTracker(robot, gains, period=exp.dt)
     duration = exp.duration if exp.duration is not None else trajectory.duration + 3.0
     log = simulate(
         robot,
@@ -305,7 +305,7 @@ def run_track(exp: TrackExperiment, progress=None):
         initial_state=state,
         progress=progress,
     )
-    figures = tracking_figures(robot, log, exp.settle_from, tracker.step_us_median)
+    figures = tracking_figures(robot, log, exp.settle_from)
     return robot, log, figures
 
 

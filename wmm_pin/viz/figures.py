@@ -51,7 +51,7 @@ def path_figure(robot: WMM, log: Log, title: str, snapshots: int = 8):
     fig, ax = plt.subplots(figsize=(7.5, 6.0))
     ax.plot(log.x_d, log.y_d, "--", color="tab:blue", lw=1.2, label="base, desired")
     ax.plot(log.x, log.y, "-", color="tab:blue", lw=1.8, alpha=0.8, label="base, real")
-    if np.all(np.isfinite(log.ee_d)):
+    if log.ee_d is not None:
         ax.plot(
             log.ee_d[:, 0],
             log.ee_d[:, 1],
@@ -126,8 +126,8 @@ def error_figure(robot: WMM, log: Log, title: str):
     axes[2].semilogy(
         log.t, np.maximum(log.position_error, floor), label="|base position error| [m]"
     )
-    if np.all(np.isfinite(log.ee_d)):
-        ee_error = np.linalg.norm(log.ee - log.ee_d, axis=1)
+    if log.ee_d is not None:
+        ee_error = log.ee_error
         axes[2].semilogy(log.t, np.maximum(ee_error, floor), label="|end-effector error| [m]")
     for level in (1e-2, 1e-3):
         axes[2].axhline(level, color="0.6", lw=0.8, ls=":")

@@ -1,7 +1,8 @@
 """Meshcat views of one robot or a team: replay, follow a simulation, export HTML.
 
-A :class:`MeshcatView` replays a :class:`~wmm_pin.log.Log`, follows a running simulation
-(:class:`LiveFollower`) or writes a self-contained HTML animation (:func:`export_html`).
+A :class:`MeshcatView` replays a :class:`~wmm_pin.log.Log`, draws a running simulation (through
+the observer :class:`~wmm_pin.viz.live_view.LiveView`) or writes a self-contained HTML animation
+(:func:`export_html`).
 
 The scene is built from each URDF's visual geometry with Pinocchio's ``MeshcatVisualizer``
 (meshes resolved from the URDF's folder, the given package folders and example-robot-data's):
@@ -34,12 +35,20 @@ import meshcat.geometry as mg
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
-from pinocchio.visualize import MeshcatVisualizer
 
 from wmm_pin.errors import InvalidParameter, ViewerError
 from wmm_pin.log import Log
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
+from wmm_pin.viz.animation import (
+    frame_times,
+    object_clips,
+    robot_clips,
+    sample_index,
+    trail_clips,
+)
+from wmm_pin.viz.drawn_robot import DrawnRobot
+from wmm_pin.viz.scene_parts import frame_triad, path_objects, trail_pieces
 from wmm_pin.viz.meshcat_scene import (
     SceneRecorder,
     f32,
@@ -50,99 +59,7 @@ from wmm_pin.viz.meshcat_scene import (
 
 logger = logging.getLogger(__name__)
 
-__all__ = ["LiveFollower", "MeshcatView", "export_html"]
-
-#: Colours (0xRRGGBB) of the drawn paths.
-BASE_PATH_COLOR = 0x2B6CB0
-EE_PATH_COLOR = 0x2F9E44
-EE_TRAIL_COLOR = 0xD62828
-#: Width of the desired base path ribbon [m].
-BASE_PATH_WIDTH = 0.02
-#: The end-effector trail becomes visible in pieces of this duration [s].
-TRAIL_PIECE = 0.25
-
-
-# ---------------------------------------------------------------------------- one drawn robot
-class _DrawnRobot:
-    """A robot's visual geometry in the scene and the poses of its geometry objects."""
-
-    def __init__(
-        self,
-        robot: WMM,
-        vis: meshcat.Visualizer,
-        node: str,
-        package_dirs: Sequence[str],
-    ) -> None:
-        self.robot = robot
-        self.node = node
-        self.model = robot.full_model
-        self.data = self.model.createData()
-        geometry = _visual_geometry(robot, package_dirs)
-        self.geometry = geometry
-        self.geometry_data = geometry.createData()
-        visualizer = MeshcatVisualizer(self.model, None, geometry)
-        visualizer.initViewer(viewer=vis)
-        visualizer.loadViewerModel(rootNodeName=node)
-        self.paths = [
-            "/meshcat/" + visualizer.getViewerNodeName(obj, pin.GeometryType.VISUAL)
-            for obj in geometry.geometryObjects
-        ]
-        self.scales = [np.asarray(obj.meshScale, dtype=float) for obj in geometry.geometryObjects]
-        self.ee_frame_id = self.model.getFrameId(robot.ee_frame)
-
-    def placements(
-        self, x: float, y: float, phi: float, q: np.ndarray, wheels: tuple[float, float]
-    ) -> list[pin.SE3]:
-        """World placement of every geometry object (``geometry_to_world``)."""
-        config = self.robot.full_configuration(State.trusted(x, y, phi, q), wheels)
-        pin.forwardKinematics(self.model, self.data, config)
-        pin.updateGeometryPlacements(self.model, self.data, self.geometry, self.geometry_data)
-        return list(self.geometry_data.oMg)
-
-    def ee_position(self) -> np.ndarray:
-        """End-effector position of the last :meth:`placements` call, shape (3,) [m]."""
-        return pin.updateFramePlacement(self.model, self.data, self.ee_frame_id).translation.copy()
-
-    def transform_commands(self, placements: list[pin.SE3]) -> list[dict]:
-        """``set_transform`` commands for every geometry object (mesh scale applied)."""
-        commands = []
-        for path, scale, placement in zip(self.paths, self.scales, placements, strict=True):
-            matrix = placement.homogeneous.copy()
-            matrix[:3, :3] *= scale
-            commands.append(set_transform_command(path, matrix))
-        return commands
-
-
-def _package_dirs(robot: WMM, extra: Sequence[str | Path]) -> list[str]:
-    """Folders ``package://`` meshes are looked for in.
-
-    ``extra``, the URDF's folder and three of its parents, and example-robot-data's ``share``
-    folder (for ``package://example-robot-data/...``).
-    """
-    dirs = [str(Path(d)) for d in extra]
-    source = Path(str(robot.source))
-    if source.is_file():
-        dirs += [str(p) for p in list(source.resolve().parents)[:4]]
-    try:
-        import example_robot_data
-
-        robots = Path(example_robot_data.getModelPath("panda_description/urdf/panda.urdf"))
-        dirs += [str(robots.resolve().parents[1]), str(robots.resolve())]
-    except (ImportError, OSError, ValueError, IndexError):  # example-robot-data is optional
-        pass
-    return dirs
-
-
-def _visual_geometry(robot: WMM, package_dirs: Sequence[str | Path]) -> pin.GeometryModel:
-    dirs = _package_dirs(robot, package_dirs)
-    try:
-        return pin.buildGeomFromUrdfString(robot.full_model, robot.info.xml, pin.VISUAL, None, dirs)
-    except (RuntimeError, ValueError) as exc:
-        raise ViewerError(
-            f"{robot.source}: cannot load the visual geometry ({exc}); searched {dirs}, pass "
-            "package_dirs= for package:// meshes"
-        ) from None
-
+__all__ = ["MeshcatView", "export_html"]
 
 # ---------------------------------------------------------------------------- the view
 class MeshcatView:
@@ -186,12 +103,12 @@ class MeshcatView:
         self.camera: tuple[np.ndarray, np.ndarray] | None = None
         self._recorder = SceneRecorder(forward=server)
         self._vis = meshcat.Visualizer(window=self._recorder)
-        self._drawn: list[_DrawnRobot] = []
+        self._drawn: list[DrawnRobot] = []
         names: set[str] = set()
         for i, robot in enumerate(self.robots):
             name = robot.name if robot.name not in names else f"{robot.name}_{i}"
             names.add(name)
-            self._drawn.append(_DrawnRobot(robot, self._vis, f"wmm/robots/{name}", package_dirs))
+            self._drawn.append(DrawnRobot(robot, self._vis, f"wmm/robots/{name}", package_dirs))
         self._animated: list[tuple[str, np.ndarray, np.ndarray]] = []  # path, times, poses
         self._trails: list[list[tuple[str, float]]] = []  # per robot: (path, visible from)
         if self.logs is not None:
@@ -206,37 +123,22 @@ class MeshcatView:
         """Length of the longest log [s] (0 without logs)."""
         return max((float(log.t[-1]) for log in self.logs), default=0.0) if self.logs else 0.0
 
-    def _draw_paths(self, drawn: _DrawnRobot, log: Log) -> None:
+    def _draw_paths(self, drawn: DrawnRobot, log: Log) -> None:
         base = f"wmm/paths/{drawn.node.rsplit('/', 1)[-1]}"
-        xy = np.column_stack([log.x_d, log.y_d])
-        xy = xy[np.all(np.isfinite(xy), axis=1)]
-        if len(xy) >= 2:
-            self._vis[f"{base}/base_desired"].set_object(
-                _ribbon(_thin(xy), BASE_PATH_WIDTH, 0.002),
-                mg.MeshLambertMaterial(color=BASE_PATH_COLOR, opacity=0.8, transparent=True),
-            )
-        ee_d = log.ee_d[np.all(np.isfinite(log.ee_d), axis=1)]
-        if len(ee_d) >= 2:
-            self._vis[f"{base}/ee_desired"].set_object(
-                mg.Line(mg.PointsGeometry(_thin(ee_d).T), mg.LineBasicMaterial(color=EE_PATH_COLOR))
-            )
+        for name, drawing in path_objects(log):
+            self._vis[f"{base}/{name}"].set_object(drawing)
         pieces: list[tuple[str, float]] = []
-        stride = max(1, int(round(TRAIL_PIECE / max(_dt(log), 1e-9))))
-        for k, start in enumerate(range(0, log.steps, stride)):
-            stop = min(start + stride, log.steps)
-            points = log.ee[start : stop + 1 : max(1, stride // 8)]
-            points = np.vstack([points, log.ee[stop]])
+        for k, (line, visible_from) in enumerate(trail_pieces(log)):
             path = f"{base}/ee_trail/{k:04d}"
-            self._vis[path].set_object(
-                mg.Line(mg.PointsGeometry(points.T), mg.LineBasicMaterial(color=EE_TRAIL_COLOR))
-            )
+            self._vis[path].set_object(line)
             self._recorder.send(set_property_command(f"/meshcat/{path}", "visible", False))
-            pieces.append((f"/meshcat/{path}", float(log.t[stop])))
+            pieces.append((f"/meshcat/{path}", visible_from))
         self._trails.append(pieces)
 
     def _frame_camera(self) -> None:
-        xs = np.concatenate([np.r_[log.x, log.x_d] for log in self.logs or []])
-        ys = np.concatenate([np.r_[log.y, log.y_d] for log in self.logs or []])
+        logs = self.logs or []
+        xs = np.concatenate([log.x for log in logs] + [log.x_d for log in logs if log.x_d is not None])
+        ys = np.concatenate([log.y for log in logs] + [log.y_d for log in logs if log.y_d is not None])
         xs, ys = xs[np.isfinite(xs)], ys[np.isfinite(ys)]
         centre = np.array([0.5 * (xs.min() + xs.max()), 0.5 * (ys.min() + ys.max()), 0.0])
         extent = max(xs.max() - xs.min(), ys.max() - ys.min(), 1.0)
@@ -317,18 +219,7 @@ class MeshcatView:
             for i, frame_poses in enumerate(poses):
                 self.add_frames(f"{name}/{i}", frame_poses, times=times, length=length)
             return
-        triad = mg.LineSegments(
-            mg.PointsGeometry(
-                position=np.array(
-                    [[0, 0, 0], [1, 0, 0], [0, 0, 0], [0, 1, 0], [0, 0, 0], [0, 0, 1]], dtype=float
-                ).T
-                * length,
-                color=np.array(
-                    [[1, 0, 0], [1, 0, 0], [0, 1, 0], [0, 1, 0], [0, 0, 1], [0, 0, 1]], dtype=float
-                ).T,
-            ),
-            mg.LineBasicMaterial(vertexColors=True),
-        )
+        triad = frame_triad(length)
         self._add_object(name, triad, None, poses, times)
 
     def _add_object(self, name, geometry, material, poses, times) -> None:
@@ -353,13 +244,40 @@ class MeshcatView:
         self._recorder.send(set_transform_command(path, poses[0]))
         self._animated.append((path, times, poses))
 
+    def send(self, command: dict) -> None:
+        """Send one meshcat command to the scene (and the server, if any)."""
+        self._recorder.send(command)
+
+    def set_object(self, path: str, geometry: object, material: object | None = None) -> None:
+        """Set the geometry (and material) of the scene node ``path`` (under ``/meshcat``)."""
+        if material is None:
+            self._vis[path].set_object(geometry)
+        else:
+            self._vis[path].set_object(geometry, material)
+
+    def robot_commands(
+        self, index: int, state: State, wheel_angles: tuple[float, float]
+    ) -> tuple[list[dict], np.ndarray]:
+        """``set_transform`` commands drawing ``robots[index]`` at ``state``, and its EE position.
+
+        Returns:
+            (commands, end-effector position (3,) [m]).
+        """
+        drawn = self._drawn[index]
+        placements = drawn.placements(state.x, state.y, state.phi, state.q, wheel_angles)
+        return drawn.transform_commands(placements), drawn.ee_position()
+
+    def node_name(self, index: int) -> str:
+        """The scene name of ``robots[index]``."""
+        return self._drawn[index].node.rsplit("/", 1)[-1]
+
     # ------------------------------------------------------------------ poses over time
     def _robot_commands(self, t: float) -> list[dict]:
         if not self.logs:
             raise ViewerError("no log to show: build the view with logs (or use follow())")
         commands: list[dict] = []
         for drawn, log in zip(self._drawn, self.logs or [], strict=True):
-            k = _index(log, t)
+            k = sample_index(log, t)
             placements = drawn.placements(
                 float(log.x[k]),
                 float(log.y[k]),
@@ -400,10 +318,10 @@ class MeshcatView:
         """
         if not (speed > 0):
             raise InvalidParameter("speed", f"must be positive, got {speed}")
-        _check_fps(fps)
+        check_fps(fps)
         shown = {path: False for pieces in self._trails for path, _ in pieces}
         start = time.monotonic()
-        frames = _frame_times(self.duration, fps)
+        frames = frame_times(self.duration, fps)
         for t in frames:
             if math.isfinite(speed):
                 delay = start + t / speed - time.monotonic()
@@ -418,20 +336,6 @@ class MeshcatView:
                         self._recorder.send(set_property_command(path, "visible", True))
         return len(frames)
 
-    def follow(
-        self,
-        controller: object,
-        robot: int = 0,
-        *,
-        fps: float = 30.0,
-        speed: float | None = 1.0,
-    ) -> LiveFollower:
-        """A controller that draws ``robots[robot]`` as a simulation runs it.
-
-        See :class:`LiveFollower`.
-        """
-        return LiveFollower(self, controller, robot, fps=fps, speed=speed)
-
     # ------------------------------------------------------------------ animation and export
     def animation_command(self, fps: float = 30.0, *, play: bool = True) -> dict:
         """The meshcat ``set_animation`` command of the logs, decimated to ``fps``.
@@ -439,43 +343,17 @@ class MeshcatView:
         One position and one quaternion track (float32) per geometry object, a visibility
         track per piece of end-effector trail and one pair per moving extra object.
         """
-        _check_fps(fps)
+        check_fps(fps)
         if not self.logs:
             raise ViewerError("no log to animate: build the view with logs")
-        times = _frame_times(self.duration, fps)
-        animations = []
-        for drawn, log in zip(self._drawn, self.logs, strict=True):
-            n_geom = len(drawn.paths)
-            positions = np.empty((n_geom, len(times), 3))
-            quaternions = np.empty((n_geom, len(times), 4))
-            for j, t in enumerate(times):
-                k = _index(log, t)
-                placements = drawn.placements(
-                    float(log.x[k]),
-                    float(log.y[k]),
-                    float(log.phi[k]),
-                    _readonly(log.q[k]),
-                    (float(log.wheel_angles[k, 0]), float(log.wheel_angles[k, 1])),
-                )
-                for g, placement in enumerate(placements):
-                    positions[g, j] = placement.translation
-                    quaternions[g, j] = pin.Quaternion(placement.rotation).coeffs()
-            for g, path in enumerate(drawn.paths):
-                animations.append(_clip(path, times, positions[g], quaternions[g]))
-        for path, obj_times, poses in self._animated:
-            idx = np.clip(np.searchsorted(obj_times, times, side="right") - 1, 0, len(poses) - 1)
-            sel = poses[idx]
-            quats = np.array([pin.Quaternion(m[:3, :3]).coeffs() for m in sel])
-            animations.append(_clip(path, times, sel[:, :3, 3], quats))
-        for pieces in self._trails:
-            for path, start in pieces:
-                track = {
-                    "name": ".visible",
-                    "type": "bool",
-                    "times": [0.0, float(max(start, 1e-6))],
-                    "values": [False, True],
-                }
-                animations.append({"path": path, "clip": _clip_body([track])})
+        times = frame_times(self.duration, fps)
+        animations = [
+            clip
+            for drawn, log in zip(self._drawn, self.logs, strict=True)
+            for clip in robot_clips(drawn, log, times)
+        ]
+        animations += object_clips(self._animated, times)
+        animations += trail_clips(self._trails)
         return {
             "type": "set_animation",
             "path": "",
@@ -510,100 +388,6 @@ class MeshcatView:
         return self._recorder.commands()
 
 
-class LiveFollower:
-    """A controller wrapper that draws its robot in a :class:`MeshcatView` while it runs.
-
-    Pass it to :func:`~wmm_pin.sim.simulate` instead of the controller; it forwards ``reset``,
-    ``command`` and every other attribute (``period``, ``diagnostics``...) to the wrapped one,
-    and every ``1 / fps`` of simulated time draws the pose it is given (the true pose unless
-    :class:`~wmm_pin.sim.SimOptions` add encoders or noise) with the end-effector trail so far.
-    With ``speed`` set, it also waits so the run goes no faster than ``speed`` times real time.
-    The simulator's loop is unchanged; the run's ``log.meta["controller"]`` names this class.
-
-    Attributes:
-        controller: The wrapped controller.
-        frames: Number of frames drawn.
-    """
-
-    def __init__(
-        self,
-        view: MeshcatView,
-        controller: object,
-        robot: int = 0,
-        *,
-        fps: float = 30.0,
-        speed: float | None = 1.0,
-    ) -> None:
-        """Wrap ``controller``; ``robot`` indexes ``view.robots``."""
-        if not 0 <= robot < len(view.robots):
-            raise InvalidParameter("robot", f"expected 0..{len(view.robots) - 1}, got {robot}")
-        if speed is not None and not speed > 0:
-            raise InvalidParameter("speed", f"must be positive or None, got {speed}")
-        self.controller = controller
-        self.frames = 0
-        self._view = view
-        self._drawn = view._drawn[robot]
-        self._period = 1.0 / _check_fps(fps)
-        self._speed = speed
-        self._next = 0.0
-        self._wall0 = 0.0
-        self._last: tuple[float, float, float] | None = None
-        self._wheels = [0.0, 0.0]
-        self._trail: list[np.ndarray] = []
-        self._trail_path = f"wmm/live/{self._drawn.node.rsplit('/', 1)[-1]}/ee_trail"
-
-    def __getattr__(self, name: str) -> object:
-        """Everything else comes from the wrapped controller."""
-        try:
-            controller = self.__dict__["controller"]
-        except KeyError:
-            raise AttributeError(name) from None
-        return getattr(controller, name)
-
-    def reset(self, state: State, reference: object) -> None:
-        """Reset the wrapped controller and draw the first pose."""
-        self.controller.reset(state, reference)  # type: ignore[attr-defined]
-        self._next, self._wall0, self._last = 0.0, time.monotonic(), None
-        self._wheels, self._trail = [0.0, 0.0], []
-        self._draw(0.0, state)
-
-    def command(self, t: float, state: State, reference: object) -> object:
-        """The wrapped controller's command; draws first when a frame is due."""
-        if t >= self._next - 1e-9:
-            self._draw(t, state)
-        return self.controller.command(t, state, reference)  # type: ignore[attr-defined]
-
-    def _draw(self, t: float, state: State) -> None:
-        robot = self._drawn.robot
-        if self._last is not None:  # wheel angles from the base motion since the last frame
-            x0, y0, phi0 = self._last
-            ahead = math.cos(phi0) * (state.x - x0) + math.sin(phi0) * (state.y - y0)
-            turn = state.phi - phi0
-            b, r = robot.base.half_track, robot.base.wheel_radius
-            self._wheels[0] += (ahead - b * turn) / r
-            self._wheels[1] += (ahead + b * turn) / r
-        self._last = (state.x, state.y, state.phi)
-        placements = self._drawn.placements(
-            state.x, state.y, state.phi, state.q, (self._wheels[0], self._wheels[1])
-        )
-        for command in self._drawn.transform_commands(placements):
-            self._view._recorder.send(command)
-        self._trail.append(self._drawn.ee_position())
-        if len(self._trail) >= 2:
-            self._view._vis[self._trail_path].set_object(
-                mg.Line(
-                    mg.PointsGeometry(np.array(self._trail).T),
-                    mg.LineBasicMaterial(color=EE_TRAIL_COLOR),
-                )
-            )
-        self.frames += 1
-        while self._next <= t + 1e-9:
-            self._next += self._period
-        if self._speed is not None:
-            delay = self._wall0 + t / self._speed - time.monotonic()
-            if delay > 0:
-                time.sleep(delay)
-
 
 def export_html(
     robots: WMM | Sequence[WMM],
@@ -636,13 +420,13 @@ def export_html(
             non-positive ``fps``.
         ViewerError: Meshes that cannot be found.
     """
-    _check_fps(fps)
+    check_fps(fps)
     view = MeshcatView(robots, logs, package_dirs=package_dirs)
     return view.export_html(path, fps, title=title)
 
 
 # ---------------------------------------------------------------------------- helpers
-def _check_fps(fps: float) -> float:
+def check_fps(fps: float) -> float:
     try:
         value = float(fps)
     except (TypeError, ValueError):
@@ -672,69 +456,9 @@ def _check_logs(robots: list[WMM], logs: list[Log]) -> None:
             raise InvalidParameter(field, f"is a run of {name!r}, not of {robot.name!r}")
 
 
-def _dt(log: Log) -> float:
-    return float(log.t[1] - log.t[0]) if log.t.shape[0] > 1 else 1.0
-
-
-def _index(log: Log, t: float) -> int:
-    """Index of the last sample at or before ``t``."""
-    k = int(np.searchsorted(log.t, t + 1e-9, side="right")) - 1
-    return min(max(k, 0), log.t.shape[0] - 1)
-
-
 def _readonly(q: np.ndarray) -> np.ndarray:
     q = np.array(q, dtype=float)
     q.flags.writeable = False
     return q
 
 
-def _frame_times(duration: float, fps: float) -> np.ndarray:
-    count = int(math.floor(duration * fps + 1e-9)) + 1
-    times = np.arange(count) / fps
-    if times[-1] < duration - 1e-9:
-        times = np.append(times, duration)
-    return times
-
-
-def _thin(points: np.ndarray, max_points: int = 2000) -> np.ndarray:
-    """Every k-th point (keeping the last) so a path has at most ``max_points``."""
-    stride = max(1, int(math.ceil(len(points) / max_points)))
-    return np.vstack([points[::stride], points[-1:]])
-
-
-def _ribbon(xy: np.ndarray, width: float, z: float) -> mg.TriangularMeshGeometry:
-    """A flat strip of ``width`` [m] along the polyline ``xy`` at height ``z``."""
-    steps = np.gradient(xy, axis=0)
-    norms = np.linalg.norm(steps, axis=1, keepdims=True)
-    normal = np.column_stack([-steps[:, 1], steps[:, 0]]) / np.where(norms > 0, norms, 1.0)
-    left, right = xy + 0.5 * width * normal, xy - 0.5 * width * normal
-    n = len(xy)
-    vertices = np.empty((2 * n, 3))
-    vertices[0::2, :2], vertices[1::2, :2] = left, right
-    vertices[:, 2] = z
-    i = np.arange(n - 1)
-    faces = np.concatenate(
-        [
-            np.column_stack([2 * i, 2 * i + 1, 2 * i + 2]),
-            np.column_stack([2 * i + 1, 2 * i + 3, 2 * i + 2]),
-        ]
-    )
-    return mg.TriangularMeshGeometry(vertices, faces)
-
-
-def _clip_body(tracks: list[dict]) -> dict:
-    # times are in seconds: three.js divides them by fps, so fps is 1.
-    return {"fps": 1, "name": "default", "tracks": tracks}
-
-
-def _clip(path: str, times: np.ndarray, positions: np.ndarray, quaternions: np.ndarray) -> dict:
-    tracks = [
-        {"name": ".position", "type": "vector3", "times": f32(times), "values": f32(positions)},
-        {
-            "name": ".quaternion",
-            "type": "quaternion",
-            "times": f32(times),
-            "values": f32(quaternions),
-        },
-    ]
-    return {"path": path, "clip": _clip_body(tracks)}

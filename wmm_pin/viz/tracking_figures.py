@@ -16,7 +16,7 @@ def tracking_figure(robot: WMM, log: Log, title: str):
     """End-effector error (log scale) and the limit ratios over time."""
     plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
-    error = np.linalg.norm(log.ee - log.ee_d, axis=1)
+    error = log.ee_error
     axes[0].semilogy(log.t, np.maximum(error, 1e-12), label="|end-effector error| [m]")
     axes[0].axhline(1e-3, color="0.6", lw=0.8, ls=":", label="1 mm")
     axes[0].set_ylabel("error [m]")
@@ -24,7 +24,7 @@ def tracking_figure(robot: WMM, log: Log, title: str):
     if robot.n_arm:
         velocity = np.abs(log.qdot) / np.asarray(robot.qdot_max)
         axes[1].plot(log.t, velocity.max(axis=1), label="joint velocity / limit")
-    wheels = np.maximum(np.abs(log.wheel_right), np.abs(log.wheel_left))
+    wheels = np.abs(log.wheel_speeds).max(axis=1)
     axes[1].plot(log.t, wheels / robot.base.max_wheel_speed, label="wheel speed / limit")
     axes[1].axhline(1.0, color="0.4", lw=0.8, ls="--")
     axes[1].set_ylabel("ratio")

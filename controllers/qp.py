@@ -1,0 +1,128 @@
+"""One osqp solver with a fixed sparsity pattern, set up once and updated every step.
+
+:class:`FixedPatternQP` is what the task-space tracker and the centralised coordinator solve
+through: the matrices' patterns are fixed when it is set up (every entry of a dense block is
+stored, zeros included), so each step only hands osqp new values.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import NamedTuple
+
+import numpy as np
+import osqp
+import scipy.sparse as sparse
+
+from wmm_pin.errors import NoSolutionFound
+
+logger = logging.getLogger(__name__)
+
+#: What osqp treats as infinite.
+OSQP_INFINITY = 1e30
+#: osqp statuses taken as a solution.
+SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+
+
+class SolverResult(NamedTuple):
+    """osqp's solution and info, as ``OSQP.solve`` returns them (``x``, ``info``)."""
+
+    x: np.ndarray
+    info: object
+
+
+def dense_csc(matrix: np.ndarray, upper: bool = False) -> sparse.csc_matrix:
+    """A CSC matrix storing every entry (zeros included), so its sparsity pattern is fixed.
+
+    With ``upper``, only the upper triangle of the square ``matrix`` is stored (osqp's P).
+    """
+    rows, cols = matrix.shape
+    if upper:
+        row_index, col_index = np.triu_indices(rows)
+    else:
+        row_index, col_index = np.indices((rows, cols)).reshape(2, -1)
+    order = np.lexsort((row_index, col_index))  # CSC: column by column, rows ascending
+    row_index, col_index = row_index[order], col_index[order]
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(col_index, minlength=cols))])
+    data = np.asarray(matrix, dtype=float)[row_index, col_index]
+    return sparse.csc_matrix((data, row_index, indptr), shape=(rows, cols))
+
+
+class FixedPatternQP:
+    """minimise 1/2 x^T P x + q^T x subject to l <= A x <= u, with fixed patterns of P and A.
+
+    Args:
+        P: The cost Hessian's pattern (upper triangle stored), a CSC matrix.
+        q: Initial gradient.
+        A: The constraints' pattern, a CSC matrix.
+        lower, upper: Initial bounds (within +-:data:`OSQP_INFINITY`).
+        settings: osqp settings.
+    """
+
+    def __init__(
+        self,
+        P: sparse.csc_matrix,  # noqa: N803 - the QP's usual name
+        q: np.ndarray,
+        A: sparse.csc_matrix,  # noqa: N803
+        lower: np.ndarray,
+        upper: np.ndarray,
+        settings: dict,
+    ) -> None:
+        """Set the solver up once."""
+        self.solver = osqp.OSQP()
+        self.solver.setup(P, q, A, lower, upper, **settings)
+        # osqp 1.x: the compiled solver behind osqp.OSQP. Its update and solve are what
+        # OSQP.update and OSQP.solve call, without the wrapper's per-call bookkeeping
+        # (derivative caches, a namespace of every info field), which costs more than the
+        # solve itself at this size.
+        self._raw = getattr(self.solver, "_solver", None)
+
+    def warm_start(self, x: np.ndarray, y: np.ndarray) -> None:
+        """Start the next solve from primal ``x`` and dual ``y``."""
+        self.solver.warm_start(x=x, y=y)
+
+    def solve(
+        self,
+        problem: object,
+        *,
+        P_x: np.ndarray | None = None,  # noqa: N803
+        A_x: np.ndarray | None = None,  # noqa: N803
+        q: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+    ) -> np.ndarray:
+        """Update the values (``P_x``, ``A_x`` in the patterns' order) and solve.
+
+        Args:
+            problem: What to attach to a :class:`~wmm_pin.errors.NoSolutionFound`.
+            P_x: New values of P's stored entries, or ``None`` to keep them.
+            A_x: New values of A's stored entries, or ``None``.
+            q: The gradient.
+            lower: Lower bounds.
+            upper: Upper bounds.
+
+        Returns:
+            The solution (osqp's array: copy it to keep it past the next solve).
+
+        Raises:
+            NoSolutionFound: osqp's status is not solved (or solved inaccurately).
+        """
+        raw = self._raw
+        if raw is not None:
+            if P_x is not None or A_x is not None:
+                raw.update_data_mat(P_x=P_x, P_i=None, A_x=A_x, A_i=None)
+            raw.update_data_vec(q=q, l=lower, u=upper)
+            raw.solve()
+            info = raw.info
+            status, x = info.status_val, raw.solution.x
+            result: object = SolverResult(x, info)
+        else:  # pragma: no cover - another osqp build
+            changes = {k: v for k, v in (("Px", P_x), ("Ax", A_x)) if v is not None}
+            self.solver.update(q=q, l=lower, u=upper, **changes)
+            result = self.solver.solve(raise_error=False)
+            info, status, x = result.info, result.info.status_val, result.x  # type: ignore[attr-defined]
+        if status not in SOLVED:
+            raise NoSolutionFound(problem, result)
+        if status == osqp.SolverStatus.OSQP_SOLVED_INACCURATE:
+            logger.debug("osqp solved the QP inaccurately (%d iterations)", info.iter)  # type: ignore[attr-defined]
+        return x

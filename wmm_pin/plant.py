@@ -1,0 +1,231 @@
+r"""Plants: what the robot's body does with a command, and what its sensors report.
+
+The simulation loops (:func:`wmm_pin.sim.simulate` for one robot, :mod:`multi.team_sim` for a
+team) only ever talk to a :class:`Plant`: they reset it, hand it each command with the step
+length, read its true state for the log and give the controller what it measures. Any object
+with these members is a plant; :class:`KinematicPlant` is the exact kinematic model, and a
+physics engine's plant slots in the same way.
+
+:class:`KinematicPlant` holds each command over the step and integrates the unicycle and the arm
+exactly: the base moves along the arc of constant (v, w) (the exponential of SE(2), so its
+lateral velocity is zero by construction), each arm joint by ``qdot dt`` (exact for the arm's
+one-degree-of-freedom joints, the same as ``pin.integrate`` on their manifolds). On the way it
+applies what :class:`~wmm_pin.sim_options.SimOptions` asks for: wheel-speed saturation through
+:meth:`~wmm_pin.base.DiffDriveBase.saturate` (the plant's own limit when it differs from the
+robot's), wheel slip, bounded disturbances on (v, w) and the joint rates, a joint-rate limit.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+
+from wmm_pin import perturbations
+from wmm_pin.base import DiffDriveBase
+from wmm_pin.errors import InvalidParameter, InvalidState
+from wmm_pin.geometry import arc_step
+from wmm_pin.robot import WMM
+from wmm_pin.sensing import Sensors
+from wmm_pin.sim_options import SimOptions
+from wmm_pin.state import Command, State
+
+
+class Applied(NamedTuple):
+    """What the actuators did over the last step.
+
+    Attributes:
+        v: Forward speed commanded to the wheels (after saturation) [m/s].
+        w: Yaw rate commanded to the wheels [rad/s].
+        wheel_left: Left wheel speed (eq. 15) [rad/s].
+        wheel_right: Right wheel speed [rad/s].
+        saturated: Whether the plant scaled (v, w) down to its wheel limit.
+    """
+
+    v: float
+    w: float
+    wheel_left: float
+    wheel_right: float
+    saturated: bool
+
+
+def unapplied(robot: WMM, command: Command) -> Applied:
+    """A command as the robot's wheels would take it, unsaturated (the last sample of a run)."""
+    left, right = robot.base.wheel_speeds(command.v, command.w)
+    return Applied(command.v, command.w, left, right, False)
+
+
+@runtime_checkable
+class Plant(Protocol):
+    """One robot's body, as the simulation loops see it.
+
+    Attributes:
+        robot: The robot it simulates.
+        options: Its perturbation, sensing and control-period options.
+        seed: The seed its random signals were drawn from at the last :meth:`reset`.
+        state: The true state now.
+        applied: What the actuators did over the last step.
+        wheel_angles: (left, right) wheel angles since the reset [rad], positive forward.
+    """
+
+    robot: WMM
+    options: SimOptions
+    seed: int
+    state: State
+    applied: Applied
+    wheel_angles: tuple[float, float]
+
+    def reset(self, state: State, rng: np.random.Generator | None = None) -> None:
+        """Place the robot at ``state`` at rest; random signals from ``rng`` (or the seed)."""
+        ...
+
+    def step(self, command: Command, dt: float) -> State:
+        """Hold ``command`` for ``dt`` seconds; return the true state at the end."""
+        ...
+
+    def measure(self) -> State:
+        """What the sensors report now (odometric pose, joint positions)."""
+        ...
+
+    def describe(self) -> dict:
+        """The plant's kind and parameters, JSON-serialisable (for the log's meta)."""
+        ...
+
+
+def seeded(options: SimOptions, rng: np.random.Generator | None) -> tuple[int, np.random.Generator]:
+    """The seed and generator of a run: ``rng`` when given, else ``options.seed`` (or a fresh one).
+
+    A seed drawn here is returned so that the log can record it.
+    """
+    if rng is not None:
+        seed = int(rng.integers(0, 2**63 - 1))
+    elif options.seed is not None:
+        seed = options.seed
+    else:
+        seed = int(np.random.SeedSequence().entropy)  # type: ignore[arg-type]
+    return seed, np.random.default_rng(seed)
+
+
+class KinematicPlant:
+    """The exact kinematic model of a WMM (see the module docstring); a :class:`Plant`.
+
+    Args:
+        robot: The robot.
+        options: Perturbations and sensing (defaults: none).
+    """
+
+    def __init__(self, robot: WMM, options: SimOptions | None = None) -> None:
+        """Set up; call :meth:`reset` before the first step."""
+        options = options or SimOptions()
+        if not isinstance(options, SimOptions):
+            raise InvalidParameter("options", f"expected SimOptions, got {options!r}")
+        self.robot = robot
+        self.options = options
+        base = robot.base
+        limit = base.max_wheel_speed
+        if options.wheel_speed_limit is not None:
+            limit = options.wheel_speed_limit
+        #: The wheel geometry and the limit the plant saturates at.
+        self.base = DiffDriveBase(base.wheel_radius, base.half_track, limit)
+        self.sensors = Sensors(robot, options)
+        self.seed = 0
+        self.t = 0.0
+        self.state = robot.neutral_state()
+        self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
+        self.wheel_angles = (0.0, 0.0)
+        self._disturbance: perturbations.Signal | None = None
+        self._joint_disturbance: perturbations.Signal | None = None
+        self._slip: perturbations.Signal | None = None
+
+    def reset(self, state: State, rng: np.random.Generator | None = None) -> None:
+        """Place the robot at ``state`` at rest, wheels at 0; draw every random signal anew.
+
+        Each perturbation and the sensors draw from their own child of the run's generator, so
+        enabling one does not change the draws of the others.
+        """
+        self.robot.check_state(state)
+        options = self.options
+        self.seed, generator = seeded(options, rng)
+        streams = generator.spawn(4)
+        self._disturbance = self._joint_disturbance = self._slip = None
+        kind, period = options.disturbance_kind, options.disturbance_period
+        frequency = options.disturbance_frequency
+        if any(a > 0 for a in options.disturbance):
+            self._disturbance = perturbations.disturbance(
+                kind, options.disturbance, period, frequency, streams[0]
+            )
+        if options.joint_disturbance > 0 and self.robot.n_arm > 0:
+            amplitudes = [options.joint_disturbance] * self.robot.n_arm
+            self._joint_disturbance = perturbations.disturbance(
+                kind, amplitudes, period, frequency, streams[1]
+            )
+        if options.slip > 0 or options.slip_spread > 0:
+            self._slip = perturbations.slip_factors(
+                options.slip, options.slip_spread, period, streams[2]
+            )
+        self.t = 0.0
+        self.state = state
+        self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
+        self.wheel_angles = (0.0, 0.0)
+        self.sensors.reset(state, streams[3])
+
+    def step(self, command: Command, dt: float) -> State:
+        """Hold ``command`` for ``dt`` [s] and return the true state at the end.
+
+        Raises:
+            InvalidState: A non-finite command, a command of the wrong size, or a state that
+                became non-finite.
+        """
+        v, w, qdot = command.v, command.w, command.qdot
+        state = self.state
+        q = state.q
+        if qdot.shape != q.shape:
+            raise InvalidState(
+                "command.qdot", f"has {qdot.shape[0]} entries, the robot has {q.shape[0]} joints"
+            )
+        if not math.isfinite(v + w + float(qdot.sum())):
+            raise InvalidState("command", f"is non-finite: {command}")
+        base, t = self.base, self.t
+        saturated = False
+        if self.options.saturate_wheels and base.wheel_speed_ratio(v, w) > 1.0:
+            v, w = base.saturate(v, w)
+            saturated = True
+        left, right = base.wheel_speeds(v, w)
+        if self._slip is not None:
+            keep_left, keep_right = self._slip.sample(t, dt)
+            ds, dphi = base.body_velocity(left * keep_left, right * keep_right)
+            ds, dphi = ds * dt, dphi * dt
+        else:
+            ds, dphi = v * dt, w * dt
+        if self._disturbance is not None:
+            dist_v, dist_w = self._disturbance.sample(t, dt)
+            ds += dist_v * dt
+            dphi += dist_w * dt
+        rates = qdot
+        limit = self.options.joint_rate_limit
+        if limit is not None:
+            rates = np.clip(rates, -limit, limit)
+        if self._joint_disturbance is not None:
+            rates = rates + np.array(self._joint_disturbance.sample(t, dt))
+        q_next = q + rates * dt
+        q_next.flags.writeable = False
+        x, y = arc_step(state.x, state.y, state.phi, ds, dphi)
+        phi = state.phi + dphi
+        if not math.isfinite(x + y + phi):
+            raise InvalidState("state", f"became non-finite: pose ({x}, {y}, {phi}), {command}")
+        angle_left, angle_right = self.wheel_angles
+        self.wheel_angles = (angle_left + left * dt, angle_right + right * dt)
+        self.applied = Applied(v, w, left, right, saturated)
+        self.t = t + dt
+        self.state = State.trusted(x, y, phi, q_next)
+        self.sensors.sense(self.t, self.state, self.wheel_angles)
+        return self.state
+
+    def measure(self) -> State:
+        """The sensors' reading (see :class:`~wmm_pin.sensing.Sensors`)."""
+        return self.sensors.measured()
+
+    def describe(self) -> dict:
+        """``{"plant": "kinematic", "options": ...}``."""
+        return {"plant": "kinematic", "options": self.options.describe()}

@@ -1,0 +1,132 @@
+"""What the simulation loops record of each robot, step by step, and the :class:`Log` it becomes.
+
+One robot's run and every robot of a team are recorded the same way: the loop calls
+:meth:`Recorder.add` once per sample with what the plant did, and :meth:`Recorder.finish` turns
+the lists into arrays (appending to lists is cheaper in the loop than writing numpy rows) and
+computes the end-effector positions by forward kinematics, outside the loop.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from wmm_pin.log import Log
+from wmm_pin.plant import Applied
+from wmm_pin.robot import WMM
+from wmm_pin.state import State
+
+
+class Recorder:
+    """The samples of one robot's run.
+
+    Args:
+        robot: The robot.
+        diagnostic_names: Names of the controller's diagnostics logged each sample.
+    """
+
+    def __init__(self, robot: WMM, diagnostic_names: Sequence[str]) -> None:
+        """Start with no sample."""
+        self.robot = robot
+        self.diagnostic_names = tuple(diagnostic_names)
+        self.rows: list[tuple] = []
+        self.q: list[np.ndarray] = []
+        self.qdot: list[np.ndarray] = []
+        self.diagnostics: list[Sequence[float]] = []
+
+    def __len__(self) -> int:
+        """Number of samples recorded."""
+        return len(self.rows)
+
+    def add(
+        self,
+        state: State,
+        measured: State,
+        applied: Applied,
+        qdot: np.ndarray,
+        wheel_angles: tuple[float, float],
+        diagnostics: Sequence[float],
+    ) -> None:
+        """Record one sample.
+
+        Args:
+            state: The true state at the sample.
+            measured: What the controller was last given.
+            applied: What the plant applied over the step from this sample.
+            qdot: The joint rates commanded over it.
+            wheel_angles: (left, right) wheel angles at the sample [rad].
+            diagnostics: The controller's diagnostics.
+        """
+        self.rows.append(
+            (state.x, state.y, state.phi, measured.x, measured.y, measured.phi, *applied,
+             *wheel_angles)
+        )  # fmt: skip
+        self.q.append(state.q)
+        self.qdot.append(qdot)
+        self.diagnostics.append(diagnostics)
+
+    def finish(
+        self,
+        dt: float,
+        meta: dict,
+        *,
+        posture: dict[str, np.ndarray] | None = None,
+        ee_d: np.ndarray | None = None,
+    ) -> Log:
+        """The log of the samples recorded.
+
+        Args:
+            dt: Step length [s].
+            meta: Run parameters.
+            posture: Posture reference arrays ``x_d, y_d, phi_d, v_d, w_d`` (N+1,) and ``q_d``
+                (N+1, n_arm), when the run tracked one (``ee_d`` then defaults to their forward
+                kinematics).
+            ee_d: Desired end-effector positions, shape (N+1, 3) or more rows (cut to N+1).
+        """
+        robot, n, arm = self.robot, len(self.rows), self.robot.n_arm
+        rows = np.array(self.rows, dtype=float).reshape(n, 13)
+        x, y, phi = rows[:, 0].copy(), rows[:, 1].copy(), rows[:, 2].copy()
+        q = np.array(self.q, dtype=float).reshape(n, arm)
+        reference: dict[str, np.ndarray] = {}
+        if posture is not None:
+            reference = {name: np.asarray(values)[:n].copy() for name, values in posture.items()}
+            if ee_d is None:
+                ee_d = ee_positions(robot, reference["x_d"], reference["y_d"],
+                                    reference["phi_d"], reference["q_d"])  # fmt: skip
+        return Log(
+            t=np.arange(n) * dt,
+            x=x,
+            y=y,
+            phi=phi,
+            q=q,
+            est=rows[:, 3:6].copy(),
+            v=rows[:, 6].copy(),
+            w=rows[:, 7].copy(),
+            qdot=np.array(self.qdot, dtype=float).reshape(n, arm),
+            wheel_speeds=rows[:, 8:10].copy(),
+            wheel_angles=rows[:, 11:13].copy(),
+            ee=ee_positions(robot, x, y, phi, q),
+            saturated=rows[:, 10].astype(bool),
+            diagnostics=np.array(self.diagnostics, dtype=float).reshape(
+                n, len(self.diagnostic_names)
+            ),
+            diagnostic_names=self.diagnostic_names,
+            meta=meta,
+            ee_d=None if ee_d is None else np.asarray(ee_d, dtype=float)[:n].copy(),
+            **reference,
+        )
+
+
+def ee_positions(
+    robot: WMM, x: np.ndarray, y: np.ndarray, phi: np.ndarray, q: np.ndarray
+) -> np.ndarray:
+    """World end-effector positions of many states, shape (N, 3) [m]."""
+    model, data, frame = robot.model, robot.data, robot.ee_frame_id
+    configurations = robot.configurations(x, y, phi, q)
+    out = np.empty((configurations.shape[0], 3))
+    for k, config in enumerate(configurations):
+        pin.forwardKinematics(model, data, config)
+        out[k] = pin.updateFramePlacement(model, data, frame).translation
+    return out

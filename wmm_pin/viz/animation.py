@@ -1,0 +1,95 @@
+"""The pieces of a Meshcat animation: frame times, tracks of the robots, objects and trails."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from wmm_pin.log import Log
+from wmm_pin.viz.drawn_robot import DrawnRobot
+from wmm_pin.viz.meshcat_scene import f32
+
+
+def sample_index(log: Log, t: float) -> int:
+    """Index of the last sample of ``log`` at or before ``t`` [s]."""
+    k = int(np.searchsorted(log.t, t + 1e-9, side="right")) - 1
+    return min(max(k, 0), log.t.shape[0] - 1)
+
+
+def frame_times(duration: float, fps: float) -> np.ndarray:
+    """Times of an animation of ``duration`` [s] at ``fps``, the end included [s]."""
+    count = int(math.floor(duration * fps + 1e-9)) + 1
+    times = np.arange(count) / fps
+    if times[-1] < duration - 1e-9:
+        times = np.append(times, duration)
+    return times
+
+
+def robot_clips(drawn: DrawnRobot, log: Log, times: np.ndarray) -> list[dict]:
+    """One position and one quaternion track (float32) per geometry object of a robot."""
+    n_geom = len(drawn.paths)
+    positions = np.empty((n_geom, len(times), 3))
+    quaternions = np.empty((n_geom, len(times), 4))
+    for j, t in enumerate(times):
+        k = sample_index(log, t)
+        q = log.q[k].copy()
+        q.flags.writeable = False
+        placements = drawn.placements(
+            float(log.x[k]),
+            float(log.y[k]),
+            float(log.phi[k]),
+            q,
+            (float(log.wheel_angles[k, 0]), float(log.wheel_angles[k, 1])),
+        )
+        for g, placement in enumerate(placements):
+            positions[g, j] = placement.translation
+            quaternions[g, j] = pin.Quaternion(placement.rotation).coeffs()
+    return [clip(path, times, positions[g], quaternions[g]) for g, path in enumerate(drawn.paths)]
+
+
+def object_clips(
+    animated: list[tuple[str, np.ndarray, np.ndarray]], times: np.ndarray
+) -> list[dict]:
+    """Tracks of the moving extra objects: (scene path, their times, ``object_to_world``)."""
+    clips = []
+    for path, obj_times, poses in animated:
+        idx = np.clip(np.searchsorted(obj_times, times, side="right") - 1, 0, len(poses) - 1)
+        sel = poses[idx]
+        quats = np.array([pin.Quaternion(m[:3, :3]).coeffs() for m in sel])
+        clips.append(clip(path, times, sel[:, :3, 3], quats))
+    return clips
+
+
+def trail_clips(trails: list[list[tuple[str, float]]]) -> list[dict]:
+    """A visibility track per piece of end-effector trail: (scene path, visible from [s])."""
+    clips = []
+    for pieces in trails:
+        for path, start in pieces:
+            track = {
+                "name": ".visible",
+                "type": "bool",
+                "times": [0.0, float(max(start, 1e-6))],
+                "values": [False, True],
+            }
+            clips.append({"path": path, "clip": clip_body([track])})
+    return clips
+
+
+def clip_body(tracks: list[dict]) -> dict:
+    # times are in seconds: three.js divides them by fps, so fps is 1.
+    return {"fps": 1, "name": "default", "tracks": tracks}
+
+
+def clip(path: str, times: np.ndarray, positions: np.ndarray, quaternions: np.ndarray) -> dict:
+    tracks = [
+        {"name": ".position", "type": "vector3", "times": f32(times), "values": f32(positions)},
+        {
+            "name": ".quaternion",
+            "type": "quaternion",
+            "times": f32(times),
+            "values": f32(quaternions),
+        },
+    ]
+    return {"path": path, "clip": clip_body(tracks)}
