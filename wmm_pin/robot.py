@@ -21,6 +21,10 @@ from wmm_pin.urdf_io import URDFInfo, parse_urdf_string, read_urdf
 
 logger = logging.getLogger(__name__)
 
+#: The paper robot's ready posture (theta_1, theta_2) [rad]: the arm bent, its end effector
+#: ahead of the base, away from the reach boundary and from the singular stretched posture.
+PAPER_READY = (math.pi / 4, -1.2)
+
 #: Largest offset [m] tolerated between the root link origin and the centre of the wheel axle.
 AXLE_CENTRE_TOLERANCE = 1e-3
 
@@ -262,7 +266,9 @@ class WMM:
             **kwargs: Passed to :meth:`from_urdf` (for example ``half_track=0.165`` for a real
                 Pioneer 3-DX track).
         """
-        return cls.from_urdf(urdf_path("paper_wmm.urdf"), "ee_link", **kwargs)  # type: ignore[arg-type]
+        robot = cls.from_urdf(urdf_path("paper_wmm.urdf"), "ee_link", **kwargs)  # type: ignore[arg-type]
+        robot.set_ready(PAPER_READY)
+        return robot
 
     @classmethod
     def mount(
