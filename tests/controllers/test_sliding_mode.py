@@ -13,7 +13,9 @@ import pytest
 
 from controllers.sliding_mode import SlidingModeGains, SlidingModeTracker
 from wmm_pin import WMM, InvalidParameter, State
+from wmm_pin.errors import WrongReference
 from wmm_pin.metrics import metrics
+from wmm_pin.reference import EEReference
 from wmm_pin.scenarios import SCENARIOS, displaced_start
 from wmm_pin.sim import simulate
 from wmm_pin.trajectory import PostureTrajectory
@@ -143,7 +145,7 @@ def test_wheel_speed_limit_is_never_exceeded(trajectories):
     robot = WMM.paper(max_wheel_speed=14.0)
     traj = PostureTrajectory(robot, SCENARIOS["2"].start, SCENARIOS["2"].goal)
     log, m = run(robot, traj, SCENARIOS["2"].initial_error)
-    wheels = np.maximum(np.abs(log.wheel_right), np.abs(log.wheel_left))
+    wheels = np.abs(log.wheel_speeds).max(axis=1)
     assert wheels.max() <= 14.0 * (1 + 1e-12)
     assert np.all(
         np.abs(log.v + robot.base.half_track * log.w) / robot.base.wheel_radius
@@ -200,3 +202,13 @@ def test_gains_validation(kwargs, field):
 def test_bad_period(paper_robot):
     with pytest.raises(InvalidParameter, match="period"):
         SlidingModeTracker(paper_robot, period=0.0)
+
+
+def test_an_end_effector_reference_is_refused_by_name(paper_robot, trajectories):
+    state = paper_robot.ready_state()
+    tracker = SlidingModeTracker(paper_robot)
+    tracker.reset(state, trajectories["1"].at(0.0))
+    ee = EEReference(0.0, np.zeros(3), np.zeros(3), np.zeros(3))
+    for call in (tracker.reset, lambda s, r: tracker.command(0.0, s, r)):
+        with pytest.raises(WrongReference, match="SlidingModeTracker tracks a PostureReference"):
+            call(state, ee)

@@ -8,14 +8,15 @@ import numpy as np
 import osqp
 import pytest
 
-from controllers.task_space import NoSolutionFound, TaskSpaceGains, TaskSpaceTracker
+from controllers.task_space import TaskSpaceGains, TaskSpaceTracker
 from tests.conftest import ARM_ROBOTS, start_state
 from wmm_pin import InvalidParameter, UnreachableTarget
+from wmm_pin.errors import NoSolutionFound, WrongReference
 from wmm_pin.ee_paths import circle, line
 from wmm_pin.kinematics import arm_reach, ee_jacobian, ee_pose, ee_position, mount_position
-from wmm_pin.reference import Controller, Reference
+from wmm_pin.reference import Controller, EEReference, PostureReference
 from wmm_pin.sim import simulate
-from wmm_pin.tracking import FIGURE_KEYS, TimedController, tracking_figures
+from wmm_pin.tracking import FIGURE_KEYS, tracking_figures
 
 DT = 0.01
 
@@ -71,7 +72,7 @@ def test_tracks_beyond_reach_with_steady_error_below_1mm(runs, name, kind):
     assert np.linalg.norm(traj.points() - mount, axis=1).max() > outer
     assert figures["steady_ee_error_m"] < 1e-3
     assert figures["max_ee_error_m"] < 5e-3
-    assert np.linalg.norm(log.ee[-1] - traj.at(traj.duration).ee) < 1e-4
+    assert np.linalg.norm(log.ee[-1] - traj.at(traj.duration).position) < 1e-4
     assert figures["max_joint_limit_ratio"] <= 1.0
     assert figures["max_joint_velocity_ratio"] <= 1.0
     assert figures["max_wheel_speed_ratio"] <= 1.0
@@ -96,10 +97,9 @@ def test_figures_have_the_issue_keys(runs, mounted_robots):
     robot, state, traj, log, figures = runs("panda", "circle")
     assert tuple(figures) == FIGURE_KEYS
     assert figures["steps"] == log.steps
-    timed = TimedController(TaskSpaceTracker(robot, period=DT))
-    short = run(robot, timed, traj, state, duration=0.5)
-    assert len(timed.step_s) == short.steps + 1
-    assert tracking_figures(robot, short, step_us_median=timed.step_us_median)["step_us_median"] > 0
+    short = run(robot, TaskSpaceTracker(robot, period=DT), traj, state, duration=0.5)
+    assert short.meta["controller"] == "TaskSpaceTracker"  # no wrapper in between
+    assert tracking_figures(robot, short)["step_us_median"] > 0  # the loop timed each call
 
 
 def test_is_a_controller_and_keeps_one_solver(mounted_robots):
@@ -128,8 +128,8 @@ def test_qp_is_inspectable_and_solved_exactly_when_no_bound_binds(mounted_robots
     np.testing.assert_allclose(problem.P, problem.P.T, atol=1e-12)
     assert np.linalg.eigvalsh(problem.P).min() > 0
     b, r = robot.base.half_track, robot.base.wheel_radius
-    np.testing.assert_allclose(problem.A[n, :2], [1 / r, b / r])
-    np.testing.assert_allclose(problem.A[n + 1, :2], [1 / r, -b / r])
+    np.testing.assert_allclose(problem.A[n, :2], [1 / r, -b / r])  # left wheel (eq. 15)
+    np.testing.assert_allclose(problem.A[n + 1, :2], [1 / r, b / r])  # right wheel
     # the cost's first term is |J u - x_c|^2 with the Jacobian of the kinematics module
     jac = ee_jacobian(robot, state)
     np.testing.assert_allclose(
@@ -173,7 +173,7 @@ def test_joint_limit_bounds_slow_down_near_the_limit(mounted_robots):
     ):
         q[1] = hi - distance
         state = robot.ready_state().replace(q=q)
-        ref = Reference(0.0, ee=ee_position(robot, state), ee_vel=np.zeros(3), ee_acc=np.zeros(3))
+        ref = EEReference(0.0, ee_position(robot, state), np.zeros(3), np.zeros(3))
         tracker.reset(state, ref)
         problem = tracker.build_qp(0.0, state, ref)
         assert problem.upper[2 + 1] == pytest.approx(min(expected, robot.qdot_max[1]))
@@ -196,7 +196,7 @@ def test_acceleration_limits(mounted_robots):
     robot = mounted_robots["ur5"]
     state, traj = _path(robot, "line", offset=INITIAL_ERROR)
     limits = np.full(robot.n_inputs, 0.8)
-    log = run(robot, TaskSpaceTracker(robot, max_accel=limits, period=DT), traj, state)
+    log = run(robot, TaskSpaceTracker(robot, accel_max=limits, period=DT), traj, state)
     commands = np.column_stack([log.v, log.w, log.qdot])
     accel = np.abs(np.diff(commands, axis=0)) / DT
     assert accel.max() <= 0.8 + 1e-9
@@ -223,11 +223,13 @@ def test_unreachable_height_and_bad_references_raise(mounted_robots):
     state = start_state(robot)
     high = ee_position(robot, state) + np.array([0.0, 0.0, 3.0])
     tracker = TaskSpaceTracker(robot)
-    ref = Reference(0.0, ee=high, ee_vel=np.zeros(3), ee_acc=np.zeros(3))
+    ref = EEReference(0.0, high, np.zeros(3), np.zeros(3))
     with pytest.raises(UnreachableTarget, match="height"):
         tracker.reset(state, ref)
-    with pytest.raises(InvalidParameter, match="ee_vel"):
-        tracker.reset(state, Reference(0.0, ee=high))
+    posture = PostureReference(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, state.q, state.q, state.q)
+    for call in (tracker.reset, lambda s, r: tracker.command(0.0, s, r)):
+        with pytest.raises(WrongReference, match="TaskSpaceTracker tracks an EEReference"):
+            call(state, posture)
     with pytest.raises(InvalidParameter, match="surface"):
         TaskSpaceGains(surface=-1.0)
     with pytest.raises(InvalidParameter, match="posture"):
@@ -266,7 +268,7 @@ def test_joint_centring_moves_limited_joints_towards_mid_range(mounted_robots):
 def test_diagnostics_are_logged_each_step(runs):
     robot, state, traj, log, figures = runs("panda", "line", with_error=True)
     assert log.diagnostic_names == ("s_x", "s_y", "s_z", "ee_error")
-    error = np.linalg.norm(log.ee - log.ee_d, axis=1)
+    error = log.ee_error
     np.testing.assert_allclose(log.diagnostics[:, 3], error, atol=1e-12)
     # the sliding variable decreases in norm once the robot is moving
     s = np.linalg.norm(log.diagnostics[:, :3], axis=1)
@@ -277,7 +279,7 @@ def test_diagnostics_are_logged_each_step(runs):
 def test_posture_of_continuous_joints_is_taken_the_short_way(mounted_robots):
     robot = mounted_robots["kinova"]  # joints 1, 4 and 6 are continuous
     state = start_state(robot)
-    ref = Reference(0.0, ee=ee_position(robot, state), ee_vel=np.zeros(3), ee_acc=np.zeros(3))
+    ref = EEReference(0.0, ee_position(robot, state), np.zeros(3), np.zeros(3))
     turned = state.q.copy()
     turned[0] += 2.0 * math.pi
     gradients = []

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from multi import InvalidTeam, LinePath2, ObjectTrajectory, SCurvePath
-from multi.coordinator import grasp_motion
+from multi.coordination import grasp_motion
 
 
 def test_scurve_length_tangent_and_curvature():

@@ -8,24 +8,33 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from controllers.task_space import NoSolutionFound
-from multi import CentralisedCoordinator, Coordinator, InvalidTeam, SlowingLaw
-from multi.coordinator import grasp_motion
-from multi.experiment import TeamExperiment
+from multi import (
+    CentralisedCoordinator,
+    Coordinator,
+    DecentralisedCoordinator,
+    InvalidTeam,
+    ObjectTrajectory,
+    Payload,
+    SCurvePath,
+    SlowingLaw,
+    Team,
+)
+from multi.coordination import grasp_motion
+from wmm_pin import WMM
+from wmm_pin.errors import NoSolutionFound
 from wmm_pin.kinematics import ee_jacobian, ee_position, mount_position
 
 
 @pytest.fixture(scope="module")
 def team():
-    exp = TeamExperiment()
-    exp.set("arm", ["panda", "ur5", "compact_arm"])
-    return exp.build()[0]
+    robots = [WMM.mount(arm, max_wheel_speed=12.0) for arm in ("panda", "ur5", "compact_arm")]
+    heights = [ee_position(r, r.ready_state())[2] for r in robots]
+    path = ObjectTrajectory(SCurvePath(5.0, 0.6), height=float(np.median(heights)))
+    return Team(robots, Payload.plate(0.6, 3), path)
 
 
-def _measure(team, states):
-    points = [ee_position(r, s).tolist() for r, s in zip(team.robots, states, strict=True)]
-    mounts = [mount_position(r, s).tolist() for r, s in zip(team.robots, states, strict=True)]
-    return [s.q.tolist() for s in states], points, mounts
+def _points(team, states):
+    return [ee_position(r, s).tolist() for r, s in zip(team.robots, states, strict=True)]
 
 
 def _moved(team, rng):
@@ -38,11 +47,13 @@ def _moved(team, rng):
 
 def test_centralised_rows_are_the_jacobians_and_the_rigid_grasp_map(team, rng):
     coordinator = CentralisedCoordinator(team)
+    assert isinstance(coordinator, Coordinator)
     coordinator.reset(list(team.start))
     states = _moved(team, rng)
-    qs, points, mounts = _measure(team, states)
-    pose = team.springs.equilibrium(points)
-    commands = coordinator.step(0.0, states, qs, points, mounts, pose)
+    commands = coordinator.step(0.0, states)
+    # the coordinator's estimate is the rigid fit of the end effectors it measured itself
+    pose = team.springs.equilibrium(_points(team, states))
+    np.testing.assert_allclose(coordinator.pose_hat, pose, atol=1e-12)
     problem = coordinator.problem
     n, starts = team.size, coordinator._starts
     xi_col = coordinator._xi
@@ -79,26 +90,24 @@ def test_centralised_keeps_one_solver_and_raises_no_solution_found(team):
     states = list(team.start)
     coordinator.reset(states)
     solver = coordinator._solver
-    qs, points, mounts = _measure(team, states)
-    pose = team.springs.equilibrium(points)
     for k in range(3):
-        coordinator.step(k * 0.01, states, qs, points, mounts, pose)
+        coordinator.step(k * 0.01, states)
     assert coordinator._solver is solver
     stubborn = CentralisedCoordinator(team, osqp_settings={"max_iter": 1, "check_termination": 1})
     stubborn.reset(states)
     moved = [s.replace(x=s.x + 0.05) for s in states]
-    qs, points, mounts = _measure(team, moved)
     with pytest.raises(NoSolutionFound, match="osqp status"):
-        stubborn.step(0.0, moved, qs, points, mounts, team.springs.equilibrium(points))
+        stubborn.step(0.0, moved)
 
 
 def test_decentralised_references_are_one_rigid_body(team, rng):
-    coordinator = Coordinator(team, consistency=0.6, consistency_residual=0.5)
+    coordinator = DecentralisedCoordinator(team, consistency=0.6, consistency_residual=0.5)
+    assert isinstance(coordinator, Coordinator)
     coordinator.reset(list(team.start))
     states = _moved(team, rng)
-    qs, points, mounts = _measure(team, states)
+    commands = coordinator.step(0.0, states)
+    points = _points(team, states)
     pose = team.springs.equilibrium(points)
-    commands = coordinator.step(0.0, states, qs, points, mounts, pose)
     assert len(commands) == team.size
     # beta from the fit's residual: the largest distance of an end effector from its grasp on
     # the fitted object
@@ -118,17 +127,23 @@ def test_decentralised_references_are_one_rigid_body(team, rng):
 
 
 def test_limit_uses_match_the_wheel_and_joint_ratios(team, rng):
-    coordinator = Coordinator(team)
+    coordinator = DecentralisedCoordinator(team)
     coordinator.reset(list(team.start))
     states = _moved(team, rng)
-    qs, points, mounts = _measure(team, states)
-    commands = coordinator.step(0.0, states, qs, points, mounts, team.springs.equilibrium(points))
-    for robot, command, (rate, position) in zip(
-        team.robots, commands, coordinator.uses, strict=True
+    commands = coordinator.step(0.0, states)
+    for robot, command, state, (rate, position) in zip(
+        team.robots, commands, states, coordinator.signals.uses, strict=True
     ):
         wheel = robot.base.wheel_speed_ratio(command.v, command.w)
         joint = float(np.max(np.abs(command.qdot) / robot.qdot_max))
         assert rate == pytest.approx(max(wheel, joint), rel=1e-12)
+        # position use: the larger of the worst joint's |q - mid| / half-range and the reach
+        half = 0.5 * (robot.q_upper - robot.q_lower)
+        joints = float(np.max(np.abs(state.q - robot.q_mid) / half))
+        reach = np.linalg.norm(ee_position(robot, state) - mount_position(robot, state))
+        from wmm_pin.kinematics import arm_reach
+
+        assert position == pytest.approx(max(joints, reach / arm_reach(robot)[1]), rel=1e-12)
         assert 0.0 < position < 1.0
 
 

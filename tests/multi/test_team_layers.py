@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from multi import ObjectLog
+from multi import TeamLog
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -42,11 +42,17 @@ def test_multi_imports_no_plotting_library_until_figures_are_asked_for():
     assert result.returncode == 0, result.stderr
 
 
-def test_object_log_round_trips(team_run, tmp_path):
+def test_team_log_round_trips_as_one_file(team_run, tmp_path):
     _, log, _ = team_run(robots=2, arm="compact_arm", payload="bar", duration=1.0)
-    path = log.object.save_npz(tmp_path / "object.npz")
-    back = ObjectLog.load_npz(path)
-    np.testing.assert_array_equal(back.forces, log.object.forces)
-    np.testing.assert_array_equal(back.pose, log.object.pose)
-    assert back.meta == log.object.meta
-    assert back.forces.shape == (101, 2, 3)
+    back = TeamLog.load_npz(log.save_npz(tmp_path / "team.npz"))
+    assert [p.name for p in tmp_path.iterdir()] == ["team.npz"]
+    np.testing.assert_array_equal(back.object.forces, log.object.forces)
+    np.testing.assert_array_equal(back.object.pose, log.object.pose)
+    np.testing.assert_array_equal(back.coordinator.time_scale, log.coordinator.time_scale)
+    for robot_back, robot_log in zip(back.robots, log.robots, strict=True):
+        np.testing.assert_array_equal(robot_back.x, robot_log.x)
+        np.testing.assert_array_equal(robot_back.ee_d, robot_log.ee_d)
+        assert robot_back.x_d is None  # a team robot tracks its grasp, not a posture
+    assert back.meta == log.meta
+    assert back.object.forces.shape == (101, 2, 3)
+    assert not any(np.isnan(r.ee_d).any() for r in back.robots)  # no NaN padding

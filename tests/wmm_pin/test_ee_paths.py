@@ -18,7 +18,7 @@ from wmm_pin.ee_paths import (
     read_waypoints,
     spline,
 )
-from wmm_pin.reference import Trajectory
+from wmm_pin.reference import EEReference, Trajectory
 
 WAYPOINTS = np.array([[0.0, 0.0, 0.5], [0.6, 0.3, 0.5], [1.2, -0.2, 0.6], [2.0, 0.1, 0.55]])
 
@@ -36,11 +36,11 @@ def trajectory(request) -> EETrajectory:
     return _trajectories()[request.param]
 
 
-def test_is_a_trajectory_with_only_ee_fields(trajectory):
+def test_is_a_trajectory_of_end_effector_references(trajectory):
     assert isinstance(trajectory, Trajectory)
     ref = trajectory.at(1.0)
-    assert ref.x is None and ref.q is None and ref.v is None
-    assert ref.ee.shape == ref.ee_vel.shape == ref.ee_acc.shape == (3,)
+    assert isinstance(ref, EEReference)
+    assert ref.position.shape == ref.velocity.shape == ref.acceleration.shape == (3,)
 
 
 def test_velocity_and_acceleration_are_the_derivatives(trajectory):
@@ -48,9 +48,13 @@ def test_velocity_and_acceleration_are_the_derivatives(trajectory):
     worst_v = worst_a = 0.0
     for t in np.linspace(0.05, trajectory.duration - 0.05, 37):
         before, now, after = trajectory.at(t - h), trajectory.at(t), trajectory.at(t + h)
-        worst_v = max(worst_v, float(np.abs((after.ee - before.ee) / (2 * h) - now.ee_vel).max()))
+        worst_v = max(
+            worst_v,
+            float(np.abs((after.position - before.position) / (2 * h) - now.velocity).max()),
+        )
         worst_a = max(
-            worst_a, float(np.abs((after.ee_vel - before.ee_vel) / (2 * h) - now.ee_acc).max())
+            worst_a,
+            float(np.abs((after.velocity - before.velocity) / (2 * h) - now.acceleration).max()),
         )
     assert worst_v < 1e-6
     assert worst_a < 1e-4
@@ -59,20 +63,20 @@ def test_velocity_and_acceleration_are_the_derivatives(trajectory):
 def test_rest_to_rest_within_speed_and_acceleration(trajectory):
     start, end = trajectory.at(0.0), trajectory.at(trajectory.duration)
     for ref in (start, end):
-        assert np.linalg.norm(ref.ee_vel) < 1e-12 and np.linalg.norm(ref.ee_acc) < 1e-9
+        assert np.linalg.norm(ref.velocity) < 1e-12 and np.linalg.norm(ref.acceleration) < 1e-9
     times = np.linspace(0, trajectory.duration, 2001)
-    speeds = [np.linalg.norm(trajectory.at(t).ee_vel) for t in times]
+    speeds = [np.linalg.norm(trajectory.at(t).velocity) for t in times]
     law = trajectory.timing
     assert max(speeds) <= law.speed + 1e-9
     tangential = [abs(law.at(t)[2]) for t in times]
     assert max(tangential) <= law.accel * (1 + 1e-9)
     # the reference rests at its end afterwards
-    np.testing.assert_allclose(trajectory.at(trajectory.duration + 5).ee, end.ee)
+    np.testing.assert_allclose(trajectory.at(trajectory.duration + 5).position, end.position)
 
 
 def test_line_and_circle_geometry():
     traj = _trajectories()["line"]
-    np.testing.assert_allclose(traj.at(traj.duration).ee, [2.0, 1.0, 0.5], atol=1e-12)
+    np.testing.assert_allclose(traj.at(traj.duration).position, [2.0, 1.0, 0.5], atol=1e-12)
     path = CirclePath.through([0.5, 0.0, 0.4], 0.5, 0.3)
     np.testing.assert_allclose(path.centre, [0.5 - 0.5 * math.sin(0.3), 0.5 * math.cos(0.3), 0.4])
     for s in np.linspace(0, path.length, 50):
@@ -102,7 +106,7 @@ def test_waypoints_from_csv(tmp_path):
     file.write_text("x,y,z\n" + "\n".join(",".join(map(str, row)) for row in WAYPOINTS))
     np.testing.assert_allclose(read_waypoints(file), WAYPOINTS)
     traj = spline(file)
-    np.testing.assert_allclose(traj.at(0).ee, WAYPOINTS[0], atol=1e-12)
+    np.testing.assert_allclose(traj.at(0).position, WAYPOINTS[0], atol=1e-12)
     bad = tmp_path / "bad.csv"
     bad.write_text("0,0,0\n1,2\n")
     with pytest.raises(InvalidParameter, match="expected x,y,z"):
@@ -137,9 +141,9 @@ def test_sample_equals_at_and_jerk_is_bounded(trajectory):
     times = np.linspace(0.0, trajectory.duration + 1.0, 301)
     for ref, t in zip(trajectory.sample(times), times, strict=True):
         one = trajectory.at(t)
-        np.testing.assert_allclose(ref.ee, one.ee, atol=1e-12)
-        np.testing.assert_allclose(ref.ee_vel, one.ee_vel, atol=1e-12)
-        np.testing.assert_allclose(ref.ee_acc, one.ee_acc, atol=1e-12)
+        np.testing.assert_allclose(ref.position, one.position, atol=1e-12)
+        np.testing.assert_allclose(ref.velocity, one.velocity, atol=1e-12)
+        np.testing.assert_allclose(ref.acceleration, one.acceleration, atol=1e-12)
     law, h = trajectory.timing, 1e-4
     jerks = [
         abs(law.at(t + h)[2] - law.at(t - h)[2]) / (2 * h)

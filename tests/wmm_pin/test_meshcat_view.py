@@ -16,7 +16,7 @@ import pytest
 import umsgpack
 
 from wmm_pin import WMM, InvalidParameter, urdf_path
-from wmm_pin.log import SCALAR_FIELDS, Log
+from wmm_pin.log import Log
 from wmm_pin.viz.meshcat_view import MeshcatView, export_html
 
 FPS = 30.0
@@ -80,14 +80,13 @@ def synthetic_log(robot: WMM, duration: float, dt: float = 0.01, y0: float = 0.0
     q = 0.5 * (lo + hi) + 0.3 * (hi - lo) * np.sin(0.5 * t)[:, None]
     b, r = robot.base.half_track, robot.base.wheel_radius
     wheels = np.column_stack([(v - b * w) / r * t, (v + b * w) / r * t])
-    fields = {name: np.zeros(n) for name in SCALAR_FIELDS}
-    fields.update(t=t, x=x, y=y, phi=phi, x_d=x, y_d=y, phi_d=phi)
+    zeros = np.zeros(n)
     return Log(
-        **fields, q=q, q_d=q, qdot=np.zeros_like(q), theta_e=np.zeros_like(q),
-        est=np.column_stack([x, y, phi]), ee=np.column_stack([x, y, np.full(n, 0.5)]),
-        ee_d=np.full((n, 3), np.nan), wheel_angles=wheels, diagnostics=np.zeros((n, 0)),
-        diagnostic_names=(), lateral_residual=np.zeros(n - 1), saturated=np.zeros(n, bool),
-        meta={"robot": robot.name},
+        t=t, x=x, y=y, phi=phi, q=q, est=np.column_stack([x, y, phi]), v=zeros, w=zeros,
+        qdot=np.zeros_like(q), wheel_speeds=np.zeros((n, 2)), wheel_angles=wheels,
+        ee=np.column_stack([x, y, np.full(n, 0.5)]), saturated=np.zeros(n, bool),
+        diagnostics=np.zeros((n, 0)), meta={"robot": robot.name},
+        x_d=x, y_d=y, phi_d=phi, v_d=zeros, w_d=zeros, q_d=q,
     )  # fmt: skip
 
 
@@ -223,20 +222,27 @@ def test_bad_inputs_name_the_field(tmp_path, paper_robot, spatial_robot, scenari
         MeshcatView(paper_robot, scenario2_log).add_box("b", (1, -1, 1), np.eye(4))
 
 
-def test_follower_draws_a_running_simulation_without_changing_it(paper_robot):
+def test_live_view_draws_a_running_simulation_without_changing_it(paper_robot):
     from controllers.sliding_mode import SlidingModeTracker
     from wmm_pin.scenarios import scenario
     from wmm_pin.sim import simulate
     from wmm_pin.trajectory import PostureTrajectory
+    from wmm_pin.viz.live_view import LiveView
 
     scen = scenario("1")
     trajectory = PostureTrajectory(paper_robot, scen.start, scen.goal)
     plain = simulate(paper_robot, SlidingModeTracker(paper_robot), trajectory, duration=1.0)
     view = MeshcatView(paper_robot)
-    follower = view.follow(SlidingModeTracker(paper_robot), fps=30, speed=None)
-    followed = simulate(paper_robot, follower, trajectory, duration=1.0)
+    waits: list[float] = []
+    live = LiveView(view, fps=30, speed=0.5, sleep=waits.append)
+    followed = simulate(
+        paper_robot, SlidingModeTracker(paper_robot), trajectory, duration=1.0, observers=[live]
+    )
     assert np.array_equal(plain.x, followed.x) and np.array_equal(plain.q, followed.q)
-    assert follower.frames == 31
+    assert followed.meta["controller"] == "SlidingModeTracker"  # the real controller
+    assert live.frames == 31
+    # at half speed (and no real sleep), the last frame (t = 1 s) is due 2 s after the start
+    assert 1.5 < max(waits) <= 2.0
     trail = [c for c in view.commands() if "/wmm/live/" in c.decode("latin-1", "replace")]
     assert trail  # the live end-effector trail was drawn
 

@@ -68,7 +68,12 @@ def test_jacobian_matches_finite_differences_on_the_manifold(arm_robot, rng):
 
 def test_ee_frame_state_is_pose_and_jacobian_in_one_call(arm_robot, rng):
     state = random_state(arm_robot, rng)
-    position, rotation, jac = ee_frame_state(arm_robot, state)
+    position, rotation, jac, mount = ee_frame_state(arm_robot, state)
+    np.testing.assert_allclose(mount, mount_position(arm_robot, state), atol=1e-12)
+    # kept for the same state object (a coordinator and its trackers share one pass), read-only
+    assert ee_frame_state(arm_robot, state).jacobian is jac and not jac.flags.writeable
+    other = state.replace(x=state.x + 1.0)
+    assert ee_frame_state(arm_robot, other).position[0] == pytest.approx(position[0] + 1.0)
     np.testing.assert_allclose(position, ee_position(arm_robot, state), atol=1e-12)
     np.testing.assert_allclose(rotation, ee_pose(arm_robot, state)[:3, :3], atol=1e-12)
     np.testing.assert_allclose(jac, ee_jacobian(arm_robot, state), atol=1e-12)

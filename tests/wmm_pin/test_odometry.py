@@ -13,12 +13,12 @@ def drive_arc(ticks_per_rev: int, v=0.3, w=0.4, duration=10.0, dt=0.01):
     base = DiffDriveBase(0.04, 0.04)
     enc = WheelEncoder(ticks_per_rev)
     odo = Odometry(base, enc, (0.5, -0.2, 0.1))
-    right_rate, left_rate = base.wheel_speeds(v, w)
+    left_rate, right_rate = base.wheel_speeds(v, w)
     worst_pos = worst_phi = 0.0
     steps = round(duration / dt)
     for k in range(1, steps + 1):
         t = k * dt
-        x, y, phi = odo.update(enc.count(right_rate * t), enc.count(left_rate * t))
+        x, y, phi = odo.update(enc.count(left_rate * t), enc.count(right_rate * t))
         # the exact arc of constant (v, w) from the same start
         ex = 0.5 + v / w * (math.sin(0.1 + w * t) - math.sin(0.1))
         ey = -0.2 - v / w * (math.cos(0.1 + w * t) - math.cos(0.1))

@@ -50,43 +50,60 @@ def straight(robot, traj, controller, options, duration=1.0):
 
 
 # ----------------------------------------------------------------------------- signals
+def series(signal, steps, dt=DT):
+    """The signal sampled over ``steps`` steps of ``dt``, shape (steps, channels)."""
+    return np.array([signal.sample(k * dt, dt) for k in range(steps)])
+
+
 def test_reflect_is_a_triangle_wave():
-    x = np.array([0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, -1.5, -3.0])
-    np.testing.assert_allclose(reflect(x, 1.0), [0.0, 0.5, 1.0, 0.5, 0.0, -1.0, 0.0, -0.5, 1.0])
+    x = [0.0, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, -1.5, -3.0]
+    expected = [0.0, 0.5, 1.0, 0.5, 0.0, -1.0, 0.0, -0.5, 1.0]
+    assert [reflect(v, 1.0) for v in x] == pytest.approx(expected)
 
 
 @pytest.mark.parametrize("kind", DISTURBANCE_KINDS)
 def test_disturbances_are_bounded_and_seeded(kind):
     amp = np.array([0.05, 0.2])
-    first = disturbance(kind, amp, 5000, DT, 0.1, 2.0, np.random.default_rng(1))
-    again = disturbance(kind, amp, 5000, DT, 0.1, 2.0, np.random.default_rng(1))
+    first = series(disturbance(kind, amp, 0.1, 2.0, np.random.default_rng(1)), 5000)
+    again = series(disturbance(kind, amp, 0.1, 2.0, np.random.default_rng(1)), 5000)
     assert first.shape == (5000, 2)
     assert np.all(np.abs(first) <= amp + 1e-15)
     np.testing.assert_array_equal(first, again)
 
 
+def test_held_draws_do_not_depend_on_the_step():
+    """A uniform draw is held for its period in time, whatever the step length."""
+    fine = series(disturbance("uniform", [1.0], 0.1, 1.0, np.random.default_rng(4)), 1000, 1e-3)
+    coarse = series(disturbance("uniform", [1.0], 0.1, 1.0, np.random.default_rng(4)), 100, 1e-2)
+    np.testing.assert_array_equal(fine[::10], coarse)
+
+
 def test_disturbance_shapes():
     rng = np.random.default_rng(3)
-    uniform = disturbance("uniform", [1.0], 1000, DT, 0.1, 1.0, rng)[:, 0]
+    uniform = series(disturbance("uniform", [1.0], 0.1, 1.0, rng), 1000)[:, 0]
     # held for period / dt = 50 steps, then redrawn
     assert np.all(uniform[:50] == uniform[0]) and uniform[50] != uniform[49]
-    assert np.all(disturbance("constant", [0.3], 10, DT, 0.1, 1.0, rng) == 0.3)
-    sine = disturbance("sine", [0.5], 1000, DT, 0.1, 2.0, rng)[:, 0]
+    assert np.all(series(disturbance("constant", [0.3], 0.1, 1.0, rng), 10) == 0.3)
+    sine = series(disturbance("sine", [0.5], 0.1, 2.0, rng), 1000)[:, 0]
     t = np.arange(1000) * DT
-    phase = math.atan2(sine[0], (sine[1] - sine[0]) / (DT * 2 * math.pi * 2.0))
-    np.testing.assert_allclose(sine, 0.5 * np.sin(2 * math.pi * 2.0 * t + phase), atol=1e-3)
+    # a sin(wt + p) = a cos(p) sin(wt) + a sin(p) cos(wt): the phase by least squares
+    basis = np.column_stack([np.sin(2 * math.pi * 2.0 * t), np.cos(2 * math.pi * 2.0 * t)])
+    cos_p, sin_p = np.linalg.lstsq(basis, sine / 0.5, rcond=None)[0]
+    assert math.hypot(cos_p, sin_p) == pytest.approx(1.0, abs=1e-12)
+    phase = math.atan2(sin_p, cos_p)
+    np.testing.assert_allclose(sine, 0.5 * np.sin(2 * math.pi * 2.0 * t + phase), atol=1e-12)
     # a random walk of std a after one period: the increments have std a sqrt(dt / T)
     # (away from the bounds, where the reflection leaves the increments alone)
-    walk = disturbance("random_walk", [1.0], 40000, DT, 0.1, 1.0, rng)[:, 0]
+    walk = series(disturbance("random_walk", [1.0], 0.1, 1.0, rng), 40000)[:, 0]
     inner = np.abs(walk[:-1]) < 0.5  # a 3.5-sigma step from there cannot reach a bound
     assert np.diff(walk)[inner].std() == pytest.approx(math.sqrt(DT / 0.1), rel=0.03)
 
 
 def test_slip_factors():
-    keep = slip_factors(0.1, 0.2, 1000, DT, 0.1, np.random.default_rng(0))
+    keep = series(slip_factors(0.1, 0.2, 0.1, np.random.default_rng(0)), 1000)
     assert keep.shape == (1000, 2)
     assert np.all((keep <= 0.9) & (keep >= 0.7))
-    assert np.all(slip_factors(0.25, 0.0, 10, DT, 0.1, np.random.default_rng(0)) == 0.75)
+    assert np.all(series(slip_factors(0.25, 0.0, 0.1, np.random.default_rng(0)), 10) == 0.75)
 
 
 # ----------------------------------------------------------------------------- in the loop
@@ -122,7 +139,7 @@ def test_joint_disturbance_and_rate_limit(paper_robot, traj2):
 def test_plant_wheel_speed_limit(paper_robot, traj2):
     log = straight(paper_robot, traj2, Constant(v=0.8), SimOptions(wheel_speed_limit=5.0))
     r = paper_robot.base.wheel_radius
-    assert np.all(log.saturated)
+    assert np.all(log.saturated[:-1])  # the last sample's command is not applied
     assert log.x[-1] == pytest.approx(5.0 * r * log.t[-1], rel=1e-9)
 
 

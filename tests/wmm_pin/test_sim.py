@@ -13,7 +13,8 @@ from wmm_pin import Command, InvalidParameter, WheelEncoder
 from wmm_pin.log import Log
 from wmm_pin.metrics import settling_time, total_variation
 from wmm_pin.scenarios import SCENARIOS, displaced_start
-from wmm_pin.sim import SimOptions, SimulationError, simulate
+from wmm_pin.errors import SimulationError
+from wmm_pin.sim import SimOptions, simulate
 from wmm_pin.trajectory import PostureTrajectory
 
 
@@ -43,11 +44,11 @@ def test_wheel_angles_integrate_the_wheel_speeds(paper_robot, traj2):
     log = run(paper_robot, traj2)
     dt = log.t[1]
     np.testing.assert_allclose(
-        log.wheel_angles[-1, 1], np.sum(log.wheel_right[:-1]) * dt, rtol=1e-12
+        log.wheel_angles[-1], np.sum(log.wheel_speeds[:-1], axis=0) * dt, rtol=1e-12
     )
-    np.testing.assert_allclose(
-        log.wheel_angles[-1, 0], np.sum(log.wheel_left[:-1]) * dt, rtol=1e-12
-    )
+    # (left, right): turning left, the right wheel runs faster
+    turning = log.w[:-1] > 0.1
+    assert np.all(log.wheel_speeds[:-1][turning, 1] > log.wheel_speeds[:-1][turning, 0])
 
 
 def test_odometry_feeds_the_controller(paper_robot, traj2):
@@ -68,8 +69,10 @@ def test_disturbance_is_seeded_and_bounded(paper_robot, traj2):
     np.testing.assert_array_equal(first.x, second.x)
     other = run(paper_robot, traj2, SimOptions(disturbance=(0.05, 0.1), seed=8))
     assert not np.array_equal(first.x, other.x)
-    # the sliding mode rejects a bounded disturbance: the error stays small after convergence
-    assert first.position_error[first.t > 6.0].max() < 0.02
+    # a disturbance of amplitude a on the speed leaves at most the offset a / gamma_x that the
+    # surface x_e' + gamma_x x_e = 0 balances against it (here 0.05 / 1.5 = 33 mm)
+    bound = 0.05 / SlidingModeTracker(paper_robot).gains.gamma_x
+    assert first.position_error[first.t > 6.0].max() < bound
     assert first.meta["options"]["seed"] == 7
 
 
@@ -121,7 +124,8 @@ class NaNController:
 def test_non_finite_command_stops_with_the_log_so_far(paper_robot, traj2):
     with pytest.raises(SimulationError, match="non-finite") as info:
         simulate(paper_robot, NaNController(), traj2, dt=2e-3)
-    assert info.value.log.steps == 5
+    # the log holds the five samples before the bad command
+    assert info.value.log.steps == 4
     assert np.all(np.isfinite(info.value.log.x))
 
 

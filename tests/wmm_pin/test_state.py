@@ -51,11 +51,11 @@ def test_command_rejects_nan():
 def test_wheel_speeds_follow_eq15():
     base = DiffDriveBase(wheel_radius=0.04, half_track=0.04)
     v, w = 0.5, 1.5
-    right, left = base.wheel_speeds(v, w)
+    left, right = base.wheel_speeds(v, w)
     assert right == pytest.approx((v + 0.04 * w) / 0.04)
     assert left == pytest.approx((v - 0.04 * w) / 0.04)
-    assert base.body_velocity(right, left) == pytest.approx((v, w))
-    assert Command(v, w).wheel_speeds(base) == (right, left)
+    assert base.body_velocity(left, right) == pytest.approx((v, w))
+    assert Command(v, w).wheel_speeds(base) == (left, right)
 
 
 def test_saturation_keeps_curvature_and_respects_the_limit():

@@ -37,8 +37,8 @@ def test_reference_is_a_unicycle_motion(planned):
     np.testing.assert_allclose(d("phi"), a["w"][inner], atol=1e-6)
     np.testing.assert_allclose(d("v"), a["v_dot"][inner], atol=1e-6)
     np.testing.assert_allclose(d("w"), a["w_dot"][inner], atol=1e-5)
-    np.testing.assert_allclose(d("q"), a["qd"][inner], atol=1e-6)
-    np.testing.assert_allclose(d("qd"), a["qdd"][inner], atol=1e-6)
+    np.testing.assert_allclose(d("q"), a["qdot"][inner], atol=1e-6)
+    np.testing.assert_allclose(d("qdot"), a["qddot"][inner], atol=1e-6)
 
 
 def test_starts_and_ends_at_rest_on_the_postures(planned, paper_robot):
@@ -46,15 +46,20 @@ def test_starts_and_ends_at_rest_on_the_postures(planned, paper_robot):
     for key in ("v", "v_dot", "w"):
         assert a[key][0] == pytest.approx(0.0, abs=1e-12)
         assert a[key][-1] == pytest.approx(0.0, abs=1e-9)
-    np.testing.assert_allclose(a["qd"][[0, -1]], 0.0, atol=1e-9)
+    np.testing.assert_allclose(a["qdot"][[0, -1]], 0.0, atol=1e-9)
     goal = traj.goal_posture
     end = traj.at(traj.duration)
     assert (end.x, end.y) == pytest.approx((traj.goal_state.x, traj.goal_state.y), abs=1e-9)
     assert math.remainder(end.phi - goal.phi, 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
     np.testing.assert_allclose(end.q, goal.q, atol=1e-12)
-    np.testing.assert_allclose(end.ee[:2], goal.ee_xy, atol=1e-9)
+    from wmm_pin import State
+
+    def ee(ref):
+        return ee_position(paper_robot, State(ref.x, ref.y, ref.phi, ref.q))
+
+    np.testing.assert_allclose(ee(end)[:2], goal.ee_xy, atol=1e-9)
     start = traj.at(0.0)
-    np.testing.assert_allclose(start.ee[:2], traj.start_posture.ee_xy, atol=1e-12)
+    np.testing.assert_allclose(ee(start)[:2], traj.start_posture.ee_xy, atol=1e-12)
     assert start.phi == pytest.approx(traj.start_posture.phi, abs=1e-12)
 
 
@@ -76,14 +81,18 @@ def test_limits_hold(planned, paper_robot):
     assert wheels.max() / base.wheel_radius <= lim.wheel_speed_fraction * base.max_wheel_speed
 
 
-def test_ee_reference_is_forward_kinematics_of_the_reference_posture(planned, paper_robot):
-    from wmm_pin import State
+def test_logged_ee_reference_is_the_paper_closed_form_of_the_reference_posture(
+    planned, paper_robot
+):
+    from controllers.sliding_mode import SlidingModeTracker
+    from test_kinematics import paper_ee_xy
+    from wmm_pin.sim import simulate
 
     traj, _ = planned
-    for t in np.linspace(0.0, traj.duration, 7):
-        ref = traj.at(t)
-        expected = ee_position(paper_robot, State(ref.x, ref.y, ref.phi, ref.q))
-        np.testing.assert_allclose(ref.ee, expected, atol=1e-14)
+    log = simulate(paper_robot, SlidingModeTracker(paper_robot, period=0.05), traj, dt=0.05)
+    for k in range(0, log.steps + 1, max(1, log.steps // 7)):
+        expected = paper_ee_xy(log.x_d[k], log.y_d[k], log.phi_d[k], *log.q_d[k])
+        np.testing.assert_allclose(log.ee_d[k, :2], expected, atol=1e-14)
 
 
 def test_path_geometry():
@@ -125,7 +134,7 @@ def test_slow_joints_stretch_the_manoeuvre():
     slow = PostureTrajectory(slow_robot, scen.start, scen.goal)
     assert slow.duration > fast.duration
     a = slow.sample_arrays(np.linspace(0.0, slow.duration, 5001))
-    assert np.abs(a["qd"]).max() <= 0.1 * (1 + 1e-9)
+    assert np.abs(a["qdot"]).max() <= 0.1 * (1 + 1e-9)
     assert a["x"][-1] == pytest.approx(slow.goal_state.x, abs=1e-9)
 
 
