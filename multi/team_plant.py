@@ -104,10 +104,10 @@ class KinematicTeamPlant:
 
     Args:
         team: The team.
-        options: One :class:`SimOptions` for every robot, or one per robot; their seeds are
-            ignored unless ``seed`` is ``None`` and all robots share one options object (its
-            seed then seeds the team).
-        seed: Seed of the team's random signals (each robot draws from its own child).
+        options: One :class:`SimOptions` for every robot, or one per robot.
+        seed: Seed of the team's random signals, each robot drawing from its own child of it;
+            by default the first robot's ``options.seed`` (a fresh seed, recorded, when that is
+            ``None``). The other robots' ``seed`` fields are not used.
     """
 
     def __init__(
