@@ -15,9 +15,8 @@ from __future__ import annotations
 import argparse
 import statistics
 
-from multi import CentralisedCoordinator, Coordinator
+from multi import CentralisedCoordinator, DecentralisedCoordinator, simulate_team
 from multi.experiment import TeamExperiment
-from multi.team_sim import simulate_team
 
 COUNTS = (2, 4, 8, 16)
 
@@ -34,7 +33,7 @@ def step_cost(count: int, mode: str, repeat: int, seconds: float) -> float:
         if mode == "centralised":
             coordinator = CentralisedCoordinator(team, period=exp.dt)
         else:
-            coordinator = Coordinator(team, period=exp.dt)
+            coordinator = DecentralisedCoordinator(team, period=exp.dt)
         log = simulate_team(team, coordinator, dt=exp.dt, duration=seconds)
         samples.append(log.meta["wall_s"] / (log.steps + 1))
     return statistics.median(samples)

@@ -17,7 +17,7 @@ from wmm_pin import WMM
 from wmm_pin.ee_paths import circle
 from wmm_pin.kinematics import ee_position
 from wmm_pin.sim import simulate
-from wmm_pin.tracking import TimedController, tracking_figures
+from wmm_pin.tracking import tracking_figures
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,14 +44,14 @@ def main(argv: list[str] | None = None) -> int:
     start = ee_position(robot, state)
     trajectory = circle(start, radius=0.5, heading=-1.5708, speed=0.2)
 
-    # 4. Track it: one osqp QP per step over (v, w, 7 joint rates), 10 ms period. The timing
-    #    wrapper measures each controller call.
-    tracker = TimedController(TaskSpaceTracker(robot, period=0.01))
+    # 4. Track it: one osqp QP per step over (v, w, 7 joint rates), 10 ms period (the simulator
+    #    times each controller call).
+    tracker = TaskSpaceTracker(robot, period=0.01)
     duration = args.duration or trajectory.duration + 3.0
     log = simulate(robot, tracker, trajectory, duration=duration, dt=0.01, initial_state=state)
 
     # 5. The figures of the run: errors and how close each limit came (at most 1: within it).
-    figures = tracking_figures(robot, log, step_us_median=tracker.step_us_median)
+    figures = tracking_figures(robot, log)
     for key, value in figures.items():
         print(f"{key:32s} {value}")
 

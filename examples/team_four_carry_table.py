@@ -13,8 +13,16 @@ from __future__ import annotations
 
 import argparse
 
-from multi import Coordinator, ObjectTrajectory, Payload, SCurvePath, SlowingLaw, Team
-from multi.team_sim import saturation_steps, simulate_team, team_metrics
+from multi import (
+    DecentralisedCoordinator,
+    ObjectTrajectory,
+    Payload,
+    SCurvePath,
+    SlowingLaw,
+    Team,
+    simulate_team,
+    team_metrics,
+)
 from wmm_pin import WMM
 from wmm_pin.kinematics import ee_position
 
@@ -39,13 +47,14 @@ def main(argv: list[str] | None = None) -> int:
     team = Team(robots, table, ObjectTrajectory(SCurvePath(5.0, 0.6), height), stiffness=1e4)
 
     # 4. The coordinator slows the timing law when a robot nears a limit (unless told not to).
-    coordinator = Coordinator(team, slowing=SlowingLaw(enabled=not args.no_slowing), period=0.01)
+    coordinator = DecentralisedCoordinator(
+        team, slowing=SlowingLaw(enabled=not args.no_slowing), period=0.01
+    )
     log = simulate_team(team, coordinator, dt=0.01, duration=args.duration)
 
     # 5. The figures: min_time_scale below 1 says the team slowed down for robot 1.
     for key, value in team_metrics(log).items():
         print(f"{key:32s} {value}")
-    print(f"{'saturation_steps':32s} {saturation_steps(log)}")
 
     # 6. Figures.
     if not args.no_viz:

@@ -14,8 +14,16 @@ import argparse
 
 import numpy as np
 
-from multi import CentralisedCoordinator, Coordinator, ObjectTrajectory, Payload, SCurvePath, Team
-from multi.team_sim import saturation_steps, simulate_team, team_metrics
+from multi import (
+    CentralisedCoordinator,
+    DecentralisedCoordinator,
+    ObjectTrajectory,
+    Payload,
+    SCurvePath,
+    Team,
+    simulate_team,
+    team_metrics,
+)
 from wmm_pin import WMM
 from wmm_pin.kinematics import ee_position
 
@@ -44,14 +52,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.centralised:
         coordinator = CentralisedCoordinator(team, period=0.01)
     else:
-        coordinator = Coordinator(team, period=0.01)
+        coordinator = DecentralisedCoordinator(team, period=0.01)
     log = simulate_team(team, coordinator, dt=0.01, duration=args.duration)
 
     # 5. The figures: object errors, grasp consistency, internal forces, time scale (1: the
     #    team never had to slow down), and how often a wheel saturated.
     for key, value in team_metrics(log).items():
         print(f"{key:32s} {value}")
-    print(f"{'saturation_steps':32s} {saturation_steps(log)}")
 
     # 6. Figures.
     if not args.no_viz:

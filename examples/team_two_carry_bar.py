@@ -12,8 +12,15 @@ from __future__ import annotations
 import argparse
 import math
 
-from multi import Coordinator, ObjectTrajectory, Payload, SCurvePath, Team
-from multi.team_sim import simulate_team, team_metrics
+from multi import (
+    DecentralisedCoordinator,
+    ObjectTrajectory,
+    Payload,
+    SCurvePath,
+    Team,
+    simulate_team,
+    team_metrics,
+)
 from wmm_pin import WMM
 from wmm_pin.kinematics import ee_position
 
@@ -43,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{robot.name} holds {name}: base at ({state.x:.3f}, {state.y:.3f}), phi {state.phi}")
 
     # 5. Coordinate and simulate (10 ms steps); grasps are 1e4 N/m springs.
-    coordinator = Coordinator(team, period=0.01)
+    coordinator = DecentralisedCoordinator(team, period=0.01)
     log = simulate_team(team, coordinator, dt=0.01, duration=args.duration)
 
     # 6. The figures: object errors, grasp consistency and internal forces, time scale.

@@ -129,6 +129,145 @@ class KinematicPlant:
         #: The wheel geometry and the limit the plant saturates at.
         self.base = DiffDriveBase(base.wheel_radius, base.half_track, limit)
         self.sensors = Sensors(robot, options)
+        self._sensed = not self.sensors.exact
+        self.seed = 0
+        self.t = 0.0
+        self.state = robot.neutral_state()
+        self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
+        self.wheel_angles = (0.0, 0.0)
+        self._disturbance: perturbations.Signal | None = None
+        self._joint_disturbance: perturbations.Signal | None = None
+        self._slip: perturbations.Signal | None = None
+
+    def reset(self, state: State, rng: np.random.Generator | None = None) -> None:
+        """Place the robot at ``state`` at rest, wheels at 0; draw every random signal anew.
+
+        Each perturbation and the sensors draw from their own child of the run's generator, so
+        enabling one does not change the draws of the others.
+        """
+        self.robot.check_state(state)
+        options = self.options
+        self.seed, generator = seeded(options, rng)
+        streams = generator.spawn(4)
+        self._disturbance = self._joint_disturbance = self._slip = None
+        kind, period = options.disturbance_kind, options.disturbance_period
+        frequency = options.disturbance_frequency
+        if any(a > 0 for a in options.disturbance):
+            self._disturbance = perturbations.disturbance(
+                kind, options.disturbance, period, frequency, streams[0]
+            )
+        if options.joint_disturbance > 0 and self.robot.n_arm > 0:
+            amplitudes = [options.joint_disturbance] * self.robot.n_arm
+            self._joint_disturbance = perturbations.disturbance(
+                kind, amplitudes, period, frequency, streams[1]
+            )
+        if options.slip > 0 or options.slip_spread > 0:
+            self._slip = perturbations.slip_factors(
+                options.slip, options.slip_spread, period, streams[2]
+            )
+        self.t = 0.0
+        self.state = state
+        self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
+        self.wheel_angles = (0.0, 0.0)
+        self.sensors.reset(state, streams[3])
+
+    def step(self, command: Command, dt: float) -> State:
+        """Hold ``command`` for ``dt`` [s] and return the true state at the end.
+
+        Raises:
+            InvalidState: A non-finite command, a command of the wrong size, or a state that
+                became non-finite.
+        """
+        v, w, qdot = command.v, command.w, command.qdot
+        state = self.state
+        q = state.q
+        if qdot.shape != q.shape:
+            raise InvalidState(
+                "command.qdot", f"has {qdot.shape[0]} entries, the robot has {q.shape[0]} joints"
+            )
+        base, t, options = self.base, self.t, self.options
+        left, right = base.wheel_speeds(v, w)
+        saturated = False
+        if options.saturate_wheels and max(abs(left), abs(right)) > base.max_wheel_speed:
+            v, w = base.saturate(v, w)
+            left, right = base.wheel_speeds(v, w)
+            saturated = True
+        if self._slip is not None:
+            keep_left, keep_right = self._slip.sample(t, dt)
+            ds, dphi = base.body_velocity(left * keep_left, right * keep_right)
+            ds, dphi = ds * dt, dphi * dt
+        else:
+            ds, dphi = v * dt, w * dt
+        if self._disturbance is not None:
+            dist_v, dist_w = self._disturbance.sample(t, dt)
+            ds += dist_v * dt
+            dphi += dist_w * dt
+        rates = qdot
+        if options.joint_rate_limit is not None:
+            rates = np.clip(rates, -options.joint_rate_limit, options.joint_rate_limit)
+        if self._joint_disturbance is not None:
+            rates = rates + np.array(self._joint_disturbance.sample(t, dt))
+        q_next = q + rates * dt
+        x, y = arc_step(state.x, state.y, state.phi, ds, dphi)
+        phi = state.phi + dphi
+        if not math.isfinite(x + y + phi + sum(q_next.tolist())):
+            raise InvalidState("command", f"is non-finite or drove the state so: {command}")
+        q_next.flags.writeable = False
+        angle_left, angle_right = self.wheel_angles
+        self.wheel_angles = (angle_left + left * dt, angle_right + right * dt)
+        self.applied = Applied(v, w, left, right, saturated)
+        self.t = t + dt
+        self.state = State.trusted(x, y, phi, q_next)
+        if self._sensed:
+            self.sensors.sense(self.t, self.state, self.wheel_angles)
+        return self.state
+
+    def measure(self) -> State:
+        """What the sensors report now (odometric pose, joint positions)."""
+        ...
+
+    def describe(self) -> dict:
+        """The plant's kind and parameters, JSON-serialisable (for the log's meta)."""
+        ...
+
+
+def seeded(options: SimOptions, rng: np.random.Generator | None) -> tuple[int, np.random.Generator]:
+    """The seed and generator of a run: ``rng`` when given, else ``options.seed`` (or a fresh one).
+
+    A seed drawn here is returned so that the log can record it.
+    """
+    if rng is not None:
+        seed = int(rng.integers(0, 2**63 - 1))
+    elif options.seed is not None:
+        seed = options.seed
+    else:
+        seed = int(np.random.SeedSequence().entropy)  # type: ignore[arg-type]
+    return seed, np.random.default_rng(seed)
+
+
+class KinematicPlant:
+    """The exact kinematic model of a WMM (see the module docstring); a :class:`Plant`.
+
+    Args:
+        robot: The robot.
+        options: Perturbations and sensing (defaults: none).
+    """
+
+    def __init__(self, robot: WMM, options: SimOptions | None = None) -> None:
+        """Set up; call :meth:`reset` before the first step."""
+        options = options or SimOptions()
+        if not isinstance(options, SimOptions):
+            raise InvalidParameter("options", f"expected SimOptions, got {options!r}")
+        self.robot = robot
+        self.options = options
+        base = robot.base
+        limit = base.max_wheel_speed
+        if options.wheel_speed_limit is not None:
+            limit = options.wheel_speed_limit
+        #: The wheel geometry and the limit the plant saturates at.
+        self.base = DiffDriveBase(base.wheel_radius, base.half_track, limit)
+        self.sensors = Sensors(robot, options)
+        self._sensed = not self.sensors.exact
         self.seed = 0
         self.t = 0.0
         self.state = robot.neutral_state()
@@ -223,8 +362,8 @@ class KinematicPlant:
         return self.state
 
     def measure(self) -> State:
-        """The sensors' reading (see :class:`~wmm_pin.sensing.Sensors`)."""
-        return self.sensors.measured()
+        """The sensors' reading (see :class:`~wmm_pin.sensing.Sensors`); the truth without any."""
+        return self.sensors.measured() if self._sensed else self.state
 
     def describe(self) -> dict:
         """``{"plant": "kinematic", "options": ...}``."""

@@ -46,6 +46,8 @@ class Sensors:
         self._noise_rows: list[list[float]] = []
         self._encoder_rows: list[list[float]] = []
         self._latest: State | None = None
+        #: Whether the readings are the true state (no encoder, noise or delay).
+        self.exact = self._odometry is None and self._pose_noise is None and self._delay == 0.0
 
     def reset(self, state: State, rng: np.random.Generator) -> None:
         """Start from ``state`` with the wheel counters at 0, drawing noise from ``rng``."""
