@@ -34,6 +34,7 @@ from multi.team import Team
 from wmm_pin.geometry import require_non_negative, require_positive
 from wmm_pin.state import Command, State
 
+
 class CentralQP(NamedTuple):
     """The centralised QP of one step: minimise 1/2 z^T P z + q^T z, l <= A z <= u.
 
@@ -221,7 +222,7 @@ class CentralisedCoordinator(ObjectLoop):
             The problem, also kept as :attr:`problem`.
         """
         g = self.gains
-        team, n = self.team, self.team.size
+        n = self.team.size
         ref = self.object_reference
         a, q, lower, upper = self._A, self._q, self._lower, self._upper
         nu = self._xi
@@ -237,7 +238,7 @@ class CentralisedCoordinator(ObjectLoop):
         )
         q[:] = 0.0
         q[nu : nu + 4] = [-2.0 * g.object_weight * v for v in xi_c]
-        for i, (robot, state) in enumerate(zip(team.robots, states, strict=True)):
+        for i, state in enumerate(states):
             c0, c1 = self._starts[i], self._starts[i + 1]
             a[3 * i : 3 * i + 3, c0:c1] = frames[i].jacobian[:3]
             r = self._offsets[i]

@@ -130,7 +130,9 @@ class KinematicTeamPlant:
     def reset(self, states: Sequence[State]) -> None:
         """Every robot at its state; their random signals from children of the team's seed."""
         if len(states) != self.team.size:
-            raise InvalidTeam("initial_states", f"expected {self.team.size} states, got {len(states)}")
+            raise InvalidTeam(
+                "initial_states", f"expected {self.team.size} states, got {len(states)}"
+            )
         self.seed, generator = seeded(self._seed_options, None)
         for plant, state, child in zip(
             self.robots, states, generator.spawn(self.team.size), strict=True

@@ -18,7 +18,8 @@ from wmm_pin.errors import (
     WmmError,
 )
 from wmm_pin.odometry import Odometry, WheelEncoder
-from wmm_pin.robot import WMM, urdf_dir, urdf_path
+from wmm_pin.resources import urdf_dir, urdf_path
+from wmm_pin.robot import WMM
 from wmm_pin.state import Command, State
 
 __version__ = "0.1.0"

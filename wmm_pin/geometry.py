@@ -60,7 +60,8 @@ def lateral_velocities(x: np.ndarray, y: np.ndarray, phi: np.ndarray, dt: float)
     """Body-frame lateral velocity [m/s] of the constant twist between consecutive samples.
 
     The residual of the nonholonomic constraint (eq. 7) over each step of a sampled base
-    trajectory, shape (N - 1,); zero when the base moved along arcs of constant (v, w)."""
+    trajectory, shape (N - 1,); zero when the base moved along arcs of constant (v, w).
+    """
     dx, dy, dphi = np.diff(x), np.diff(y), np.diff(phi)
     c, s = np.cos(phi[:-1]), np.sin(phi[:-1])
     bx, by = c * dx + s * dy, -s * dx + c * dy

@@ -14,7 +14,6 @@ columns and drops v_y:
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np

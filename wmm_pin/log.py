@@ -162,7 +162,9 @@ class Log:
         return out
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], prefix: str = "", source: str = "log") -> Log:
+    def from_arrays(
+        cls, arrays: dict[str, np.ndarray], prefix: str = "", source: str = "log"
+    ) -> Log:
         """The log whose :meth:`arrays` these are.
 
         Raises:
@@ -258,5 +260,3 @@ def read_npz(path: str | Path, field: str = "log") -> dict[str, np.ndarray]:
             return {name: data[name] for name in data.files}
     except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
         raise InvalidParameter(field, f"{path} is not a readable .npz log") from None
-
-

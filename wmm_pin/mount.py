@@ -123,7 +123,7 @@ def resolve_arm(arm: str | os.PathLike) -> ArmSource:
         FrameNotFound: ``arm`` is not a file and not an example-robot-data name; the message
             lists the valid names.
     """
-    from wmm_pin.robot import urdf_dir
+    from wmm_pin.resources import urdf_dir
 
     text = os.fspath(arm)
     path = Path(text).expanduser()
@@ -416,7 +416,7 @@ def mount_arm(
     **kwargs: object,
 ):
     """The work of :meth:`wmm_pin.robot.WMM.mount` (see there): combine, check, build."""
-    from wmm_pin.robot import urdf_path
+    from wmm_pin.resources import urdf_path
 
     source = resolve_arm(arm)
     base_file = Path(base) if base is not None else urdf_path("diff_drive_base.urdf")

@@ -99,7 +99,9 @@ class _RandomWalk:
             self._draws = self._rng.normal(0.0, 1.0, (BLOCK, len(self._amp))).tolist()[::-1]
         draw = self._draws.pop()
         scale = math.sqrt(dt / self._period)
-        self._walk = [w + d * a * scale for w, d, a in zip(self._walk, draw, self._amp, strict=True)]
+        self._walk = [
+            w + d * a * scale for w, d, a in zip(self._walk, draw, self._amp, strict=True)
+        ]
         return tuple(reflect(w, a) for w, a in zip(self._walk, self._amp, strict=True))
 
 

@@ -1,5 +1,4 @@
-"""What a controller tracks: the two kinds of reference, and the protocols of trajectories and
-controllers.
+"""What a controller tracks: the two kinds of reference, trajectories and controllers.
 
 A :class:`PostureReference` prescribes the whole robot (base pose and velocities, arm joints);
 an :class:`EEReference` prescribes only the end effector. Controllers say which kind they track

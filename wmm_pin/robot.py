@@ -5,17 +5,24 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from wmm_pin.base import DiffDriveBase
-from wmm_pin.errors import FrameNotFound, InvalidParameter, InvalidState, InvalidURDF, NoWheelsFound
-from wmm_pin.geometry import require_positive
+from wmm_pin.detection import (
+    arm_and_locked,
+    base_parameters,
+    choose_ee_frame,
+    default_lock_value,
+    find_wheels,
+    frame_id,
+    frame_names,
+    set_joint,
+)
+from wmm_pin.errors import InvalidParameter, InvalidState, InvalidURDF
+from wmm_pin.resources import urdf_path
 from wmm_pin.state import State
 from wmm_pin.urdf_io import URDFInfo, parse_urdf_string, read_urdf
 
@@ -24,47 +31,6 @@ logger = logging.getLogger(__name__)
 #: The paper robot's ready posture (theta_1, theta_2) [rad]: the arm bent, its end effector
 #: ahead of the base, away from the reach boundary and from the singular stretched posture.
 PAPER_READY = (math.pi / 4, -1.2)
-
-#: Largest offset [m] tolerated between the root link origin and the centre of the wheel axle.
-AXLE_CENTRE_TOLERANCE = 1e-3
-
-
-def urdf_dir() -> Path:
-    """The folder of robot descriptions shipped with wmm-pin (the repository's ``urdf/``).
-
-    In a checkout or an editable install it is the repository's ``urdf/``; a wheel carries the
-    same files as the package data ``wmm_pin.urdf``.
-    """
-    checkout = Path(__file__).resolve().parents[1] / "urdf"
-    if (checkout / "paper_wmm.urdf").is_file():
-        return checkout
-    return Path(str(resources.files("wmm_pin.urdf")))
-
-
-def urdf_path(name: str) -> Path:
-    """Path of a shipped description, by file name (``"paper_wmm.urdf"``) or stem."""
-    folder = urdf_dir()
-    candidates = [folder / name, folder / f"{name}.urdf"]
-    for candidate in candidates:
-        if candidate.is_file():
-            return candidate
-    valid = [p.name for p in folder.glob("*.urdf")]
-    raise FrameNotFound(name, valid, what="shipped URDF")
-
-
-@dataclass(frozen=True)
-class Wheel:
-    """One driven wheel as found in the URDF.
-
-    Attributes:
-        joint: Its joint name.
-        lateral: Offset along the base's y axis [m] (positive for the left wheel).
-        sign: +1 if a positive joint rotation drives the base forward, else -1.
-    """
-
-    joint: str
-    lateral: float
-    sign: float
 
 
 class WMM:
@@ -114,48 +80,11 @@ class WMM:
         self.full_model = full
         self.full_data = full.createData()
 
-        movable = [j for j in info.joints.values() if j.movable]
-        for joint in info.joints.values():
-            if joint.type in ("floating", "planar"):
-                raise InvalidURDF(
-                    f"{info.source}: joint {joint.name!r} is {joint.type}; the base must be the "
-                    "URDF's root link (wmm-pin adds the planar root joint itself)"
-                )
-        locked = dict(locked or {})
-        movable_names = [j.name for j in movable]
-        for joint_name in locked:
-            if joint_name not in movable_names:
-                raise FrameNotFound(joint_name, movable_names, what="joint to lock")
-
-        left, right = self._find_wheels(wheel_joints, movable)
+        left, right = find_wheels(info, full, wheel_joints)
         self.wheels = (left, right)
-        self.base = self._base_parameters(left, right, wheel_radius, half_track, max_wheel_speed)
-
-        self.ee_frame = self._choose_ee_frame(ee_frame, {left.joint, right.joint})
-        full_frame = full.frames[_frame_id(full, self.ee_frame)]
-        support = [
-            full.names[j] for j in full.supports[full_frame.parentJoint] if j > 1
-        ]  # 0 universe, 1 root_joint
-        for wheel in (left, right):
-            if wheel.joint in support:
-                raise InvalidURDF(
-                    f"{info.source}: end-effector frame {self.ee_frame!r} hangs below wheel "
-                    f"joint {wheel.joint!r}"
-                )
-        self.arm_joints = tuple(j for j in support if j not in locked)
-
-        for joint in movable:
-            if joint.name not in self.arm_joints and joint.name not in locked:
-                locked[joint.name] = _default_lock_value(joint.lower, joint.upper)
-        for name, value in locked.items():
-            joint = info.joints[name]
-            value = float(value)
-            if not math.isfinite(value) or not joint.lower - 1e-12 <= value <= joint.upper + 1e-12:
-                raise InvalidParameter(
-                    f"locked[{name!r}]",
-                    f"{value} is outside the joint's limits [{joint.lower}, {joint.upper}]",
-                )
-            locked[name] = value
+        self.base = base_parameters(info, left, right, wheel_radius, half_track, max_wheel_speed)
+        self.ee_frame = choose_ee_frame(info, full, ee_frame, {left.joint, right.joint})
+        self.arm_joints, locked = arm_and_locked(info, full, self.ee_frame, self.wheels, locked)
         self.locked = locked
         #: Arm names renamed when the arm was mounted (original -> combined); empty otherwise.
         self.renamed: dict[str, str] = {}
@@ -163,7 +92,7 @@ class WMM:
 
         q_ref = pin.neutral(full)
         for name, value in locked.items():
-            _set_joint(full, q_ref, name, value)
+            set_joint(full, q_ref, name, value)
         self._full_reference = q_ref
         lock_ids = [full.getJointId(name) for name in locked]
         try:
@@ -173,7 +102,7 @@ class WMM:
                 f"{info.source}: Pinocchio cannot lock {sorted(locked)} ({exc})"
             ) from None
         self.data = self.model.createData()
-        self.ee_frame_id = _frame_id(self.model, self.ee_frame)
+        self.ee_frame_id = frame_id(self.model, self.ee_frame)
         #: Pinocchio id of the first arm joint (the mount point M), the root joint without arm.
         self.mount_joint_id = self.model.getJointId(self.arm_joints[0]) if self.arm_joints else 1
         #: The last (state, FrameState) of :func:`wmm_pin.kinematics.ee_frame_state`.
@@ -378,7 +307,7 @@ class WMM:
     @property
     def frame_names(self) -> list[str]:
         """Every frame the end effector can be chosen from."""
-        return _frame_names(self.full_model)
+        return frame_names(self.full_model)
 
     def configuration(self, state: State) -> np.ndarray:
         """Pinocchio configuration (x, y, cos phi, sin phi, q_arm...) of ``state``.
@@ -454,7 +383,7 @@ class WMM:
 
     def neutral_state(self) -> State:
         """Base at the origin heading along x, arm joints at 0 (or mid-range when 0 is outside)."""
-        q = [_default_lock_value(lo, hi) for lo, hi in zip(self.q_lower, self.q_upper, strict=True)]
+        q = [default_lock_value(lo, hi) for lo, hi in zip(self.q_lower, self.q_upper, strict=True)]
         return State(0.0, 0.0, 0.0, q)
 
     def check_state(self, state: State) -> None:
@@ -476,9 +405,9 @@ class WMM:
         config[2] = math.cos(state.phi)
         config[3] = math.sin(state.phi)
         for name, value in zip(self.arm_joints, state.q, strict=True):
-            _set_joint(self.full_model, config, name, float(value))
+            set_joint(self.full_model, config, name, float(value))
         for wheel, angle in zip(self.wheels, wheel_angles, strict=True):
-            _set_joint(self.full_model, config, wheel.joint, wheel.sign * angle)
+            set_joint(self.full_model, config, wheel.joint, wheel.sign * angle)
         return config
 
     # ------------------------------------------------------------------ description
@@ -510,139 +439,3 @@ class WMM:
         return f"WMM({self.name!r}, arm_joints={list(self.arm_joints)}, ee_frame={self.ee_frame!r})"
 
     # ------------------------------------------------------------------ construction helpers
-    def _find_wheels(
-        self, wheel_joints: Sequence[str] | None, movable: list
-    ) -> tuple[Wheel, Wheel]:
-        info = self.info
-        if wheel_joints is None:
-            names = [
-                j.name
-                for j in movable
-                if j.type == "continuous"
-                and "wheel" in j.name.lower()
-                and "caster" not in j.name.lower()
-            ]
-            if len(names) != 2:
-                found = ", ".join(names) if names else "none"
-                raise NoWheelsFound(
-                    f"{info.source}: expected two continuous wheel joints (name containing "
-                    f"'wheel'), found {found}; pass wheel_joints=(left, right)"
-                )
-        else:
-            names = list(wheel_joints)
-            if len(names) != 2 or names[0] == names[1]:
-                raise InvalidParameter("wheel_joints", f"expected two distinct names, got {names}")
-            movable_names = [j.name for j in movable]
-            for name in names:
-                if name not in movable_names:
-                    raise FrameNotFound(name, movable_names, what="wheel joint")
-        full, data = self.full_model, self.full_data
-        pin.forwardKinematics(full, data, pin.neutral(full))
-        wheels = []
-        for name in names:
-            joint_id = full.getJointId(name)
-            placement = data.oMi[joint_id]
-            axis = placement.rotation @ np.array(info.joints[name].axis)
-            if abs(axis[1]) < 0.99:
-                raise InvalidURDF(
-                    f"{info.source}: wheel joint {name!r} turns about {np.round(axis, 3)} in the "
-                    "base frame; a differential-drive wheel turns about the base's y axis"
-                )
-            wheels.append((name, placement.translation.copy(), float(np.sign(axis[1]))))
-        wheels.sort(key=lambda w: -w[1][1])  # left (larger y) first
-        (left_name, left_p, left_axis), (right_name, right_p, right_axis) = wheels
-        centre = 0.5 * (left_p + right_p)
-        if math.hypot(centre[0], centre[1]) > AXLE_CENTRE_TOLERANCE:
-            raise InvalidURDF(
-                f"{info.source}: the centre of the wheel axle is at ({centre[0]:.4f}, "
-                f"{centre[1]:.4f}) m in the root link {info.root!r}; the root link's origin must "
-                "lie under it, since a differential-drive base turns about that point"
-            )
-        if left_p[1] - right_p[1] <= 0.0:
-            raise InvalidURDF(f"{info.source}: the two wheel joints are not apart along y")
-        return (
-            Wheel(left_name, float(left_p[1]), left_axis),
-            Wheel(right_name, float(right_p[1]), right_axis),
-        )
-
-    def _base_parameters(
-        self,
-        left: Wheel,
-        right: Wheel,
-        wheel_radius: float | None,
-        half_track: float | None,
-        max_wheel_speed: float | None,
-    ) -> DiffDriveBase:
-        info = self.info
-        if wheel_radius is None:
-            radii = []
-            for wheel in (left, right):
-                link = info.joints[wheel.joint].child
-                if link not in info.cylinder_radius:
-                    raise NoWheelsFound(
-                        f"{info.source}: wheel link {link!r} has no cylinder geometry to read its "
-                        "radius from; pass wheel_radius="
-                    )
-                radii.append(info.cylinder_radius[link])
-            if abs(radii[0] - radii[1]) > 1e-9:
-                raise InvalidURDF(f"{info.source}: the wheels have different radii {radii}")
-            wheel_radius = radii[0]
-        require_positive(wheel_radius, "wheel_radius")
-        if half_track is None:
-            half_track = 0.5 * (left.lateral - right.lateral)
-        if max_wheel_speed is None:
-            max_wheel_speed = min(info.joints[w.joint].velocity for w in (left, right))
-        return DiffDriveBase(wheel_radius, half_track, max_wheel_speed)
-
-    def _choose_ee_frame(self, ee_frame: str | None, wheel_joints: set[str]) -> str:
-        full = self.full_model
-        valid = _frame_names(full)
-        if ee_frame is not None:
-            if ee_frame not in valid:
-                raise FrameNotFound(ee_frame, valid, what="end-effector frame")
-            return ee_frame
-        info = self.info
-        wheel_links = {info.joints[j].child for j in wheel_joints}
-        best: list[tuple[int, str]] = []
-        for leaf in info.leaves():
-            chain = info.chain(leaf)
-            if any(j.name in wheel_joints for j in chain) or leaf in wheel_links:
-                continue
-            best.append((sum(j.movable for j in chain), leaf))
-        best.sort(reverse=True)
-        if not best:
-            raise FrameNotFound("(none given)", valid, what="end-effector frame")
-        if len(best) > 1 and best[1][0] == best[0][0]:
-            tied = [leaf for n, leaf in best if n == best[0][0]]
-            raise InvalidParameter(
-                "ee_frame",
-                f"several leaf links could be the end effector ({', '.join(tied)}); name one",
-            )
-        return best[0][1]
-
-
-def _frame_id(model: pin.Model, name: str) -> int:
-    """Id of the frame ``name``: the link's when a link and a joint share the name."""
-    if model.existFrame(name, pin.FrameType.BODY):
-        return model.getFrameId(name, pin.FrameType.BODY)
-    return model.getFrameId(name)
-
-
-def _frame_names(model: pin.Model) -> list[str]:
-    return [f.name for f in model.frames if f.name not in ("universe", "root_joint")]
-
-
-def _default_lock_value(lower: float, upper: float) -> float:
-    if lower <= 0.0 <= upper:
-        return 0.0
-    return 0.5 * (lower + upper)
-
-
-def _set_joint(model: pin.Model, config: np.ndarray, name: str, value: float) -> None:
-    joint_id = model.getJointId(name)
-    idx, nq = model.idx_qs[joint_id], model.nqs[joint_id]
-    if nq == 1:
-        config[idx] = value
-    else:
-        config[idx] = math.cos(value)
-        config[idx + 1] = math.sin(value)

@@ -36,9 +36,7 @@ class Sensors:
         """Set up; call :meth:`reset` before the first reading."""
         self.robot = robot
         self.options = options
-        self._odometry = (
-            None if options.encoder is None else Odometry(robot.base, options.encoder)
-        )
+        self._odometry = None if options.encoder is None else Odometry(robot.base, options.encoder)
         self._pose_noise = options.pose_noise if any(v > 0 for v in options.pose_noise) else None
         self._delay = options.sensing_delay
         self._history: deque[tuple[float, State]] = deque()
@@ -85,8 +83,10 @@ class Sensors:
             nx, ny, nphi = self._draw(self._noise_rows, self._noise_rng, 3)
             sx, sy, sphi = self._pose_noise
             x, y, phi = x + sx * nx, y + sy * ny, phi + sphi * nphi
-        reading = state if (odometry is None and self._pose_noise is None) else (
-            State.trusted(x, y, phi, state.q)
+        reading = (
+            state
+            if (odometry is None and self._pose_noise is None)
+            else (State.trusted(x, y, phi, state.q))
         )
         if self._delay > 0.0:
             history = self._history

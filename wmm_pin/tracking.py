@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
 from wmm_pin.log import Log

@@ -6,7 +6,6 @@ From flags, or from a TOML experiment file (``--config``; flags given on the com
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from wmm_pin.cli._output import ProgressBar, report_stream, write_json
 from wmm_pin.cli._view import add_view_arguments, show

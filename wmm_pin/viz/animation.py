@@ -78,11 +78,15 @@ def trail_clips(trails: list[list[tuple[str, float]]]) -> list[dict]:
 
 
 def clip_body(tracks: list[dict]) -> dict:
-    # times are in seconds: three.js divides them by fps, so fps is 1.
+    """A meshcat animation clip of ``tracks``.
+
+    Times are in seconds: three.js divides them by fps, so fps is 1.
+    """
     return {"fps": 1, "name": "default", "tracks": tracks}
 
 
 def clip(path: str, times: np.ndarray, positions: np.ndarray, quaternions: np.ndarray) -> dict:
+    """The clip moving the scene node ``path`` through ``positions`` and ``quaternions``."""
     tracks = [
         {"name": ".position", "type": "vector3", "times": f32(times), "values": f32(positions)},
         {

@@ -63,11 +63,15 @@ class LiveView:
         if t < self._next - 1e-9:
             return
         states: list[State] = list(getattr(record, "states", None) or [record.state])  # type: ignore[attr-defined]
-        angles = getattr(record, "wheel_angles")
+        angles = record.wheel_angles
         wheels = angles if isinstance(angles, list) else [angles]
         if len(states) != len(self.view.robots):
-            raise InvalidParameter("view", f"draws {len(self.view.robots)} robots, the run has {len(states)}")
-        for index, (state, wheel_angles, trail) in enumerate(zip(states, wheels, self._trails, strict=True)):
+            raise InvalidParameter(
+                "view", f"draws {len(self.view.robots)} robots, the run has {len(states)}"
+            )
+        for index, (state, wheel_angles, trail) in enumerate(
+            zip(states, wheels, self._trails, strict=True)
+        ):
             commands, ee = self.view.robot_commands(index, state, wheel_angles)
             for command in commands:
                 self.view.send(command)

@@ -34,7 +34,6 @@ import meshcat
 import meshcat.geometry as mg
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 
 from wmm_pin.errors import InvalidParameter, ViewerError
 from wmm_pin.log import Log
@@ -48,18 +47,18 @@ from wmm_pin.viz.animation import (
     trail_clips,
 )
 from wmm_pin.viz.drawn_robot import DrawnRobot
-from wmm_pin.viz.scene_parts import frame_triad, path_objects, trail_pieces
 from wmm_pin.viz.meshcat_scene import (
     SceneRecorder,
-    f32,
     set_property_command,
     set_transform_command,
     write_html,
 )
+from wmm_pin.viz.scene_parts import frame_triad, path_objects, trail_pieces
 
 logger = logging.getLogger(__name__)
 
 __all__ = ["MeshcatView", "export_html"]
+
 
 # ---------------------------------------------------------------------------- the view
 class MeshcatView:
@@ -137,8 +136,12 @@ class MeshcatView:
 
     def _frame_camera(self) -> None:
         logs = self.logs or []
-        xs = np.concatenate([log.x for log in logs] + [log.x_d for log in logs if log.x_d is not None])
-        ys = np.concatenate([log.y for log in logs] + [log.y_d for log in logs if log.y_d is not None])
+        xs = np.concatenate(
+            [log.x for log in logs] + [log.x_d for log in logs if log.x_d is not None]
+        )
+        ys = np.concatenate(
+            [log.y for log in logs] + [log.y_d for log in logs if log.y_d is not None]
+        )
         xs, ys = xs[np.isfinite(xs)], ys[np.isfinite(ys)]
         centre = np.array([0.5 * (xs.min() + xs.max()), 0.5 * (ys.min() + ys.max()), 0.0])
         extent = max(xs.max() - xs.min(), ys.max() - ys.min(), 1.0)
@@ -388,7 +391,6 @@ class MeshcatView:
         return self._recorder.commands()
 
 
-
 def export_html(
     robots: WMM | Sequence[WMM],
     logs: Log | Sequence[Log],
@@ -460,5 +462,3 @@ def _readonly(q: np.ndarray) -> np.ndarray:
     q = np.array(q, dtype=float)
     q.flags.writeable = False
     return q
-
-

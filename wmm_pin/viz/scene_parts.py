@@ -32,7 +32,9 @@ def path_objects(log: Log) -> list[tuple[str, mg.Object]]:
     if log.ee_d is not None:
         ee_d = log.ee_d[np.all(np.isfinite(log.ee_d), axis=1)]
         if len(ee_d) >= 2:
-            line = mg.Line(mg.PointsGeometry(thin(ee_d).T), mg.LineBasicMaterial(color=EE_PATH_COLOR))
+            line = mg.Line(
+                mg.PointsGeometry(thin(ee_d).T), mg.LineBasicMaterial(color=EE_PATH_COLOR)
+            )
             objects.append(("ee_desired", line))
     return objects
 
@@ -83,5 +85,3 @@ def ribbon(xy: np.ndarray, width: float, z: float) -> mg.TriangularMeshGeometry:
         ]
     )
     return mg.TriangularMeshGeometry(vertices, faces)
-
-
