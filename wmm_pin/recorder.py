@@ -119,14 +119,42 @@ class Recorder:
         )
 
 
+def configurations(
+    robot: WMM, x: np.ndarray, y: np.ndarray, phi: np.ndarray, q: np.ndarray
+) -> np.ndarray:
+    """Pinocchio configurations of many states at once, shape (N, nq).
+
+    Args:
+        robot: The robot.
+        x: Base x, shape (N,).
+        y: Base y, shape (N,).
+        phi: Base headings, shape (N,).
+        q: Arm joints, shape (N, n_arm).
+    """
+    x = np.asarray(x, dtype=float)
+    q = np.asarray(q, dtype=float).reshape(x.shape[0], robot.n_arm)
+    configs = np.empty((x.shape[0], robot.model.nq))
+    configs[:, 0] = x
+    configs[:, 1] = y
+    configs[:, 2] = np.cos(phi)
+    configs[:, 3] = np.sin(phi)
+    for column, idx, nq in zip(q.T, robot.arm_idx_q, robot.arm_nq, strict=True):
+        if nq == 1:
+            configs[:, idx] = column
+        else:
+            configs[:, idx] = np.cos(column)
+            configs[:, idx + 1] = np.sin(column)
+    return configs
+
+
 def ee_positions(
     robot: WMM, x: np.ndarray, y: np.ndarray, phi: np.ndarray, q: np.ndarray
 ) -> np.ndarray:
     """World end-effector positions of many states, shape (N, 3) [m]."""
     model, data, frame = robot.model, robot.data, robot.ee_frame_id
-    configurations = robot.configurations(x, y, phi, q)
-    out = np.empty((configurations.shape[0], 3))
-    for k, config in enumerate(configurations):
+    configs = configurations(robot, x, y, phi, q)
+    out = np.empty((configs.shape[0], 3))
+    for k, config in enumerate(configs):
         pin.forwardKinematics(model, data, config)
         out[k] = pin.updateFramePlacement(model, data, frame).translation
     return out

@@ -56,6 +56,8 @@ class WMM:
         q_lower, q_upper: Arm joint position limits, shape (n_arm,) (``+-inf`` where none).
         q_mid: Middle of each limited joint's range (0 where unlimited), shape (n_arm,).
         qdot_max: Arm joint velocity limits, shape (n_arm,) (``inf`` where none).
+        arm_idx_q, arm_nq: Where each arm joint's coordinates start in the Pinocchio
+            configuration, and how many it has (2, cos and sin, for a continuous joint).
     """
 
     def __init__(
@@ -108,9 +110,9 @@ class WMM:
         #: The last (state, FrameState) of :func:`wmm_pin.kinematics.ee_frame_state`.
         self._frame_cache: tuple[object, object] | None = None
 
-        self._arm_idx_q = [self.model.idx_qs[self.model.getJointId(n)] for n in self.arm_joints]
-        self._arm_nq = [self.model.nqs[self.model.getJointId(n)] for n in self.arm_joints]
-        self._simple_arm = all(n == 1 for n in self._arm_nq)
+        self.arm_idx_q = [self.model.idx_qs[self.model.getJointId(n)] for n in self.arm_joints]
+        self.arm_nq = [self.model.nqs[self.model.getJointId(n)] for n in self.arm_joints]
+        self._simple_arm = all(n == 1 for n in self.arm_nq)
         self.q_lower = np.array([info.joints[n].lower for n in self.arm_joints], dtype=float)
         self.q_upper = np.array([info.joints[n].upper for n in self.arm_joints], dtype=float)
         self.qdot_max = np.array([info.joints[n].velocity for n in self.arm_joints], dtype=float)
@@ -233,18 +235,14 @@ class WMM:
                 to the end effector (fingers) are locked anyway, at 0 or mid-range.
             mount_frame: Base link or joint the arm hangs from.
             prefix: Put this in front of every arm link, joint and material name.
-            on_clash: ``"prefix"`` renames arm names the base also uses (``robot.renamed``
-                lists them), ``"raise"`` raises :class:`InvalidURDF`.
+            on_clash: ``"prefix"`` renames arm names the base also uses (``robot.renamed``),
+                ``"raise"`` raises :class:`InvalidURDF`.
             ready: Default arm posture for :meth:`ready_state`, shape (n_arm,) [rad or m].
             **kwargs: Passed to :meth:`from_urdf` (``wheel_radius=``, ``max_wheel_speed=``...).
 
         Raises:
-            FrameNotFound: Unknown example-robot-data name (the message lists the valid ones),
-                unknown end-effector, mount frame or locked joint.
-            URDFNotFound: A path that does not exist.
-            InvalidURDF: A malformed base or arm URDF, or clashing names with ``on_clash="raise"``.
-            InvalidParameter: An end-effector frame that is not part of the arm (not below the
-                mount), a malformed ``mount`` or ``ready``.
+            WmmError: As :func:`wmm_pin.mount.mount_arm` says (unknown names listing the valid
+                ones, missing or malformed files, clashing names, a malformed ``mount``).
         """
         from wmm_pin.mount import mount_arm
 
@@ -328,39 +326,13 @@ class WMM:
         if self._simple_arm:
             config[4:] = q
         else:
-            for value, idx, nq in zip(q, self._arm_idx_q, self._arm_nq, strict=True):
+            for value, idx, nq in zip(q, self.arm_idx_q, self.arm_nq, strict=True):
                 if nq == 1:
                     config[idx] = value
                 else:
                     config[idx] = math.cos(value)
                     config[idx + 1] = math.sin(value)
         return config
-
-    def configurations(
-        self, x: np.ndarray, y: np.ndarray, phi: np.ndarray, q: np.ndarray
-    ) -> np.ndarray:
-        """Pinocchio configurations of many states at once, shape (N, nq).
-
-        Args:
-            x: Base x, shape (N,).
-            y: Base y, shape (N,).
-            phi: Base headings, shape (N,).
-            q: Arm joints, shape (N, n_arm).
-        """
-        x = np.asarray(x, dtype=float)
-        q = np.asarray(q, dtype=float).reshape(x.shape[0], self.n_arm)
-        configs = np.empty((x.shape[0], self.model.nq))
-        configs[:, 0] = x
-        configs[:, 1] = y
-        configs[:, 2] = np.cos(phi)
-        configs[:, 3] = np.sin(phi)
-        for column, idx, nq in zip(q.T, self._arm_idx_q, self._arm_nq, strict=True):
-            if nq == 1:
-                configs[:, idx] = column
-            else:
-                configs[:, idx] = np.cos(column)
-                configs[:, idx + 1] = np.sin(column)
-        return configs
 
     def state(self, configuration: npt.ArrayLike) -> State:
         """The :class:`State` of a Pinocchio configuration (phi in (-pi, pi])."""
@@ -376,7 +348,7 @@ class WMM:
             q = np.array(
                 [
                     config[idx] if nq == 1 else math.atan2(config[idx + 1], config[idx])
-                    for idx, nq in zip(self._arm_idx_q, self._arm_nq, strict=True)
+                    for idx, nq in zip(self.arm_idx_q, self.arm_nq, strict=True)
                 ]
             )
         return State(config[0], config[1], phi, q)
@@ -412,27 +384,10 @@ class WMM:
 
     # ------------------------------------------------------------------ description
     def summary(self) -> str:
-        """A human-readable description: base parameters, arm joints, frames."""
-        b = self.base
-        lines = [
-            f"robot       {self.name}  ({self.source})",
-            f"model       nq={self.model.nq} nv={self.model.nv} (planar root + {self.n_arm} arm "
-            f"joints), {len(self.frame_names)} frames",
-            f"base        wheel radius {b.wheel_radius:g} m, half track {b.half_track:g} m, "
-            f"max wheel speed {b.max_wheel_speed:g} rad/s "
-            f"({b.max_wheel_speed * b.wheel_radius:g} m/s)",
-            f"wheels      left {self.wheels[0].joint}, right {self.wheels[1].joint}",
-            f"end effector {self.ee_frame}",
-            "arm joints",
-        ]
-        for name, lo, hi, vmax in zip(
-            self.arm_joints, self.q_lower, self.q_upper, self.qdot_max, strict=True
-        ):
-            kind = self.info.joints[name].type
-            lines.append(f"  {name:<20} {kind:<10} [{lo:g}, {hi:g}]  |qdot| <= {vmax:g}")
-        if self.locked:
-            lines.append("locked      " + ", ".join(f"{k}={v:g}" for k, v in self.locked.items()))
-        return "\n".join(lines)
+        """A human-readable description (see :func:`wmm_pin.inspection.describe`)."""
+        from wmm_pin.inspection import describe
+
+        return describe(self)
 
     def __repr__(self) -> str:
         """Short form: name, arm joints and end effector."""
