@@ -1,7 +1,7 @@
 r"""End-effector trajectories: a geometric path timed by a rest-to-rest law.
 
 A path is a curve p(s) parametrised by its arc length s in [0, L] [m]; a :class:`TimingLaw`
-(the comfort profile of :class:`wmm_pin.trajectory.SpeedProfile`) gives s(t), s'(t), s''(t)
+(the comfort profile of :class:`wmm_pin.speed_profile.SpeedProfile`) gives s(t), s'(t), s''(t)
 over [0, T]; :class:`EETrajectory` composes them into a
 :class:`~wmm_pin.reference.Reference` with only the end-effector fields set:
 
@@ -255,7 +255,7 @@ class TimingLaw:
     r"""Rest-to-rest timing along a length L: the project's comfort speed profile.
 
     The speed rises from 0 to the cruise speed V with the septic smooth step of
-    :class:`wmm_pin.trajectory.SpeedProfile` (speed, acceleration and jerk continuous,
+    :class:`wmm_pin.speed_profile.SpeedProfile` (speed, acceleration and jerk continuous,
     acceleration and jerk zero at both ends), cruises and falls symmetrically; V and the ramp
     time are the fastest that keep the acceleration and jerk limits (a lower V on short paths).
 
@@ -273,7 +273,7 @@ class TimingLaw:
 
     def __post_init__(self) -> None:
         """Validate: positive length, speed, acceleration and jerk; fit the profile."""
-        from wmm_pin.trajectory import SpeedProfile
+        from wmm_pin.speed_profile import SpeedProfile
 
         for name in ("length", "speed", "accel", "jerk"):
             object.__setattr__(self, name, require_positive(getattr(self, name), name))

@@ -11,8 +11,8 @@ import pytest
 from controllers.task_space import TaskSpaceGains, TaskSpaceTracker
 from tests.conftest import ARM_ROBOTS, start_state
 from wmm_pin import InvalidParameter, UnreachableTarget
-from wmm_pin.errors import NoSolutionFound, WrongReference
 from wmm_pin.ee_paths import circle, line
+from wmm_pin.errors import NoSolutionFound, WrongReference
 from wmm_pin.kinematics import arm_reach, ee_jacobian, ee_pose, ee_position, mount_position
 from wmm_pin.reference import Controller, EEReference, PostureReference
 from wmm_pin.sim import simulate

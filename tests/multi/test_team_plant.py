@@ -43,8 +43,10 @@ def test_each_robot_is_a_kinematic_plant_with_its_own_stream(team, rng):
     for single, state, child in zip(lone, team.start, children, strict=True):
         single.reset(state, child)
     for _ in range(50):
-        commands = [Command(rng.uniform(0, 0.3), rng.uniform(-1, 1), rng.uniform(-0.5, 0.5, r.n_arm))
-                    for r in team.robots]  # fmt: skip
+        commands = [
+            Command(rng.uniform(0, 0.3), rng.uniform(-1, 1), rng.uniform(-0.5, 0.5, r.n_arm))
+            for r in team.robots
+        ]
         plant.step(commands, 0.01)
         for single, command in zip(lone, commands, strict=True):
             single.step(command, 0.01)

@@ -1,4 +1,4 @@
-"""The plant protocol: the kinematic plant against Pinocchio's integration, and the loop's use of it."""
+"""The plant protocol: the kinematic plant against Pinocchio's integration, and the loop's use."""
 
 from __future__ import annotations
 

@@ -10,10 +10,10 @@ import pytest
 
 from controllers.sliding_mode import SlidingModeTracker
 from wmm_pin import Command, InvalidParameter, WheelEncoder
+from wmm_pin.errors import SimulationError
 from wmm_pin.log import Log
 from wmm_pin.metrics import settling_time, total_variation
 from wmm_pin.scenarios import SCENARIOS, displaced_start
-from wmm_pin.errors import SimulationError
 from wmm_pin.sim import SimOptions, simulate
 from wmm_pin.trajectory import PostureTrajectory
 

@@ -9,8 +9,10 @@ import pytest
 
 from wmm_pin import WMM, InfeasibleTrajectory, InvalidParameter
 from wmm_pin.kinematics import base_pose_for, ee_position
+from wmm_pin.quintic_path import QuinticPath
 from wmm_pin.scenarios import SCENARIOS
-from wmm_pin.trajectory import MotionLimits, Posture, PostureTrajectory, QuinticPath, SpeedProfile
+from wmm_pin.speed_profile import SpeedProfile
+from wmm_pin.trajectory import MotionLimits, Posture, PostureTrajectory
 
 DT = 1e-3
 
@@ -84,8 +86,9 @@ def test_limits_hold(planned, paper_robot):
 def test_logged_ee_reference_is_the_paper_closed_form_of_the_reference_posture(
     planned, paper_robot
 ):
-    from controllers.sliding_mode import SlidingModeTracker
     from test_kinematics import paper_ee_xy
+
+    from controllers.sliding_mode import SlidingModeTracker
     from wmm_pin.sim import simulate
 
     traj, _ = planned
