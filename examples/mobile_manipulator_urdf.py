@@ -17,9 +17,9 @@ import numpy as np
 
 from controllers.task_space import TaskSpaceTracker
 from wmm_pin import WMM, State
+from wmm_pin.arms import resolve_arm
 from wmm_pin.ee_paths import line
 from wmm_pin.kinematics import ee_position
-from wmm_pin.mount import resolve_arm
 from wmm_pin.sim import simulate
 from wmm_pin.tracking import tracking_figures
 

@@ -19,13 +19,15 @@ import logging
 import os
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from wmm_pin.arms import detect_ee_frame, resolve_arm
 from wmm_pin.errors import FrameNotFound, InvalidParameter, InvalidURDF, URDFNotFound
+from wmm_pin.meshes import resolve_meshes
 from wmm_pin.urdf_io import parse_urdf_string
 
 logger = logging.getLogger(__name__)
@@ -33,54 +35,6 @@ logger = logging.getLogger(__name__)
 #: Name of the fixed joint that :func:`combine` adds between the mount frame and the arm
 #: (with a number after it when the base already has one).
 MOUNT_JOINT = "arm_mount_fixed_joint"
-
-
-@dataclass(frozen=True)
-class KnownArm:
-    """What wmm-pin knows about an example-robot-data arm beyond its URDF.
-
-    Attributes:
-        ee_frame: Default end-effector frame.
-        ready: A comfortable posture of the arm joints (base side first) [rad], away from joint
-            limits and singularities, used as the default initial posture.
-    """
-
-    ee_frame: str
-    ready: tuple[float, ...] = field(default_factory=tuple)
-
-
-#: Arms with a default end effector and posture. The Panda posture is the ``default`` group
-#: state of its SRDF in example-robot-data; the others were chosen here (the Kinova SRDF's
-#: ``arm_up`` posture is outside its URDF joint limits).
-KNOWN_ARMS: dict[str, KnownArm] = {
-    "panda": KnownArm("panda_hand_tcp", (0.0, -0.785398, 0.0, -2.356194, 0.0, 1.570796, 0.785398)),
-    "ur5": KnownArm("tool0", (0.0, -1.2, 1.8, -2.2, -1.570796, 0.0)),
-    "ur5_limited": KnownArm("tool0", (0.0, -1.2, 1.8, -2.2, -1.570796, 0.0)),
-    "ur10": KnownArm("tool0", (0.0, -1.2, 1.8, -2.2, -1.570796, 0.0)),
-    "ur3": KnownArm("tool0", (0.0, -1.2, 1.8, -2.2, -1.570796, 0.0)),
-    "kinova": KnownArm("j2s6s200_end_effector", (0.0, 3.5, 1.6, 0.0, 2.6, 0.0)),
-    # shipped with wmm-pin: urdf/compact_arm.urdf
-    "compact_arm": KnownArm("tool", (0.0, 0.9, -1.7, 0.8, 0.0, 0.0)),
-}
-
-#: Link-name fragments that mark an end effector, most telling first (used by
-#: :func:`detect_ee_frame`).
-EE_NAME_HINTS = ("tcp", "tool", "end_effector", "ee", "hand", "gripper")
-
-
-@dataclass(frozen=True)
-class ArmSource:
-    """Where an arm's URDF is.
-
-    Attributes:
-        path: The ``.urdf`` file.
-        name: The example-robot-data name, or ``None`` for a file given by path.
-        known: Defaults for a known arm, else ``None``.
-    """
-
-    path: Path
-    name: str | None = None
-    known: KnownArm | None = None
 
 
 @dataclass(frozen=True)
@@ -103,68 +57,6 @@ class Combined:
     renamed_links: dict[str, str]
     renamed_joints: dict[str, str]
     mount_frame: str
-
-
-def example_robot_data_names() -> list[str]:
-    """Names of the robots example-robot-data can load, sorted."""
-    from example_robot_data.robots_loader import ROBOTS
-
-    return sorted(ROBOTS)
-
-
-def resolve_arm(arm: str | os.PathLike) -> ArmSource:
-    """Find an arm's URDF: a path to a ``.urdf`` file, or an example-robot-data name.
-
-    The example-robot-data file is located on disk without building the robot.
-
-    Raises:
-        URDFNotFound: ``arm`` looks like a path (has a ``.urdf`` suffix or a separator) and no
-            such file exists.
-        FrameNotFound: ``arm`` is not a file and not an example-robot-data name; the message
-            lists the valid names.
-    """
-    from wmm_pin.resources import urdf_dir
-
-    text = os.fspath(arm)
-    path = Path(text).expanduser()
-    if path.is_file():
-        path = path.resolve()
-        shipped = path.parent == urdf_dir().resolve() and path.stem in KNOWN_ARMS
-        return ArmSource(path, known=KNOWN_ARMS.get(path.stem) if shipped else None)
-    shipped_file = urdf_dir() / f"{text}.urdf"
-    if text in KNOWN_ARMS and shipped_file.is_file():
-        return ArmSource(shipped_file.resolve(), name=text, known=KNOWN_ARMS[text])
-    if path.suffix == ".urdf" or os.sep in text or "/" in text:
-        raise URDFNotFound(f"arm URDF file not found: {path}")
-    from example_robot_data.robots_loader import ROBOTS, getModelPath
-
-    loader = ROBOTS.get(text)
-    if loader is None or not getattr(loader, "urdf_filename", ""):
-        valid = [n for n, cls in ROBOTS.items() if getattr(cls, "urdf_filename", "")]
-        valid += [n for n in KNOWN_ARMS if (urdf_dir() / f"{n}.urdf").is_file()]
-        raise FrameNotFound(text, valid, what="example-robot-data robot")
-    sub = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
-    try:
-        root = getModelPath(sub)
-    except OSError:
-        raise URDFNotFound(f"example-robot-data has no file {sub} installed") from None
-    return ArmSource(Path(root, sub).resolve(), name=text, known=KNOWN_ARMS.get(text))
-
-
-def detect_ee_frame(xml: str) -> str | None:
-    """The arm's end-effector link guessed from its leaf links' names, or ``None``.
-
-    Among the leaves (links with no child), the first fragment of :data:`EE_NAME_HINTS` that
-    exactly one leaf name contains decides (``panda_hand_tcp``, ``tool0``); fingers are
-    leaves too, which is why the number of joints above a leaf alone cannot decide.
-    """
-    info = parse_urdf_string(xml)
-    leaves = [leaf for leaf in info.leaves() if leaf != info.root]
-    for hint in EE_NAME_HINTS:
-        matches = [leaf for leaf in leaves if hint in leaf.lower()]
-        if len(matches) == 1:
-            return matches[0]
-    return None
 
 
 def placement(mount: object) -> pin.SE3:
@@ -202,57 +94,6 @@ def _read(path: Path) -> tuple[str, ET.Element]:
         raise InvalidURDF(f"{path}: cannot read the file ({exc})") from None
     parse_urdf_string(text, source=str(path))  # named errors for a malformed description
     return text, ET.fromstring(text)
-
-
-def resolve_mesh_uri(uri: str, urdf_file: Path | None) -> str:
-    """An absolute path for a mesh ``filename`` of a URDF, when it can be found on disk.
-
-    ``package://pkg/rest`` is looked up in the ancestors of the URDF's folder (one named ``pkg``,
-    or one holding a ``pkg`` folder), then in ``ROS_PACKAGE_PATH``; ``file://`` and relative
-    paths are taken relative to the URDF's folder. A file that cannot be found is returned
-    unchanged (kinematics do not need meshes).
-    """
-    candidates: list[Path] = []
-    folder = urdf_file.parent if urdf_file is not None else None
-    if uri.startswith("package://"):
-        package, _, rest = uri[len("package://") :].partition("/")
-        roots = list(folder.parents) if folder is not None else []
-        if folder is not None:
-            roots.insert(0, folder)
-        for ancestor in roots:
-            if ancestor.name == package:
-                candidates.append(ancestor / rest)
-            candidates.append(ancestor / package / rest)
-        for entry in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep):
-            if entry:
-                candidates.append(Path(entry) / package / rest)
-    else:
-        local = uri[len("file://") :] if uri.startswith("file://") else uri
-        local_path = Path(local)
-        if local_path.is_absolute():
-            candidates.append(local_path)
-        elif folder is not None:
-            candidates.append(folder / local_path)
-    for candidate in candidates:
-        if candidate.is_file():
-            return str(candidate.resolve())
-    logger.warning("mesh %s not found on disk; left as it is", uri)
-    return uri
-
-
-def resolve_meshes(root: ET.Element, urdf_file: Path | None) -> None:
-    """Rewrite every ``<mesh filename>`` below ``root`` as an absolute path (in place)."""
-    for mesh in root.iter("mesh"):
-        uri = mesh.get("filename")
-        if uri:
-            mesh.set("filename", resolve_mesh_uri(uri, urdf_file))
-
-
-def resolved_xml(xml: str, urdf_file: Path | None) -> str:
-    """``xml`` with its mesh file names made absolute (see :func:`resolve_mesh_uri`)."""
-    root = ET.fromstring(xml)
-    resolve_meshes(root, urdf_file)
-    return ET.tostring(root, encoding="unicode")
 
 
 def _names(root: ET.Element, tag: str) -> list[str]:
@@ -308,6 +149,51 @@ def combine(
     else:
         raise FrameNotFound(mount_frame, base_links + base_joints, what="mount frame")
 
+    mount_joint, maps = _rename_maps(base, arm, base_file, arm_file, prefix, on_clash)
+
+    _apply_renames(arm, maps)
+
+    arm_info = parse_urdf_string(ET.tostring(arm, encoding="unicode"), source=str(arm_file))
+    combined = ET.Element("robot", {"name": name or f"{base.get('name', 'base')}_{arm_info.name}"})
+    if base.text:
+        combined.text = base.text
+    for el in base:
+        combined.append(el)
+    rpy = pin.rpy.matrixToRpy(mount.rotation)
+    joint = ET.SubElement(combined, "joint", {"name": mount_joint, "type": "fixed"})
+    ET.SubElement(joint, "parent", {"link": parent_link})
+    ET.SubElement(joint, "child", {"link": arm_info.root})
+    ET.SubElement(
+        joint,
+        "origin",
+        {"xyz": " ".join(repr(float(v)) for v in mount.translation), "rpy": _rpy_text(rpy)},
+    )
+    for el in arm:
+        combined.append(el)
+    ET.indent(combined)
+    xml = ET.tostring(combined, encoding="unicode")
+    parse_urdf_string(xml, source=f"{base_file.name} + {arm_file.name}")
+    arm_names = frozenset(arm_info.links) | frozenset(arm_info.joints)
+    return Combined(
+        xml=xml,
+        arm_names=arm_names,
+        renamed={**maps["joint"], **maps["link"]},
+        renamed_links=maps["link"],
+        renamed_joints=maps["joint"],
+        mount_frame=parent_link,
+    )
+
+
+def _rename_maps(
+    base: ET.Element,
+    arm: ET.Element,
+    base_file: Path,
+    arm_file: Path,
+    prefix: str | None,
+    on_clash: str,
+) -> tuple[str, dict[str, dict[str, str]]]:
+    """The mount joint's name and the arm's renames (original -> new) per kind of name."""
+    base_links, base_joints = _names(base, "link"), _names(base, "joint")
     frames_taken = set(base_links) | set(base_joints)  # Pinocchio frames: one namespace
     mount_joint, count = MOUNT_JOINT, 1
     while mount_joint in frames_taken:
@@ -347,6 +233,12 @@ def combine(
     if clashes:
         logger.info("renamed arm names that the base also uses: %s", sorted(set(clashes)))
 
+    return mount_joint, maps
+
+
+def _apply_renames(arm: ET.Element, maps: dict[str, dict[str, str]]) -> None:
+    """Rename the arm's names (and every reference to them); drop simulator-only elements."""
+
     def rename(kind: str, value: str) -> str:
         return maps[kind].get(value, value)
 
@@ -354,42 +246,13 @@ def combine(
         if el.tag in ("transmission", "gazebo"):
             arm.remove(el)
     for el in arm.iter():
-        if el.tag in ("link", "joint", "material") and el.get("name"):
-            el.set("name", rename(el.tag, el.get("name")))
+        name = el.get("name")
+        if el.tag in ("link", "joint", "material") and name:
+            el.set("name", rename(el.tag, name))
         elif el.tag in ("parent", "child") and el.get("link"):
-            el.set("link", rename("link", el.get("link")))
+            el.set("link", rename("link", el.get("link", "")))
         elif el.tag == "mimic" and el.get("joint"):
-            el.set("joint", rename("joint", el.get("joint")))
-
-    arm_info = parse_urdf_string(ET.tostring(arm, encoding="unicode"), source=str(arm_file))
-    combined = ET.Element("robot", {"name": name or f"{base.get('name', 'base')}_{arm_info.name}"})
-    if base.text:
-        combined.text = base.text
-    for el in base:
-        combined.append(el)
-    rpy = pin.rpy.matrixToRpy(mount.rotation)
-    joint = ET.SubElement(combined, "joint", {"name": mount_joint, "type": "fixed"})
-    ET.SubElement(joint, "parent", {"link": parent_link})
-    ET.SubElement(joint, "child", {"link": arm_info.root})
-    ET.SubElement(
-        joint,
-        "origin",
-        {"xyz": " ".join(repr(float(v)) for v in mount.translation), "rpy": _rpy_text(rpy)},
-    )
-    for el in arm:
-        combined.append(el)
-    ET.indent(combined)
-    xml = ET.tostring(combined, encoding="unicode")
-    parse_urdf_string(xml, source=f"{base_file.name} + {arm_file.name}")
-    arm_names = frozenset(arm_info.links) | frozenset(arm_info.joints)
-    return Combined(
-        xml=xml,
-        arm_names=arm_names,
-        renamed={**maps["joint"], **maps["link"]},
-        renamed_links=maps["link"],
-        renamed_joints=maps["joint"],
-        mount_frame=parent_link,
-    )
+            el.set("joint", rename("joint", el.get("joint", "")))
 
 
 def _rpy_text(rpy: Sequence[float]) -> str:

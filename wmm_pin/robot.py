@@ -262,7 +262,7 @@ class WMM:
 
     def write_urdf(self, path: str | Path) -> Path:
         """Save the robot's URDF (mesh file names made absolute) and return the path."""
-        from wmm_pin.mount import resolved_xml
+        from wmm_pin.meshes import resolved_xml
 
         source = Path(self.source)
         xml = resolved_xml(self.info.xml, source if source.is_file() else None)

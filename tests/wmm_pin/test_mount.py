@@ -13,8 +13,8 @@ import yourdfpy
 
 from tests.conftest import ARM_ROBOTS, random_state, start_state
 from wmm_pin import WMM, FrameNotFound, InvalidParameter, InvalidURDF, State, urdf_path
+from wmm_pin.arms import detect_ee_frame, resolve_arm
 from wmm_pin.kinematics import ee_frame_state, ee_jacobian, ee_pose, ee_position, mount_position
-from wmm_pin.mount import detect_ee_frame, resolve_arm
 from wmm_pin.urdf_io import parse_urdf_string
 
 
