@@ -144,6 +144,33 @@ def parse_urdf_string(xml: str, source: str = "<string>") -> URDFInfo:
         raise InvalidURDF(f"{source}: the root element is <{root_el.tag}>, expected <robot>")
     name = root_el.get("name") or "robot"
 
+    links, cylinders = _parse_links(root_el, source)
+    joints: dict[str, JointInfo] = {}
+    for el in root_el.findall("joint"):
+        joint = _parse_joint(el, source)
+        if joint.name in joints:
+            raise InvalidURDF(f"{source}: joint {joint.name!r} is defined twice")
+        for role, link in (("parent", joint.parent), ("child", joint.child)):
+            if link not in links:
+                raise InvalidURDF(
+                    f"{source}: joint {joint.name!r}: {role} link {link!r} is not defined"
+                )
+        joints[joint.name] = joint
+
+    root = _tree_root(links, joints, source)
+    return URDFInfo(
+        name=name,
+        xml=xml,
+        source=source,
+        links=tuple(links),
+        joints=joints,
+        root=root,
+        cylinder_radius=cylinders,
+    )
+
+
+def _parse_links(root_el: ET.Element, source: str) -> tuple[list[str], dict[str, float]]:
+    """Every link name, in order, and the radius of the links whose collision is a cylinder."""
     links: list[str] = []
     cylinders: dict[str, float] = {}
     for el in root_el.findall("link"):
@@ -159,18 +186,11 @@ def parse_urdf_string(xml: str, source: str = "<string>") -> URDFInfo:
     if not links:
         raise InvalidURDF(f"{source}: the robot has no <link>")
 
-    joints: dict[str, JointInfo] = {}
-    for el in root_el.findall("joint"):
-        joint = _parse_joint(el, source)
-        if joint.name in joints:
-            raise InvalidURDF(f"{source}: joint {joint.name!r} is defined twice")
-        for role, link in (("parent", joint.parent), ("child", joint.child)):
-            if link not in links:
-                raise InvalidURDF(
-                    f"{source}: joint {joint.name!r}: {role} link {link!r} is not defined"
-                )
-        joints[joint.name] = joint
+    return links, cylinders
 
+
+def _tree_root(links: list[str], joints: dict[str, JointInfo], source: str) -> str:
+    """The one root link of the tree the joints make, or a named error (loop, several roots)."""
     parent_of: dict[str, str] = {}
     for joint in joints.values():
         if joint.child in parent_of:
@@ -200,15 +220,7 @@ def parse_urdf_string(xml: str, source: str = "<string>") -> URDFInfo:
         loop = sorted(set(links) - seen)
         raise InvalidURDF(f"{source}: links {', '.join(loop)} form a loop, apart from the tree")
 
-    return URDFInfo(
-        name=name,
-        xml=xml,
-        source=source,
-        links=tuple(links),
-        joints=joints,
-        root=roots[0],
-        cylinder_radius=cylinders,
-    )
+    return roots[0]
 
 
 def _floats(text: str | None, count: int, where: str, default: tuple[float, ...]) -> tuple:
