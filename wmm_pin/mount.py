@@ -141,16 +141,8 @@ def combine(
     resolve_meshes(base, base_file)
     resolve_meshes(arm, arm_file)
 
-    base_links, base_joints = _names(base, "link"), _names(base, "joint")
-    if mount_frame in base_links:
-        parent_link = mount_frame
-    elif mount_frame in base_joints:
-        parent_link = base.find(f"joint[@name='{mount_frame}']/child").get("link")
-    else:
-        raise FrameNotFound(mount_frame, base_links + base_joints, what="mount frame")
-
+    parent_link = _mount_link(base, mount_frame)
     mount_joint, maps = _rename_maps(base, arm, base_file, arm_file, prefix, on_clash)
-
     _apply_renames(arm, maps)
 
     arm_info = parse_urdf_string(ET.tostring(arm, encoding="unicode"), source=str(arm_file))
@@ -182,6 +174,18 @@ def combine(
         renamed_joints=maps["joint"],
         mount_frame=parent_link,
     )
+
+
+def _mount_link(base: ET.Element, mount_frame: str) -> str:
+    """The base link the arm hangs from: ``mount_frame``, or the child link of that joint."""
+    base_links, base_joints = _names(base, "link"), _names(base, "joint")
+    if mount_frame in base_links:
+        return mount_frame
+    for joint in base.findall("joint"):
+        child = joint.find("child")
+        if joint.get("name") == mount_frame and child is not None and child.get("link"):
+            return str(child.get("link"))
+    raise FrameNotFound(mount_frame, base_links + base_joints, what="mount frame")
 
 
 def _rename_maps(
