@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from wmm_pin.errors import InvalidParameter
 from wmm_pin.log import Log
+from wmm_pin.robot import WMM
 from wmm_pin.viz.drawn_robot import DrawnRobot
 from wmm_pin.viz.meshcat_scene import f32
 
@@ -34,13 +36,11 @@ def robot_clips(drawn: DrawnRobot, log: Log, times: np.ndarray) -> list[dict]:
     quaternions = np.empty((n_geom, len(times), 4))
     for j, t in enumerate(times):
         k = sample_index(log, t)
-        q = log.q[k].copy()
-        q.flags.writeable = False
         placements = drawn.placements(
             float(log.x[k]),
             float(log.y[k]),
             float(log.phi[k]),
-            q,
+            readonly(log.q[k]),
             (float(log.wheel_angles[k, 0]), float(log.wheel_angles[k, 1])),
         )
         for g, placement in enumerate(placements):
@@ -97,3 +97,42 @@ def clip(path: str, times: np.ndarray, positions: np.ndarray, quaternions: np.nd
         },
     ]
     return {"path": path, "clip": clip_body(tracks)}
+
+
+def check_fps(fps: float) -> float:
+    """``fps`` as a positive float, or :class:`InvalidParameter` naming ``fps``."""
+    try:
+        value = float(fps)
+    except (TypeError, ValueError):
+        raise InvalidParameter("fps", f"expected a number, got {fps!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise InvalidParameter("fps", f"must be positive, got {fps}")
+    return value
+
+
+def check_logs(robots: list[WMM], logs: list[Log]) -> None:
+    """Raise :class:`InvalidParameter` unless there is one log per robot that fits it."""
+    if len(logs) != len(robots):
+        raise InvalidParameter("logs", f"got {len(logs)} logs for {len(robots)} robots")
+    for i, (robot, log) in enumerate(zip(robots, logs, strict=True)):
+        field = f"logs[{i}]"
+        if not isinstance(log, Log):
+            raise InvalidParameter(field, f"expected a Log, got {type(log)!r}")
+        if log.t.shape[0] < 1:
+            raise InvalidParameter(field, "is empty")
+        if log.q.ndim != 2 or log.q.shape[1] != robot.n_arm:
+            raise InvalidParameter(
+                field,
+                f"has {log.q.shape[1] if log.q.ndim == 2 else '?'} arm joint columns, robot "
+                f"{robot.name!r} has {robot.n_arm}",
+            )
+        name = log.meta.get("robot")
+        if name is not None and name != robot.name:
+            raise InvalidParameter(field, f"is a run of {name!r}, not of {robot.name!r}")
+
+
+def readonly(q: np.ndarray) -> np.ndarray:
+    """A read-only float copy of ``q``."""
+    q = np.array(q, dtype=float)
+    q.flags.writeable = False
+    return q

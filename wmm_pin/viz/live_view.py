@@ -17,7 +17,8 @@ import numpy as np
 
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.state import State
-from wmm_pin.viz.meshcat_view import MeshcatView, check_fps
+from wmm_pin.viz.animation import check_fps
+from wmm_pin.viz.meshcat_view import MeshcatView
 from wmm_pin.viz.scene_parts import EE_TRAIL_COLOR
 
 

@@ -4,7 +4,9 @@
 server does (and can forward every command to a live server); :func:`write_html` writes the
 page: meshcat's viewer script and the scene as a gzip-compressed, base64-encoded stream of
 records (msgpack commands, JSON commands pointing into a table of blobs that holds each large
-value, such as a mesh file, once).
+value, such as a mesh file, once), which the page inflates with the browser's
+``DecompressionStream``. The animation clip holds poses only (float32 arrays). meshcat's
+"Animations" panel has play, pause, reset, a time slider and the playback speed.
 """
 
 from __future__ import annotations

@@ -13,13 +13,9 @@ grasp frames). Every command is recorded in a scene tree, as the Meshcat server 
 :meth:`MeshcatView.export_html` writes a file without any server; with a
 :class:`~wmm_pin.viz.meshcat_server.MeshcatServer` the same commands are also sent live.
 
-The HTML file holds meshcat's viewer script, then the scene and a meshcat animation clip (one
-position and one quaternion track per moving geometry, decimated to ``fps``, float32 arrays)
-as a gzip-compressed, base64-encoded stream of msgpack commands that the page inflates with the
-browser's ``DecompressionStream``. Each mesh file is in the stream once, however many links or
-robots use it (large values go to a table of blobs), and the clip holds poses only. The page
-plays the animation on opening; meshcat's "Animations" panel has play, pause, reset, a time
-slider and the playback speed. ``file.html#t=4.5`` opens it paused at 4.5 s.
+The HTML file (:mod:`wmm_pin.viz.meshcat_scene`) holds the scene and a meshcat animation clip
+(one position and one quaternion track per moving geometry, decimated to ``fps``); it plays on
+opening, meshcat's "Animations" panel replays it, ``file.html#t=4.5`` opens it paused at 4.5 s.
 """
 
 from __future__ import annotations
@@ -40,12 +36,16 @@ from wmm_pin.log import Log
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
 from wmm_pin.viz.animation import (
+    check_fps,
+    check_logs,
     frame_times,
     object_clips,
+    readonly,
     robot_clips,
     sample_index,
     trail_clips,
 )
+from wmm_pin.viz.camera import camera_commands, overview_camera
 from wmm_pin.viz.drawn_robot import DrawnRobot
 from wmm_pin.viz.meshcat_scene import (
     SceneRecorder,
@@ -96,7 +96,7 @@ class MeshcatView:
             self.logs: list[Log] | None = None
         else:
             self.logs = [logs] if isinstance(logs, Log) else list(logs)
-            _check_logs(self.robots, self.logs)
+            check_logs(self.robots, self.logs)
         self.server = server
         #: (target, position) of the camera in the world [m], once set.
         self.camera: tuple[np.ndarray, np.ndarray] | None = None
@@ -135,17 +135,8 @@ class MeshcatView:
         self._trails.append(pieces)
 
     def _frame_camera(self) -> None:
-        logs = self.logs or []
-        xs = np.concatenate(
-            [log.x for log in logs] + [log.x_d for log in logs if log.x_d is not None]
-        )
-        ys = np.concatenate(
-            [log.y for log in logs] + [log.y_d for log in logs if log.y_d is not None]
-        )
-        xs, ys = xs[np.isfinite(xs)], ys[np.isfinite(ys)]
-        centre = np.array([0.5 * (xs.min() + xs.max()), 0.5 * (ys.min() + ys.max()), 0.0])
-        extent = max(xs.max() - xs.min(), ys.max() - ys.min(), 1.0)
-        self.set_camera(centre, centre + np.array([0.1, -0.65, 0.65]) * extent)
+        target, position = overview_camera(self.logs or [])
+        self.set_camera(target, position)
 
     def set_camera(self, target: npt.ArrayLike, position: npt.ArrayLike) -> None:
         """Point the camera at ``target`` from ``position`` (world coordinates [m]).
@@ -153,21 +144,9 @@ class MeshcatView:
         meshcat 0.3.2's orbit controls always turn about the page's origin, so the scene (the
         ``/meshcat`` tree with the grid and axes) is shifted by ``-target`` instead.
         """
-        target = np.asarray(target, dtype=float)
-        offset = np.asarray(position, dtype=float) - target
-        self.camera = (target.copy(), target + offset)
-        shift = np.eye(4)
-        shift[:3, 3] = -target
-        for node in ("/meshcat", "/Grid", "/Axes"):
-            self._recorder.send(set_transform_command(node, shift))
-        # The camera lives in a y-up frame: world (x, y, z) is (x, z, -y) there.
-        self._recorder.send(
-            set_property_command(
-                "/Cameras/default/rotated/<object>",
-                "position",
-                [float(offset[0]), float(offset[2]), float(-offset[1])],
-            )
-        )
+        self.camera = (np.asarray(target, dtype=float), np.asarray(position, dtype=float))
+        for command in camera_commands(*self.camera):
+            self._recorder.send(command)
 
     def add_box(
         self,
@@ -285,7 +264,7 @@ class MeshcatView:
                 float(log.x[k]),
                 float(log.y[k]),
                 float(log.phi[k]),
-                _readonly(log.q[k]),
+                readonly(log.q[k]),
                 (float(log.wheel_angles[k, 0]), float(log.wheel_angles[k, 1])),
             )
             commands += drawn.transform_commands(placements)
@@ -294,13 +273,23 @@ class MeshcatView:
             commands.append(set_transform_command(path, poses[k]))
         return commands
 
-    def show(self, t: float) -> None:
-        """Draw everything at time ``t`` [s] (the nearest earlier log sample)."""
+    def show(self, t: float, shown: dict[str, bool] | None = None) -> None:
+        """Draw everything at time ``t`` [s] (the nearest earlier log sample).
+
+        Args:
+            t: Time [s].
+            shown: Visibility of each piece of trail as last sent; only changes are sent
+                (every piece's when ``None``). Updated in place.
+        """
         for command in self._robot_commands(t):
             self._recorder.send(command)
         for pieces in self._trails:
             for path, start in pieces:
-                self._recorder.send(set_property_command(path, "visible", start <= t))
+                visible = start <= t
+                if shown is None or shown.get(path) != visible:
+                    self._recorder.send(set_property_command(path, "visible", visible))
+                    if shown is not None:
+                        shown[path] = visible
 
     def replay(
         self,
@@ -330,13 +319,7 @@ class MeshcatView:
                 delay = start + t / speed - time.monotonic()
                 if delay > 0:
                     sleep(delay)
-            for command in self._robot_commands(float(t)):
-                self._recorder.send(command)
-            for pieces in self._trails:
-                for path, begin in pieces:
-                    if begin <= t and not shown[path]:
-                        shown[path] = True
-                        self._recorder.send(set_property_command(path, "visible", True))
+            self.show(float(t), shown)
         return len(frames)
 
     # ------------------------------------------------------------------ animation and export
@@ -402,20 +385,8 @@ def export_html(
 ) -> Path:
     """Write one self-contained HTML file that replays the run(s) offline.
 
-    For extra objects (a payload, grasp frames) build a :class:`MeshcatView`, call
-    :meth:`MeshcatView.add_box` / :meth:`MeshcatView.add_frames`, then
-    :meth:`MeshcatView.export_html`.
-
-    Args:
-        robots: One robot or a team.
-        logs: One log per robot.
-        path: The ``.html`` file to write.
-        fps: Animation frame rate [1/s]; the logs are decimated to it.
-        title: Page title.
-        package_dirs: Folders to resolve ``package://`` meshes from.
-
-    Returns:
-        The path written.
+    The same as ``MeshcatView(robots, logs, package_dirs=...).export_html(path, fps, title=...)``;
+    build the view yourself to add objects (a payload, grasp frames) first.
 
     Raises:
         InvalidParameter: Logs that do not fit the robots, an unwritable ``path``, a
@@ -425,40 +396,3 @@ def export_html(
     check_fps(fps)
     view = MeshcatView(robots, logs, package_dirs=package_dirs)
     return view.export_html(path, fps, title=title)
-
-
-# ---------------------------------------------------------------------------- helpers
-def check_fps(fps: float) -> float:
-    try:
-        value = float(fps)
-    except (TypeError, ValueError):
-        raise InvalidParameter("fps", f"expected a number, got {fps!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise InvalidParameter("fps", f"must be positive, got {fps}")
-    return value
-
-
-def _check_logs(robots: list[WMM], logs: list[Log]) -> None:
-    if len(logs) != len(robots):
-        raise InvalidParameter("logs", f"got {len(logs)} logs for {len(robots)} robots")
-    for i, (robot, log) in enumerate(zip(robots, logs, strict=True)):
-        field = f"logs[{i}]"
-        if not isinstance(log, Log):
-            raise InvalidParameter(field, f"expected a Log, got {type(log)!r}")
-        if log.t.shape[0] < 1:
-            raise InvalidParameter(field, "is empty")
-        if log.q.ndim != 2 or log.q.shape[1] != robot.n_arm:
-            raise InvalidParameter(
-                field,
-                f"has {log.q.shape[1] if log.q.ndim == 2 else '?'} arm joint columns, robot "
-                f"{robot.name!r} has {robot.n_arm}",
-            )
-        name = log.meta.get("robot")
-        if name is not None and name != robot.name:
-            raise InvalidParameter(field, f"is a run of {name!r}, not of {robot.name!r}")
-
-
-def _readonly(q: np.ndarray) -> np.ndarray:
-    q = np.array(q, dtype=float)
-    q.flags.writeable = False
-    return q
