@@ -315,9 +315,7 @@ class SlidingModeTracker:
             self.diagnostics = (s1, s2)
         return Command.trusted(v_new, w_new, qdot)
 
-    def _joint_rates(
-        self, q: np.ndarray, ref: PostureReference
-    ) -> tuple[np.ndarray, list[float]]:
+    def _joint_rates(self, q: np.ndarray, ref: PostureReference) -> tuple[np.ndarray, list[float]]:
         # Plain floats: for a handful of joints this is several times faster than numpy.
         g = self.gains
         h = self.period

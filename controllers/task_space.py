@@ -1,26 +1,8 @@
 r"""Task-space sliding-mode tracking of the end effector, resolved by one osqp QP per step.
 
-**Sliding surface and reaching law.** With the position error e = p - p_d [m] (and, when an
-orientation is asked for, the rotation error e_R = log(R R_d^T) in the world frame),
-
-.. math::
-
-    s = \dot e + G e, \qquad \dot s = -P s - Q \operatorname{sat}(s / \Phi)
-
-which gives the end-effector acceleration to command,
-
-.. math::
-
-    a_c = \ddot p_d - G \dot e - P s - Q \operatorname{sat}(s / \Phi).
-
-The inputs are velocities, so, as the paper's tracker integrates v', the tracker integrates a_c
-into the commanded task velocity, x_c <- x_c + dt a_c, and sends its value at the middle of the
-step, x_c + dt/2 a_c (the mean of the continuous command over the hold); e' is measured as
-J(q) u_{k-1} + dt/2 a_{k-1} - p_d' (the velocity the last command produces here, carried to the
-end of its step). The integrator absorbs any constant bias the
-secondary objectives and the QP's trade-offs put between x_c and J u (integral action); it is
-kept within :attr:`TaskSpaceTracker.windup` of J u_{k-1} so that it does not wind up while a
-limit binds.
+**Sliding surface and reaching law.** :class:`~controllers.task_surface.TaskSurface`: with the
+end-effector error e, s = e' + G e and s' = -P s - Q sat(s / Phi), integrated into the commanded
+task velocity x_c (sent at the middle of the step, kept near J u by an anti-windup).
 
 **The QP.** Over u = (v, w, qdot_arm), shape (n,) with n = 2 + n_arm, with the nonholonomic
 Jacobian J (6, n) of :func:`wmm_pin.kinematics.ee_frame_state`:
@@ -57,14 +39,14 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 
 from controllers.qp import OSQP_INFINITY, FixedPatternQP, dense_csc
+from controllers.task_space_gains import TaskSpaceGains
+from controllers.task_surface import TaskSurface
 from wmm_pin.errors import InvalidParameter, UnreachableTarget
 from wmm_pin.kinematics import arm_reach, ee_frame_state, mount_position
 from wmm_pin.reference import EEReference, Reference, require_ee
@@ -73,53 +55,19 @@ from wmm_pin.state import Command, State
 
 logger = logging.getLogger(__name__)
 
-@dataclass(frozen=True)
-class TaskSpaceGains:
-    """Gains and weights of :class:`TaskSpaceTracker`.
-
-    Attributes:
-        surface: G, slope of the sliding surface [1/s].
-        proportional: P, proportional reaching rate [1/s].
-        switching: Q, gain of the saturated reaching term [m/s^2].
-        boundary: Phi, boundary layer of the saturation [m/s].
-        rotation_weight: Weight of the orientation rows (0: position only).
-        posture_weight: w_p, weight of the posture term.
-        posture_gain: k_p, rate at which the posture term pulls the joints back [1/s].
-        centring_weight: w_c, weight of the pull towards the middle of limited joints.
-        damping: w_d, weight of the small-velocity term.
-        limit_gain: k_l, gain of the joint-limit velocity damper [1/s].
-        limit_margin: m, distance kept from each joint limit [rad or m].
-    """
-
-    surface: float = 3.0
-    proportional: float = 3.0
-    switching: float = 0.02
-    boundary: float = 0.01
-    rotation_weight: float = 0.0
-    posture_weight: float = 0.02
-    posture_gain: float = 1.0
-    centring_weight: float = 0.0
-    damping: float = 1e-4
-    limit_gain: float = 5.0
-    limit_margin: float = 0.02
-
-    def __post_init__(self) -> None:
-        """Validate: every gain finite, positive where a zero makes no sense."""
-        for name in ("surface", "proportional", "boundary", "limit_gain", "damping"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise InvalidParameter(name, f"must be a positive number, got {value!r}")
-        for name in (
-            "switching",
-            "rotation_weight",
-            "posture_weight",
-            "posture_gain",
-            "centring_weight",
-            "limit_margin",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise InvalidParameter(name, f"must be a non-negative number, got {value!r}")
+#: osqp settings of the tracker (``osqp_settings=`` overrides them).
+OSQP_SETTINGS = {
+    "verbose": False,
+    "polishing": False,
+    "warm_starting": True,
+    "eps_abs": 1e-5,
+    "eps_rel": 1e-5,
+    "max_iter": 4000,
+    "adaptive_rho": True,
+    # small and well scaled already: equilibration costs more than it saves here
+    "scaling": 0,
+    "check_termination": 5,
+}
 
 
 class TaskSpaceQP(NamedTuple):
@@ -221,23 +169,15 @@ class TaskSpaceTracker:
                 f"{self.gains.limit_gain} 1/s times the period {self.period} s exceeds 1: the "
                 "joint-limit damper would overshoot; lower it or the period",
             )
-        #: Largest gap kept between the integrated task velocity and the velocity the last
-        #: command achieves [m/s or rad/s] (anti-windup when limits bind).
-        self.windup = 0.05
-        self._settings = {
-            "verbose": False,
-            "polishing": False,
-            "warm_starting": True,
-            "eps_abs": 1e-5,
-            "eps_rel": 1e-5,
-            "max_iter": 4000,
-            "adaptive_rho": True,
-            # small and well scaled already: equilibration costs more than it saves here
-            "scaling": 0,
-            "check_termination": 5,
-        }
-        self._settings.update(osqp_settings or {})
+        #: The sliding surface and reaching law, integrated into the task velocity x_c.
+        self.surface = TaskSurface(self.gains)
+        self._settings = {**OSQP_SETTINGS, **(osqp_settings or {})}
+        self._layout(robot)
+        self._ready = False
 
+    def _layout(self, robot: WMM) -> None:
+        """The constant parts of the QP, its buffers, and the one osqp solver of this tracker."""
+        n = self._n
         base = robot.base
         g = self.gains
         self._lo_q = robot.q_lower + g.limit_margin
@@ -272,27 +212,15 @@ class TaskSpaceTracker:
         self._weights[3:] = g.rotation_weight
         self._reg = np.full(n, g.damping)
         self._reg[2:] += g.posture_weight + g.centring_weight * limited
-        self._task_velocity = np.zeros(6)
-        self._xc_committed = np.zeros(6)
-        self._xc_pending = np.zeros(6)
-        self._half_step_pending = np.zeros(6)
-        self._half_step_committed = np.zeros(6)
-        self._rotation_rows_used = False
-        self._error_norm = 0.0
-        self._err_dot = np.zeros(6)
-        self._acc = np.zeros(6)
         self._posture_pull = g.posture_weight * g.posture_gain
         self._centring_pull = g.centring_weight * g.posture_gain * limited
         self._k_lo = np.where(limited, g.limit_gain * self._lo_q, -OSQP_INFINITY)
         self._k_hi = np.where(limited, g.limit_gain * self._hi_q, OSQP_INFINITY)
         self._neg_qdot_max = -vmax
-        self._sliding = np.zeros(6)
-        self._error = np.zeros(6)
         self._u = np.zeros(n)
         self._t_prev: float | None = None
         self.problem: TaskSpaceQP | None = None
         self.diagnostics: tuple[float, ...] = (0.0,) * len(self.diagnostic_names)
-        self._sliding_position = [0.0, 0.0, 0.0]
         self._posture = np.zeros(robot.n_arm)
         # continuous joints: posture differences are angles, taken the short way round
         self._continuous = np.array(
@@ -310,7 +238,6 @@ class TaskSpaceTracker:
             self._upper,
             self._settings,
         )
-        self._ready = False
 
     # ------------------------------------------------------------------ protocol
     def reset(self, state: State, reference: Reference) -> None:
@@ -327,9 +254,7 @@ class TaskSpaceTracker:
             self._posture_given.copy() if self._posture_given is not None else state.q.copy()
         )
         self._u[:] = 0.0
-        self._xc_committed[:] = 0.0
-        self._xc_pending[:] = 0.0
-        self._half_step_committed[:] = 0.0
+        self.surface.reset()
         self._t_prev = None
         self._solver.warm_start(x=np.zeros(self._n), y=np.zeros(self._n + 2))
         self._ready = True
@@ -348,11 +273,10 @@ class TaskSpaceTracker:
         problem = self.build_qp(t, state, reference)
         u = self.solve(problem)
         self._u[:] = u
-        self._xc_committed[:] = self._xc_pending
-        self._half_step_committed[:] = self._half_step_pending
+        self.surface.commit()
         self._t_prev = float(t)
-        s_x, s_y, s_z = self._sliding_position
-        self.diagnostics = (s_x, s_y, s_z, self._error_norm)  # a new tuple: the log keeps it
+        s_x, s_y, s_z = self.surface.sliding_position
+        self.diagnostics = (s_x, s_y, s_z, self.surface.error_norm)  # a new tuple for the log
         qdot = u[2:]
         qdot.flags.writeable = False  # u is this step's own array: nobody mutates it later
         return Command.trusted(float(u[0]), float(u[1]), qdot)
@@ -373,68 +297,29 @@ class TaskSpaceTracker:
             The problem, also kept as :attr:`problem`.
         """
         g = self.gains
-        n = self._n
         position, rotation, jac, _ = ee_frame_state(self.robot, state)
         dt = self.period if self._t_prev is None else t - self._t_prev
         dt = min(max(dt, 0.0), 10.0 * self.period)
         rotate = g.rotation_weight > 0.0 and reference.rotation is not None
         rows = 6 if rotate else 3
 
-        # task error, sliding variable and reaching law (the module docstring's equations)
-        err, sliding, xc = self._error, self._sliding, self._task_velocity
-        if rotate:
-            velocity = jac @ self._u  # what the last command does here
-            self._rotation_task(rotation, velocity, reference, dt)
-            self._rotation_rows_used = True
-        else:
-            velocity = jac[:3] @ self._u
-            if self._rotation_rows_used:
-                err[3:] = 0.0
-                sliding[3:] = 0.0
-                xc[3:] = 0.0
-                self._xc_pending[3:] = 0.0
-                self._rotation_rows_used = False
-        # the three position rows in floats: cheaper than numpy calls on 3-vectors
-        surface, proportional, switching = g.surface, g.proportional, g.switching
-        inv_boundary, windup = 1.0 / g.boundary, self.windup
-        first = self._t_prev is None
-        pending, half = self._xc_pending, 0.5 * dt
-        # the last command was the midpoint velocity of its step: at its end, the velocity is
-        # that plus half a step of its acceleration (e' = J u_{k-1} + dt/2 a_{k-1} - p_d')
-        achieved = (velocity[:3] + self._half_step_committed[:3]).tolist()
-        half_step = self._half_step_pending
+        surface = self.surface
+        surface.update(
+            position, rotation, jac, self._u, reference, dt, rotate, self._t_prev is None
+        )
+        xc, sliding, err = surface.task_velocity, surface.sliding, surface.error
+        hessian, gradient = self._cost(jac[:rows], state.q, rotate)
+        lower, upper = self._bounds(state.q, dt)
+        self.problem = TaskSpaceQP(hessian, gradient, self._A, lower, upper, xc, sliding, err)
+        return self.problem
 
-        previous = self._xc_committed[:3].tolist()
-        squared = 0.0
-        sliding_position = [0.0, 0.0, 0.0]
-        for i, (p, p_d, v_d, a_d) in enumerate(
-            zip(
-                position.tolist(),
-                reference.position.tolist(),
-                reference.velocity.tolist(),
-                reference.acceleration.tolist(),
-                strict=True,
-            )
-        ):
-            e = p - p_d
-            e_dot = achieved[i] - v_d
-            s = e_dot + surface * e
-            sat = min(1.0, max(-1.0, s * inv_boundary))
-            acc = a_d - surface * e_dot - proportional * s - switching * sat
-            gap = 0.0 if first else min(windup, max(-windup, previous[i] - achieved[i]))
-            err[i], sliding[i] = e, s
-            squared += e * e
-            sliding_position[i] = s
-            integrated = achieved[i] + gap + dt * acc
-            pending[i] = integrated
-            half_step[i] = half * acc
-            xc[i] = integrated + half * acc
-
-        self._error_norm = math.sqrt(squared)
-        self._sliding_position = sliding_position
-
-        # cost: |W^1/2 (J u - x_c)|^2 + posture, centring and damping terms
-        task = jac[:rows]
+    def _cost(
+        self, task: np.ndarray, q_arm: np.ndarray, rotate: bool
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """P and q: |W^1/2 (J u - x_c)|^2 + posture, centring and damping terms."""
+        g, n = self.gains, self._n
+        rows = task.shape[0]
+        xc = self.surface.task_velocity
         hessian, gradient = self._P, self._q
         if rotate:
             weighted = task * self._weights[:rows, None]
@@ -444,7 +329,6 @@ class TaskSpaceTracker:
         hessian.flat[:: n + 1] += self._reg
         np.matmul(xc[:rows], weighted, out=gradient)
         np.negative(gradient, out=gradient)
-        q_arm = state.q
         to_posture = self._posture - q_arm
         if self._any_continuous:
             wrapped = (to_posture + math.pi) % (2.0 * math.pi) - math.pi
@@ -453,7 +337,11 @@ class TaskSpaceTracker:
         if g.centring_weight > 0.0:
             gradient[2:] -= self._centring_pull * (self._mid - q_arm)
 
-        # bounds: joint-limit velocity damper and velocity limits; wheels are constant rows
+        return hessian, gradient
+
+    def _bounds(self, q_arm: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """L and u: joint-limit velocity damper and velocity limits; wheels are constant rows."""
+        g, n = self.gains, self._n
         lower, upper = self._lower, self._upper
         # a joint inside its margin is pushed out, never faster than its velocity limit
         k_q = g.limit_gain * q_arm
@@ -467,28 +355,7 @@ class TaskSpaceTracker:
             step = self._accel_max * max(dt, self.period)
             lower[:n] = np.minimum(np.maximum(lower[:n], self._u - step), upper[:n])
             upper[:n] = np.maximum(np.minimum(upper[:n], self._u + step), lower[:n])
-        self.problem = TaskSpaceQP(hessian, gradient, self._A, lower, upper, xc, sliding, err)
-        return self.problem
-
-    def _rotation_task(
-        self, rotation: np.ndarray, velocity: np.ndarray, reference: EEReference, dt: float
-    ) -> None:
-        """The orientation rows: e_R = log(R R_d^T), the same surface and reaching law."""
-        g = self.gains
-        err, sliding, xc = self._error, self._sliding, self._task_velocity
-        omega = reference.angular_velocity
-        omega_d = 0.0 if omega is None else np.asarray(omega)
-        err[3:] = pin.log3(rotation @ np.asarray(reference.rotation).T)
-        e_dot = velocity[3:] - omega_d
-        sliding[3:] = e_dot + g.surface * err[3:]
-        saturated = np.clip(sliding[3:] / g.boundary, -1.0, 1.0)
-        acc = -g.surface * e_dot - g.proportional * sliding[3:] - g.switching * saturated
-        if self._t_prev is None:
-            gap = 0.0
-        else:
-            gap = np.clip(self._xc_committed[3:] - velocity[3:], -self.windup, self.windup)
-        self._xc_pending[3:] = velocity[3:] + gap + dt * acc
-        xc[3:] = self._xc_pending[3:] + (0.5 * dt) * acc
+        return lower, upper
 
     def solve(self, problem: TaskSpaceQP) -> np.ndarray:
         """Solve ``problem`` with the tracker's osqp solver (updated, never set up again).

@@ -22,7 +22,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from controllers.task_space import TaskSpaceGains, TaskSpaceTracker
+from controllers.task_space import TaskSpaceTracker
+from controllers.task_space_gains import TaskSpaceGains
 from multi.coordination import ObjectLoop, SlowingLaw
 from multi.errors import InvalidTeam
 from multi.team import Team

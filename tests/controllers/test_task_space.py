@@ -8,7 +8,8 @@ import numpy as np
 import osqp
 import pytest
 
-from controllers.task_space import TaskSpaceGains, TaskSpaceTracker
+from controllers.task_space import TaskSpaceTracker
+from controllers.task_space_gains import TaskSpaceGains
 from tests.conftest import ARM_ROBOTS, start_state
 from wmm_pin import InvalidParameter, UnreachableTarget
 from wmm_pin.ee_paths import circle, line
