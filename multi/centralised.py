@@ -120,38 +120,8 @@ class CentralisedCoordinator(ObjectLoop):
         self.gains = g = gains or CentralGains()
         robots = team.robots
         n = team.size
-        sizes = [r.n_inputs for r in robots]
-        starts = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
-        nu = int(starts[-1])
-        self._starts = starts.tolist()
-        self._xi = nu
-        self._sigma = nu + 4
-        nz = nu + 4 + 3 * n
-        self._nz = nz
-        rows = 3 * n + nz + 2 * n
-        mask = np.zeros((rows, nz), dtype=bool)
-        a = np.zeros((rows, nz))
-        for i, robot in enumerate(robots):
-            c0, c1 = starts[i], starts[i + 1]
-            mask[3 * i : 3 * i + 3, c0:c1] = True
-            mask[3 * i : 3 * i + 3, nu : nu + 4] = True
-            for k in range(3):
-                mask[3 * i + k, self._sigma + 3 * i + k] = True
-                a[3 * i + k, self._sigma + 3 * i + k] = -1.0
-                a[3 * i + k, nu + k] = -1.0
-            r, b = robot.base.wheel_radius, robot.base.half_track
-            w_row = 3 * n + nz + 2 * i
-            a[w_row, c0 : c0 + 2] = (1.0 / r, -b / r)  # left wheel, then right (eq. 15)
-            a[w_row + 1, c0 : c0 + 2] = (1.0 / r, b / r)
-            mask[w_row : w_row + 2, c0 : c0 + 2] = True
-        a[3 * n : 3 * n + nz] = np.eye(nz)
-        mask[3 * n : 3 * n + nz] = np.eye(nz, dtype=bool)
-        self._A = a
-        self._mask_t = mask.T.copy()
-        cols, rows_nz = np.nonzero(self._mask_t)
-        indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=nz))])
-        self._A_pattern = (rows_nz, indptr, rows)
-
+        self._layout_constraints()
+        starts, nu, nz, rows = self._starts, self._xi, self._nz, self._A.shape[0]
         diag = np.full(nz, 2.0 * g.damping)
         for i in range(n):
             diag[starts[i] + 2 : starts[i + 1]] += 2.0 * g.posture_weight
@@ -189,6 +159,42 @@ class CentralisedCoordinator(ObjectLoop):
         self._solver: FixedPatternQP | None = None
         self._postures: list[np.ndarray] = []
         self.problem: CentralQP | None = None
+
+    def _layout_constraints(self) -> None:
+        """A's fixed pattern: grasp equalities over (u_i, xi, sigma_i), bounds, wheel rows."""
+        robots = self.team.robots
+        n = self.team.size
+        sizes = [r.n_inputs for r in robots]
+        starts = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+        nu = int(starts[-1])
+        self._starts = starts.tolist()
+        self._xi = nu
+        self._sigma = nu + 4
+        nz = nu + 4 + 3 * n
+        self._nz = nz
+        rows = 3 * n + nz + 2 * n
+        mask = np.zeros((rows, nz), dtype=bool)
+        a = np.zeros((rows, nz))
+        for i, robot in enumerate(robots):
+            c0, c1 = starts[i], starts[i + 1]
+            mask[3 * i : 3 * i + 3, c0:c1] = True
+            mask[3 * i : 3 * i + 3, nu : nu + 4] = True
+            for k in range(3):
+                mask[3 * i + k, self._sigma + 3 * i + k] = True
+                a[3 * i + k, self._sigma + 3 * i + k] = -1.0
+                a[3 * i + k, nu + k] = -1.0
+            r, b = robot.base.wheel_radius, robot.base.half_track
+            w_row = 3 * n + nz + 2 * i
+            a[w_row, c0 : c0 + 2] = (1.0 / r, -b / r)  # left wheel, then right (eq. 15)
+            a[w_row + 1, c0 : c0 + 2] = (1.0 / r, b / r)
+            mask[w_row : w_row + 2, c0 : c0 + 2] = True
+        a[3 * n : 3 * n + nz] = np.eye(nz)
+        mask[3 * n : 3 * n + nz] = np.eye(nz, dtype=bool)
+        self._A = a
+        self._mask_t = mask.T.copy()
+        cols, rows_nz = np.nonzero(self._mask_t)
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=nz))])
+        self._A_pattern = (rows_nz, indptr, rows)
 
     def _csc(self) -> sparse.csc_matrix:
         rows_nz, indptr, rows = self._A_pattern

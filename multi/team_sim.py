@@ -146,12 +146,11 @@ def simulate_team(
     every = control_steps(plant.control_period, dt, coordinator)
     whole_steps(plant.sensing_delay, dt, "sensing_delay")
     if duration is not None:
-        last = step_count(require_positive(duration, "duration", error=InvalidTeam), dt, max_steps)
+        steps = step_count(require_positive(duration, "duration", error=InvalidTeam), dt, max_steps)
+        ending = _Ending(steps, steps, 0)
     else:
         limit = 3.0 * team.trajectory.duration + require_positive(settle, "settle")
-        last = None
-        settle_steps = max(1, round(settle / dt))
-        cap = step_count(limit, dt, max_steps)
+        ending = _Ending(None, step_count(limit, dt, max_steps), max(1, round(settle / dt)))
     states = list(initial_states) if initial_states is not None else list(team.start)
     if len(states) != team.size:
         raise InvalidTeam("initial_states", f"expected {team.size} states, got {len(states)}")
@@ -167,45 +166,74 @@ def simulate_team(
         "dt": dt,
         **plant.describe(),
     }
+    try:
+        _loop(plant, coordinator, rec, dt, every, ending, observers, progress)
+    except WmmError as exc:
+        log = _finish(rec, dt, meta, plant, wall_start)
+        stopped = len(rec) * dt
+        raise SimulationError(f"team run stopped at t = {stopped:.6g} s: {exc}", log) from exc
+    return _finish(rec, dt, meta, plant, wall_start)
+
+
+class _Ending:
+    """When a team run ends: at a fixed step, or ``settle`` steps after the timing law ends."""
+
+    def __init__(self, last: int | None, cap: int, settle: int) -> None:
+        self.last, self.cap, self.settle = last, cap, settle
+
+    @property
+    def end(self) -> int:
+        return self.last if self.last is not None else self.cap
+
+    def update(self, k: int, finished: bool) -> None:
+        if self.last is None and finished:
+            self.last = min(self.cap, k + self.settle)
+
+
+def _loop(
+    plant: TeamPlant,
+    coordinator: Coordinator,
+    rec: _TeamRecorder,
+    dt: float,
+    every: int,
+    ending: _Ending,
+    observers: Sequence[TeamObserver],
+    progress: Callable[[int, int], None] | None,
+) -> None:
+    """The steps of :func:`simulate_team` (the hot loop)."""
     measured = plant.measure()
     coordinator.reset(measured)
     commands: list[Command] = []
     k = 0
-    try:
-        while True:
-            t = k * dt
-            true_states = [p.state for p in plant.robots]
-            angles = [p.wheel_angles for p in plant.robots]
-            obj = plant.object_state()
-            if k % every == 0:
-                measured = plant.measure()
-                commands = coordinator.step(t, measured)
-                signals = coordinator.signals
-            end = last if last is not None else cap
-            if k < end:
-                plant.step(commands, dt)
-            for robot, recorder, state, seen, command, angle, diagnostics in zip(
-                plant.robots, rec.robots, true_states, measured, commands, angles,
-                coordinator.diagnostics, strict=True,
-            ):  # fmt: skip
-                applied = robot.applied if k < end else unapplied(robot.robot, command)
-                recorder.add(state, seen, applied, command.qdot, angle, diagnostics)
-            rec.ee_d.append(signals.desired_points)
-            rec.object.append(obj)
-            rec.signals.append(signals)
-            for observer in observers:
-                observer(TeamStepRecord(k, t, true_states, commands, angles, obj))
-            if progress is not None and k % max(1, end // 100) == 0:
-                progress(k, end)
-            if k >= end:
-                break
-            if last is None and coordinator.finished:
-                last = min(cap, k + settle_steps)
-            k += 1
-    except WmmError as exc:
-        log = _finish(rec, dt, meta, plant, wall_start)
-        raise SimulationError(f"team run stopped at t = {k * dt:.6g} s: {exc}", log) from exc
-    return _finish(rec, dt, meta, plant, wall_start)
+    while True:
+        t = k * dt
+        true_states = [p.state for p in plant.robots]
+        angles = [p.wheel_angles for p in plant.robots]
+        obj = plant.object_state()
+        if k % every == 0:
+            measured = plant.measure()
+            commands = coordinator.step(t, measured)
+            signals = coordinator.signals
+        end = ending.end
+        if k < end:
+            plant.step(commands, dt)
+        for robot, recorder, state, seen, command, angle, diagnostics in zip(
+            plant.robots, rec.robots, true_states, measured, commands, angles,
+            coordinator.diagnostics, strict=True,
+        ):  # fmt: skip
+            applied = robot.applied if k < end else unapplied(robot.robot, command)
+            recorder.add(state, seen, applied, command.qdot, angle, diagnostics)
+        rec.ee_d.append(signals.desired_points)
+        rec.object.append(obj)
+        rec.signals.append(signals)
+        for observer in observers:
+            observer(TeamStepRecord(k, t, true_states, commands, angles, obj))
+        if progress is not None and k % max(1, end // 100) == 0:
+            progress(k, end)
+        if k >= end:
+            break
+        ending.update(k, coordinator.finished)
+        k += 1
 
 
 def _finish(rec: _TeamRecorder, dt: float, meta: dict, plant: TeamPlant, wall_start: float):
