@@ -124,5 +124,7 @@ class FixedPatternQP:
         if status not in SOLVED:
             raise NoSolutionFound(problem, result)
         if status == osqp.SolverStatus.OSQP_SOLVED_INACCURATE:
-            logger.debug("osqp solved the QP inaccurately (%d iterations)", info.iter)  # type: ignore[attr-defined]
+            logger.debug(
+                "osqp solved the QP inaccurately (%s iterations)", getattr(info, "iter", "?")
+            )
         return x

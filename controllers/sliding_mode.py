@@ -350,7 +350,9 @@ class SlidingModeTracker:
         rates.flags.writeable = False
         return rates, sliding
 
-    def _solve(self, m11: float, m12: float, m21: float, m22: float, a1: float, a2: float):
+    def _solve(
+        self, m11: float, m12: float, m21: float, m22: float, a1: float, a2: float
+    ) -> tuple[float, float]:
         """Selective damped least-squares solution of the 2 x 2 system M u = A."""
         # eigen-decomposition of M^T M (symmetric 2 x 2) gives sigma_i^2 and V_i
         p = m11 * m11 + m21 * m21

@@ -289,7 +289,7 @@ class CentralisedCoordinator(ObjectLoop):
         )
         n = self.team.size
         commands = []
-        diagnostics = []
+        diagnostics: list[tuple[float, ...]] = []
         desired = self.signals.desired_points
         for i, robot in enumerate(self.team.robots):
             c0, c1 = self._starts[i], self._starts[i + 1]

@@ -8,7 +8,10 @@ stretch component, the largest grasp-distance deviation.
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -16,8 +19,11 @@ from multi.team import Team
 from multi.team_log import TeamLog
 from wmm_pin.viz.figures import pyplot, save_figures
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-def paths_figure(team: Team, log: TeamLog, title: str, snapshots: int = 6):
+
+def paths_figure(team: Team, log: TeamLog, title: str, snapshots: int = 6) -> Figure:
     """Top view: object (desired, actual), bases and end effectors, payload outlines."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8.0, 6.5))
@@ -46,7 +52,7 @@ def paths_figure(team: Team, log: TeamLog, title: str, snapshots: int = 6):
     return fig
 
 
-def errors_figure(team: Team, log: TeamLog, title: str):
+def errors_figure(team: Team, log: TeamLog, title: str) -> Figure:
     """Object position and heading error, end-effector errors (log scale), the time scale."""
     plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.5), sharex=True)
@@ -75,7 +81,7 @@ def errors_figure(team: Team, log: TeamLog, title: str):
     return fig
 
 
-def forces_figure(team: Team, log: TeamLog, title: str):
+def forces_figure(team: Team, log: TeamLog, title: str) -> Figure:
     """Each grasp's internal force and stretch, and the largest grasp-distance deviation."""
     plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.5), sharex=True)
@@ -101,14 +107,15 @@ def forces_figure(team: Team, log: TeamLog, title: str):
 
 def write_team_figures(team: Team, log: TeamLog, folder: str | Path, label: str) -> list[Path]:
     """Write ``paths.png``, ``errors.png`` and ``forces.png`` into ``folder``; return the paths."""
+    builders: list[tuple[str, Callable[[Team, TeamLog, str], Figure], str]] = [
+        ("paths", paths_figure, "paths of the object, bases and end effectors"),
+        ("errors", errors_figure, "errors and time scale"),
+        ("forces", forces_figure, "internal forces"),
+    ]
     return save_figures(
         folder,
         [
-            (name, lambda build=build, subject=subject: build(team, log, f"{label} - {subject}"))
-            for name, build, subject in (
-                ("paths", paths_figure, "paths of the object, bases and end effectors"),
-                ("errors", errors_figure, "errors and time scale"),
-                ("forces", forces_figure, "internal forces"),
-            )
+            (name, functools.partial(build, team, log, f"{label} - {subject}"))
+            for name, build, subject in builders
         ],
     )

@@ -138,7 +138,7 @@ class SCurvePath:
         self._tx = cx[::2].tolist()
         self._ty = cy[::2].tolist()
 
-    def _theta(self, s: np.ndarray | float):
+    def _theta(self, s: np.ndarray | float) -> np.ndarray:
         return self.direction + self.bend * np.sin(math.pi * np.asarray(s) / self.length) ** 2
 
     def point(self, s: float) -> tuple[float, float, float, float, float, float]:
@@ -231,7 +231,9 @@ class ObjectTrajectory:
         self.duration = self.timing.duration
         self._inv_length = 1.0 / path.length
 
-    def at(self, t: float, tau: float, scale: float = 1.0, scale_rate: float = 0.0):
+    def at(
+        self, t: float, tau: float, scale: float = 1.0, scale_rate: float = 0.0
+    ) -> ObjectReference:
         """The reference at time ``t`` for virtual time ``tau`` and time scale ``scale``.
 
         Args:

@@ -115,7 +115,10 @@ class Payload:
     def bar(cls, length: float = 1.2, **kwargs: object) -> Payload:
         """A bar along the object's x axis with a grasp near each end (5 cm in)."""
         half = 0.5 * float(length) - 0.05
-        grasps = (Grasp("back", (-half, 0.0, 0.0)), Grasp("front", (half, 0.0, 0.0)))
+        grasps = (
+            Grasp("back", np.array([-half, 0.0, 0.0])),
+            Grasp("front", np.array([half, 0.0, 0.0])),
+        )
         return cls("bar", (float(length), 0.04, 0.04), grasps, **kwargs)  # type: ignore[arg-type]
 
     @classmethod
@@ -132,7 +135,7 @@ class Payload:
         """A table top (a box) with a grasp at each corner (5 cm in)."""
         hx, hy = 0.5 * float(length) - 0.05, 0.5 * float(width) - 0.05
         grasps = tuple(
-            Grasp(name, (sx * hx, sy * hy, 0.0))
+            Grasp(name, np.array([sx * hx, sy * hy, 0.0]))
             for name, sx, sy in (
                 ("front_left", 1, 1),
                 ("rear_left", -1, 1),
@@ -189,10 +192,12 @@ def ring(radius: float, count: int) -> tuple[Grasp, ...]:
     return tuple(
         Grasp(
             f"g{i}",
-            (
-                radius * math.cos(2.0 * math.pi * i / count),
-                radius * math.sin(2.0 * math.pi * i / count),
-                0.0,
+            np.array(
+                [
+                    radius * math.cos(2.0 * math.pi * i / count),
+                    radius * math.sin(2.0 * math.pi * i / count),
+                    0.0,
+                ]
             ),
         )
         for i in range(count)

@@ -182,15 +182,20 @@ class Team:
             s.replace(x=s.x + dx, y=s.y + dy) for s, (dx, dy) in zip(self.start, shift, strict=True)
         ]
 
-    def _place(self, headings, postures, initial_states) -> tuple[State, ...]:
+    def _place(
+        self,
+        headings: Sequence[float] | float | None,
+        postures: Sequence[npt.ArrayLike | None] | None,
+        initial_states: Sequence[State] | None,
+    ) -> tuple[State, ...]:
         n = self.size
         points = self.grasp_points(self.trajectory.start_pose())
         names = self.grasp_names
         if initial_states is not None:
-            states = tuple(initial_states)
-            if len(states) != n:
-                raise InvalidTeam("initial_states", f"expected {n} states, got {len(states)}")
-            for robot, state, point, name in zip(self.robots, states, points, names, strict=True):
+            given = tuple(initial_states)
+            if len(given) != n:
+                raise InvalidTeam("initial_states", f"expected {n} states, got {len(given)}")
+            for robot, state, point, name in zip(self.robots, given, points, names, strict=True):
                 robot.check_state(state)
                 if not reachable(robot, state, point):
                     raise GraspOutOfReach(
@@ -198,12 +203,13 @@ class Team:
                         f"{robot.name} at ({state.x:.3f}, {state.y:.3f}) cannot reach the grasp at "
                         f"{np.round(point, 3).tolist()}",
                     )
-            return states
+            return given
         if headings is None:
             first = self.trajectory.path.point(0.0)
             headings = [math.atan2(first[3], first[2])] * n
         elif isinstance(headings, int | float):
             headings = [float(headings)] * n
+        headings = list(headings)
         if len(headings) != n:
             raise InvalidTeam("headings", f"expected {n} headings, got {len(headings)}")
         postures = list(postures) if postures is not None else [None] * n

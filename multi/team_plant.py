@@ -52,11 +52,30 @@ class TeamPlant(Protocol):
         seed: The seed of the last :meth:`reset`.
     """
 
-    team: Team
-    robots: Sequence[Plant]
-    control_period: float | None
-    sensing_delay: float
-    seed: int
+    @property
+    def team(self) -> Team:
+        """The team."""
+        ...
+
+    @property
+    def robots(self) -> Sequence[Plant]:
+        """Each robot's plant."""
+        ...
+
+    @property
+    def control_period(self) -> float | None:
+        """The robots' common control period [s]."""
+        ...
+
+    @property
+    def sensing_delay(self) -> float:
+        """The longest sensing delay [s]."""
+        ...
+
+    @property
+    def seed(self) -> int:
+        """The seed of the last reset."""
+        ...
 
     def reset(self, states: Sequence[State]) -> None:
         """Place every robot at its state at rest, the object between their grasps."""

@@ -236,6 +236,8 @@ def _loop(
         k += 1
 
 
-def _finish(rec: _TeamRecorder, dt: float, meta: dict, plant: TeamPlant, wall_start: float):
+def _finish(
+    rec: _TeamRecorder, dt: float, meta: dict, plant: TeamPlant, wall_start: float
+) -> TeamLog:
     meta = {**meta, "seed": plant.seed, "wall_s": time.perf_counter() - wall_start}
     return rec.finish(dt, meta)

@@ -21,7 +21,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -32,13 +32,16 @@ from wmm_pin.reference import EEReference
 
 
 class Path3(Protocol):
-    """A curve in space parametrised by arc length.
+    """A curve in space parametrised by arc length (``length`` may be a property).
 
     Attributes:
         length: Its length L [m].
     """
 
-    length: float
+    @property
+    def length(self) -> float:
+        """Its length [m]."""
+        ...
 
     def point(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position p(s), unit tangent p_s(s) and curvature vector p_ss(s), each shape (3,)."""
@@ -111,7 +114,9 @@ class CirclePath:
         object.__setattr__(self, "_radius", float(np.linalg.norm(radial)))
 
     @classmethod
-    def through(cls, start: npt.ArrayLike, radius: float, heading: float, **kwargs) -> CirclePath:
+    def through(
+        cls, start: npt.ArrayLike, radius: float, heading: float, **kwargs: Any
+    ) -> CirclePath:
         """The horizontal circle of ``radius`` [m] that leaves ``start`` along ``heading`` [rad].
 
         The centre is on the left of the initial direction, so the lap is counter-clockwise.
@@ -228,7 +233,7 @@ def read_waypoints(path: str | Path) -> np.ndarray:
     file = Path(path)
     if not file.is_file():
         raise InvalidParameter("waypoints", f"file not found: {file}")
-    rows = []
+    rows: list[list[float]] = []
     with file.open(newline="", encoding="utf-8") as handle:
         for number, row in enumerate(csv.reader(handle), start=1):
             cells = [c.strip() for c in row if c.strip()]
@@ -345,19 +350,19 @@ class EETrajectory:
         return np.array([self.path.point(s)[0] for s in np.linspace(0, self.path.length, count)])
 
 
-def line(start: npt.ArrayLike, end: npt.ArrayLike, speed: float = 0.2, **kw) -> EETrajectory:
+def line(start: npt.ArrayLike, end: npt.ArrayLike, speed: float = 0.2, **kw: Any) -> EETrajectory:
     """Rest-to-rest motion along the segment from ``start`` to ``end`` [m]."""
-    return EETrajectory(LinePath(start, end), speed, **kw)
+    return EETrajectory(LinePath(np.asarray(start), np.asarray(end)), speed, **kw)
 
 
 def circle(
-    start: npt.ArrayLike, radius: float, heading: float = 0.0, speed: float = 0.2, **kw
+    start: npt.ArrayLike, radius: float, heading: float = 0.0, speed: float = 0.2, **kw: Any
 ) -> EETrajectory:
     """One rest-to-rest lap of the horizontal circle leaving ``start`` along ``heading``."""
     return EETrajectory(CirclePath.through(start, radius, heading), speed, **kw)
 
 
-def spline(waypoints: npt.ArrayLike | str | Path, speed: float = 0.2, **kw) -> EETrajectory:
+def spline(waypoints: npt.ArrayLike | str | Path, speed: float = 0.2, **kw: Any) -> EETrajectory:
     """Rest-to-rest motion along a spline through ``waypoints`` (an array or a CSV file)."""
     if isinstance(waypoints, str | Path):
         waypoints = read_waypoints(waypoints)

@@ -194,7 +194,7 @@ def base_pose_for(robot: WMM, ee_target: npt.ArrayLike, phi: float, q: npt.Array
         InvalidState: Non-finite or wrongly sized inputs.
     """
     point = _target(ee_target)
-    at_origin = State(0.0, 0.0, phi, q)
+    at_origin = State(0.0, 0.0, phi, np.asarray(q, dtype=float))
     offset = ee_position(robot, at_origin)
     if point.shape[0] == 3 and abs(point[2] - offset[2]) > HEIGHT_TOLERANCE:
         raise UnreachableTarget(

@@ -7,6 +7,7 @@ import json
 import zipfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -170,7 +171,7 @@ class Log:
         Raises:
             InvalidParameter: A missing or malformed array (the field names ``source``).
         """
-        values: dict[str, object] = {}
+        values: dict[str, Any] = {}
         for f in fields(cls):
             key = prefix + f.name
             if key not in arrays:
@@ -183,7 +184,7 @@ class Log:
             values["meta"] = json.loads(str(values.get("meta", "{}")))
         except (TypeError, ValueError):
             raise InvalidParameter(source, "its meta is not JSON") from None
-        log = cls(**values)  # type: ignore[arg-type]
+        log = cls(**values)
         log.check(source)
         return log
 

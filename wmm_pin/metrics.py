@@ -42,7 +42,7 @@ def metrics(log: Log) -> dict:
     """
     pos_error = log.position_error
     final_ee = log.ee_error[-1]
-    tv_wd = total_variation(log.w_d)
+    tv_wd = total_variation(log.w_d) if log.w_d is not None else 0.0
     phi_e = log.phi_e
     posture = [abs(float(phi_e[-1]))] + [abs(float(e)) for e in log.theta_e[-1]]
     result = {

@@ -21,6 +21,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -29,6 +30,9 @@ from wmm_pin.arms import detect_ee_frame, resolve_arm
 from wmm_pin.errors import FrameNotFound, InvalidParameter, InvalidURDF, URDFNotFound
 from wmm_pin.meshes import resolve_meshes
 from wmm_pin.urdf_io import parse_urdf_string
+
+if TYPE_CHECKING:
+    from wmm_pin.robot import WMM
 
 logger = logging.getLogger(__name__)
 
@@ -206,7 +210,7 @@ def _rename_maps(
     frames_taken.add(mount_joint)
     materials_taken = set(_names(base, "material"))
     arm_links, arm_joints = _names(arm, "link"), _names(arm, "joint")
-    arm_materials = sorted({el.get("name") for el in arm.iter("material") if el.get("name")})
+    arm_materials = sorted({el.get("name", "") for el in arm.iter("material")} - {""})
     start = prefix or ""
     maps: dict[str, dict[str, str]] = {"link": {}, "joint": {}, "material": {}}
     clashes: list[str] = []
@@ -269,7 +273,7 @@ def rename_keys(mapping: Mapping[str, float] | None, renamed: Mapping[str, str])
 
 
 def mount_arm(
-    cls: type,
+    cls: type[WMM],
     arm: str | os.PathLike,
     *,
     base: str | os.PathLike | None,
@@ -280,8 +284,8 @@ def mount_arm(
     prefix: str | None,
     on_clash: str,
     ready: Sequence[float] | None,
-    **kwargs: object,
-):
+    **kwargs: Any,
+) -> WMM:
     """The work of :meth:`wmm_pin.robot.WMM.mount` (see there): combine, check, build."""
     from wmm_pin.resources import urdf_path
 

@@ -79,7 +79,7 @@ class _Sine:
     def __init__(self, amplitudes: np.ndarray, frequency: float, rng: np.random.Generator):
         self._amp = amplitudes.tolist()
         self._omega = 2.0 * math.pi * frequency
-        self._phase = rng.uniform(0.0, 2.0 * math.pi, amplitudes.shape[0]).tolist()
+        self._phase = list(rng.uniform(0.0, 2.0 * math.pi, (amplitudes.shape[0],)).tolist())
 
     def sample(self, t: float, dt: float) -> tuple[float, ...]:
         wt = self._omega * t

@@ -69,12 +69,35 @@ class Plant(Protocol):
         wheel_angles: (left, right) wheel angles since the reset [rad], positive forward.
     """
 
-    robot: WMM
-    options: SimOptions
-    seed: int
-    state: State
-    applied: Applied
-    wheel_angles: tuple[float, float]
+    @property
+    def robot(self) -> WMM:
+        """The robot."""
+        ...
+
+    @property
+    def options(self) -> SimOptions:
+        """Perturbation, sensing and control-period options."""
+        ...
+
+    @property
+    def seed(self) -> int:
+        """The seed of the last reset."""
+        ...
+
+    @property
+    def state(self) -> State:
+        """The true state now."""
+        ...
+
+    @property
+    def applied(self) -> Applied:
+        """What the actuators did over the last step."""
+        ...
+
+    @property
+    def wheel_angles(self) -> tuple[float, float]:
+        """(left, right) wheel angles since the reset [rad]."""
+        ...
 
     def reset(self, state: State, rng: np.random.Generator | None = None) -> None:
         """Place the robot at ``state`` at rest; random signals from ``rng`` (or the seed)."""

@@ -58,7 +58,7 @@ class QuinticPath:
                 "the base path has a cusp (its tangent vanishes): the headings at start and goal "
                 "cannot be joined by a forward-driving curve of this family"
             )
-        pieces = [self._arc(a, b) for a, b in zip(self._u[:-1], self._u[1:], strict=True)]
+        pieces = np.array([self._arc(a, b) for a, b in zip(self._u[:-1], self._u[1:], strict=True)])
         self._s = np.concatenate([[0.0], np.cumsum(pieces)])
         self.length = float(self._s[-1])
         x1, y1 = self.d1(self._u)
@@ -99,23 +99,22 @@ class QuinticPath:
 
     def point(self, u: npt.ArrayLike) -> np.ndarray:
         """P(u), shape (2, ...)."""
-        return np.array([np.polyval(c, u) for c in self._coef])
+        return np.array([np.polyval(c, np.asarray(u, dtype=float)) for c in self._coef])
 
     def d1(self, u: npt.ArrayLike) -> np.ndarray:
         """dP/du, shape (2, ...)."""
-        return np.array([np.polyval(c, u) for c in self._d1])
+        return np.array([np.polyval(c, np.asarray(u, dtype=float)) for c in self._d1])
 
-    def _arc(self, a: float | np.ndarray, b: float | np.ndarray) -> float | np.ndarray:
-        half, mid = 0.5 * (b - a), 0.5 * (b + a)
-        nodes = (
-            mid[..., None] + half[..., None] * _GL_NODES if np.ndim(a) else mid + half * _GL_NODES
-        )
+    def _arc(self, a: float | np.ndarray, b: float | np.ndarray) -> np.ndarray:
+        """Arc length from u = a to u = b (Gauss-Legendre), the shape of ``a``."""
+        half, mid = 0.5 * (np.asarray(b) - a), 0.5 * (np.asarray(b) + a)
+        nodes = mid[..., None] + half[..., None] * _GL_NODES
         speed = np.hypot(*self.d1(nodes))
         return half * (speed @ _GL_WEIGHTS)
 
-    def parameter(self, s: npt.ArrayLike) -> np.ndarray:
+    def parameter(self, arc: npt.ArrayLike) -> np.ndarray:
         """The curve parameter u at arc length ``s`` [m] (Newton on the exact arc length)."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        s = np.clip(np.asarray(arc, dtype=float), 0.0, self.length)
         i = np.clip(np.searchsorted(self._s, s, side="right") - 1, 0, len(self._u) - 2)
         u0, s0 = self._u[i], self._s[i]
         h = self._u[i + 1] - u0

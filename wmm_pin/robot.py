@@ -6,6 +6,7 @@ import logging
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -108,7 +109,7 @@ class WMM:
         #: Pinocchio id of the first arm joint (the mount point M), the root joint without arm.
         self.mount_joint_id = self.model.getJointId(self.arm_joints[0]) if self.arm_joints else 1
         #: The last (state, FrameState) of :func:`wmm_pin.kinematics.ee_frame_state`.
-        self._frame_cache: tuple[object, object] | None = None
+        self._frame_cache: tuple[State, Any] | None = None
 
         self.arm_idx_q = [self.model.idx_qs[self.model.getJointId(n)] for n in self.arm_joints]
         self.arm_nq = [self.model.nqs[self.model.getJointId(n)] for n in self.arm_joints]
@@ -356,7 +357,7 @@ class WMM:
     def neutral_state(self) -> State:
         """Base at the origin heading along x, arm joints at 0 (or mid-range when 0 is outside)."""
         q = [default_lock_value(lo, hi) for lo, hi in zip(self.q_lower, self.q_upper, strict=True)]
-        return State(0.0, 0.0, 0.0, q)
+        return State(0.0, 0.0, 0.0, np.array(q, dtype=float))
 
     def check_state(self, state: State) -> None:
         """Raise :class:`InvalidState` if ``state`` does not fit this robot."""

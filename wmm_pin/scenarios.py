@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from wmm_pin.errors import FrameNotFound
+from wmm_pin.reference import PostureReference
+from wmm_pin.state import State
 from wmm_pin.trajectory import Posture
 
 
@@ -54,7 +57,7 @@ def scenario(name: str | int) -> Scenario:
     return SCENARIOS[key]
 
 
-def displaced_start(reference, error: tuple[float, float, float]):
+def displaced_start(reference: PostureReference, error: Sequence[float]) -> State:
     """The real base's start: ``error`` = (x_e, y_e, phi_e) in the desired frame of ``reference``.
 
     The joints start on their references.

@@ -14,7 +14,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict
-from typing import NamedTuple, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -23,7 +23,7 @@ from wmm_pin.geometry import require_positive
 from wmm_pin.log import Log
 from wmm_pin.plant import KinematicPlant, Plant, unapplied
 from wmm_pin.recorder import Recorder
-from wmm_pin.reference import Controller, PostureReference, Reference, Trajectory
+from wmm_pin.reference import Controller, EEReference, PostureReference, Reference, Trajectory
 from wmm_pin.robot import WMM
 from wmm_pin.sim_options import MAX_STEPS, SimOptions, whole_steps
 from wmm_pin.state import Command, State
@@ -214,16 +214,27 @@ def _loop(
             progress(k, steps)
 
 
-def _finish(robot, controller, trajectory, plant, refs, dt, recorder, control_s, wall_start) -> Log:
+def _finish(
+    robot: WMM,
+    controller: Controller,
+    trajectory: Trajectory,
+    plant: Plant,
+    refs: Sequence[Reference],
+    dt: float,
+    recorder: Recorder,
+    control_s: list[float],
+    wall_start: float,
+) -> Log:
     n = len(recorder)
     first = refs[0] if refs else None
     posture = None
     ee_d = None
     if isinstance(first, PostureReference):
-        posture = _posture_arrays(refs[:n])
+        posture = _posture_arrays([r for r in refs[:n] if isinstance(r, PostureReference)])
     elif first is not None:
-        ee_d = np.array([r.position for r in refs[:n]], dtype=float).reshape(n, 3)
-    gains = getattr(controller, "gains", None)
+        positions = [r.position for r in refs[:n] if isinstance(r, EEReference)]
+        ee_d = np.array(positions, dtype=float).reshape(n, 3)
+    gains: Any = getattr(controller, "gains", None)
     meta = {
         "robot": robot.name,
         "urdf": robot.source,

@@ -77,9 +77,9 @@ class SpeedProfile:
             )
         return cls(length, cruise, cls.ramp_time(cruise, a_max, j_max))
 
-    def evaluate(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, times: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Arc length s, speed and acceleration at times ``t`` (clamped to [0, duration])."""
-        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
         if self.length == 0.0:
             zero = np.zeros_like(t)
             return zero, zero.copy(), zero.copy()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -60,9 +61,9 @@ class State:
         """The base pose (x, y, phi)."""
         return (self.x, self.y, self.phi)
 
-    def replace(self, **changes: object) -> State:
+    def replace(self, **changes: Any) -> State:
         """A copy with some fields changed (``State.replace(x=1.0)``)."""
-        values = {"x": self.x, "y": self.y, "phi": self.phi, "q": self.q}
+        values: dict[str, Any] = {"x": self.x, "y": self.y, "phi": self.phi, "q": self.q}
         values.update(changes)
         return State(**values)
 

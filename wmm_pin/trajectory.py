@@ -162,7 +162,7 @@ class PostureTrajectory:
 
     def _stretch(self, duration: float) -> SpeedProfile:
         """The profile with the cruise lowered until it lasts ``duration``."""
-        lim, length = self.limits, self.path.length
+        lim, length = self.limits, self.path_length
         lo, hi = 1e-6, self.profile.cruise
         for _ in range(100):
             mid = 0.5 * (lo + hi)

@@ -295,8 +295,8 @@ def _parse_joint(el: ET.Element, source: str) -> JointInfo:
     return JointInfo(
         name=name,
         type=jtype,
-        parent=parent_el.get("link"),
-        child=child_el.get("link"),
+        parent=parent_el.get("link", ""),
+        child=child_el.get("link", ""),
         xyz=xyz,
         rpy=rpy,
         axis=axis,

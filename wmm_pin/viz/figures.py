@@ -7,7 +7,9 @@ machines without a display.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,8 +19,11 @@ from wmm_pin.log import Log
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-def pyplot():
+
+def pyplot() -> Any:
     """``matplotlib.pyplot`` on the Agg backend, or a named error when matplotlib is missing."""
     try:
         import matplotlib
@@ -32,7 +37,7 @@ def pyplot():
     return plt
 
 
-def _draw_robot(ax, robot: WMM, state: State, color: str, alpha: float) -> None:
+def _draw_robot(ax: Any, robot: WMM, state: State, color: str, alpha: float) -> None:
     from matplotlib.patches import Polygon
 
     points = arm_points(robot, state)
@@ -45,7 +50,7 @@ def _draw_robot(ax, robot: WMM, state: State, color: str, alpha: float) -> None:
     ax.plot(points[1:, 0], points[1:, 1], "-o", color=color, alpha=alpha, lw=1.5, ms=2.5)
 
 
-def path_figure(robot: WMM, log: Log, title: str, snapshots: int = 8):
+def path_figure(robot: WMM, log: Log, title: str, snapshots: int = 8) -> Figure:
     """Base path (desired and real) and end-effector path, the robot drawn at intervals."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 6.0))
@@ -86,7 +91,7 @@ def path_figure(robot: WMM, log: Log, title: str, snapshots: int = 8):
     return fig
 
 
-def velocity_figure(robot: WMM, log: Log, title: str):
+def velocity_figure(robot: WMM, log: Log, title: str) -> Figure:
     """Desired and real v, w and the arm joint angles over time."""
     plt = pyplot()
     rows = 3 if robot.n_arm else 2
@@ -97,7 +102,7 @@ def velocity_figure(robot: WMM, log: Log, title: str):
     axes[1].plot(log.t, log.w_d, "--", label="w_d")
     axes[1].plot(log.t, log.w, "-", alpha=0.8, label="w")
     axes[1].set_ylabel("w [rad/s]")
-    if robot.n_arm:
+    if robot.n_arm and log.q_d is not None:
         for i, name in enumerate(robot.arm_joints):
             line = axes[2].plot(log.t, log.q_d[:, i], "--", label=f"{name} desired")[0]
             axes[2].plot(log.t, log.q[:, i], "-", color=line.get_color(), alpha=0.7, label=name)
@@ -111,7 +116,7 @@ def velocity_figure(robot: WMM, log: Log, title: str):
     return fig
 
 
-def error_figure(robot: WMM, log: Log, title: str):
+def error_figure(robot: WMM, log: Log, title: str) -> Figure:
     """Tracking errors x_e, y_e, phi_e, theta_e over time, and |position error| on a log scale."""
     plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.2), sharex=True)
@@ -141,8 +146,13 @@ def error_figure(robot: WMM, log: Log, title: str):
     return fig
 
 
-def write_figures(robot: WMM, log: Log, folder: str | Path, figure_numbers=(None, None, None),
-                  label: str = "") -> list[Path]:  # fmt: skip
+def write_figures(
+    robot: WMM,
+    log: Log,
+    folder: str | Path,
+    figure_numbers: Sequence[int | None] = (None, None, None),
+    label: str = "",
+) -> list[Path]:
     """Write ``path.png``, ``velocities.png`` and ``errors.png`` into ``folder``.
 
     Args:
@@ -170,7 +180,9 @@ def write_figures(robot: WMM, log: Log, folder: str | Path, figure_numbers=(None
     return save_figures(folder, figures)
 
 
-def save_figures(folder: str | Path, figures) -> list[Path]:
+def save_figures(
+    folder: str | Path, figures: Sequence[tuple[str, Callable[[], Figure]]]
+) -> list[Path]:
     """Build each figure, write it as ``folder/NAME.png`` and close it.
 
     Args:

@@ -64,7 +64,7 @@ class LiveView:
         if t < self._next - 1e-9:
             return
         states: list[State] = list(getattr(record, "states", None) or [record.state])  # type: ignore[attr-defined]
-        angles = record.wheel_angles
+        angles = record.wheel_angles  # type: ignore[attr-defined]
         wheels = angles if isinstance(angles, list) else [angles]
         if len(states) != len(self.view.robots):
             raise InvalidParameter(

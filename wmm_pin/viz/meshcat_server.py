@@ -186,7 +186,7 @@ class MeshcatServer:
         if not self.running:
             raise ViewerError(f"the meshcat server has stopped: {self._error_text()}")
         if self._socket is None:
-            socket = zmq.Context.instance().socket(zmq.REQ)
+            socket: zmq.Socket = zmq.Context.instance().socket(zmq.REQ)
             socket.setsockopt(zmq.RCVTIMEO, REPLY_TIMEOUT_MS)
             socket.setsockopt(zmq.LINGER, 0)
             socket.connect(self.zmq_url)

@@ -204,7 +204,14 @@ class MeshcatView:
         triad = frame_triad(length)
         self._add_object(name, triad, None, poses, times)
 
-    def _add_object(self, name, geometry, material, poses, times) -> None:
+    def _add_object(
+        self,
+        name: str,
+        geometry: mg.Geometry | mg.Object,
+        material: mg.Material | None,
+        poses: npt.ArrayLike,
+        times: npt.ArrayLike | None,
+    ) -> None:
         poses = np.asarray(poses, dtype=float)
         path = f"/meshcat/wmm/objects/{name}"
         if material is None:

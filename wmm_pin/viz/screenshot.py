@@ -60,7 +60,9 @@ def _target(page: str | Path, time: float) -> str:
     return f"{path.as_uri()}#t={time:.6f}"
 
 
-def _run(browser: str | None, extra: list[str], target: str, timeout: float):
+def _run(
+    browser: str | None, extra: list[str], target: str, timeout: float
+) -> subprocess.CompletedProcess:
     browser = browser or find_browser()
     if browser is None:
         raise ViewerError(f"no Chromium found (tried {', '.join(BROWSERS)}; set WMM_BROWSER)")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -11,8 +12,11 @@ from wmm_pin.robot import WMM
 from wmm_pin.tracking import joint_limit_ratio
 from wmm_pin.viz.figures import path_figure, pyplot, save_figures
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-def tracking_figure(robot: WMM, log: Log, title: str):
+
+def tracking_figure(robot: WMM, log: Log, title: str) -> Figure:
     """End-effector error (log scale) and the limit ratios over time."""
     plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True)
