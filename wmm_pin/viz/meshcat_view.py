@@ -4,13 +4,11 @@ A :class:`MeshcatView` replays a :class:`~wmm_pin.log.Log`, draws a running simu
 the observer :class:`~wmm_pin.viz.live_view.LiveView`) or writes a self-contained HTML animation
 (:func:`export_html`).
 
-The scene is built from each URDF's visual geometry with Pinocchio's ``MeshcatVisualizer``
-(meshes resolved from the URDF's folder, the given package folders and example-robot-data's):
-the robots with their wheels turning, the desired base path (a ribbon on the ground), the desired
-end-effector path (a line), the real end-effector trail (a line that grows as the robot moves),
-and any extra object (:meth:`MeshcatView.add_box`, :meth:`MeshcatView.add_frames`: a payload,
-grasp frames). Every command is recorded in a scene tree, as the Meshcat server keeps one, so
-:meth:`MeshcatView.export_html` writes a file without any server; with a
+The scene holds each robot's URDF visual geometry (:class:`~wmm_pin.viz.drawn_robot.DrawnRobot`)
+with its wheels turning, the desired base path (a ribbon), the desired end-effector path, the real
+end-effector trail (growing as the robot moves) and any extra object (:meth:`MeshcatView.add_box`,
+:meth:`MeshcatView.add_frames`). Every command is recorded in a scene tree, as the Meshcat server
+keeps one, so :meth:`MeshcatView.export_html` needs no server; with a
 :class:`~wmm_pin.viz.meshcat_server.MeshcatServer` the same commands are also sent live.
 
 The HTML file (:mod:`wmm_pin.viz.meshcat_scene`) holds the scene and a meshcat animation clip
@@ -20,7 +18,6 @@ opening, meshcat's "Animations" panel replays it, ``file.html#t=4.5`` opens it p
 
 from __future__ import annotations
 
-import logging
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -60,7 +57,6 @@ logger = logging.getLogger(__name__)
 __all__ = ["MeshcatView", "export_html"]
 
 
-# ---------------------------------------------------------------------------- the view
 class MeshcatView:
     """A Meshcat scene of one robot or several, with their runs.
 
