@@ -52,8 +52,6 @@ from wmm_pin.viz.meshcat_scene import (
 )
 from wmm_pin.viz.scene_parts import frame_triad, path_objects, trail_pieces
 
-logger = logging.getLogger(__name__)
-
 __all__ = ["MeshcatView", "export_html"]
 
 
