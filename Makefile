@@ -25,6 +25,7 @@ demo: $(VENV)/.demo-installed
 lint: $(VENV)/.test-installed
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 # The HTML-animation test drives Debian's headless Chromium; install it when it is missing.
 browser:
@@ -32,8 +33,9 @@ browser:
 	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq chromium; \
 	  else echo "chromium not found and not root: the browser test will skip (apt-get install chromium)"; fi; }
 
+# Two workers: the suite's budget is 5 minutes on this project's 2-core machines.
 test: lint browser
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2
 
 # The README's pictures: the paper's figures as the project draws them, and a Meshcat view of
 # Scenario 2 (its HTML animation screenshot in headless Chromium, paused at 6 s).
