@@ -25,7 +25,7 @@ from wmm_pin.errors import SimulationError, WmmError
 from wmm_pin.geometry import require_positive
 from wmm_pin.plant import unapplied
 from wmm_pin.recorder import Recorder
-from wmm_pin.sim import control_steps, step_count
+from wmm_pin.sim import chosen_plant, control_steps, step_count
 from wmm_pin.sim_options import MAX_STEPS, SimOptions, whole_steps
 from wmm_pin.state import Command, State
 
@@ -102,15 +102,15 @@ def simulate_team(
     team: Team,
     coordinator: Coordinator,
     *,
+    initial_states: Sequence[State] | None = None,
     plant: TeamPlant | None = None,
     options: SimOptions | Sequence[SimOptions] | None = None,
     dt: float = 0.01,
     duration: float | None = None,
     settle: float = 2.0,
-    initial_states: Sequence[State] | None = None,
+    max_steps: int = MAX_STEPS,
     observers: Sequence[TeamObserver] = (),
     progress: Callable[[int, int], None] | None = None,
-    max_steps: int = MAX_STEPS,
 ) -> TeamLog:
     """Run ``coordinator`` on ``team``.
 
@@ -118,6 +118,7 @@ def simulate_team(
         team: The team.
         coordinator: A :class:`~multi.coordination.Coordinator` built for ``team`` whose
             period is the control period (the options' ``control_period``, or ``dt``).
+        initial_states: Where the robots start; ``team.start`` by default.
         plant: The team's plant; a :class:`~multi.team_plant.KinematicTeamPlant` with
             ``options`` by default.
         options: Options of the default plant: one :class:`SimOptions` for every robot, or one
@@ -126,22 +127,22 @@ def simulate_team(
         duration: Simulated time [s]; by default until the timing law ends plus ``settle``
             (at most three times its nominal duration plus ``settle``).
         settle: Time simulated after the timing law has ended [s].
-        initial_states: Where the robots start; ``team.start`` by default.
+        max_steps: Largest number of steps to run.
         observers: Called with each sample's :class:`TeamStepRecord`.
         progress: Called as ``progress(k, N)`` now and then (N the largest step count).
-        max_steps: Largest number of steps to run.
 
     Raises:
         InvalidParameter: A non-positive ``dt`` or ``duration``, a coordinator of another
             period, options given with a plant, the wrong number of states.
         SimulationError: A non-finite state or a solver failure; its ``log`` holds the run.
     """
-    if plant is None:
-        plant = KinematicTeamPlant(team, options)
-    elif options is not None:
-        raise InvalidTeam("options", "give the options to the plant, not to simulate_team()")
-    if plant.team is not team:
-        raise InvalidTeam("plant", "simulates another team")
+    plant = chosen_plant(
+        plant,
+        options,
+        lambda: KinematicTeamPlant(team, options),
+        lambda p: p.team is team,
+        InvalidTeam,
+    )
     dt = require_positive(dt, "dt", error=InvalidTeam)
     every = control_steps(plant.control_period, dt, coordinator)
     whole_steps(plant.sensing_delay, dt, "sensing_delay")

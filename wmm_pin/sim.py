@@ -14,7 +14,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict
-from typing import Any, NamedTuple, Protocol
+from typing import Any, NamedTuple, Protocol, TypeVar
 
 import numpy as np
 
@@ -83,6 +83,31 @@ def control_steps(period: float | None, dt: float, controller: object) -> int:
     return every
 
 
+P = TypeVar("P")
+
+
+def chosen_plant(
+    plant: P | None,
+    options: object | None,
+    default: Callable[[], P],
+    fits: Callable[[P], bool],
+    error: type[InvalidParameter] = InvalidParameter,
+) -> P:
+    """The plant a run steps: the one given, else ``default()`` (built with ``options``).
+
+    Raises:
+        InvalidParameter: (or ``error``) Options given with a plant (the plant has its own), or
+            a plant that ``fits`` says is not the run's (another robot or team).
+    """
+    if plant is None:
+        return default()
+    if options is not None:
+        raise error("options", "give the options to the plant, not to the simulation")
+    if not fits(plant):
+        raise error("plant", "simulates another robot or team")
+    return plant
+
+
 def step_count(duration: float, dt: float, max_steps: int) -> int:
     """Steps of ``dt`` in ``duration`` (at least 1), or a named error past ``max_steps``."""
     ratio = duration / dt
@@ -136,12 +161,9 @@ def simulate(
             no initial state for a reference without a base pose.
         SimulationError: A non-finite command or state; its ``log`` holds the run until then.
     """
-    if plant is None:
-        plant = KinematicPlant(robot, options)
-    elif options is not None:
-        raise InvalidParameter("options", "give the options to the plant, not to simulate()")
-    if plant.robot is not robot:
-        raise InvalidParameter("plant", "simulates another robot")
+    plant = chosen_plant(
+        plant, options, lambda: KinematicPlant(robot, options), lambda p: p.robot is robot
+    )
     dt = require_positive(dt, "dt")
     every = control_steps(plant.options.control_period, dt, controller)
     whole_steps(plant.options.sensing_delay, dt, "sensing_delay")
