@@ -1,4 +1,4 @@
-"""The ``wmm`` command line: the composition root, the only module that may import every package.
+"""The ``wmm`` command line: flags mapped to experiments, and printing.
 
 Each subcommand lives in a module of this package that defines ``register(subparsers)``; the
 module adds its parser and sets ``func`` to a function of the parsed arguments that returns the
@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from wmm_pin.errors import WmmError
 
 #: Subcommand modules, in the order ``wmm --help`` lists them.
-SUBCOMMANDS = ("inspect", "scenario", "track", "team", "demo", "view", "sweep")
+SUBCOMMANDS = ("inspect", "scenario", "track", "team", "run", "demo", "view", "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:

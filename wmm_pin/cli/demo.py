@@ -16,8 +16,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Print the robot, run Scenarios 1 and 2, write figures, metrics and logs to ``--out``."""
     from wmm_pin.cli._output import write_json
-    from wmm_pin.cli.experiment import Experiment, run_experiment
-    from wmm_pin.cli.scenario import PAPER_FIGURES
+    from wmm_pin.cli._report import PAPER_FIGURES
+    from wmm_pin.experiments import experiment_from_dict, run_experiment
     from wmm_pin.kinematics import base_pose_for, ee_position
     from wmm_pin.robot import WMM
     from wmm_pin.scenarios import scenario
@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"end effector at the Table 1 start: ({ee[0]:+.6f}, {ee[1]:+.6f}, {ee[2]:.3f}) m")
     out = Path(args.out)
     for number in ("1", "2"):
-        result = run_experiment(Experiment(scenario=number))
+        result = run_experiment(experiment_from_dict({"scenario": {"name": number}}))
         folder = out / f"scenario_{number}"
         write_json(result.metrics, str(folder / "metrics.json"))
         write_figures(result.robot, result.log, folder, PAPER_FIGURES[number], f"Scenario {number}")

@@ -1,52 +1,19 @@
 """``wmm sweep`` and ``wmm sweep-report``: many experiments on a local pool or a Dask cluster.
 
-A sweep file holds the base experiment (the tables of an experiment file, under
-``[experiment]``), the grid and the random ranges, by dotted paths into those tables::
-
-    [sweep]
-    samples = 100           # runs per grid point
-    seed = 1
-
-    [experiment.scenario]
-    name = "2"
-    [experiment.sim]
-    dt = 0.002
-
-    [grid]                  # every combination
-    "gains.gamma_y" = [4.0, 6.0]
-
-    [random]                # [low, high], or a list of pairs for a vector
-    "scenario.initial_error" = [[-0.4, 0.0], [-0.8, -0.4], [-0.2, 0.2]]
-    "sim.disturbance" = [[0.0, 0.05], [0.0, 0.1]]
-
-The run function :func:`run_point` lives here, in the composition root, because it builds the
-tracker (``controllers``); :mod:`wmm_pin.sweep` only receives it.
+A sweep file (``wmm sweep SWEEP.toml``) is read by :mod:`wmm_pin.experiments.sweep_file`;
+``--scenario`` builds the random sweep of a paper scenario
+(:func:`wmm_pin.experiments.sweep_file.scenario_sweep`). Each worker runs
+:func:`wmm_pin.experiments.run_point`.
 """
 
 from __future__ import annotations
 
 import argparse
-import copy
 from pathlib import Path
 
-from wmm_pin.cli._output import ProgressBar, clean_json, report_stream, write_json
-from wmm_pin.cli.scenario import add_perturbation_arguments, perturbations_from_args
-from wmm_pin.config import read_toml
+from wmm_pin.cli._output import ProgressBar, report_stream, write_json
+from wmm_pin.cli._sim_flags import add_sim_flags, sim_values
 from wmm_pin.errors import InvalidParameter
-
-SWEEP_SECTIONS = ("sweep", "experiment", "grid", "random")
-SWEEP_KEYS = ("samples", "seed")
-
-
-def run_point(experiment: dict) -> dict:
-    """Run one experiment given as its tables; return its metrics as JSON data.
-
-    This is the function ``wmm sweep`` sends to the workers.
-    """
-    from wmm_pin.cli.experiment import Experiment, run_experiment
-
-    result = run_experiment(Experiment.from_dict(copy.deepcopy(experiment)))
-    return clean_json(result.metrics)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -69,10 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the sweep's draws")
     parser.add_argument("--dt", type=float, help="simulation step [s] (--scenario)")
     parser.add_argument("--duration", type=float, help="simulated time [s] (--scenario)")
-    parser.add_argument(
-        "--odometry-ticks", type=int, help="feed the controller odometry from these encoders"
-    )
-    add_perturbation_arguments(parser)
+    add_sim_flags(parser, exclude=("disturbance", "seed"))
     parser.add_argument("--workers", type=int, help="local processes (default: CPU count)")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a Dask scheduler")
     parser.add_argument(
@@ -92,97 +56,25 @@ def register(sub: argparse._SubParsersAction) -> None:
 # ----------------------------------------------------------------------------- building sweeps
 def sweep_from_args(args: argparse.Namespace):
     """The sweep the ``--scenario`` flags describe."""
-    from wmm_pin.scenarios import scenario
-    from wmm_pin.sweep import Sweep
+    from wmm_pin.experiments.sweep_file import scenario_sweep
 
-    scen = scenario(args.scenario)
-    sim: dict = {}
-    if args.dt is not None:
-        sim["dt"] = args.dt
-    if args.duration is not None:
-        sim["duration"] = args.duration
-    if args.odometry_ticks is not None:
-        sim["odometry_ticks"] = args.odometry_ticks
-    sim.update(perturbations_from_args(args))
-    base = {"scenario": {"name": args.scenario}, "sim": sim}
-    ranges = {}
-    if args.initial_error_range is not None:
-        for name, value in zip(("XE", "YE", "PHIE"), args.initial_error_range, strict=True):
-            if not value >= 0:
-                raise InvalidParameter("--initial-error-range", f"{name} must be >= 0, got {value}")
-        ranges["scenario.initial_error"] = [
-            [centre - half, centre + half]
-            for centre, half in zip(scen.initial_error, args.initial_error_range, strict=True)
-        ]
-    if args.disturbance is not None:
-        for name, value in zip(("AV", "AW"), args.disturbance, strict=True):
-            if not value >= 0:
-                raise InvalidParameter("--disturbance", f"{name} must be >= 0, got {value}")
-        ranges["sim.disturbance"] = [[0.0, args.disturbance[0]], [0.0, args.disturbance[1]]]
-    return Sweep.build(base, ranges=ranges, samples=args.samples, seed=args.seed)
-
-
-def load_sweep(path: str | Path):
-    """Read a sweep file (see the module docstring).
-
-    Raises:
-        InvalidParameter: The file is missing or not TOML, or a section, key, path or value is
-            wrong (the message names it); each run's experiment is checked as an experiment
-            file would be.
-    """
-    from wmm_pin.sweep import Sweep
-
-    path = Path(path)
-    data = read_toml(path, "sweep")
-    for key in data:
-        if key not in SWEEP_SECTIONS:
-            valid = ", ".join(SWEEP_SECTIONS)
-            raise InvalidParameter(key, f"unknown section; valid sections: {valid}")
-    tables = {}
-    for name in SWEEP_SECTIONS:
-        table = data.get(name, {})
-        if not isinstance(table, dict):
-            raise InvalidParameter(name, "expected a table")
-        tables[name] = table
-    for key in tables["sweep"]:
-        if key not in SWEEP_KEYS:
-            raise InvalidParameter(f"sweep.{key}", "unknown key; valid keys: samples, seed")
-    samples = tables["sweep"].get("samples", 1)
-    seed = tables["sweep"].get("seed", 0)
-    base = copy.deepcopy(tables["experiment"])
-    grid = copy.deepcopy(tables["grid"])
-    urdf = base.get("robot", {}).get("urdf") if isinstance(base.get("robot"), dict) else None
-    if isinstance(urdf, str):
-        base["robot"]["urdf"] = _relative_to(urdf, path)
-    if isinstance(grid.get("robot.urdf"), list):
-        grid["robot.urdf"] = [
-            _relative_to(v, path) if isinstance(v, str) else v for v in grid["robot.urdf"]
-        ]
-    sweep = Sweep.build(base, grid=grid, ranges=tables["random"], samples=samples, seed=seed)
-    check_sweep(sweep)
-    return sweep
-
-
-def _relative_to(urdf: str, sweep_file: Path) -> str:
-    candidate = sweep_file.parent / urdf
-    if not Path(urdf).is_absolute() and candidate.is_file() and not Path(urdf).is_file():
-        return str(candidate)
-    return urdf
-
-
-def check_sweep(sweep) -> None:
-    """Check every run's experiment tables as an experiment file (no robot is loaded).
-
-    Raises:
-        InvalidParameter: Naming the run and the field.
-    """
-    from wmm_pin.cli.experiment import Experiment
-
-    for run in sweep.runs:
-        try:
-            Experiment.from_dict(copy.deepcopy(run.experiment))
-        except InvalidParameter as exc:
-            raise InvalidParameter(exc.field, f"in run {run.index}: {exc}") from None
+    sim = {key.partition(".")[2]: value for key, value in sim_values(args).items()}
+    for name in ("dt", "duration"):
+        if getattr(args, name) is not None:
+            sim[name] = getattr(args, name)
+    try:
+        return scenario_sweep(
+            args.scenario,
+            sim=sim,
+            initial_error_range=args.initial_error_range,
+            disturbance=args.disturbance,
+            samples=args.samples,
+            seed=args.seed,
+        )
+    except InvalidParameter as exc:
+        flag = {"initial_error_range": "--initial-error-range", "disturbance": "--disturbance"}
+        name = exc.field.split("[")[0]
+        raise exc.renamed(flag[name]) if name in flag else exc from None
 
 
 # ----------------------------------------------------------------------------- commands
@@ -203,15 +95,17 @@ def executor_for(address: str, timeout: float = 15.0):
 
 def run_sweep_command(args: argparse.Namespace) -> int:
     """Build the sweep from the file or the flags, run it, print a summary."""
+    from wmm_pin.experiments import run_point
     from wmm_pin.sweep import run_sweep
 
     if args.sweep_file and args.scenario:
         raise InvalidParameter("--scenario", "give a sweep file or --scenario, not both")
     if args.sweep_file:
+        from wmm_pin.experiments.sweep_file import load_sweep
+
         sweep = load_sweep(args.sweep_file)
     elif args.scenario:
         sweep = sweep_from_args(args)
-        check_sweep(sweep)
     else:
         raise InvalidParameter("sweep", "give a sweep file or --scenario")
     if args.workers is not None and args.workers < 1:

@@ -1,0 +1,158 @@
+"""Running an experiment from the command line: the progress bar, the summary, the outputs.
+
+Every run command (``wmm scenario``, ``track``, ``team``, ``run``) builds an
+:class:`~wmm_pin.experiments.Experiment` from its flags or file and hands it to :func:`execute`,
+which runs it and writes what ``--json``, ``--plots``, ``--log``, ``--view`` and ``--html``
+ask for.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from wmm_pin.cli._output import ProgressBar, report_stream, write_json
+from wmm_pin.cli._view import add_view_arguments, show
+
+#: The paper's figure numbers of each scenario's path, velocity and error figures.
+PAPER_FIGURES = {"1": (6, 7, 8), "2": (9, 10, 11)}
+
+
+def add_output_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--json``, ``--plots``, ``--log`` and the viewing options: what a run writes."""
+    parser.add_argument("--json", metavar="FILE", help="write the metrics as JSON ('-' for stdout)")
+    parser.add_argument("--plots", metavar="DIR", help="write the figures as PNG here")
+    parser.add_argument("--log", metavar="FILE", help="write the full log (.npz, or .csv)")
+    add_view_arguments(parser)
+
+
+def label_of(exp, source: str | None = None) -> str:
+    """Words that name the run in its summary and figure titles."""
+    from wmm_pin.experiments.scenario import scenario_label
+
+    if exp.kind == "team":
+        arm = exp.get("team.arm")
+        arms = arm if isinstance(arm, str) else "+".join(arm)
+        return (
+            f"{exp.get('team.robots')} x {arms} {exp.get('payload.kind')} "
+            f"{exp.get('path.kind')} ({exp.get('coordinator.mode')})"
+        )
+    if exp.kind == "track":
+        robot = exp.get("robot.arm") if not exp.given("robot.urdf") else None
+        robot = robot or (Path(exp.get("robot.urdf")).stem if exp.given("robot.urdf") else "panda")
+        return f"{robot} {Path(exp.get('path.kind')).name}"
+    name = scenario_label(exp)
+    if name is not None:
+        return f"Scenario {name}"
+    return Path(source).stem if source else "postures"
+
+
+def execute(exp, args: argparse.Namespace, label: str) -> int:
+    """Run ``exp``, print its summary and write what the flags ask for."""
+    from wmm_pin.experiments import run_experiment
+
+    bar = ProgressBar(label)
+    try:
+        result = run_experiment(exp, progress=bar)
+    finally:
+        bar.close()
+    out = report_stream(args.json)
+    print(SUMMARIES[exp.kind](label, result.metrics), file=out)
+    if args.json:
+        write_json(result.metrics, args.json)
+    if args.plots:
+        for path in _figures(result, args.plots, label):
+            print(f"wrote {path}", file=out)
+    if args.log:
+        print(f"wrote {_save_log(result, args.log)}", file=out)
+    if result.team is not None:
+        team, log = result.team, result.log
+        show(args, team.robots, log.robots, setup=lambda view: draw_payload(view, team, log),
+             file=out)  # fmt: skip
+    else:
+        show(args, [result.robot], [result.log], file=out)
+    return 0
+
+
+def _g(value: float | None, spec: str = ".3g") -> str:
+    """A figure for the summary line (``-`` when the run did not produce it)."""
+    return "-" if value is None else format(value, spec)
+
+
+def _scenario_summary(label: str, m: dict) -> str:
+    return (
+        f"{label}: {m['steps']} steps in {_g(m['wall_s'], '.2f')} s; final EE error "
+        f"{_g(m['final_ee_error_m'])} m; max heading error {_g(m['max_heading_error_rad'])} rad; "
+        f"1 cm at {m['time_to_1cm_s']} s, 1 mm at {m['time_to_1mm_s']} s"
+    )
+
+
+def _track_summary(label: str, f: dict) -> str:
+    return (
+        f"{label}: {f['steps']} steps, steady EE error {_g(f['steady_ee_error_m'])} m, "
+        f"max {_g(f['max_ee_error_m'])} m, 1 mm at {f['time_to_1mm_s']} s; "
+        f"limit ratios: joints {_g(f['max_joint_limit_ratio'], '.3f')}, joint rates "
+        f"{_g(f['max_joint_velocity_ratio'], '.3f')}, "
+        f"wheels {_g(f['max_wheel_speed_ratio'], '.3f')}; "
+        f"step {_g(f['step_us_median'], '.1f')} us"
+    )
+
+
+def _team_summary(label: str, f: dict) -> str:
+    return (
+        f"{label}: {f['steps']} steps; object error max {_g(f['object_max_pos_error_m'])} m, "
+        f"final {_g(f['object_final_pos_error_m'])} m, heading "
+        f"{_g(f['object_max_heading_error_rad'])} rad; grasp distances "
+        f"{_g(f['max_grasp_distance_deviation_m'])} m, internal force "
+        f"{_g(f['max_internal_force_n'])} N; time scale >= {_g(f['min_time_scale'], '.3f')}; "
+        f"wheel saturation steps {f['saturation_steps']}; {_g(f['wall_s'], '.2f')} s"
+    )
+
+
+SUMMARIES = {"scenario": _scenario_summary, "track": _track_summary, "team": _team_summary}
+
+
+def _figures(result, folder: str, label: str) -> list[Path]:
+    kind = result.experiment.kind
+    if kind == "team":
+        from multi.figures import write_team_figures
+
+        return write_team_figures(result.team, result.log, folder, label)
+    if kind == "track":
+        from wmm_pin.viz.tracking_figures import write_tracking_figures
+
+        return write_tracking_figures(result.robot, result.log, folder, label)
+    from wmm_pin.viz.figures import write_figures
+
+    numbers = PAPER_FIGURES.get(result.log.meta.get("scenario") or "", (None, None, None))
+    return write_figures(result.robot, result.log, folder, numbers, label)
+
+
+def _save_log(result, target: str) -> Path:
+    path = Path(target)
+    if path.suffix == ".csv" and result.team is None:
+        result.log.save_csv(path)
+        return path
+    return result.log.save_npz(path)
+
+
+def draw_payload(view, team, log) -> None:
+    """Add the carried object and its grasp frames to a Meshcat view of a team run."""
+    import numpy as np
+
+    poses = log.object.pose  # (N+1, 4): x, y, z, psi
+    c, s = np.cos(poses[:, 3]), np.sin(poses[:, 3])
+    object_to_world = np.zeros((poses.shape[0], 4, 4))
+    object_to_world[:, 0, 0], object_to_world[:, 0, 1] = c, -s
+    object_to_world[:, 1, 0], object_to_world[:, 1, 1] = s, c
+    object_to_world[:, 2, 2] = object_to_world[:, 3, 3] = 1.0
+    object_to_world[:, :3, 3] = poses[:, :3]
+    size = [max(v, 0.01) for v in team.payload.size]
+    view.add_box("payload", size, object_to_world, times=log.t, opacity=0.6)
+    grasps = []
+    for grasp in team.payload.grasps:
+        frame = object_to_world.copy()
+        frame[:, :3, 3] = np.einsum("nij,j->ni", object_to_world[:, :3, :3], grasp.position)
+        frame[:, :3, 3] += poses[:, :3]
+        grasps.append(frame)
+    view.add_frames("grasps", np.array(grasps), times=log.t, length=0.08)

@@ -1,0 +1,134 @@
+"""Team experiments: robots, payload, object path and coordinator, simulated together.
+
+Every robot gets its own :class:`~wmm_pin.sim_options.SimOptions` from ``[sim]`` (a key given
+as a list sets one value per robot), so each perturbation of a single robot applies to each
+member; the team's seed seeds every robot's random signals (each draws from its own child).
+The default ``team.max_wheel_speed`` of 12 rad/s (0.48 m/s on the shipped base) is below the
+base URDF's 30 rad/s so that, at a walking-pace object, the wheel limits matter.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from multi.centralised import CentralisedCoordinator
+from multi.coordination import Coordinator, SlowingLaw
+from multi.decentralised import DecentralisedCoordinator
+from multi.object_path import LinePath2, ObjectTrajectory, SCurvePath
+from multi.payload import Payload
+from multi.team import Team
+from multi.team_log import team_metrics
+from multi.team_sim import simulate_team
+from wmm_pin.experiments.checks import robot_options
+from wmm_pin.experiments.experiment import Experiment
+from wmm_pin.experiments.result import Result
+from wmm_pin.kinematics import ee_position
+from wmm_pin.robot import WMM
+from wmm_pin.state import State
+
+
+def build_robots(exp: Experiment) -> list[WMM]:
+    """One robot per member (each its own ``WMM``: robots own their scratch data)."""
+    count = exp.get("team.robots")
+    robots = []
+    for arm, limit in zip(
+        exp.per_robot("team.arm", count), exp.per_robot("team.max_wheel_speed", count), strict=True
+    ):
+        if arm == "paper":
+            robots.append(WMM.paper(max_wheel_speed=limit))
+        else:
+            robots.append(WMM.mount(arm, max_wheel_speed=limit))
+    return robots
+
+
+def build_payload(exp: Experiment) -> Payload:
+    """The payload, sized for the team."""
+    kind, length = exp.get("payload.kind"), exp.get("payload.length")
+    if kind == "bar":
+        return Payload.bar(length or 1.2)
+    if kind == "table":
+        return Payload.table(length or 1.6, exp.get("payload.width"))
+    count = exp.get("team.robots")
+    radius = exp.get("payload.radius")
+    if radius is None:  # about 0.8 m of rim per robot, at least 0.6 m
+        radius = max(0.6, 0.8 * count / (2.0 * math.pi))
+    return Payload.plate(radius, count)
+
+
+def build_trajectory(exp: Experiment, robots: list[WMM]) -> ObjectTrajectory:
+    """The object's motion, at ``payload.height`` or the median ready end-effector height."""
+    height = exp.get("payload.height")
+    if height is None:
+        height = float(np.median([ee_position(r, r.ready_state())[2] for r in robots]))
+    length = exp.get("path.length")
+    if exp.get("path.kind") == "line":
+        path: LinePath2 | SCurvePath = LinePath2(length)
+    else:
+        path = SCurvePath(length, exp.get("path.bend"))
+    return ObjectTrajectory(
+        path, height, turn=exp.get("path.turn"), speed=exp.get("path.speed"),
+        accel=exp.get("path.accel"),
+    )  # fmt: skip
+
+
+def build_team(exp: Experiment) -> tuple[Team, Coordinator, list[State] | None]:
+    """The team, its coordinator and the displaced start states (``None``: on the grasps)."""
+    robots = build_robots(exp)
+    team = Team(
+        robots,
+        build_payload(exp),
+        build_trajectory(exp, robots),
+        stiffness=exp.get("team.stiffness"),
+    )
+    period = exp.get("sim.control_period") or exp.get("sim.dt")
+    slowing = SlowingLaw(enabled=exp.get("coordinator.slowing"))
+    coordinator: Coordinator
+    if exp.get("coordinator.mode") == "centralised":
+        coordinator = CentralisedCoordinator(team, slowing=slowing, period=period)
+    else:
+        coordinator = DecentralisedCoordinator(
+            team, consistency=exp.get("coordinator.consistency"), slowing=slowing, period=period
+        )
+    states = None
+    error = exp.get("sim.initial_error")
+    if error:
+        states = team.displaced(fan_offsets(team.size, error))
+    return team, coordinator, states
+
+
+def run_team(exp: Experiment, progress: Callable[[int, int], None] | None = None) -> Result:
+    """Build the team and simulate it with one set of simulation options per robot.
+
+    Args:
+        exp: A team experiment.
+        progress: Called as ``progress(k, N)`` during the run.
+
+    Returns:
+        The robots, the team, its log and :func:`~multi.team_log.team_metrics`.
+    """
+    team, coordinator, states = build_team(exp)
+    log = simulate_team(
+        team,
+        coordinator,
+        options=robot_options(exp, team.size),
+        dt=exp.get("sim.dt"),
+        duration=exp.get("sim.duration"),
+        settle=exp.get("sim.settle"),
+        initial_states=states,
+        progress=progress,
+    )
+    log.meta["experiment"] = exp.tables()
+    return Result(exp, tuple(team.robots), log, team_metrics(log), team.trajectory, team)
+
+
+def fan_offsets(count: int, size: float, centre: float = 0.5, spread: float = 0.6) -> np.ndarray:
+    """Base displacements of length ``size`` [m] in a fan of directions, shape (count, 2).
+
+    Directions centre + spread (i - (count - 1) / 2) [rad]: mostly a common shift (the object
+    starts off its path) with a spread (the grasps start inconsistent with one rigid body).
+    """
+    angles = centre + spread * (np.arange(count) - 0.5 * (count - 1))
+    return size * np.column_stack([np.cos(angles), np.sin(angles)])

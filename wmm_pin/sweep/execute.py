@@ -1,0 +1,255 @@
+"""Executing sweeps: runs sent to any executor, one JSON line appended per finished run.
+
+:func:`run_sweep` sends the runs of a :class:`~wmm_pin.sweep.build.Sweep` to a
+:class:`concurrent.futures.Executor` (a local process pool by default, or a Dask cluster's
+``Client.get_executor()``) and appends one JSON line per finished run to ``results.jsonl`` in
+the output folder: an interrupted sweep started again skips every run already in the file, and a
+run that raises is recorded with its error. A broken pool stops the sweep
+(:class:`~wmm_pin.errors.SweepInterrupted`).
+
+This module knows nothing of controllers: the caller passes the function that turns one
+experiment dict into its metrics (``wmm sweep`` passes :func:`wmm_pin.experiments.run_point`).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import functools
+import json
+import logging
+import math
+import os
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from wmm_pin.errors import InvalidParameter, SweepInterrupted
+from wmm_pin.sweep.build import Sweep, SweepRun
+from wmm_pin.sweep.results import RESULTS_FILE, SWEEP_FILE, read_results
+
+logger = logging.getLogger(__name__)
+
+RunFunction = Callable[[dict], dict]
+
+
+def execute_run(run_fn: RunFunction, run: SweepRun) -> dict[str, Any]:
+    """Run one experiment and return its record; an exception becomes a failed record.
+
+    Args:
+        run_fn: Maps the experiment tables to a dict of metrics.
+        run: The run.
+
+    Returns:
+        ``{"id", "index", "seed", "params", "status" ("ok" or "failed"), "metrics", "error",
+        "wall_s", "experiment"}``.
+    """
+    start = time.perf_counter()
+    metrics, error = None, None
+    try:
+        metrics = run_fn(run.experiment)
+        status = "ok"
+    except Exception as exc:  # noqa: BLE001 - a failing run is data, not a crash of the sweep
+        status, error = "failed", f"{type(exc).__name__}: {exc}"
+    return _record(run, status, metrics, error, time.perf_counter() - start)
+
+
+def _record(
+    run: SweepRun, status: str, metrics: dict | None, error: str | None, wall: float
+) -> dict[str, Any]:
+    return {
+        "id": run.run_id,
+        "index": run.index,
+        "seed": run.seed,
+        "params": run.params,
+        "status": status,
+        "metrics": metrics,
+        "error": error,
+        "wall_s": wall,
+        "experiment": run.experiment,
+    }
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    """What :func:`run_sweep` did.
+
+    Attributes:
+        total: Runs in the sweep.
+        skipped: Runs found already finished in the results file.
+        ran: Runs finished now.
+        failed: Of those, how many failed.
+        results: The results file.
+    """
+
+    total: int
+    skipped: int
+    ran: int
+    failed: int
+    results: Path
+
+
+def run_sweep(
+    sweep: Sweep,
+    run_fn: RunFunction,
+    folder: str | Path,
+    *,
+    executor: cf.Executor | None = None,
+    workers: int | None = None,
+    max_in_flight: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    retry_failed: bool = False,
+) -> SweepOutcome:
+    """Run every run of ``sweep`` not yet in ``folder``'s results, appending one line each.
+
+    Args:
+        sweep: The sweep.
+        run_fn: Maps an experiment's tables to its metrics (a dict of JSON data); it must be
+            picklable (a module-level function) for a process pool or a cluster.
+        folder: The output folder (created); it holds ``sweep.json`` and ``results.jsonl``.
+        executor: Where runs go; a local :class:`~concurrent.futures.ProcessPoolExecutor` of
+            ``workers`` processes (shut down at the end) when ``None``.
+        workers: Processes of the local pool (the CPU count by default).
+        max_in_flight: Runs submitted ahead of the results (twice the workers for the local
+            pool, 256 for another executor), so that an interrupt stops soon.
+        progress: Called as ``progress(done, total)`` after every run, ``done`` counting the
+            runs skipped.
+        retry_failed: Run again the runs recorded as failed.
+
+    Returns:
+        The counts of runs skipped, run and failed.
+
+    Raises:
+        InvalidParameter: ``folder`` holds the results of a different sweep, or ``workers`` is
+            not a positive integer.
+    """
+    folder = Path(folder)
+    _claim(folder, sweep)
+    finished = {
+        r["id"]
+        for r in read_results(folder, repair=True)
+        if r.get("status") == "ok" or not retry_failed
+    }
+    todo = [run for run in sweep.runs if run.run_id not in finished]
+    total = len(sweep.runs)
+    skipped = total - len(todo)
+    if skipped:
+        logger.info("%s: %d of %d runs already done", folder, skipped, total)
+    own = executor is None
+    if executor is None:
+        count = _workers(workers)
+        executor = cf.ProcessPoolExecutor(max_workers=count)
+        window = max_in_flight or 2 * count
+    else:
+        window = max_in_flight or 256
+    counts = _Counts(skipped, total, progress)
+    try:
+        _drain(executor, functools.partial(execute_run, run_fn), iter(todo), window, folder, counts)
+    finally:
+        if own:
+            executor.shutdown(wait=True, cancel_futures=True)
+    return SweepOutcome(total, skipped, counts.ran, counts.failed, folder / RESULTS_FILE)
+
+
+def _claim(folder: Path, sweep: Sweep) -> None:
+    """Create ``folder`` with the sweep's description, or check it holds this sweep's results."""
+    folder.mkdir(parents=True, exist_ok=True)
+    description = folder / SWEEP_FILE
+    if not description.is_file():
+        description.write_text(json.dumps(sweep.describe(), indent=1) + "\n", encoding="utf-8")
+        return
+    try:
+        previous = json.loads(description.read_text(encoding="utf-8")).get("digest")
+    except (json.JSONDecodeError, AttributeError):
+        previous = None
+    if previous != sweep.digest():
+        raise InvalidParameter(
+            "out",
+            f"{folder} holds the results of a different sweep (digest {previous}, this one "
+            f"{sweep.digest()}); give another folder",
+        )
+
+
+def _workers(workers: object) -> int:
+    if workers is None:
+        return os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InvalidParameter("workers", f"expected an integer >= 1, got {workers!r}")
+    return workers
+
+
+class _Counts:
+    """Runs done (skipped ones included), run now and failed; reports progress."""
+
+    def __init__(self, done: int, total: int, progress: Callable[[int, int], None] | None):
+        self.done, self.total, self.progress = done, total, progress
+        self.ran = self.failed = 0
+        if progress is not None:
+            progress(done, total)
+
+    def add(self, record: dict[str, Any]) -> None:
+        self.ran += 1
+        self.failed += record["status"] != "ok"
+        self.done += 1
+        if self.progress is not None:
+            self.progress(self.done, self.total)
+
+
+def _drain(
+    executor: cf.Executor,
+    task: Callable[[SweepRun], dict[str, Any]],
+    queue: Iterator[SweepRun],
+    window: int,
+    folder: Path,
+    counts: _Counts,
+) -> None:
+    """Keep ``window`` runs in flight; append each record as its run finishes."""
+    pending: dict[cf.Future, SweepRun] = {}
+    try:
+        with (folder / RESULTS_FILE).open("a", encoding="utf-8") as out:
+            _fill(executor, task, queue, pending, window)
+            while pending:
+                finished_now, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                for future in finished_now:
+                    record = _outcome(future, pending.pop(future))
+                    out.write(json.dumps(record, allow_nan=False) + "\n")
+                    out.flush()
+                    counts.add(record)
+                _fill(executor, task, queue, pending, window)
+    finally:
+        for future in pending:
+            future.cancel()
+
+
+def _fill(
+    executor: cf.Executor,
+    task: Callable[[SweepRun], dict[str, Any]],
+    queue: Iterator[SweepRun],
+    pending: dict[cf.Future, SweepRun],
+    window: int,
+) -> None:
+    while len(pending) < window:
+        run = next(queue, None)
+        if run is None:
+            return
+        pending[executor.submit(task, run)] = run
+
+
+def _outcome(future: cf.Future, run: SweepRun) -> dict[str, Any]:
+    """The record of a finished future.
+
+    A run's own exceptions are already records (:func:`execute_run`); an exception here comes
+    from the executor. A broken pool or a cancelled future stops the sweep (the runs it took
+    down never ran, so recording them as failed would keep them from being resumed); any
+    other executor error is recorded as the run's failure.
+    """
+    try:
+        return future.result()
+    except (cf.CancelledError, cf.BrokenExecutor) as exc:
+        raise SweepInterrupted(
+            f"the executor stopped at run {run.index} ({type(exc).__name__}: {exc}); the runs "
+            "recorded so far are kept, start the sweep again to resume"
+        ) from exc
+    except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
+        return _record(run, "failed", None, f"{type(exc).__name__}: {exc}", math.nan)

@@ -1,0 +1,125 @@
+"""Results of sweeps: the JSON-lines file of a results folder, and its summary."""
+
+from __future__ import annotations
+
+import json
+import logging
+import statistics
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+
+logger = logging.getLogger(__name__)
+
+#: The append-only results file in a sweep's output folder.
+RESULTS_FILE = "results.jsonl"
+#: The sweep's description, written when it starts.
+SWEEP_FILE = "sweep.json"
+#: Thresholds of the convergence fractions [m].
+CONVERGENCE_KEYS = {"1mm": "time_to_1mm_s", "1cm": "time_to_1cm_s"}
+
+
+def read_results(folder: str | Path, *, repair: bool = False) -> list[dict]:
+    """The records of a results folder, in file order.
+
+    A last line cut short (the sweep was killed while writing it) is ignored, and removed from
+    the file when ``repair`` is set; any other line that is not a JSON record is skipped with a
+    warning.
+    """
+    path = Path(folder) / RESULTS_FILE
+    if not path.is_file():
+        return []
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        cut = data.rfind(b"\n") + 1
+        logger.warning("%s: ignoring a truncated last line (%d bytes)", path, len(data) - cut)
+        data = data[:cut]
+        if repair:
+            with path.open("r+b") as handle:
+                handle.truncate(cut)
+    records = []
+    for number, line in enumerate(data.decode("utf-8", errors="replace").splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError:
+            logger.warning("%s:%d: not a JSON line, skipped", path, number)
+            continue
+        if isinstance(record, dict) and isinstance(record.get("id"), str):
+            records.append(record)
+        else:
+            logger.warning("%s:%d: not a run record, skipped", path, number)
+    return records
+
+
+def _fraction(count: int, total: int) -> float | None:
+    return count / total if total else None
+
+
+def summarize(records: Iterable[dict]) -> dict:
+    """Figures of a sweep's records (the last record of each run id counts).
+
+    Convergence to 1 mm (1 cm) means the run's base position error stays below it from some
+    time to the end of the run (``time_to_1mm_s`` is not ``None``); a failed run has not
+    converged. Fractions are over every run recorded.
+
+    Returns:
+        ``runs``, ``ok``, ``failed``, ``converged_1mm``, ``converged_1cm``,
+        ``converged_1mm_fraction``, ``converged_1cm_fraction``, ``time_to_1mm_s_median`` and
+        ``time_to_1cm_s_median`` (over converged runs; ``None`` without any), and
+        ``by_disturbance``: rows ``{"low", "high", "runs", "converged_1mm_fraction",
+        "converged_1cm_fraction"}`` over 8 equal bins of the disturbance amplitude (see
+        :func:`disturbance_amplitude`).
+    """
+    latest: dict[str, dict] = {}
+    for record in records:
+        latest[record["id"]] = record
+    runs = sorted(latest.values(), key=lambda r: r.get("index", 0))
+    ok = [r for r in runs if r.get("status") == "ok" and isinstance(r.get("metrics"), dict)]
+    result: dict = {"runs": len(runs), "ok": len(ok), "failed": len(runs) - len(ok)}
+    for label, key in CONVERGENCE_KEYS.items():
+        times = [r["metrics"][key] for r in ok if r["metrics"].get(key) is not None]
+        result[f"converged_{label}"] = len(times)
+        result[f"converged_{label}_fraction"] = _fraction(len(times), len(runs))
+        result[f"time_to_{label}_s_median"] = statistics.median(times) if times else None
+    result["by_disturbance"] = _by_disturbance(runs)
+    return result
+
+
+def disturbance_amplitude(record: dict) -> float:
+    """The run's disturbance amplitude: ``sim.disturbance`` a_v, or a_w when a_v is 0 [m/s]."""
+    values = record.get("experiment", {}).get("sim", {}).get("disturbance", [0.0, 0.0])
+    try:
+        a_v, a_w = float(values[0]), float(values[1])
+    except (TypeError, ValueError, IndexError):
+        return 0.0
+    return a_v if a_v > 0 else a_w
+
+
+def _by_disturbance(runs: list[dict], bins: int = 8) -> list[dict]:
+    if not runs:
+        return []
+    amplitudes = np.array([disturbance_amplitude(r) for r in runs])
+    top = float(amplitudes.max())
+    edges = np.linspace(0.0, top, bins + 1) if top > 0 else np.array([0.0, 0.0])
+    rows = []
+    for i in range(len(edges) - 1):
+        low, high = float(edges[i]), float(edges[i + 1])
+        last = i == len(edges) - 2
+        inside = [
+            r
+            for r, a in zip(runs, amplitudes, strict=True)
+            if low <= a < high or (last and a == high)
+        ]
+        row: dict[str, float | int | None] = {"low": low, "high": high, "runs": len(inside)}
+        for label, key in CONVERGENCE_KEYS.items():
+            count = sum(
+                1
+                for r in inside
+                if r.get("status") == "ok" and (r.get("metrics") or {}).get(key) is not None
+            )
+            row[f"converged_{label}_fraction"] = _fraction(count, len(inside))
+        rows.append(row)
+    return rows
