@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from wmm_pin.cli.sweep import run_point
+from wmm_pin.experiments import run_point
 from wmm_pin.sweep import RESULTS_FILE, Sweep, run_sweep
 
 

@@ -15,27 +15,28 @@ from __future__ import annotations
 import argparse
 import statistics
 
-from multi import CentralisedCoordinator, Coordinator
-from multi.experiment import TeamExperiment
+from multi import CentralisedCoordinator, DecentralisedCoordinator
 from multi.team_sim import simulate_team
+from wmm_pin.experiments import experiment_from_dict
+from wmm_pin.experiments.team import build_team
 
 COUNTS = (2, 4, 8, 16)
 
 
 def step_cost(count: int, mode: str, repeat: int, seconds: float) -> float:
     """Median wall time of one team step [s] over ``repeat`` runs of ``seconds``."""
-    exp = TeamExperiment()
-    exp.set("robots", count)
-    exp.set("arm", "compact_arm")
-    exp.set("mode", mode)
-    team, _, _ = exp.build()
+    exp = experiment_from_dict(
+        {"team": {"robots": count, "arm": "compact_arm"}, "coordinator": {"mode": mode}}, "team"
+    )
+    team, _, _ = build_team(exp)
+    dt = exp.get("sim.dt")
     samples = []
     for _ in range(repeat):
         if mode == "centralised":
-            coordinator = CentralisedCoordinator(team, period=exp.dt)
+            coordinator = CentralisedCoordinator(team, period=dt)
         else:
-            coordinator = Coordinator(team, period=exp.dt)
-        log = simulate_team(team, coordinator, dt=exp.dt, duration=seconds)
+            coordinator = DecentralisedCoordinator(team, period=dt)
+        log = simulate_team(team, coordinator, dt=dt, duration=seconds)
         samples.append(log.meta["wall_s"] / (log.steps + 1))
     return statistics.median(samples)
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from wmm_pin.cli.experiment import Experiment, run_experiment
+from wmm_pin.experiments import experiment_from_dict, run_experiment
 
 VARIANTS = {
     "paper sgn(y_e), as printed": {"heading_term": "paper", "lateral_band": math.inf},
@@ -42,7 +42,13 @@ def main() -> None:
     print(header)
     for name, gains in VARIANTS.items():
         for error in ((-0.2, -0.6, 0.0), (0.3, -0.4, 0.2)):
-            exp = Experiment(scenario="2", initial_error=error, gains=dict(gains), dt=args.dt)
+            exp = experiment_from_dict(
+                {
+                    "scenario": {"name": "2", "initial_error": list(error)},
+                    "gains": dict(gains),
+                    "sim": {"dt": args.dt},
+                }
+            )
             m = run_experiment(exp).metrics
             t1cm = "never" if m["time_to_1cm_s"] is None else f"{m['time_to_1cm_s']:.2f}"
             t1mm = "never" if m["time_to_1mm_s"] is None else f"{m['time_to_1mm_s']:.2f}"

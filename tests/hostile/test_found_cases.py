@@ -17,7 +17,7 @@ from wmm_pin import (
     WmmError,
     urdf_path,
 )
-from wmm_pin.cli.experiment import Experiment, run_experiment
+from wmm_pin.experiments import experiment_from_dict, load_experiment, run_experiment
 from wmm_pin.scenarios import SCENARIOS
 from wmm_pin.sim import SimOptions, SimulationError, simulate
 from wmm_pin.sweep import Sweep
@@ -47,11 +47,11 @@ def test_a_joint_named_like_a_link():
 )
 def test_experiment_values_of_the_wrong_kind(tables, field):
     with pytest.raises(InvalidParameter, match=f"^{field}"):
-        Experiment.from_dict(tables)
+        experiment_from_dict(tables)
 
 
 def test_huge_half_track_is_an_infeasible_trajectory():
-    exp = Experiment.from_dict({"robot": {"half_track": 1e308}, "sim": SHORT})
+    exp = experiment_from_dict({"robot": {"half_track": 1e308}, "sim": SHORT})
     with pytest.raises(InfeasibleTrajectory, match="cruise speed"):
         run_experiment(exp)
 
@@ -114,16 +114,16 @@ def paper_robot():
     ],
 )
 def test_vanishing_limits_are_infeasible(limits, message):
-    exp = Experiment.from_dict({"scenario": {"name": "2"}, "limits": limits, "sim": SHORT})
+    exp = experiment_from_dict({"scenario": {"name": "2"}, "limits": limits, "sim": SHORT})
     with pytest.raises(InfeasibleTrajectory, match=message):
         run_experiment(exp)
 
 
 def test_a_team_of_too_many_robots(tmp_path):
     from multi.errors import InvalidTeam
-    from multi.experiment import MAX_ROBOTS, TeamExperiment
+    from wmm_pin.experiments.schema import MAX_ROBOTS
 
     path = tmp_path / "team.toml"
     path.write_text("[team]\nrobots = 99999999999999999999\n")
-    with pytest.raises(InvalidTeam, match=f"^team.robots: expected a count from 0 to {MAX_ROBOTS}"):
-        TeamExperiment.from_toml(path)
+    with pytest.raises(InvalidTeam, match=f"^team.robots: must be from 1 to {MAX_ROBOTS}, got 1e"):
+        load_experiment(path)

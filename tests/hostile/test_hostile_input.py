@@ -23,8 +23,8 @@ from hypothesis import strategies as st
 
 from controllers.sliding_mode import SlidingModeGains
 from wmm_pin import WMM, Command, DiffDriveBase, State, WheelEncoder, WmmError, urdf_path
-from wmm_pin.cli.experiment import Experiment, run_experiment
-from wmm_pin.cli.sweep import load_sweep
+from wmm_pin.experiments import Experiment, experiment_from_dict, load_experiment, run_experiment
+from wmm_pin.experiments.sweep_file import load_sweep
 from wmm_pin.kinematics import ee_position
 from wmm_pin.sim import SimOptions
 from wmm_pin.trajectory import MotionLimits
@@ -211,8 +211,7 @@ def mutated_experiment(draw):
 
 def short_run(exp: Experiment) -> None:
     """Plan, build and simulate a few steps (a mutated duration would make CI slow)."""
-    exp.duration = min(exp.duration or math.inf, 0.02)
-    run_experiment(exp)
+    run_experiment(exp.updated({"sim.duration": min(exp.get("sim.duration") or math.inf, 0.02)}))
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")  # overflows on the way to an error
@@ -222,7 +221,7 @@ def test_mutated_experiment_files():
     def check(text):
         path = folder / "exp.toml"
         path.write_text(text)
-        short_run(Experiment.from_toml(path))
+        short_run(load_experiment(path))
 
     counts = run_suite("experiment", mutated_experiment(), check, 450)
     assert counts["valid"] > 0 and counts["InvalidParameter"] > 0
@@ -326,7 +325,7 @@ def test_api_values(paper_robot):
         elif target == "paper":
             check_robot(WMM.paper(**values))
         else:
-            short_run(Experiment.from_dict(values))
+            short_run(experiment_from_dict(values))
 
     run_suite("api", api_call(), check, 700)
 
@@ -366,14 +365,14 @@ def mutated_team(draw):
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
 def test_mutated_team_files():
     """Team experiment files (robots, payload and its grasps, path, coordinator), built."""
-    from multi.experiment import TeamExperiment
+    from wmm_pin.experiments.team import build_team
 
     folder = Path(tempfile.mkdtemp())
 
     def check(text):
         path = folder / "team.toml"
         path.write_text(text)
-        TeamExperiment.from_toml(path).build()
+        build_team(load_experiment(path, "team"))
 
     counts = run_suite("team-file", mutated_team(), check, 300)
     assert counts["valid"] > 0

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from multi.team_sim import METRIC_KEYS
+from multi.team_log import METRIC_KEYS, TeamLog
 from wmm_pin.cli import main
 
 
@@ -36,7 +36,8 @@ def test_experiment_file_plots_and_logs(tmp_path, capsys):
     )
     out = tmp_path / "f.json"
     code = main(["team", "--config", str(config), "--json", str(out),
-                 "--plots", str(tmp_path / "plots"), "--log", str(tmp_path / "logs")])  # fmt: skip
+                 "--plots", str(tmp_path / "plots"),
+                 "--log", str(tmp_path / "team.npz")])  # fmt: skip
     assert code == 0
     figures = json.loads(out.read_text())
     assert figures["steps"] == 200
@@ -44,9 +45,10 @@ def test_experiment_file_plots_and_logs(tmp_path, capsys):
     assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == [
         "errors.png", "forces.png", "paths.png",
     ]  # fmt: skip
-    with np.load(tmp_path / "logs" / "object.npz") as data:
-        assert data["forces"].shape == (201, 2, 3)
-    assert (tmp_path / "logs" / "robot_1.npz").is_file()
+    log = TeamLog.load_npz(tmp_path / "team.npz")
+    assert log.object.forces.shape == (201, 2, 3) and len(log.robots) == 2
+    largest = np.linalg.norm(log.object.forces, axis=2).max()
+    assert largest == pytest.approx(figures["max_internal_force_n"], rel=1e-12)
 
 
 def test_html_export_draws_the_payload_and_grasps(tmp_path, capsys):
@@ -64,10 +66,13 @@ def test_html_export_draws_the_payload_and_grasps(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv,message",
     [
-        (["--robots", "0"], "robots: a team needs at least one robot"),
-        (["--payload", "sphere"], "--payload: 'sphere'; valid: bar, plate, table"),
+        (["--robots", "0"], "--robots: must be from 1 to 64, got 0"),
+        (["--payload", "sphere"], "--payload: not one of bar, plate, table"),
         (["--robots", "3", "--payload", "bar"], "3 robots but the payload has only 2 grasps"),
-        (["--robots", "2", "--arm", "panda,ur5,panda"], "team.arm: 3 arms listed for 2 robots"),
+        (["--robots", "2", "--arm", "panda,ur5,panda"], "--arm: 3 values listed for 2 robots"),
+        (["--slip", "0.6", "--slip-spread", "0.5"], "--slip: slip + slip_spread must stay below 1"),
+        (["--control-period", "0.015"], "--control-period: 0.015 s is not a whole number of steps"),
+        (["--encoder-noise", "0.01"], "--encoder-noise: needs an encoder"),
     ],
 )
 def test_bad_input_is_a_clear_error(argv, message, capsys):

@@ -82,10 +82,10 @@ def test_experiment_file_with_postures_and_robot(tmp_path):
     ("text", "message"),
     [
         ("[gains]\ngama_x = 1.0\n", "gains.gama_x: unknown key"),
-        ("[sim]\ndt = 'fast'\n", "sim.dt: expected a finite number"),
-        ('[scenario]\nname = "7"\n', "unknown scenario '7'"),
+        ("[sim]\ndt = 'fast'\n", "sim.dt: expected a number, got a string"),
+        ('[scenario]\nname = "7"\n', "scenario.name: not one of 1, 2"),
         ("[scenario\n", "not valid TOML"),
-        ("[extra]\n", "extra: unknown section"),
+        ("[extra]\n", "extra: unknown section; valid sections: robot, scenario, start, goal"),
         ("[start]\nee = [0.0, 0.0]\nphi = 0.0\n", "start.q: missing"),
     ],
 )

@@ -6,11 +6,11 @@ import pytest
 
 from wmm_pin import InvalidParameter
 from wmm_pin.cli import main
-from wmm_pin.cli.experiment import Experiment, run_experiment
+from wmm_pin.experiments import experiment_from_dict, run_experiment
 
 
 def test_sim_table_reaches_the_simulator():
-    exp = Experiment.from_dict(
+    exp = experiment_from_dict(
         {
             "scenario": {"name": "2"},
             "sim": {
@@ -44,13 +44,15 @@ def test_sim_table_reaches_the_simulator():
 )
 def test_bad_sim_keys_are_named(sim, field):
     with pytest.raises(InvalidParameter, match=f"^{field}"):
-        exp = Experiment.from_dict({"sim": sim})
-        run_experiment(exp)
+        experiment_from_dict({"sim": sim})
 
 
 def test_scenario_flags(capsys):
     code = main(["scenario", "2", "--dt", "0.002", "--duration", "1", "--slip", "0.1",
                  "--control-period", "0.004", "--json", "-"])  # fmt: skip
     assert code == 0
+    capsys.readouterr()
     assert main(["scenario", "2", "--slip-spread", "1.5"]) == 2
-    assert "sim.slip" in capsys.readouterr().err
+    assert "--slip-spread: must be >= 0 and < 1, got 1.5" in capsys.readouterr().err
+    assert main(["scenario", "2", "--slip", "0.6", "--slip-spread", "0.5"]) == 2
+    assert "--slip: slip + slip_spread must stay below 1" in capsys.readouterr().err

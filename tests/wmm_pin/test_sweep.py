@@ -13,7 +13,8 @@ import time
 import pytest
 
 from wmm_pin import InvalidParameter
-from wmm_pin.cli.sweep import load_sweep, run_point
+from wmm_pin.experiments import run_point
+from wmm_pin.experiments.sweep_file import load_sweep
 from wmm_pin.sweep import (
     RESULTS_FILE,
     Sweep,

@@ -189,7 +189,7 @@ def _kind(tables: Mapping[str, object], declared: object, expected: str | None) 
         declared = Choice(KINDS).check(declared, "kind")
         if expected is not None and declared != expected:
             raise InvalidParameter(
-                "kind", f"a {declared} experiment where a {expected} is expected"
+                "kind", f"a {declared} experiment where a {expected} one is expected"
             )
         return declared
     if expected is not None:

@@ -197,7 +197,9 @@ def dataclass_section(name: str, cls: type, doc: str) -> Section:
                 unit.group(1) if unit else "",
             )
         )
-    return Section(name, tuple(keys), f"{doc} (the fields of ``{cls.__name__}``).")
+    return Section(
+        name, tuple(keys), f"{doc}: the fields of `{cls.__name__}`, which checks their ranges."
+    )
 
 
 def _sim_default(name: str) -> object:

@@ -101,7 +101,8 @@ class Number:
         """``number``, with its range."""
         if self.low is None and self.high is None:
             return "number" + (" (inf allowed)" if self.allow_inf else "")
-        return f"number {self._bounds()}"
+        bounds = self._bounds()
+        return "number > 0" if bounds == "positive" else f"number {bounds}"
 
 
 @dataclass(frozen=True)
@@ -234,7 +235,7 @@ class Numbers:
     def describe(self) -> str:
         """``list of N numbers``, with the entries' range."""
         inner = self.item.describe()
-        text = f"list of {self.size}" if self.size else "list"
+        text = f"list of {self.size}" if self.size else "list of"
         return text + " numbers" + inner.removeprefix("number")
 
 
