@@ -7,6 +7,7 @@ import json
 import pytest
 
 from tests.wmm_pin.test_cli import run_wmm
+from wmm_pin.cli import main
 from wmm_pin.tracking import FIGURE_KEYS
 
 
@@ -57,7 +58,7 @@ def test_waypoints_from_csv(tmp_path):
     assert json.loads(result.stdout)["steady_ee_error_m"] < 1e-3
 
 
-def test_errors_are_one_line(tmp_path):
+def test_errors_are_one_line(tmp_path, capsys):
     for args, words in (
         (("--arm", "pandax", "--path", "line"), "robot.arm: neither a file nor a known robot"),
         (("--arm", "panda", "--path", "line", "--initial-error", "0", "0", "3"), "height"),
@@ -66,14 +67,12 @@ def test_errors_are_one_line(tmp_path):
         (("--config", str(tmp_path / "none.toml")), "experiment: file not found"),
         (("--path", "line", "--slip", "2"), "--slip: must be >= 0 and < 1, got 2"),
     ):
-        result = run_wmm("track", *args)
-        assert result.returncode == 2, (args, result.stderr)
-        lines = result.stderr.strip().splitlines()
-        assert len(lines) == 1 and words in lines[0], (args, result.stderr)
-        assert "Traceback" not in result.stderr
+        assert main(["track", *args]) == 2, args  # a WmmError, printed as one line
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and words in lines[0], (args, lines)
 
 
-def test_experiment_file_errors_name_the_key(tmp_path):
+def test_experiment_file_errors_name_the_key(tmp_path, capsys):
     for text, words in (
         ('[path]\nkind = "line"\nradiuss = 1.0\n', "path.radiuss"),
         ('[robots]\narm = "panda"\n', "robots: unknown section; valid sections: robot, path"),
@@ -84,9 +83,8 @@ def test_experiment_file_errors_name_the_key(tmp_path):
     ):
         config = tmp_path / "bad.toml"
         config.write_text(text)
-        result = run_wmm("track", "--config", str(config))
-        assert result.returncode == 2, (text, result.stderr)
-        assert words in result.stderr and "Traceback" not in result.stderr
+        assert main(["track", "--config", str(config)]) == 2, text
+        assert words in capsys.readouterr().err
 
 
 def test_complete_robot_from_example_robot_data():
