@@ -49,7 +49,7 @@ def label_of(exp, source: str | None = None) -> str:
 
 def execute(exp, args: argparse.Namespace, label: str) -> int:
     """Run ``exp``, print its summary and write what the flags ask for."""
-    from wmm_pin.experiments import run_experiment
+    from wmm_pin.experiments import TeamResult, run_experiment
 
     bar = ProgressBar(label)
     try:
@@ -65,7 +65,7 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
             print(f"wrote {path}", file=out)
     if args.log:
         print(f"wrote {_save_log(result, args.log)}", file=out)
-    if result.team is not None:
+    if isinstance(result, TeamResult):
         team, log = result.team, result.log
         show(args, team.robots, log.robots, setup=lambda view: draw_payload(view, team, log),
              file=out)  # fmt: skip
@@ -130,7 +130,7 @@ def _figures(result, folder: str, label: str) -> list[Path]:
 
 def _save_log(result, target: str) -> Path:
     path = Path(target)
-    if path.suffix == ".csv" and result.team is None:
+    if path.suffix == ".csv" and result.experiment.kind != "team":
         result.log.save_csv(path)
         return path
     return result.log.save_npz(path)

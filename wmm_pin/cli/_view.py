@@ -14,9 +14,13 @@ import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from wmm_pin.errors import InvalidParameter
+
+if TYPE_CHECKING:
+    from wmm_pin.log import Log
+    from wmm_pin.robot import WMM
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,8 +54,8 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
 
 def show(
     args: argparse.Namespace,
-    robots: Sequence[object],
-    logs: Sequence[object],
+    robots: Sequence[WMM],
+    logs: Sequence[Log],
     *,
     setup: Callable[[object], None] | None = None,
     file: TextIO | None = None,

@@ -17,10 +17,12 @@ def run(args: argparse.Namespace) -> int:
     """Print the robot, run Scenarios 1 and 2, write figures, metrics and logs to ``--out``."""
     from wmm_pin.cli._output import write_json
     from wmm_pin.cli._report import PAPER_FIGURES
-    from wmm_pin.experiments import experiment_from_dict, run_experiment
+    from wmm_pin.experiments import experiment_from_dict
+    from wmm_pin.experiments.scenario import run_scenario
     from wmm_pin.kinematics import base_pose_for, ee_position
     from wmm_pin.robot import WMM
     from wmm_pin.scenarios import scenario
+    from wmm_pin.trajectory import PostureTrajectory
     from wmm_pin.viz.figures import write_figures
     from wmm_pin.viz.meshcat_view import export_html
 
@@ -32,17 +34,19 @@ def run(args: argparse.Namespace) -> int:
     print(f"end effector at the Table 1 start: ({ee[0]:+.6f}, {ee[1]:+.6f}, {ee[2]:.3f}) m")
     out = Path(args.out)
     for number in ("1", "2"):
-        result = run_experiment(experiment_from_dict({"scenario": {"name": number}}))
+        result = run_scenario(experiment_from_dict({"scenario": {"name": number}}))
+        trajectory = result.trajectory
+        assert isinstance(trajectory, PostureTrajectory)
         folder = out / f"scenario_{number}"
         write_json(result.metrics, str(folder / "metrics.json"))
         write_figures(result.robot, result.log, folder, PAPER_FIGURES[number], f"Scenario {number}")
         result.log.save_npz(folder / "log.npz")
         export_html(result.robot, result.log, out / f"scenario_{number}.html")
-        start = result.trajectory.start_state
+        start = trajectory.start_state
         m = result.metrics
         print(
             f"scenario {number}: base start ({start.x:+.6f}, {start.y:+.6f}, {start.phi:+.4f}), "
-            f"path {result.trajectory.path_length:.3f} m in {result.trajectory.duration:.2f} s; "
+            f"path {trajectory.path_length:.3f} m in {trajectory.duration:.2f} s; "
             f"final EE error {m['final_ee_error_m']:.2e} m, max position error "
             f"{m['max_pos_error_m']:.2e} m, 1 mm at {m['time_to_1mm_s']} s -> {folder}/"
         )

@@ -23,7 +23,7 @@ from wmm_pin.experiments.experiment import (
     experiment_from_dict,
     load_experiment,
 )
-from wmm_pin.experiments.result import Result
+from wmm_pin.experiments.result import Result, TeamResult
 from wmm_pin.experiments.run import run_experiment, run_point
 from wmm_pin.experiments.schema import KINDS, SCHEMAS
 
@@ -33,6 +33,7 @@ __all__ = [
     "Experiment",
     "PerRobot",
     "Result",
+    "TeamResult",
     "experiment_from_dict",
     "load_experiment",
     "run_experiment",

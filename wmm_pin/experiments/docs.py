@@ -5,13 +5,8 @@
 
 from __future__ import annotations
 
-from wmm_pin.experiments.schema import (
-    REQUIRED,
-    SCHEMAS,
-    SWEEP,
-    Key,
-    Section,
-)
+from wmm_pin.experiments.keys import REQUIRED, Key, Section
+from wmm_pin.experiments.schema import SCHEMAS, SWEEP
 
 INTRO = """\
 # Experiment files

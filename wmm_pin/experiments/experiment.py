@@ -22,7 +22,8 @@ from typing import Any
 from multi.errors import InvalidTeam
 from wmm_pin.config import read_toml
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.experiments.schema import KINDS, REQUIRED, SCHEMAS, Key, Schema
+from wmm_pin.experiments.keys import REQUIRED, Key, Schema
+from wmm_pin.experiments.schema import KINDS, SCHEMAS
 from wmm_pin.experiments.values import Choice, Names, Numbers, Text
 
 #: Sections only one kind has, by kind (what decides the kind of a file that does not say).

@@ -18,31 +18,51 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class Result:
-    """The outcome of :func:`~wmm_pin.experiments.run_experiment`.
+    """The outcome of a scenario or track run (:func:`~wmm_pin.experiments.run_experiment`).
 
     Attributes:
         experiment: What was run.
-        robots: The robot (one for a scenario or track run, every member for a team).
-        log: The run's :class:`~wmm_pin.log.Log` (a :class:`~multi.team_log.TeamLog` for a
-            team).
+        robots: The robot, as a one-tuple (as a team's result has every member).
+        log: The run's log.
         metrics: The run's figures: :func:`wmm_pin.metrics.metrics` for a scenario,
-            :func:`wmm_pin.tracking.tracking_figures` for a track,
-            :func:`multi.team_log.team_metrics` for a team.
-        trajectory: The reference the robot tracked (the object's trajectory for a team).
-        team: The team of a team run (``None`` otherwise).
+            :func:`wmm_pin.tracking.tracking_figures` for a track.
+        trajectory: The reference the robot tracked (a
+            :class:`~wmm_pin.trajectory.PostureTrajectory` for a scenario, an
+            :class:`~wmm_pin.ee_paths.EETrajectory` for a track).
     """
 
     experiment: Experiment
     robots: tuple[WMM, ...]
-    log: Log | TeamLog
+    log: Log
     metrics: dict[str, Any]
-    trajectory: Trajectory | Any
-    team: Team | None = None
+    trajectory: Trajectory
 
     @property
     def robot(self) -> WMM:
-        """The (first) robot."""
+        """The robot."""
         return self.robots[0]
+
+
+@dataclass(frozen=True)
+class TeamResult:
+    """The outcome of a team run (:func:`~wmm_pin.experiments.run_experiment`).
+
+    Attributes:
+        experiment: What was run.
+        team: The team (its robots, payload and object trajectory).
+        log: The run's log.
+        metrics: :func:`multi.team_log.team_metrics`.
+    """
+
+    experiment: Experiment
+    team: Team
+    log: TeamLog
+    metrics: dict[str, Any]
+
+    @property
+    def robots(self) -> tuple[WMM, ...]:
+        """Every member."""
+        return tuple(self.team.robots)
 
 
 def json_metrics(value: Any) -> Any:

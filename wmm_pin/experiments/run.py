@@ -6,11 +6,13 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from wmm_pin.experiments.experiment import Experiment, experiment_from_dict
-from wmm_pin.experiments.result import Result, json_metrics
+from wmm_pin.experiments.result import Result, TeamResult, json_metrics
 
 
-def run_experiment(exp: Experiment, progress: Callable[[int, int], None] | None = None) -> Result:
-    """Build and simulate ``exp``; return the robot(s), the log and the metrics.
+def run_experiment(
+    exp: Experiment, progress: Callable[[int, int], None] | None = None
+) -> Result | TeamResult:
+    """Build and simulate ``exp``; return the robot (or team), the log and the metrics.
 
     Args:
         exp: The experiment (:func:`~wmm_pin.experiments.load_experiment`).

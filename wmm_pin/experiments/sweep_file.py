@@ -34,7 +34,8 @@ from typing import Any
 from wmm_pin.config import read_toml
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.experiments.experiment import experiment_from_dict, resolve_file
-from wmm_pin.experiments.schema import NON_NEGATIVE, SCHEMAS, SWEEP, SWEEP_SECTIONS, Schema
+from wmm_pin.experiments.keys import Schema
+from wmm_pin.experiments.schema import NON_NEGATIVE, SCHEMAS, SWEEP, SWEEP_SECTIONS
 from wmm_pin.sweep.build import Sweep
 
 
@@ -63,16 +64,18 @@ def sweep_from_tables(data: Mapping[str, Any], *, folder: Path | None = None) ->
         if not isinstance(table, Mapping):
             raise InvalidParameter(name, "expected a table")
         tables[name] = copy.deepcopy(dict(table))
-    options = {}
+    options = {k.name: k.default for k in SWEEP.keys}
     for name, value in tables.get("sweep", {}).items():
-        key = SWEEP.key(name)
-        options[name] = key.type.check(value, f"sweep.{name}")
-    settings = {k.name: options.get(k.name, k.default) for k in SWEEP.keys}
+        options[name] = SWEEP.key(name).type.check(value, f"sweep.{name}")
+    samples, seed = options["samples"], options["seed"]
+    assert isinstance(samples, int) and isinstance(seed, int)  # checked as integers
     base = tables.get("experiment", {})
     grid = tables.get("grid", {})
     if folder is not None:
         _resolve_files(base, grid, folder)
-    sweep = Sweep.build(base, grid=grid, ranges=tables.get("random", {}), **settings)
+    sweep = Sweep.build(
+        base, grid=grid, ranges=tables.get("random", {}), samples=samples, seed=seed
+    )
     check_sweep(sweep)
     return sweep
 

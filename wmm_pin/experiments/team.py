@@ -24,7 +24,7 @@ from multi.team_log import team_metrics
 from multi.team_sim import simulate_team
 from wmm_pin.experiments.checks import robot_options
 from wmm_pin.experiments.experiment import Experiment
-from wmm_pin.experiments.result import Result
+from wmm_pin.experiments.result import TeamResult
 from wmm_pin.kinematics import ee_position
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
@@ -99,7 +99,7 @@ def build_team(exp: Experiment) -> tuple[Team, Coordinator, list[State] | None]:
     return team, coordinator, states
 
 
-def run_team(exp: Experiment, progress: Callable[[int, int], None] | None = None) -> Result:
+def run_team(exp: Experiment, progress: Callable[[int, int], None] | None = None) -> TeamResult:
     """Build the team and simulate it with one set of simulation options per robot.
 
     Args:
@@ -107,7 +107,7 @@ def run_team(exp: Experiment, progress: Callable[[int, int], None] | None = None
         progress: Called as ``progress(k, N)`` during the run.
 
     Returns:
-        The robots, the team, its log and :func:`~multi.team_log.team_metrics`.
+        The team, its log and :func:`~multi.team_log.team_metrics`.
     """
     team, coordinator, states = build_team(exp)
     log = simulate_team(
@@ -121,7 +121,7 @@ def run_team(exp: Experiment, progress: Callable[[int, int], None] | None = None
         progress=progress,
     )
     log.meta["experiment"] = exp.tables()
-    return Result(exp, tuple(team.robots), log, team_metrics(log), team.trajectory, team)
+    return TeamResult(exp, team, log, team_metrics(log))
 
 
 def fan_offsets(count: int, size: float, centre: float = 0.5, spread: float = 0.6) -> np.ndarray:
