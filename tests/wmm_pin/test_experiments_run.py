@@ -110,3 +110,23 @@ def test_names_the_robot_lacks_are_named_by_key_without_quoting(robot, field, wo
     assert info.value.field == field and words in info.value.reason
     for bad in ("nowhere", "no_such_arm", "nojoint"):
         assert f"'{bad}'" not in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ('[scenario]\nname = "1"\n[sim]\ndt = 0.005\nduration = 0.2\n', "Scenario 1: 40 steps"),
+        ('kind = "track"\n[robot]\narm = "compact_arm"\n[path]\nkind = "line"\nlength = 0.2\n'
+         "[sim]\ndt = 0.05\nduration = 0.5\n", "compact_arm line: 10 steps"),
+        ('[team]\nrobots = 2\narm = "compact_arm"\n[payload]\nkind = "bar"\n'
+         '[path]\nkind = "line"\nlength = 0.5\n[sim]\nduration = 0.2\nslip = [0.0, 0.1]\n',
+         "2 x compact_arm bar line (decentralised): 20 steps"),
+    ],
+)  # fmt: skip
+def test_wmm_run_takes_every_kind(tmp_path, capsys, text, words):
+    from wmm_pin.cli import main
+
+    path = tmp_path / "exp.toml"
+    path.write_text(text)
+    assert main(["run", str(path)]) == 0
+    assert words in capsys.readouterr().out
