@@ -9,7 +9,7 @@ import pytest
 
 from multi import GraspSprings
 from multi.springs import grasp_distance_deviation
-from multi.team_sim import METRIC_KEYS
+from multi.team_log import METRIC_KEYS
 from wmm_pin.kinematics import ee_position, lateral_velocities
 from wmm_pin.metrics import settling_time
 from wmm_pin.state import State

@@ -233,7 +233,10 @@ def _fill(
         run = next(queue, None)
         if run is None:
             return
-        pending[executor.submit(task, run)] = run
+        try:
+            pending[executor.submit(task, run)] = run
+        except cf.BrokenExecutor as exc:  # a worker died since the last results came back
+            raise _interrupted(run, exc) from exc
 
 
 def _outcome(future: cf.Future, run: SweepRun) -> dict[str, Any]:
@@ -247,9 +250,13 @@ def _outcome(future: cf.Future, run: SweepRun) -> dict[str, Any]:
     try:
         return future.result()
     except (cf.CancelledError, cf.BrokenExecutor) as exc:
-        raise SweepInterrupted(
-            f"the executor stopped at run {run.index} ({type(exc).__name__}: {exc}); the runs "
-            "recorded so far are kept, start the sweep again to resume"
-        ) from exc
+        raise _interrupted(run, exc) from exc
     except Exception as exc:  # noqa: BLE001 - recorded, the sweep goes on
         return _record(run, "failed", None, f"{type(exc).__name__}: {exc}", math.nan)
+
+
+def _interrupted(run: SweepRun, exc: BaseException) -> SweepInterrupted:
+    return SweepInterrupted(
+        f"the executor stopped at run {run.index} ({type(exc).__name__}: {exc}); the runs "
+        "recorded so far are kept, start the sweep again to resume"
+    )
