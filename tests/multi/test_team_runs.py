@@ -62,7 +62,7 @@ def test_three_robots_carry_a_plate_along_the_s_curve(team_run, mode):
     assert figures["min_time_scale"] == 1.0
     assert len(figures["per_robot_max_ee_error_m"]) == 3
     assert max(figures["per_robot_max_ee_error_m"]) < 5e-3
-    assert log.meta["saturation_steps"] == [0, 0, 0]
+    assert figures["saturation_steps"] == [0, 0, 0]
     _check_log_consistency(team, log)
 
 
@@ -72,21 +72,21 @@ def test_halved_wheel_limit_slows_the_team_and_keeps_the_force_bound(team_run, m
     _, nominal_log, nominal = team_run(mode=mode)
     assert team.robots[2].base.max_wheel_speed == 6.0
     assert figures["min_time_scale"] < 0.8  # slowed, and reported
-    assert log.object.t[-1] > nominal_log.object.t[-1] + 2.0  # and took longer
+    assert log.t[-1] > nominal_log.t[-1] + 2.0  # and took longer
     assert figures["max_internal_force_n"] < FORCE_BOUND
     assert figures["max_grasp_distance_deviation_m"] < 2e-3
     assert figures["object_max_pos_error_m"] < 5e-3
     assert figures["object_final_pos_error_m"] < 1e-3
     # the slowest member set the pace: its wheels stayed within their limit (no saturation)
-    assert log.object.rate_use[:, 2].max() < 1.0
-    assert log.meta["saturation_steps"] == [0, 0, 0]
+    assert log.coordinator.rate_use[:, 2].max() < 1.0
+    assert figures["saturation_steps"] == [0, 0, 0]
     assert nominal["min_time_scale"] == 1.0
 
 
 def test_without_slowing_the_halved_limit_breaks_the_force_bound(team_run):
     team, log, figures = team_run(max_wheel_speed=[12.0, 12.0, 6.0], slowing=False)
     assert figures["min_time_scale"] == 1.0
-    assert log.meta["saturation_steps"][2] > 0 or log.object.rate_use[:, 2].max() >= 1.0 - 1e-9
+    assert figures["saturation_steps"][2] > 0 or log.coordinator.rate_use[:, 2].max() >= 1.0 - 1e-9
     assert figures["max_internal_force_n"] > FORCE_BOUND
     assert figures["max_grasp_distance_deviation_m"] > 2e-3
 
@@ -107,8 +107,8 @@ def test_from_2cm_grasp_errors_the_object_settles_below_1mm_within_5s(team_run, 
     obj = log.object
     assert obj.position_error[0] > 0.01  # the object starts off its path
     assert obj.internal_force[0] > FORCE_BOUND  # and the grasps start inconsistent
-    assert settling_time(obj.t, obj.position_error, 1e-3) <= 5.0
-    assert settling_time(obj.t, np.abs(obj.heading_error), 1e-3) <= 5.0
+    assert settling_time(log.t, obj.position_error, 1e-3) <= 5.0
+    assert settling_time(log.t, np.abs(obj.heading_error), 1e-3) <= 5.0
 
 
 @pytest.mark.parametrize("count", [2, 4, 8, 16])
