@@ -118,7 +118,7 @@ class TaskSpaceTracker:
             last command, a new tuple each step.
     """
 
-    diagnostic_names = ("s_x", "s_y", "s_z", "ee_error")
+    diagnostic_names: tuple[str, ...] = ("s_x", "s_y", "s_z", "ee_error")
 
     def __init__(
         self,

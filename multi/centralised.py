@@ -104,7 +104,7 @@ class CentralisedCoordinator(ObjectLoop):
         problem: The last QP built.
     """
 
-    diagnostic_names = ("slack_x", "slack_y", "slack_z", "ee_error")
+    diagnostic_names: tuple[str, ...] = ("slack_x", "slack_y", "slack_z", "ee_error")
 
     def __init__(
         self,

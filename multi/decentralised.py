@@ -48,7 +48,7 @@ class DecentralisedCoordinator(ObjectLoop):
         period: Control period [s].
     """
 
-    diagnostic_names = TaskSpaceTracker.diagnostic_names
+    diagnostic_names: tuple[str, ...] = TaskSpaceTracker.diagnostic_names
 
     def __init__(
         self,

@@ -32,9 +32,7 @@ HEIGHT_TOLERANCE = 1e-7
 
 
 def start_posture(robot: WMM) -> np.ndarray:
-    """The arm posture a robot starts from: its ready posture (the paper robot: (pi/4, -1.2))."""
-    if robot.name == "paper_wmm":
-        return np.array([math.pi / 4, -1.2])
+    """The arm posture a robot starts from: its ready posture."""
     return np.array(robot.ready_state().q)
 
 

@@ -286,6 +286,11 @@ class WMM:
         values.flags.writeable = False
         self._ready_q = values
 
+    @property
+    def has_ready_posture(self) -> bool:
+        """Whether a ready posture is known (shipped, given to :meth:`mount`, :meth:`set_ready`)."""
+        return self._ready_q is not None
+
     def ready_state(self) -> State:
         """Base at the origin, arm in its ready posture (the neutral one when none is known)."""
         if self._ready_q is None:

@@ -70,7 +70,8 @@ def test_a_nan_command_with_encoders_stops_the_run_with_its_log(paper_robot):
     options = SimOptions(encoder=__import__("wmm_pin").WheelEncoder(2048))
     with pytest.raises(SimulationError, match="command: is non-finite") as info:
         simulate(paper_robot, Broken(), traj, dt=0.002, duration=0.1, options=options)
-    assert info.value.log.steps == 3 and np.all(np.isfinite(info.value.log.est))
+    # the log holds the samples before the bad command (t = 0, 2, 4 ms)
+    assert info.value.log.steps == 2 and np.all(np.isfinite(info.value.log.est))
 
 
 def test_huge_durations_and_periods_are_refused(paper_robot):

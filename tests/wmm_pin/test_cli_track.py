@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
 from tests.wmm_pin.test_cli import run_wmm
 from wmm_pin.cli import main
 from wmm_pin.tracking import FIGURE_KEYS
@@ -40,9 +38,6 @@ def test_from_a_toml_file_with_flags_overriding(tmp_path):
     assert (tmp_path / "run.html").stat().st_size > 1000
 
 
-@pytest.mark.xfail(
-    strict=True, reason="viz.figures.path_figure plots the posture reference, None in a track log"
-)
 def test_plots(tmp_path):
     result = run_wmm("track", "--arm", "compact_arm", "--path", "line", "--length", "0.5",
                      "--dt", "0.05", "--duration", "2", "--plots", str(tmp_path))  # fmt: skip

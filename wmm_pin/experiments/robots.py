@@ -12,8 +12,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from wmm_pin.errors import FrameNotFound, InvalidParameter
 from wmm_pin.experiments.checks import arm_of
 from wmm_pin.experiments.experiment import Experiment
@@ -65,7 +63,7 @@ def _complete_urdf(name: str) -> Path:
     path = Path(name)
     if path.is_file() or path.suffix == ".urdf":
         return path
-    from wmm_pin.mount import resolve_arm
+    from wmm_pin.arms import resolve_arm
 
     return resolve_arm(name).path
 
@@ -89,7 +87,6 @@ def start_state(robot: WMM) -> State:
     A robot with no known ready posture starts with each limited joint mid-range
     (``robot.q_mid``), away from its limits.
     """
-    ready = robot.ready_state()
-    if np.array_equal(ready.q, robot.neutral_state().q):
-        return State(0.0, 0.0, 0.0, robot.q_mid)
-    return ready
+    if robot.has_ready_posture:
+        return robot.ready_state()
+    return State(0.0, 0.0, 0.0, robot.q_mid)

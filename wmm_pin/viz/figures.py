@@ -54,7 +54,8 @@ def path_figure(robot: WMM, log: Log, title: str, snapshots: int = 8) -> Figure:
     """Base path (desired and real) and end-effector path, the robot drawn at intervals."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 6.0))
-    ax.plot(log.x_d, log.y_d, "--", color="tab:blue", lw=1.2, label="base, desired")
+    if log.x_d is not None and log.y_d is not None:
+        ax.plot(log.x_d, log.y_d, "--", color="tab:blue", lw=1.2, label="base, desired")
     ax.plot(log.x, log.y, "-", color="tab:blue", lw=1.8, alpha=0.8, label="base, real")
     if log.ee_d is not None:
         ax.plot(
