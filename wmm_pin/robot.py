@@ -388,7 +388,6 @@ class WMM:
             set_joint(self.full_model, config, wheel.joint, wheel.sign * angle)
         return config
 
-    # ------------------------------------------------------------------ description
     def summary(self) -> str:
         """A human-readable description (see :func:`wmm_pin.inspection.describe`)."""
         from wmm_pin.inspection import describe
@@ -398,5 +397,3 @@ class WMM:
     def __repr__(self) -> str:
         """Short form: name, arm joints and end effector."""
         return f"WMM({self.name!r}, arm_joints={list(self.arm_joints)}, ee_frame={self.ee_frame!r})"
-
-    # ------------------------------------------------------------------ construction helpers
