@@ -47,4 +47,4 @@ figures: $(VENV)/.test-installed
 		--time 6 --width 960 --height 540
 
 clean:
-	rm -rf $(OUT) .pytest_cache build *.egg-info
+	rm -rf $(OUT) .pytest_cache build dist *.egg-info
