@@ -13,6 +13,7 @@ import logging
 import sys
 from collections.abc import Sequence
 
+from wmm_pin import __version__
 from wmm_pin.errors import WmmError
 
 #: Subcommand modules, in the order ``wmm --help`` lists them.
@@ -23,6 +24,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``wmm``."""
     parser = argparse.ArgumentParser(prog="wmm", description="Wheeled mobile manipulators.")
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name in SUBCOMMANDS:
         importlib.import_module(f"wmm_pin.cli.{name}").register(sub)
