@@ -14,7 +14,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Print the robot, run Scenarios 1 and 2, write figures, metrics and logs to ``--out``."""
+    """Print the robot, run Scenarios 1 and 2, write figures, metrics and logs to ``--out``.
+
+    Without matplotlib (the ``viz`` extra) the figures are skipped, with a note; the rest is
+    written.
+    """
     from wmm_pin.cli._output import write_json
     from wmm_pin.cli._report import PAPER_FIGURES
     from wmm_pin.experiments import experiment_from_dict
@@ -23,7 +27,7 @@ def run(args: argparse.Namespace) -> int:
     from wmm_pin.robot import WMM
     from wmm_pin.scenarios import scenario
     from wmm_pin.trajectory import PostureTrajectory
-    from wmm_pin.viz.figures import write_figures
+    from wmm_pin.viz.figures import figures_available, write_figures
     from wmm_pin.viz.meshcat_view import export_html
 
     robot = WMM.paper()
@@ -33,13 +37,19 @@ def run(args: argparse.Namespace) -> int:
     ee = ee_position(robot, base_pose_for(robot, table1.ee_xy, table1.phi, table1.q))
     print(f"end effector at the Table 1 start: ({ee[0]:+.6f}, {ee[1]:+.6f}, {ee[2]:.3f}) m")
     out = Path(args.out)
+    plots = figures_available()
+    if not plots:
+        print("figures skipped: they need matplotlib (pip install 'wmm-pin[viz]')")
     for number in ("1", "2"):
         result = run_scenario(experiment_from_dict({"scenario": {"name": number}}))
         trajectory = result.trajectory
         assert isinstance(trajectory, PostureTrajectory)
         folder = out / f"scenario_{number}"
         write_json(result.metrics, str(folder / "metrics.json"))
-        write_figures(result.robot, result.log, folder, PAPER_FIGURES[number], f"Scenario {number}")
+        if plots:
+            write_figures(
+                result.robot, result.log, folder, PAPER_FIGURES[number], f"Scenario {number}"
+            )
         result.log.save_npz(folder / "log.npz")
         export_html(result.robot, result.log, out / f"scenario_{number}.html")
         start = trajectory.start_state

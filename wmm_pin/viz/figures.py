@@ -6,6 +6,7 @@ machines without a display.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -35,6 +36,11 @@ def pyplot() -> Any:
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def figures_available() -> bool:
+    """Whether matplotlib is installed (the ``viz`` extra), so that figures can be drawn."""
+    return importlib.util.find_spec("matplotlib") is not None
 
 
 def _draw_robot(ax: Any, robot: WMM, state: State, color: str, alpha: float) -> None:
