@@ -11,6 +11,11 @@ from wmm_pin import WMM, urdf_path
 PAPER_D, PAPER_L1, PAPER_L2, PAPER_B, PAPER_R = 0.25, 0.20, 0.40, 0.04, 0.04
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Start the packaging test first: with ``-n 2`` it then runs beside the rest, not after it."""
+    items.sort(key=lambda item: item.get_closest_marker("packaging") is None)
+
+
 @pytest.fixture(scope="session")
 def paper_robot() -> WMM:
     return WMM.paper()
