@@ -185,10 +185,9 @@ def check_commands(venv: Path, env: dict[str, str], cwd: Path) -> None:
     assert finite(track["max_ee_error_m"]) and track["steps"] > 0, track
     wmm_main([*TRACK, "--json", str(cwd / "tree.json")])  # the checkout's code, this process
     tree = json.loads((cwd / "tree.json").read_text())
-    timing = {"wall_s", "step_us_median"}
-    assert {k: v for k, v in track.items() if k not in timing} == {
-        k: v for k, v in tree.items() if k not in timing
-    }
+    assert track.keys() == tree.keys()
+    for key in track.keys() - {"wall_s", "step_us_median"}:  # dependency versions may differ
+        assert track[key] == tree[key] or track[key] == pytest.approx(tree[key], rel=1e-9), key
     team = json.loads(run([wmm, *TEAM, "--json", "-", "--html", "team.html"], cwd=cwd, env=env))
     assert finite(team["object_max_pos_error_m"]), team
     assert (cwd / "team.html").read_text().startswith("<!DOCTYPE html>")
