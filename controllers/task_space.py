@@ -297,7 +297,7 @@ class TaskSpaceTracker:
             The problem, also kept as :attr:`problem`.
         """
         g = self.gains
-        position, rotation, jac, _ = ee_frame_state(self.robot, state)
+        position, rotation, jac = ee_frame_state(self.robot, state)
         dt = self.period if self._t_prev is None else t - self._t_prev
         dt = min(max(dt, 0.0), 10.0 * self.period)
         rotate = g.rotation_weight > 0.0 and reference.rotation is not None

@@ -209,6 +209,7 @@ class LimitUse:
         usable = limited & (span > 0)
         self.inv_half = np.where(usable, 2.0 / np.where(usable, span, 1.0), 0.0).tolist()
         self.inv_reach = 1.0 / max(arm_reach(robot)[1], 1e-9)
+        self.mount_in_base = tuple(robot.mount_in_base.tolist())
 
     def uses(self, command: Command, state: State, frame: FrameState) -> tuple[float, float]:
         """(rate use, position use) of ``command`` at ``state`` (``frame`` its kinematics)."""
@@ -218,8 +219,10 @@ class LimitUse:
         position = 0.0
         for value, mid, inv in zip(state.q.tolist(), self.mid, self.inv_half, strict=True):
             position = max(position, abs(value - mid) * inv)
-        ee, mount = frame.position, frame.mount
-        reach = math.dist(ee.tolist(), mount.tolist())
+        mx, my, mz = self.mount_in_base
+        c, s = math.cos(state.phi), math.sin(state.phi)
+        mount = (state.x + c * mx - s * my, state.y + s * mx + c * my, mz)
+        reach = math.dist(frame.position.tolist(), mount)
         return rate, max(position, reach * self.inv_reach)
 
 

@@ -249,3 +249,27 @@ def arm_and_locked(
             )
         locks[name] = number
     return arm, locks
+
+
+def reduced_model(
+    info: URDFInfo, full: pin.Model, locked: Mapping[str, float]
+) -> tuple[pin.Model, np.ndarray]:
+    """The model with the ``locked`` joints held at their values, and the full configuration.
+
+    Returns:
+        (the reduced model, the full model's configuration with the locked joints set).
+
+    Raises:
+        InvalidURDF: Pinocchio cannot lock them.
+    """
+    q_ref = pin.neutral(full)
+    for name, value in locked.items():
+        set_joint(full, q_ref, name, value)
+    lock_ids = [full.getJointId(name) for name in locked]
+    try:
+        model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
+    except (RuntimeError, ValueError) as exc:
+        raise InvalidURDF(
+            f"{info.source}: Pinocchio cannot lock {sorted(locked)} ({exc})"
+        ) from None
+    return model, q_ref

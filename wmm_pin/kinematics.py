@@ -14,6 +14,7 @@ columns and drops v_y:
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -118,10 +119,14 @@ def lateral_velocity(start: State, end: State, dt: float) -> float:
 
 
 def mount_position(robot: WMM, state: State) -> np.ndarray:
-    """World position of the first arm joint (the paper's mount point M, eq. 4), shape (3,) [m]."""
-    config = robot.configuration(state)
-    pin.forwardKinematics(robot.model, robot.data, config)
-    return robot.data.oMi[robot.mount_joint_id].translation.copy()
+    """World position of the first arm joint (the paper's mount point M, eq. 4), shape (3,) [m].
+
+    The mount is fixed on the base (only fixed or locked joints lie between them), so this is
+    the base pose applied to :attr:`WMM.mount_in_base`, without a Pinocchio call.
+    """
+    mx, my, mz = robot.mount_in_base
+    c, s = math.cos(state.phi), math.sin(state.phi)
+    return np.array([state.x + c * mx - s * my, state.y + s * mx + c * my, mz])
 
 
 def arm_reach(robot: WMM) -> tuple[float, float]:
@@ -238,22 +243,20 @@ class FrameState(NamedTuple):
         position: End-effector position in the world frame, shape (3,) [m].
         rotation: ``ee_to_world``, shape (3, 3).
         jacobian: The nonholonomic Jacobian (6, 2 + n_arm), as :func:`ee_jacobian`.
-        mount: World position of the first arm joint (the mount point M), shape (3,) [m].
     """
 
     position: np.ndarray
     rotation: np.ndarray
     jacobian: np.ndarray
-    mount: np.ndarray
 
 
 def ee_frame_state(robot: WMM, state: State) -> FrameState:
-    """End-effector placement, nonholonomic Jacobian and mount point from one Pinocchio call.
+    """End-effector placement and nonholonomic Jacobian from one Pinocchio call.
 
-    ``pin.computeFrameJacobian`` runs the forward kinematics of the end effector's support (the
-    mount joint included) and updates its placement, so a controller needs nothing else per
-    step. The result for the last ``state`` object is kept: a coordinator and the trackers it
-    drives, asking about the same (immutable) state, share one pass.
+    ``pin.computeFrameJacobian`` runs the forward kinematics of the end effector's support and
+    updates its placement, so a controller needs nothing else per step. The result for the last
+    ``state`` object is kept: a coordinator and the trackers it drives, asking about the same
+    (immutable) state, share one pass.
 
     Returns:
         The :class:`FrameState`; its arrays are read-only and are not reused.
@@ -261,21 +264,17 @@ def ee_frame_state(robot: WMM, state: State) -> FrameState:
     cached = robot._frame_cache
     if cached is not None and cached[0] is state:
         return cached[1]
-    model, data = robot.model, robot.data
     jac = pin.computeFrameJacobian(
-        model, data, robot.configuration(state), robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
+        robot.model,
+        robot.data,
+        robot.scratch_configuration(state),
+        robot.ee_frame_id,
+        pin.LOCAL_WORLD_ALIGNED,
     )
-    placement = data.oMf[robot.ee_frame_id]
-    columns = np.empty((6, jac.shape[1] - 1))
-    columns[:, 0] = jac[:, 0]
-    columns[:, 1:] = jac[:, 2:]  # drop the base's lateral velocity
-    result = FrameState(
-        placement.translation.copy(),
-        placement.rotation.copy(),
-        columns,
-        data.oMi[robot.mount_joint_id].translation.copy(),
-    )
-    for array in result:
-        array.flags.writeable = False
+    pose = robot.data.oMf[robot.ee_frame_id].homogeneous  # one conversion for both parts
+    pose.flags.writeable = False
+    columns = jac.take(robot.nonholonomic_columns, axis=1)  # drop the base's lateral velocity
+    columns.flags.writeable = False
+    result = FrameState(pose[:3, 3], pose[:3, :3], columns)
     robot._frame_cache = (state, result)
     return result

@@ -20,6 +20,7 @@ from wmm_pin.detection import (
     find_wheels,
     frame_id,
     frame_names,
+    reduced_model,
     set_joint,
 )
 from wmm_pin.errors import InvalidParameter, InvalidState, InvalidURDF
@@ -93,23 +94,21 @@ class WMM:
         self.renamed: dict[str, str] = {}
         self._ready_q: np.ndarray | None = None
 
-        q_ref = pin.neutral(full)
-        for name, value in locked.items():
-            set_joint(full, q_ref, name, value)
-        self._full_reference = q_ref
-        lock_ids = [full.getJointId(name) for name in locked]
-        try:
-            self.model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
-        except (RuntimeError, ValueError) as exc:
-            raise InvalidURDF(
-                f"{info.source}: Pinocchio cannot lock {sorted(locked)} ({exc})"
-            ) from None
+        self.model, self._full_reference = reduced_model(info, full, locked)
         self.data = self.model.createData()
         self.ee_frame_id = frame_id(self.model, self.ee_frame)
         #: Pinocchio id of the first arm joint (the mount point M), the root joint without arm.
         self.mount_joint_id = self.model.getJointId(self.arm_joints[0]) if self.arm_joints else 1
         #: The last (state, FrameState) of :func:`wmm_pin.kinematics.ee_frame_state`.
         self._frame_cache: tuple[State, Any] | None = None
+        #: Columns of Pinocchio's base-and-arm Jacobian kept by the nonholonomic one (v, w, q').
+        self.nonholonomic_columns = np.array([0, *range(2, self.model.nv)], dtype=np.intp)
+        self._scratch = pin.neutral(self.model)
+        pin.forwardKinematics(self.model, self.data, self._scratch)
+        #: The first arm joint (the mount point M) in the base frame [m], shape (3,): fixed,
+        #: since only fixed or locked joints lie between the base and it.
+        self.mount_in_base = self.data.oMi[self.mount_joint_id].translation.copy()
+        self.mount_in_base.flags.writeable = False
 
         self.arm_idx_q = [self.model.idx_qs[self.model.getJointId(n)] for n in self.arm_joints]
         self.arm_nq = [self.model.nqs[self.model.getJointId(n)] for n in self.arm_joints]
@@ -165,13 +164,10 @@ class WMM:
                 wheel nor on the path to ``ee_frame`` is locked too (at 0, or its range's middle
                 when 0 is outside it).
 
-        Returns:
-            The robot.
-
         Raises:
             URDFNotFound: ``path`` does not exist.
-            InvalidURDF: The file is malformed or is not a usable wheeled robot.
-            NoWheelsFound: No pair of wheel joints could be found.
+            InvalidURDF: The file is malformed or is not a usable wheeled robot (no wheels:
+                ``NoWheelsFound``).
             FrameNotFound: ``ee_frame``, a wheel joint or a locked joint does not exist.
             InvalidParameter: A non-positive wheel radius, half track or speed limit.
         """
@@ -314,30 +310,35 @@ class WMM:
         return frame_names(self.full_model)
 
     def configuration(self, state: State) -> np.ndarray:
-        """Pinocchio configuration (x, y, cos phi, sin phi, q_arm...) of ``state``.
+        """Pinocchio configuration (x, y, cos phi, sin phi, q_arm...) of ``state``, a new array.
 
         Raises:
             InvalidState: ``state.q`` does not have one entry per arm joint.
         """
+        return self._write_configuration(state, np.empty(self.model.nq))
+
+    def scratch_configuration(self, state: State) -> np.ndarray:
+        """:meth:`configuration` in the robot's scratch array (valid until the next call).
+
+        For hot paths that hand the configuration straight to Pinocchio and keep nothing.
+        """
+        return self._write_configuration(state, self._scratch)
+
+    def _write_configuration(self, state: State, config: np.ndarray) -> np.ndarray:
         q = state.q
         if q.shape[0] != len(self.arm_joints):
             raise InvalidState(
                 "q", f"has {q.shape[0]} entries, the robot has {len(self.arm_joints)} arm joints"
             )
-        config = np.empty(self.model.nq)
-        config[0] = state.x
-        config[1] = state.y
-        config[2] = math.cos(state.phi)
-        config[3] = math.sin(state.phi)
+        config[:4] = (state.x, state.y, math.cos(state.phi), math.sin(state.phi))
         if self._simple_arm:
             config[4:] = q
-        else:
-            for value, idx, nq in zip(q, self.arm_idx_q, self.arm_nq, strict=True):
-                if nq == 1:
-                    config[idx] = value
-                else:
-                    config[idx] = math.cos(value)
-                    config[idx + 1] = math.sin(value)
+            return config
+        for value, idx, nq in zip(q.tolist(), self.arm_idx_q, self.arm_nq, strict=True):
+            if nq == 1:
+                config[idx] = value
+            else:
+                config[idx : idx + 2] = (math.cos(value), math.sin(value))
         return config
 
     def state(self, configuration: npt.ArrayLike) -> State:
@@ -378,10 +379,7 @@ class WMM:
             wheel_angles: (left, right) wheel rotation [rad], positive driving forward.
         """
         config = self._full_reference.copy()
-        config[0] = state.x
-        config[1] = state.y
-        config[2] = math.cos(state.phi)
-        config[3] = math.sin(state.phi)
+        config[:4] = (state.x, state.y, math.cos(state.phi), math.sin(state.phi))
         for name, value in zip(self.arm_joints, state.q, strict=True):
             set_joint(self.full_model, config, name, float(value))
         for wheel, angle in zip(self.wheels, wheel_angles, strict=True):

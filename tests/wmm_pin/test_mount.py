@@ -68,8 +68,11 @@ def test_jacobian_matches_finite_differences_on_the_manifold(arm_robot, rng):
 
 def test_ee_frame_state_is_pose_and_jacobian_in_one_call(arm_robot, rng):
     state = random_state(arm_robot, rng)
-    position, rotation, jac, mount = ee_frame_state(arm_robot, state)
-    np.testing.assert_allclose(mount, mount_position(arm_robot, state), atol=1e-12)
+    position, rotation, jac = ee_frame_state(arm_robot, state)
+    # the mount point from the base pose against Pinocchio's placement of the first arm joint
+    pin.forwardKinematics(arm_robot.model, arm_robot.data, arm_robot.configuration(state))
+    joint = arm_robot.data.oMi[arm_robot.mount_joint_id].translation
+    np.testing.assert_allclose(mount_position(arm_robot, state), joint, atol=1e-12)
     # kept for the same state object (a coordinator and its trackers share one pass), read-only
     assert ee_frame_state(arm_robot, state).jacobian is jac and not jac.flags.writeable
     other = state.replace(x=state.x + 1.0)
