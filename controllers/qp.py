@@ -77,8 +77,8 @@ class FixedPatternQP:
         # solve itself at this size.
         self._raw = getattr(self.solver, "_solver", None)
 
-    def warm_start(self, x: np.ndarray, y: np.ndarray) -> None:
-        """Start the next solve from primal ``x`` and dual ``y``."""
+    def warm_start(self, x: np.ndarray | None = None, y: np.ndarray | None = None) -> None:
+        """Start the next solve from primal ``x`` and dual ``y`` (either may be left out)."""
         self.solver.warm_start(x=x, y=y)
 
     def solve(

@@ -43,6 +43,7 @@ from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
+from scipy.linalg.lapack import dposv
 
 from controllers.qp import OSQP_INFINITY, FixedPatternQP, dense_csc
 from controllers.task_space_gains import TaskSpaceGains
@@ -199,12 +200,19 @@ class TaskSpaceTracker:
         self._A_csc = dense_csc(a_dense)
         rows, cols = np.triu_indices(n)
         order = np.lexsort((rows, cols))  # CSC: column by column, rows ascending
-        self._triu_rows, self._triu_cols = rows[order], cols[order]
+        #: Where osqp's stored entries of P (its upper triangle, column by column) sit in P.
+        self._triu_flat = rows[order] * n + cols[order]
 
+        # buffers updated in place every step; the views below are fixed once
         self._P = np.zeros((n, n))
+        self._P_diagonal = self._P.reshape(-1)[:: n + 1]
+        self._P_x = np.zeros(self._triu_flat.shape[0])
         self._q = np.zeros(n)
+        self._arm_gradient = self._q[2:]
+        self._arm_scratch = np.zeros(robot.n_arm)
         self._lower = np.full(n + 2, -OSQP_INFINITY)
         self._upper = np.full(n + 2, OSQP_INFINITY)
+        self._arm_lower, self._arm_upper = self._lower[2:n], self._upper[2:n]
         if self._wheel_max is not None:
             self._lower[n:] = -self._wheel_max
             self._upper[n:] = self._wheel_max
@@ -218,6 +226,9 @@ class TaskSpaceTracker:
         self._k_hi = np.where(limited, g.limit_gain * self._hi_q, OSQP_INFINITY)
         self._neg_qdot_max = -vmax
         self._u = np.zeros(n)
+        #: Whether the last solve was the exact one (no bound binding), not osqp's.
+        self.solved_exactly = False
+        self._last_exact = False
         self._t_prev: float | None = None
         self.problem: TaskSpaceQP | None = None
         self.diagnostics: tuple[float, ...] = (0.0,) * len(self.diagnostic_names)
@@ -316,41 +327,44 @@ class TaskSpaceTracker:
     def _cost(
         self, task: np.ndarray, q_arm: np.ndarray, rotate: bool
     ) -> tuple[np.ndarray, np.ndarray]:
-        """P and q: |W^1/2 (J u - x_c)|^2 + posture, centring and damping terms."""
-        g, n = self.gains, self._n
+        """P and q in place: |W^1/2 (J u - x_c)|^2 + posture, centring and damping terms."""
         rows = task.shape[0]
-        xc = self.surface.task_velocity
+        weighted = task * self._weights[:rows, None] if rotate else task
         hessian, gradient = self._P, self._q
-        if rotate:
-            weighted = task * self._weights[:rows, None]
-        else:
-            weighted = task
         np.matmul(task.T, weighted, out=hessian)
-        hessian.flat[:: n + 1] += self._reg
-        np.matmul(xc[:rows], weighted, out=gradient)
+        self._P_diagonal += self._reg
+        np.matmul(self.surface.task_velocity[:rows], weighted, out=gradient)
         np.negative(gradient, out=gradient)
-        to_posture = self._posture - q_arm
+        # posture pull: + w_p k_p (q - q_nom) on the arm's gradient (angles the short way)
+        scratch = self._arm_scratch
+        np.subtract(q_arm, self._posture, out=scratch)
         if self._any_continuous:
-            wrapped = (to_posture + math.pi) % (2.0 * math.pi) - math.pi
-            to_posture = np.where(self._continuous, wrapped, to_posture)
-        gradient[2:] -= self._posture_pull * to_posture
-        if g.centring_weight > 0.0:
-            gradient[2:] -= self._centring_pull * (self._mid - q_arm)
-
+            wrapped = (scratch + math.pi) % (2.0 * math.pi) - math.pi
+            np.copyto(scratch, wrapped, where=self._continuous)
+        scratch *= self._posture_pull
+        self._arm_gradient += scratch
+        if self.gains.centring_weight > 0.0:
+            self._arm_gradient -= self._centring_pull * (self._mid - q_arm)
         return hessian, gradient
 
     def _bounds(self, q_arm: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """L and u: joint-limit velocity damper and velocity limits; wheels are constant rows."""
-        g, n = self.gains, self._n
-        lower, upper = self._lower, self._upper
-        # a joint inside its margin is pushed out, never faster than its velocity limit
-        k_q = g.limit_gain * q_arm
+        """L and u in place: joint-limit velocity damper and velocity limits (wheels constant).
+
+        A joint inside its margin is pushed out, never faster than its velocity limit.
+        """
+        lower, upper, lo, hi = self._lower, self._upper, self._arm_lower, self._arm_upper
         vmax, neg_vmax = self._qdot_max, self._neg_qdot_max
-        lo = np.minimum(np.maximum(neg_vmax, self._k_lo - k_q), vmax)
-        hi = np.maximum(np.minimum(vmax, self._k_hi - k_q), neg_vmax)
-        np.maximum(hi, lo, out=upper[2:n])
-        lower[2:n] = lo
+        k_q = self._arm_scratch
+        np.multiply(q_arm, self.gains.limit_gain, out=k_q)
+        np.subtract(self._k_lo, k_q, out=lo)
+        np.maximum(lo, neg_vmax, out=lo)
+        np.minimum(lo, vmax, out=lo)
+        np.subtract(self._k_hi, k_q, out=hi)
+        np.minimum(hi, vmax, out=hi)
+        np.maximum(hi, neg_vmax, out=hi)
+        np.maximum(hi, lo, out=hi)
         if self._accel_max is not None:
+            n = self._n
             lower[:2], upper[:2] = -OSQP_INFINITY, OSQP_INFINITY
             step = self._accel_max * max(dt, self.period)
             lower[:n] = np.minimum(np.maximum(lower[:n], self._u - step), upper[:n])
@@ -358,10 +372,14 @@ class TaskSpaceTracker:
         return lower, upper
 
     def solve(self, problem: TaskSpaceQP) -> np.ndarray:
-        """Solve ``problem`` with the tracker's osqp solver (updated, never set up again).
+        """Solve ``problem``: exactly when no bound binds, else with the tracker's osqp solver.
 
-        The solution is clipped to the bounds (osqp meets them to its tolerance only) and the
-        wheel speeds scaled into their limit, so the limits hold exactly.
+        P is positive definite (the damping term), so the minimiser without bounds is the
+        solution of P u = -q (a Cholesky solve); when it meets every bound it is the QP's
+        solution, and osqp (updated, never set up again; warm-started from the last command
+        when the step before took this path) is only called when a bound binds. The solution
+        is clipped to the bounds (osqp meets them to its tolerance only) and the wheel speeds
+        scaled into their limit, so the limits hold exactly.
 
         Returns:
             u = (v, w, qdot_arm), shape (n,).
@@ -369,15 +387,33 @@ class TaskSpaceTracker:
         Raises:
             NoSolutionFound: osqp's status is not solved (or solved inaccurately).
         """
-        p_x = problem.P[self._triu_rows, self._triu_cols]
-        x = self._solver.solve(
-            problem, P_x=p_x, q=problem.q, lower=problem.lower, upper=problem.upper
-        )
+        x = self._unconstrained(problem)
+        if x is None:
+            if self._last_exact:
+                self._solver.warm_start(x=self._u)
+            np.take(problem.P.reshape(-1), self._triu_flat, out=self._P_x)
+            x = self._solver.solve(
+                problem, P_x=self._P_x, q=problem.q, lower=problem.lower, upper=problem.upper
+            )
+        self._last_exact = self.solved_exactly
         n = self._n
-        u = np.minimum(np.maximum(x, problem.lower[:n]), problem.upper[:n])
+        u = np.clip(x, problem.lower[:n], problem.upper[:n])
         if self._wheel_max is not None:
             u[0], u[1] = self.robot.base.saturate(float(u[0]), float(u[1]))
         return u
+
+    def _unconstrained(self, problem: TaskSpaceQP) -> np.ndarray | None:
+        """P^{-1} (-q) if it meets every bound, else ``None`` (``solved_exactly`` says which)."""
+        factor, x, info = dposv(problem.P, problem.q, lower=0)
+        self.solved_exactly = False
+        if info != 0:  # not positive definite: let osqp say what is wrong
+            return None
+        np.negative(x, out=x)
+        rows = problem.A @ x
+        if (rows >= problem.lower).all() and (rows <= problem.upper).all():
+            self.solved_exactly = True
+            return x
+        return None
 
     # ------------------------------------------------------------------ checks
     def check_reachable(self, references: Sequence[EEReference], state: State) -> None:

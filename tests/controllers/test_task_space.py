@@ -155,8 +155,15 @@ def test_failed_solve_raises_no_solution_found_with_status(mounted_robots):
     )
     tracker.reset(state, traj.at(0.0))
     problem = tracker.build_qp(0.5, state, traj.at(0.5))
+    exact = tracker.solve(problem)  # no bound binds: solved exactly, osqp is not called
+    assert tracker.solved_exactly
+    np.testing.assert_allclose(problem.P @ exact, -problem.q, atol=1e-9)
+    n = robot.n_inputs
+    problem.upper[:n] = np.abs(exact) * 0.5  # now every bound binds: osqp must solve it
+    problem.lower[:n] = -np.abs(exact) * 0.5
     with pytest.raises(NoSolutionFound) as info:
         tracker.solve(problem)
+    assert not tracker.solved_exactly
     assert info.value.problem is problem
     assert info.value.result.info.status_val == osqp.SolverStatus.OSQP_MAX_ITER_REACHED
     assert "status" in str(info.value)
