@@ -194,6 +194,7 @@ class TaskSpaceTracker:
         a_dense = np.zeros((n + 2, n))
         a_dense[:n, :n] = np.eye(n)
         r, b = base.wheel_radius, base.half_track
+        self._wheel_geometry = (r, b)
         a_dense[n, :2] = (1.0 / r, -b / r)  # left wheel, then right (eq. 15)
         a_dense[n + 1, :2] = (1.0 / r, b / r)
         self._A = a_dense
@@ -396,6 +397,8 @@ class TaskSpaceTracker:
                 problem, P_x=self._P_x, q=problem.q, lower=problem.lower, upper=problem.upper
             )
         self._last_exact = self.solved_exactly
+        if self.solved_exactly:
+            return x  # within every bound already
         n = self._n
         u = np.clip(x, problem.lower[:n], problem.upper[:n])
         if self._wheel_max is not None:
@@ -403,17 +406,26 @@ class TaskSpaceTracker:
         return u
 
     def _unconstrained(self, problem: TaskSpaceQP) -> np.ndarray | None:
-        """P^{-1} (-q) if it meets every bound, else ``None`` (``solved_exactly`` says which)."""
-        factor, x, info = dposv(problem.P, problem.q, lower=0)
+        """P^{-1} (-q) if it meets every bound, else ``None`` (``solved_exactly`` says which).
+
+        The bounds are checked in floats: the identity rows against ``u`` itself, the two
+        wheel rows (eq. 15) from (v, w).
+        """
         self.solved_exactly = False
+        _, x, info = dposv(problem.P, problem.q, lower=0)
         if info != 0:  # not positive definite: let osqp say what is wrong
             return None
         np.negative(x, out=x)
-        rows = problem.A @ x
-        if (rows >= problem.lower).all() and (rows <= problem.upper).all():
-            self.solved_exactly = True
-            return x
-        return None
+        values, lower, upper = x.tolist(), problem.lower.tolist(), problem.upper.tolist()
+        for value, lo, hi in zip(values, lower, upper, strict=False):  # the n input rows
+            if value < lo or value > hi:
+                return None
+        n, (r, b) = self._n, self._wheel_geometry
+        left, right = (values[0] - b * values[1]) / r, (values[0] + b * values[1]) / r
+        if not (lower[n] <= left <= upper[n] and lower[n + 1] <= right <= upper[n + 1]):
+            return None
+        self.solved_exactly = True
+        return x
 
     # ------------------------------------------------------------------ checks
     def check_reachable(self, references: Sequence[EEReference], state: State) -> None:

@@ -134,31 +134,34 @@ class TaskSurface:
         half_step = self._half_step_pending
 
         previous = self._xc_committed[:3].tolist()
-        squared = 0.0
-        sliding_position = [0.0, 0.0, 0.0]
-        for i, (p, p_d, v_d, a_d) in enumerate(
-            zip(
-                position.tolist(),
-                reference.position.tolist(),
-                reference.velocity.tolist(),
-                reference.acceleration.tolist(),
-                strict=True,
-            )
+        errors, slidings, integrated, half_steps, commanded = [], [], [], [], []
+        for p, p_d, v_d, a_d, v, last in zip(
+            position.tolist(),
+            reference.position.tolist(),
+            reference.velocity.tolist(),
+            reference.acceleration.tolist(),
+            achieved,
+            previous,
+            strict=True,
         ):
             e = p - p_d
-            e_dot = achieved[i] - v_d
+            e_dot = v - v_d
             s = e_dot + surface * e
-            sat = min(1.0, max(-1.0, s * inv_boundary))
+            sat = s * inv_boundary
+            sat = 1.0 if sat > 1.0 else (-1.0 if sat < -1.0 else sat)
             acc = a_d - surface * e_dot - proportional * s - switching * sat
-            gap = 0.0 if first else min(windup, max(-windup, previous[i] - achieved[i]))
-            err[i], sliding[i] = e, s
-            squared += e * e
-            sliding_position[i] = s
-            integrated = achieved[i] + gap + dt * acc
-            pending[i] = integrated
-            half_step[i] = half * acc
-            xc[i] = integrated + half * acc
-
+            gap = 0.0 if first else last - v
+            gap = windup if gap > windup else (-windup if gap < -windup else gap)
+            value = v + gap + dt * acc
+            errors.append(e)
+            slidings.append(s)
+            integrated.append(value)
+            half_steps.append(half * acc)
+            commanded.append(value + half * acc)
+        err[:3], sliding[:3], pending[:3] = errors, slidings, integrated
+        half_step[:3], xc[:3] = half_steps, commanded
+        squared = errors[0] * errors[0] + errors[1] * errors[1] + errors[2] * errors[2]
+        sliding_position = slidings
         self.error_norm = math.sqrt(squared)
         self.sliding_position = sliding_position
 
