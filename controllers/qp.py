@@ -13,6 +13,7 @@ from typing import NamedTuple
 import numpy as np
 import osqp
 import scipy.sparse as sparse
+from scipy.linalg.lapack import dposv
 
 from wmm_pin.errors import NoSolutionFound
 
@@ -22,6 +23,38 @@ logger = logging.getLogger(__name__)
 OSQP_INFINITY = 1e30
 #: osqp statuses taken as a solution.
 SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+
+
+def exact_solution(
+    P: np.ndarray,  # noqa: N803 - the QP's usual name
+    q: np.ndarray,
+    A: np.ndarray,  # noqa: N803
+    lower: np.ndarray,
+    upper: np.ndarray,
+) -> np.ndarray | None:
+    """The minimiser of 1/2 x^T P x + q^T x when it meets ``lower <= A x <= upper``, else None.
+
+    For a positive definite P the minimiser without constraints solves P x = -q (a Cholesky
+    solve); when it meets every row it is the constrained problem's solution too, so an
+    iterative solver is only needed when a row binds. A's first n rows must be the identity
+    (bounds on x, checked without a product); the rows after them are multiplied out.
+
+    Returns:
+        x, shape (n,), or ``None`` when P is not positive definite or a row binds.
+    """
+    _, x, info = dposv(P, q, lower=0)
+    if info != 0:
+        return None
+    np.negative(x, out=x)
+    n = x.shape[0]
+    low, high = lower.tolist(), upper.tolist()
+    for value, lo, hi in zip(x.tolist(), low, high, strict=False):  # the identity rows
+        if value < lo or value > hi:
+            return None
+    for value, lo, hi in zip((A[n:] @ x).tolist(), low[n:], high[n:], strict=True):
+        if value < lo or value > hi:
+            return None
+    return x
 
 
 class SolverResult(NamedTuple):

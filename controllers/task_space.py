@@ -39,14 +39,13 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
-from scipy.linalg.lapack import dposv
 
-from controllers.qp import OSQP_INFINITY, FixedPatternQP, dense_csc
+from controllers.qp import OSQP_INFINITY, FixedPatternQP, dense_csc, exact_solution
 from controllers.task_space_gains import TaskSpaceGains
+from controllers.task_space_qp import OSQP_SETTINGS, TaskSpaceQP
 from controllers.task_surface import TaskSurface
 from wmm_pin.errors import InvalidParameter, UnreachableTarget
 from wmm_pin.kinematics import arm_reach, ee_frame_state, mount_position
@@ -55,52 +54,6 @@ from wmm_pin.robot import WMM
 from wmm_pin.state import Command, State
 
 logger = logging.getLogger(__name__)
-
-#: osqp settings of the tracker (``osqp_settings=`` overrides them).
-OSQP_SETTINGS = {
-    "verbose": False,
-    "polishing": False,
-    "warm_starting": True,
-    "eps_abs": 1e-5,
-    "eps_rel": 1e-5,
-    "max_iter": 4000,
-    "adaptive_rho": True,
-    # small and well scaled already: equilibration costs more than it saves here
-    "scaling": 0,
-    "check_termination": 5,
-}
-
-
-class TaskSpaceQP(NamedTuple):
-    """One step's QP: minimise 1/2 u^T P u + q^T u subject to l <= A u <= u_bounds.
-
-    The arrays are the tracker's buffers: copy them to keep them past the next step.
-
-    Attributes:
-        P: Cost Hessian, shape (n, n), symmetric.
-        q: Cost gradient, shape (n,).
-        A: Constraint matrix, shape (n + 2, n): identity rows (input bounds), then the two wheel
-            rows (v +- b w) / r.
-        lower: Constraint lower bounds, shape (n + 2,).
-        upper: Constraint upper bounds, shape (n + 2,).
-        task_velocity: The commanded task velocity x_c, shape (6,) [m/s, rad/s].
-        sliding: The sliding variable s, shape (6,) (rotation part 0 when unused).
-        error: The task error e, shape (6,) [m, rad].
-    """
-
-    P: np.ndarray
-    q: np.ndarray
-    A: np.ndarray
-    lower: np.ndarray
-    upper: np.ndarray
-    task_velocity: np.ndarray
-    sliding: np.ndarray
-    error: np.ndarray
-
-    @property
-    def variables(self) -> int:
-        """n, the number of inputs."""
-        return self.P.shape[0]
 
 
 class TaskSpaceTracker:
@@ -194,7 +147,6 @@ class TaskSpaceTracker:
         a_dense = np.zeros((n + 2, n))
         a_dense[:n, :n] = np.eye(n)
         r, b = base.wheel_radius, base.half_track
-        self._wheel_geometry = (r, b)
         a_dense[n, :2] = (1.0 / r, -b / r)  # left wheel, then right (eq. 15)
         a_dense[n + 1, :2] = (1.0 / r, b / r)
         self._A = a_dense
@@ -388,7 +340,8 @@ class TaskSpaceTracker:
         Raises:
             NoSolutionFound: osqp's status is not solved (or solved inaccurately).
         """
-        x = self._unconstrained(problem)
+        x = exact_solution(problem.P, problem.q, problem.A, problem.lower, problem.upper)
+        self.solved_exactly = x is not None
         if x is None:
             if self._last_exact:
                 self._solver.warm_start(x=self._u)
@@ -404,28 +357,6 @@ class TaskSpaceTracker:
         if self._wheel_max is not None:
             u[0], u[1] = self.robot.base.saturate(float(u[0]), float(u[1]))
         return u
-
-    def _unconstrained(self, problem: TaskSpaceQP) -> np.ndarray | None:
-        """P^{-1} (-q) if it meets every bound, else ``None`` (``solved_exactly`` says which).
-
-        The bounds are checked in floats: the identity rows against ``u`` itself, the two
-        wheel rows (eq. 15) from (v, w).
-        """
-        self.solved_exactly = False
-        _, x, info = dposv(problem.P, problem.q, lower=0)
-        if info != 0:  # not positive definite: let osqp say what is wrong
-            return None
-        np.negative(x, out=x)
-        values, lower, upper = x.tolist(), problem.lower.tolist(), problem.upper.tolist()
-        for value, lo, hi in zip(values, lower, upper, strict=False):  # the n input rows
-            if value < lo or value > hi:
-                return None
-        n, (r, b) = self._n, self._wheel_geometry
-        left, right = (values[0] - b * values[1]) / r, (values[0] + b * values[1]) / r
-        if not (lower[n] <= left <= upper[n] and lower[n + 1] <= right <= upper[n + 1]):
-            return None
-        self.solved_exactly = True
-        return x
 
     # ------------------------------------------------------------------ checks
     def check_reachable(self, references: Sequence[EEReference], state: State) -> None:

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from controllers.sliding_mode import SlidingModeGains
-from controllers.task_space import TaskSpaceGains
+from controllers.task_space_gains import TaskSpaceGains
 from multi.errors import InvalidTeam
 from wmm_pin import InvalidParameter, urdf_path
 from wmm_pin.experiments import SCHEMAS, experiment_from_dict, load_experiment

@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from controllers.sliding_mode import SlidingModeGains
-from controllers.task_space import TaskSpaceGains
+from controllers.task_space_gains import TaskSpaceGains
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.experiments.schema import DEFAULT_ARMS, PERTURBATION_NAMES
 from wmm_pin.odometry import WheelEncoder

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from controllers.sliding_mode import SlidingModeGains
-from controllers.task_space import TaskSpaceGains
+from controllers.task_space_gains import TaskSpaceGains
 from wmm_pin.experiments.keys import REQUIRED, Key, Schema, Section, dataclass_section
 from wmm_pin.experiments.values import (
     Choice,

@@ -15,7 +15,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from controllers.task_space import TaskSpaceGains, TaskSpaceTracker
+from controllers.task_space import TaskSpaceTracker
+from controllers.task_space_gains import TaskSpaceGains
 from wmm_pin import ee_paths
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.experiments.checks import robot_options, section_object
