@@ -1,4 +1,9 @@
-"""Arms to mount, by name or file: example-robot-data arms, the shipped ones, their defaults."""
+"""Robots and arms by name or file: example-robot-data, the shipped URDFs, arm defaults.
+
+:func:`resolve_robot` is the one way to name a complete robot (``wmm inspect``, ``track
+--robot``, ``team --robot``, ``view --urdf``, the ``[robot] urdf`` key); :func:`resolve_arm` names
+an arm to mount and adds what wmm-pin knows about it.
+"""
 
 from __future__ import annotations
 
@@ -65,6 +70,62 @@ def example_robot_data_names() -> list[str]:
     return sorted(ROBOTS)
 
 
+def resolve_robot(robot: str | os.PathLike) -> Path:
+    """A robot description: a URDF path, a shipped name or an example-robot-data name.
+
+    ``"paper_wmm"`` and ``"paper_wmm.urdf"`` name the shipped ``urdf/paper_wmm.urdf``,
+    ``"tiago"`` the example-robot-data file (located on disk without building the robot).
+
+    Raises:
+        URDFNotFound: ``robot`` looks like a path (a ``.urdf`` suffix or a separator) and no
+            such file exists, or example-robot-data lacks the robot's file.
+        FrameNotFound: Neither a file, nor a shipped name, nor an example-robot-data name; the
+            message lists the valid names.
+    """
+    from wmm_pin.resources import urdf_dir
+
+    text = os.fspath(robot)
+    path = Path(text).expanduser()
+    if path.is_file():
+        return path.resolve()
+    separated = os.sep in text or "/" in text
+    shipped = urdf_dir() / (text if path.suffix == ".urdf" else f"{text}.urdf")
+    if not separated and shipped.is_file():
+        return shipped.resolve()
+    if separated or path.suffix == ".urdf":
+        raise URDFNotFound(f"URDF file not found: {path}")
+    found = _example_robot_data_file(text)
+    if found is None:
+        valid = [p.stem for p in urdf_dir().glob("*.urdf")] + _example_robot_data_robots()
+        raise FrameNotFound(text, valid, what="robot")
+    return found
+
+
+def _example_robot_data_robots() -> list[str]:
+    from example_robot_data.robots_loader import ROBOTS
+
+    return [n for n, cls in ROBOTS.items() if getattr(cls, "urdf_filename", "")]
+
+
+def _example_robot_data_file(name: str) -> Path | None:
+    """The URDF of an example-robot-data robot, or ``None`` for an unknown name.
+
+    Raises:
+        URDFNotFound: example-robot-data knows the name but has no such file installed.
+    """
+    from example_robot_data.robots_loader import ROBOTS, getModelPath
+
+    loader = ROBOTS.get(name)
+    if loader is None or not getattr(loader, "urdf_filename", ""):
+        return None
+    sub = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
+    try:
+        root = getModelPath(sub)
+    except OSError:
+        raise URDFNotFound(f"example-robot-data has no file {sub} installed") from None
+    return Path(root, sub).resolve()
+
+
 def resolve_arm(arm: str | os.PathLike) -> ArmSource:
     """Find an arm's URDF: a path to a ``.urdf`` file, or an example-robot-data name.
 
@@ -89,19 +150,12 @@ def resolve_arm(arm: str | os.PathLike) -> ArmSource:
         return ArmSource(shipped_file.resolve(), name=text, known=KNOWN_ARMS[text])
     if path.suffix == ".urdf" or os.sep in text or "/" in text:
         raise URDFNotFound(f"arm URDF file not found: {path}")
-    from example_robot_data.robots_loader import ROBOTS, getModelPath
-
-    loader = ROBOTS.get(text)
-    if loader is None or not getattr(loader, "urdf_filename", ""):
-        valid = [n for n, cls in ROBOTS.items() if getattr(cls, "urdf_filename", "")]
+    found = _example_robot_data_file(text)
+    if found is None:
+        valid = _example_robot_data_robots()
         valid += [n for n in KNOWN_ARMS if (urdf_dir() / f"{n}.urdf").is_file()]
         raise FrameNotFound(text, valid, what="example-robot-data robot")
-    sub = os.path.join(loader.path, loader.urdf_subpath, loader.urdf_filename)
-    try:
-        root = getModelPath(sub)
-    except OSError:
-        raise URDFNotFound(f"example-robot-data has no file {sub} installed") from None
-    return ArmSource(Path(root, sub).resolve(), name=text, known=KNOWN_ARMS.get(text))
+    return ArmSource(found, name=text, known=KNOWN_ARMS.get(text))
 
 
 def detect_ee_frame(xml: str) -> str | None:

@@ -13,6 +13,17 @@ class WmmError(Exception):
     """Base class of every error raised by wmm-pin on purpose."""
 
 
+def pass_option(*names: str) -> str:
+    """How to give robot options, in the words of every entry point.
+
+    ``pass_option("wheel_radius")`` is ``"pass wheel_radius (--wheel-radius, [robot]
+    wheel_radius)"``: the Python keyword, the command-line flag and the experiment file key
+    share the name.
+    """
+    parts = [f"{n} (--{n.replace('_', '-')}, [robot] {n})" for n in names]
+    return "pass " + " or ".join(parts)
+
+
 class InvalidParameter(WmmError, ValueError):
     """A value given to the library is out of its domain.
 
@@ -48,6 +59,19 @@ class URDFNotFound(InvalidURDF, FileNotFoundError):
 
 class NoWheelsFound(InvalidURDF):
     """The base has no pair of wheel joints to drive it."""
+
+
+class WheelsOffAxle(InvalidURDF):
+    """The wheels chosen are no differential drive.
+
+    Their axes are not along the base's y axis, the two wheels do not share one axle line
+    (a diagonal pair), or the wheels of a skid-steer base do not pair up across the base on
+    shared axle lines.
+    """
+
+
+class WheelRadiusUnknown(InvalidURDF):
+    """No wheel radius can be read off the URDF, or the wheels' radii disagree; give one."""
 
 
 class FrameNotFound(WmmError, LookupError):

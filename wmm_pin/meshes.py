@@ -10,13 +10,12 @@ from pathlib import Path
 logger = logging.getLogger(__name__)
 
 
-def resolve_mesh_uri(uri: str, urdf_file: Path | None) -> str:
-    """An absolute path for a mesh ``filename`` of a URDF, when it can be found on disk.
+def mesh_candidates(uri: str, urdf_file: Path | None) -> list[Path]:
+    """Where a mesh ``filename`` of a URDF may be on disk, most likely first.
 
     ``package://pkg/rest`` is looked up in the ancestors of the URDF's folder (one named ``pkg``,
     or one holding a ``pkg`` folder), then in ``ROS_PACKAGE_PATH``; ``file://`` and relative
-    paths are taken relative to the URDF's folder. A file that cannot be found is returned
-    unchanged (kinematics do not need meshes).
+    paths are taken relative to the URDF's folder.
     """
     candidates: list[Path] = []
     folder = urdf_file.parent if urdf_file is not None else None
@@ -39,7 +38,16 @@ def resolve_mesh_uri(uri: str, urdf_file: Path | None) -> str:
             candidates.append(local_path)
         elif folder is not None:
             candidates.append(folder / local_path)
-    for candidate in candidates:
+    return candidates
+
+
+def resolve_mesh_uri(uri: str, urdf_file: Path | None) -> str:
+    """An absolute path for a mesh ``filename`` of a URDF, when it can be found on disk.
+
+    The first of :func:`mesh_candidates` that is a file; a file that cannot be found is
+    returned unchanged (kinematics do not need meshes).
+    """
+    for candidate in mesh_candidates(uri, urdf_file):
         if candidate.is_file():
             return str(candidate.resolve())
     logger.warning("mesh %s not found on disk; left as it is", uri)

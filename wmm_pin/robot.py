@@ -10,19 +10,11 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import pinocchio as pin
 
-from wmm_pin.detection import (
-    arm_and_locked,
-    base_parameters,
-    choose_ee_frame,
-    default_lock_value,
-    find_wheels,
-    frame_id,
-    frame_names,
-    set_joint,
-)
-from wmm_pin.errors import InvalidParameter, InvalidState, InvalidURDF
+from wmm_pin.detection import RobotOptions, default_lock_value, detect, set_joint
+from wmm_pin.end_effector import frame_id, frame_names
+from wmm_pin.errors import InvalidParameter, InvalidState
+from wmm_pin.models import based_model, planar_model, reduced_model
 from wmm_pin.resources import urdf_path
 from wmm_pin.state import State
 from wmm_pin.urdf_io import URDFInfo, parse_urdf_string, read_urdf
@@ -38,10 +30,12 @@ class WMM:
     """One wheeled mobile manipulator.
 
     The Pinocchio model has a planar root joint, q = (x, y, cos phi, sin phi, q_arm), whose
-    velocity is expressed in the base frame (v_x, v_y, w); the unicycle is (v, 0, w). Only the
-    base and the arm joints (those between the base and the end-effector frame) are kept; wheels
-    and any other joints are locked in a reduced model. The full model (wheels included) is kept
-    for drawing.
+    velocity is expressed in the base frame (v_x, v_y, w); the unicycle is (v, 0, w). The base
+    frame lies on the ground under the centre of the wheel axle, x forward; the URDF's root link
+    hangs from it at a fixed offset (``root_to_base``), so world poses are those of the URDF as
+    published. Only the base and the arm joints (those between the base and the end-effector
+    frame) are kept; wheels and any other joints are locked in a reduced model. The full model
+    (wheels included) is kept for drawing.
 
     Build one with :meth:`from_urdf` or :meth:`paper`. A ``WMM`` owns a ``pin.Data`` that the
     kinematics functions use as scratch space, so one robot must not be used from two threads.
@@ -49,11 +43,13 @@ class WMM:
     Attributes:
         name: Robot name from the URDF.
         source: Where the URDF came from.
-        base: Wheel geometry and wheel speed limit.
+        base: Wheel geometry and wheel speed limit (an effective half track for skid steer).
+        detection: What was read off the URDF and where each value came from.
         ee_frame: Name of the end-effector frame.
         arm_joints: Names of the arm joints, base side first.
         locked: Value of every locked joint, by name [rad or m].
-        wheels: (left, right) wheels.
+        wheels: Every driven wheel, the left side first (one per side for a differential drive).
+        root_to_base: The URDF root link's pose in the base frame, shape (4, 4).
         q_lower, q_upper: Arm joint position limits, shape (n_arm,) (``+-inf`` where none).
         q_mid: Middle of each limited joint's range (0 where unlimited), shape (n_arm,).
         qdot_max: Arm joint velocity limits, shape (n_arm,) (``inf`` where none).
@@ -61,56 +57,46 @@ class WMM:
             configuration, and how many it has (2, cos and sin, for a continuous joint).
     """
 
-    def __init__(
-        self,
-        info: URDFInfo,
-        ee_frame: str | None = None,
-        *,
-        wheel_joints: Sequence[str] | None = None,
-        wheel_radius: float | None = None,
-        half_track: float | None = None,
-        max_wheel_speed: float | None = None,
-        locked: Mapping[str, float] | None = None,
-    ) -> None:
-        """Build from a validated URDF; most users call :meth:`from_urdf` instead."""
+    def __init__(self, info: URDFInfo, ee_frame: str | None = None, **options: Any) -> None:
+        """Build from a validated URDF (``options``: those of :meth:`from_urdf`)."""
         self.info = info
         self.name = info.name
         self.source = info.source
-        try:
-            full = pin.buildModelFromXML(info.xml, pin.JointModelPlanar())
-        except (RuntimeError, ValueError) as exc:
-            raise InvalidURDF(f"{info.source}: Pinocchio cannot build the model ({exc})") from None
+        published = planar_model(info.xml, info.source)
+        found = detect(info, published, RobotOptions(ee_frame=ee_frame, **options))
+        found.check()
+        assert found.ee_frame is not None and found.layout and found.base_origin
+        self.detection = found
+        self.base = found.base()
+        self.wheels = found.layout.wheels
+        self.ee_frame = found.ee_frame.value
+        self.arm_joints = found.arm_joints
+        self.locked = found.locked
+        origin = np.asarray(found.base_origin.value)
+        self.root_to_base = np.eye(4)
+        self.root_to_base[:3, 3] = -origin
+        self.root_to_base.flags.writeable = False
+        full = based_model(info, published, origin)
         self.full_model = full
         self.full_data = full.createData()
-
-        left, right = find_wheels(info, full, wheel_joints)
-        self.wheels = (left, right)
-        self.base = base_parameters(info, left, right, wheel_radius, half_track, max_wheel_speed)
-        self.ee_frame = choose_ee_frame(info, full, ee_frame, {left.joint, right.joint})
-        self.arm_joints, locked = arm_and_locked(info, full, self.ee_frame, self.wheels, locked)
-        self.locked = locked
         #: Arm names renamed when the arm was mounted (original -> combined); empty otherwise.
         self.renamed: dict[str, str] = {}
         self._ready_q: np.ndarray | None = None
-
-        q_ref = pin.neutral(full)
-        for name, value in locked.items():
-            set_joint(full, q_ref, name, value)
-        self._full_reference = q_ref
-        lock_ids = [full.getJointId(name) for name in locked]
-        try:
-            self.model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
-        except (RuntimeError, ValueError) as exc:
-            raise InvalidURDF(
-                f"{info.source}: Pinocchio cannot lock {sorted(locked)} ({exc})"
-            ) from None
+        self.model, self._full_reference = reduced_model(full, self.locked, info.source)
         self.data = self.model.createData()
         self.ee_frame_id = frame_id(self.model, self.ee_frame)
         #: Pinocchio id of the first arm joint (the mount point M), the root joint without arm.
         self.mount_joint_id = self.model.getJointId(self.arm_joints[0]) if self.arm_joints else 1
         #: The last (state, FrameState) of :func:`wmm_pin.kinematics.ee_frame_state`.
         self._frame_cache: tuple[State, Any] | None = None
+        self._arm_limits(info)
+        logger.debug(
+            "loaded %s: arm joints %s, end effector %s, locked %s",
+            self.name, self.arm_joints, self.ee_frame, sorted(self.locked),
+        )  # fmt: skip
 
+    def _arm_limits(self, info: URDFInfo) -> None:
+        """The arm joints' coordinates and limits (read-only arrays)."""
         self.arm_idx_q = [self.model.idx_qs[self.model.getJointId(n)] for n in self.arm_joints]
         self.arm_nq = [self.model.nqs[self.model.getJointId(n)] for n in self.arm_joints]
         self._simple_arm = all(n == 1 for n in self.arm_nq)
@@ -126,13 +112,6 @@ class WMM:
         )
         for array in (self.q_lower, self.q_upper, self.qdot_max, self.q_mid):
             array.flags.writeable = False
-        logger.debug(
-            "loaded %s: arm joints %s, end effector %s, locked %s",
-            self.name,
-            self.arm_joints,
-            self.ee_frame,
-            sorted(locked),
-        )
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -142,25 +121,35 @@ class WMM:
         ee_frame: str | None = None,
         *,
         wheel_joints: Sequence[str] | None = None,
+        left_wheels: Sequence[str] | None = None,
+        right_wheels: Sequence[str] | None = None,
         wheel_radius: float | None = None,
         half_track: float | None = None,
         max_wheel_speed: float | None = None,
+        track_multiplier: float = 1.0,
         locked: Mapping[str, float] | None = None,
     ) -> WMM:
-        """Load a wheeled mobile manipulator from a URDF file.
+        """Load a wheeled mobile manipulator from a URDF file, used as published.
 
-        The URDF's root link is the base: its origin must lie on the ground under the centre of
-        the wheel axle (x forward, z up).
+        :mod:`wmm_pin.detection` says how each value is read off the file and
+        ``wmm inspect FILE`` prints them with their sources; every option has a flag and an
+        experiment file key of the same name (``--wheel-radius``, ``[robot] wheel_radius``).
 
         Args:
             path: The ``.urdf`` file.
-            ee_frame: End-effector frame (a link or joint name). When ``None``, the leaf link below
-                the most movable joints is taken, if there is only one.
-            wheel_joints: (left, right) wheel joint names, in either order. When ``None``, the two
-                continuous joints whose name contains "wheel" (and not "caster").
-            wheel_radius: Overrides the radius read from the wheels' cylinders [m].
+            ee_frame: End-effector frame (a link or joint name). When ``None``: the leaf link
+                below the most movable joints, or the makers' end-effector link between tied
+                leaves (two fingers).
+            wheel_joints: (left, right) wheel joint names, in either order. When ``None``, the
+                continuous joints whose name contains "wheel" (and not "caster"): two, or two
+                or more per side (skid steer).
+            left_wheels: Every driven wheel joint of the left side (skid steer), with
+                ``right_wheels``; not with ``wheel_joints``.
+            right_wheels: Every driven wheel joint of the right side.
+            wheel_radius: Overrides the radius read from the wheels' geometry [m].
             half_track: Overrides half the wheel separation read from the wheel joints [m].
             max_wheel_speed: Overrides the wheel joints' velocity limit [rad/s].
+            track_multiplier: Effective over geometric track, for skid steer [-].
             locked: Joints to hold fixed, with their positions; every joint that is neither a
                 wheel nor on the path to ``ee_frame`` is locked too (at 0, or its range's middle
                 when 0 is outside it).
@@ -170,25 +159,30 @@ class WMM:
 
         Raises:
             URDFNotFound: ``path`` does not exist.
-            InvalidURDF: The file is malformed or is not a usable wheeled robot.
-            NoWheelsFound: No pair of wheel joints could be found.
+            InvalidURDF: The file is malformed or is not a usable wheeled robot
+                (:class:`~wmm_pin.errors.NoWheelsFound`, :class:`~wmm_pin.errors.WheelsOffAxle`,
+                :class:`~wmm_pin.errors.WheelRadiusUnknown` name the option to pass).
             FrameNotFound: ``ee_frame``, a wheel joint or a locked joint does not exist.
-            InvalidParameter: A non-positive wheel radius, half track or speed limit.
+            InvalidParameter: A non-positive wheel radius, half track or speed limit, or
+                several candidate end effectors (field ``ee_frame``).
         """
         return cls(
             read_urdf(path),
             ee_frame,
             wheel_joints=wheel_joints,
+            left_wheels=left_wheels,
+            right_wheels=right_wheels,
             wheel_radius=wheel_radius,
             half_track=half_track,
             max_wheel_speed=max_wheel_speed,
+            track_multiplier=track_multiplier,
             locked=locked,
         )
 
     @classmethod
     def from_urdf_string(cls, xml: str, ee_frame: str | None = None, **kwargs: object) -> WMM:
         """Like :meth:`from_urdf`, from the URDF's text."""
-        return cls(parse_urdf_string(xml), ee_frame, **kwargs)  # type: ignore[arg-type]
+        return cls(parse_urdf_string(xml), ee_frame, **kwargs)
 
     @classmethod
     def paper(cls, **kwargs: object) -> WMM:
@@ -375,7 +369,8 @@ class WMM:
 
         Args:
             state: Base pose and arm joints.
-            wheel_angles: (left, right) wheel rotation [rad], positive driving forward.
+            wheel_angles: (left, right) wheel rotation [rad], positive driving forward; every
+                wheel of a side turns alike.
         """
         config = self._full_reference.copy()
         config[0] = state.x
@@ -384,7 +379,8 @@ class WMM:
         config[3] = math.sin(state.phi)
         for name, value in zip(self.arm_joints, state.q, strict=True):
             set_joint(self.full_model, config, name, float(value))
-        for wheel, angle in zip(self.wheels, wheel_angles, strict=True):
+        for wheel in self.wheels:
+            angle = wheel_angles[0 if wheel.side == "left" else 1]
             set_joint(self.full_model, config, wheel.joint, wheel.sign * angle)
         return config
 

@@ -21,6 +21,7 @@ FIGURE_KEYS = (
     "max_joint_limit_ratio",
     "max_joint_velocity_ratio",
     "max_wheel_speed_ratio",
+    "max_wheel_speed_rad_s",
     "lateral_velocity_residual_max",
     "steps",
     "wall_s",
@@ -57,7 +58,9 @@ def tracking_figures(robot: WMM, log: Log, settle_from: float = 5.0) -> dict[str
         ``steady_ee_error_m``, ``max_ee_error_m`` [m]; ``time_to_1mm_s`` (the error stays
         below 1 mm after it; ``None`` if it never does); ``max_joint_limit_ratio`` (largest
         |q - centre| / half-range: at most 1 means within limits), ``max_joint_velocity_ratio``
-        and ``max_wheel_speed_ratio`` (commanded over limit) over the applied commands;
+        and ``max_wheel_speed_ratio`` (commanded over limit) over the applied commands,
+        ``max_wheel_speed_rad_s`` the wheel limit it is measured against (both ``None`` for a
+        robot without a wheel limit);
         ``lateral_velocity_residual_max`` [m/s] (eq. 7), ``steps``, ``wall_s``,
         ``step_us_median`` (the median controller call, as the simulator timed it) [us].
     """
@@ -76,7 +79,8 @@ def tracking_figures(robot: WMM, log: Log, settle_from: float = 5.0) -> dict[str
         "max_joint_velocity_ratio": float(velocity_ratio.max(initial=0.0)),
         "max_wheel_speed_ratio": float(wheels.max(initial=0.0) / limit)
         if math.isfinite(limit)
-        else 0.0,
+        else None,
+        "max_wheel_speed_rad_s": limit if math.isfinite(limit) else None,
         "lateral_velocity_residual_max": float(np.abs(log.lateral_residual).max(initial=0.0)),
         "steps": log.steps,
         "wall_s": float(log.meta.get("wall_s", math.nan)),

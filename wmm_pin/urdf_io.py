@@ -34,6 +34,7 @@ class JointInfo:
         lower: Lower position limit [rad or m] (``-inf`` when absent or continuous).
         upper: Upper position limit [rad or m] (``+inf`` when absent or continuous).
         velocity: Velocity limit [rad/s or m/s] (``inf`` when absent or zero).
+        mimic: The joint this one mimics (``<mimic joint=...>``), else ``None``.
     """
 
     name: str
@@ -46,11 +47,34 @@ class JointInfo:
     lower: float
     upper: float
     velocity: float
+    mimic: str | None = None
 
     @property
     def movable(self) -> bool:
         """Whether the joint has a degree of freedom (revolute, continuous, prismatic)."""
         return self.type in MOVABLE_TYPES
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """One ``<collision>`` or ``<visual>`` shape of a link.
+
+    Attributes:
+        tag: ``"collision"`` or ``"visual"``.
+        kind: The shape's element: ``"box"``, ``"cylinder"``, ``"sphere"`` or ``"mesh"``.
+        size: Box (x, y, z) [m]; cylinder (radius, length) [m]; sphere (radius,) [m]; mesh
+            scale (sx, sy, sz).
+        filename: A mesh's ``filename`` attribute, as written (empty for the other shapes).
+        xyz: Origin translation in the link frame [m].
+        rpy: Origin roll, pitch, yaw [rad].
+    """
+
+    tag: str
+    kind: str
+    size: tuple[float, ...]
+    filename: str
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -64,8 +88,7 @@ class URDFInfo:
         links: Link names, in document order.
         joints: Joints by name, in document order.
         root: The root link (the one that is no joint's child).
-        cylinder_radius: For links whose collision (or, failing that, visual) geometry is a
-            cylinder: its radius [m]. Used to read wheel radii.
+        geometry: The shapes of each link that has any, collision ones first.
     """
 
     name: str
@@ -74,7 +97,7 @@ class URDFInfo:
     links: tuple[str, ...]
     joints: dict[str, JointInfo]
     root: str
-    cylinder_radius: dict[str, float]
+    geometry: dict[str, tuple[Geometry, ...]]
 
     def parent_joint(self, link: str) -> JointInfo | None:
         """The joint whose child is ``link`` (``None`` for the root)."""
@@ -96,6 +119,19 @@ class URDFInfo:
         """Links that are no joint's parent."""
         parents = {j.parent for j in self.joints.values()}
         return [link for link in self.links if link not in parents]
+
+    def children(self, link: str) -> list[JointInfo]:
+        """The joints whose parent is ``link``, in document order."""
+        return [j for j in self.joints.values() if j.parent == link]
+
+    def subtree(self, link: str) -> list[str]:
+        """``link`` and every link below it, depth first."""
+        links, stack = [], [link]
+        while stack:
+            current = stack.pop()
+            links.append(current)
+            stack.extend(reversed([j.child for j in self.children(current)]))
+        return links
 
 
 def read_urdf(path: str | Path) -> URDFInfo:
@@ -144,7 +180,7 @@ def parse_urdf_string(xml: str, source: str = "<string>") -> URDFInfo:
         raise InvalidURDF(f"{source}: the root element is <{root_el.tag}>, expected <robot>")
     name = root_el.get("name") or "robot"
 
-    links, cylinders = _parse_links(root_el, source)
+    links, geometry = _parse_links(root_el, source)
     joints: dict[str, JointInfo] = {}
     for el in root_el.findall("joint"):
         joint = _parse_joint(el, source)
@@ -165,14 +201,16 @@ def parse_urdf_string(xml: str, source: str = "<string>") -> URDFInfo:
         links=tuple(links),
         joints=joints,
         root=root,
-        cylinder_radius=cylinders,
+        geometry=geometry,
     )
 
 
-def _parse_links(root_el: ET.Element, source: str) -> tuple[list[str], dict[str, float]]:
-    """Every link name, in order, and the radius of the links whose collision is a cylinder."""
+def _parse_links(
+    root_el: ET.Element, source: str
+) -> tuple[list[str], dict[str, tuple[Geometry, ...]]]:
+    """Every link name, in order, and the shapes of the links that have any."""
     links: list[str] = []
-    cylinders: dict[str, float] = {}
+    geometry: dict[str, tuple[Geometry, ...]] = {}
     for el in root_el.findall("link"):
         link = el.get("name")
         if not link:
@@ -180,13 +218,13 @@ def _parse_links(root_el: ET.Element, source: str) -> tuple[list[str], dict[str,
         if link in links:
             raise InvalidURDF(f"{source}: link {link!r} is defined twice")
         links.append(link)
-        radius = _cylinder_radius(el, source, link)
-        if radius is not None:
-            cylinders[link] = radius
+        shapes = _link_geometry(el, f"{source}: link {link!r}")
+        if shapes:
+            geometry[link] = shapes
     if not links:
         raise InvalidURDF(f"{source}: the robot has no <link>")
 
-    return links, cylinders
+    return links, geometry
 
 
 def _tree_root(links: list[str], joints: dict[str, JointInfo], source: str) -> str:
@@ -292,6 +330,7 @@ def _parse_joint(el: ET.Element, source: str) -> JointInfo:
         effort = _float_attr(limit, "effort", f"{where} limit", 0.0)
         if effort < 0:
             raise InvalidURDF(f"{where}: limit effort {effort} is negative")
+    mimic_el = el.find("mimic")
     return JointInfo(
         name=name,
         type=jtype,
@@ -303,15 +342,62 @@ def _parse_joint(el: ET.Element, source: str) -> JointInfo:
         lower=lower,
         upper=upper,
         velocity=velocity,
+        mimic=mimic_el.get("joint") if mimic_el is not None else None,
     )
 
 
-def _cylinder_radius(link_el: ET.Element, source: str, link: str) -> float | None:
+#: Size attributes of each primitive shape: (attribute, how many numbers).
+_SHAPES = {"box": ("size", 3), "cylinder": ("radius", 1), "sphere": ("radius", 1)}
+
+
+def _link_geometry(link_el: ET.Element, where: str) -> tuple[Geometry, ...]:
+    """The link's collision shapes, then its visual ones (unknown shape elements skipped)."""
+    shapes = []
     for tag in ("collision", "visual"):
-        for geom_owner in link_el.findall(tag):
-            cyl = geom_owner.find("geometry/cylinder")
-            if cyl is not None:
-                return _float_attr(
-                    cyl, "radius", f"{source}: link {link!r} {tag} cylinder", math.nan
-                )
-    return None
+        for owner in link_el.findall(tag):
+            shape = owner.find("geometry/*")
+            if shape is None:
+                continue
+            at = f"{where} {tag} {shape.tag}"
+            origin = owner.find("origin")
+            xyz = _floats(None if origin is None else origin.get("xyz"), 3, f"{at} xyz", (0.0,) * 3)
+            rpy = _floats(None if origin is None else origin.get("rpy"), 3, f"{at} rpy", (0.0,) * 3)
+            filename = ""
+            if shape.tag in _SHAPES:
+                attr, count = _SHAPES[shape.tag]
+                size = _floats(shape.get(attr), count, f"{at} {attr}", (math.nan,) * count)
+                if shape.tag == "cylinder":
+                    size += (_float_attr(shape, "length", at, math.nan),)
+            elif shape.tag == "mesh":
+                size = _floats(shape.get("scale"), 3, f"{at} scale", (1.0,) * 3)
+                filename = shape.get("filename") or ""
+            else:
+                continue
+            shapes.append(Geometry(tag, shape.tag, size, filename, xyz, rpy))
+    return tuple(shapes)
+
+
+def with_base_link(
+    info: URDFInfo, origin: tuple[float, float, float], link: str, joint: str
+) -> str:
+    """The URDF text with a new root ``link`` whose fixed ``joint`` holds the old root.
+
+    The old root link hangs at ``-origin`` from the new one, so the new link's frame lies at
+    ``origin`` in the old root link's frame (same axes). The rest of the text is unchanged.
+
+    Args:
+        info: The URDF.
+        origin: Where the new root frame lies in the old root link's frame [m].
+        link: Name of the new root link (not a name the URDF uses).
+        joint: Name of its fixed joint (not a name the URDF uses).
+    """
+    root_el = ET.fromstring(info.xml)
+    xyz = " ".join(repr(-float(v) + 0.0) for v in origin)
+    base = ET.Element("link", {"name": link})
+    fixed = ET.Element("joint", {"name": joint, "type": "fixed"})
+    ET.SubElement(fixed, "parent", {"link": link})
+    ET.SubElement(fixed, "child", {"link": info.root})
+    ET.SubElement(fixed, "origin", {"xyz": xyz, "rpy": "0 0 0"})
+    root_el.insert(0, fixed)
+    root_el.insert(0, base)
+    return ET.tostring(root_el, encoding="unicode")

@@ -33,6 +33,8 @@ def label_of(exp, source: str | None = None) -> str:
     if exp.kind == "team":
         arm = exp.get("team.arm")
         arms = arm if isinstance(arm, str) else "+".join(arm)
+        if exp.given("robot.urdf"):
+            arms = Path(exp.get("robot.urdf")).stem
         return (
             f"{exp.get('team.robots')} x {arms} {exp.get('payload.kind')} "
             f"{exp.get('path.kind')} ({exp.get('coordinator.mode')})"
@@ -93,7 +95,8 @@ def _track_summary(label: str, f: dict) -> str:
         f"max {_g(f['max_ee_error_m'])} m, 1 mm at {f['time_to_1mm_s']} s; "
         f"limit ratios: joints {_g(f['max_joint_limit_ratio'], '.3f')}, joint rates "
         f"{_g(f['max_joint_velocity_ratio'], '.3f')}, "
-        f"wheels {_g(f['max_wheel_speed_ratio'], '.3f')}; "
+        f"wheels {_g(f['max_wheel_speed_ratio'], '.3f')} of {_g(f['max_wheel_speed_rad_s'])} "
+        "rad/s; "
         f"step {_g(f['step_us_median'], '.1f')} us"
     )
 

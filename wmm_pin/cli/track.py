@@ -10,12 +10,12 @@ from __future__ import annotations
 import argparse
 
 from wmm_pin.cli._report import add_output_arguments, execute, label_of
+from wmm_pin.cli._robot_flags import add_robot_flags, robot_values
 from wmm_pin.cli._sim_flags import add_sim_flags, flag_values
 
 #: Flags that set one experiment key each: (flag, dest, key).
 FLAGS = (
     ("--base", "base", "robot.base"),
-    ("--ee-frame", "ee_frame", "robot.ee_frame"),
     ("--mount", "mount", "robot.mount"),
     ("--path", "path", "path.kind"),
     ("--radius", "radius", "path.radius"),
@@ -36,10 +36,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--config", metavar="FILE", help="track experiment file (TOML)")
     parser.add_argument("--arm", help="example-robot-data name, arm URDF, 'compact_arm' or 'paper'")
     parser.add_argument(
-        "--robot", metavar="URDF", help="a complete mobile manipulator: URDF or 'tiago'"
-    )
+        "--robot", metavar="ROBOT", help="a complete mobile manipulator: a URDF file, a shipped "
+        "name or an example-robot-data name ('tiago')",
+    )  # fmt: skip
     parser.add_argument("--base", metavar="URDF", help="base URDF (default: diff_drive_base)")
-    parser.add_argument("--ee-frame", help="end-effector frame")
     parser.add_argument(
         "--mount", nargs=6, type=float, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
         help="arm placement on the base's mount frame [m, rad]",
@@ -55,6 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     parser.add_argument("--dt", type=float, help="control and simulation step [s]")
     parser.add_argument("--duration", type=float, help="simulated time [s]")
+    add_robot_flags(parser)
     add_output_arguments(parser)
     add_sim_flags(parser)
     parser.set_defaults(func=run)
@@ -69,6 +70,9 @@ def experiment_from_args(args: argparse.Namespace):
     else:
         exp = experiment_from_dict({}, "track")
     values, labels = flag_values(args, FLAGS)
+    robot, robot_labels = robot_values(args)
+    values.update(robot)
+    labels.update(robot_labels)
     if args.robot is not None:
         values.update({"robot.urdf": args.robot, "robot.arm": None})
         labels["robot.urdf"] = "--robot"

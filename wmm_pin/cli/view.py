@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from wmm_pin.cli._robot_flags import add_robot_flags, from_urdf_options
 from wmm_pin.cli._view import add_view_arguments, show
 
 
@@ -16,9 +17,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("log", help="the .npz file written by Log.save_npz")
     parser.add_argument(
-        "--urdf", default=None, help="the robot's URDF (default: the one the log names)"
+        "--urdf",
+        metavar="ROBOT",
+        default=None,
+        help="the robot: a URDF file, a shipped name or an example-robot-data name (default: "
+        "the robot of the experiment the log records, else the URDF it names)",
     )
-    parser.add_argument("--ee-frame", default=None, help="end-effector frame (default: detected)")
+    add_robot_flags(parser)
     add_view_arguments(parser)
     parser.set_defaults(func=run)
 
@@ -29,7 +34,6 @@ def run(args: argparse.Namespace) -> int:
 
     from wmm_pin.errors import InvalidParameter
     from wmm_pin.log import Log
-    from wmm_pin.robot import WMM
 
     path = Path(args.log)
     if not path.is_file():
@@ -40,11 +44,28 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParameter(
             "log", f"{path} is not a log written by Log.save_npz ({exc})"
         ) from None
-    urdf = args.urdf or log.meta.get("urdf")
-    if not urdf:
-        raise InvalidParameter("urdf", f"{path} does not name its robot's URDF; pass --urdf")
-    robot = WMM.from_urdf(urdf, ee_frame=args.ee_frame)
+    robot = _robot(args, log, path)
     if not args.html:
         args.view = True
     show(args, [robot], [log])
     return 0
+
+
+def _robot(args: argparse.Namespace, log, path):
+    """``--urdf`` with the robot flags, else the robot of the log's experiment or URDF."""
+    from wmm_pin.arms import resolve_robot
+    from wmm_pin.errors import InvalidParameter
+    from wmm_pin.robot import WMM
+
+    options = from_urdf_options(args)
+    experiment = log.meta.get("experiment")
+    if args.urdf is None and not options and isinstance(experiment, dict):
+        from wmm_pin.experiments import experiment_from_dict
+        from wmm_pin.experiments.robots import build_robot
+
+        if experiment.get("kind") in ("scenario", "track"):
+            return build_robot(experiment_from_dict(experiment))
+    urdf = args.urdf or log.meta.get("urdf")
+    if not urdf:
+        raise InvalidParameter("urdf", f"{path} does not name its robot's URDF; pass --urdf")
+    return WMM.from_urdf(resolve_robot(urdf), **options)

@@ -39,8 +39,7 @@ def check_experiment(exp: Experiment) -> None:
     Raises:
         InvalidParameter: Naming the dotted key at fault.
     """
-    if exp.kind != "team":
-        check_robot_table(exp)
+    check_robot_table(exp)
     if exp.kind == "scenario":
         _check_postures(exp)
     for (kind, section), cls in DATACLASSES.items():
@@ -57,19 +56,25 @@ def check_experiment(exp: Experiment) -> None:
 
 
 def check_robot_table(exp: Experiment) -> None:
-    """The ``[robot]`` keys that go together.
+    """The ``[robot]`` keys that go together (with ``team.arm`` in a team file).
 
     Raises:
         InvalidParameter: An arm with a complete URDF, a base or mount without an arm to mount,
             or a base, mount or end-effector frame with the paper's robot.
     """
+    team = exp.kind == "team"
     if exp.given("robot.urdf"):
-        for key in ("arm", "base", "mount"):
+        for key in ("team.arm",) if team else ("robot.arm",):
+            if exp.given(key):
+                raise InvalidParameter(key, "not with robot.urdf (a complete robot has its own)")
+        for key in ("base", "mount"):
             if exp.given(f"robot.{key}"):
                 raise InvalidParameter(
                     f"robot.{key}", "not with robot.urdf (a complete robot has its own)"
                 )
-    elif arm_of(exp) == "paper":
+        return
+    arms = exp.per_robot("team.arm", exp.get("team.robots")) if team else [arm_of(exp)]
+    if "paper" in arms:
         for key in ("base", "mount", "ee_frame"):
             if exp.given(f"robot.{key}"):
                 raise InvalidParameter(f"robot.{key}", "not with the paper's robot")

@@ -1,45 +1,59 @@
 """The robot of an experiment's ``[robot]`` table, and where a run starts it.
 
 The table is the same in every kind of file: an arm mounted on a base (``arm``, ``base``,
-``mount``, ``ee_frame``, ``locked``), a complete mobile manipulator (``urdf``), or the paper's
-robot (``arm = "paper"``), each with the :meth:`~wmm_pin.robot.WMM.from_urdf` overrides
-(``wheel_radius``, ``half_track``, ``max_wheel_speed``, ``wheel_joints``) and a ready
-``posture``.
+``mount``), a complete mobile manipulator (``urdf``: a file, a shipped name or an
+example-robot-data name, :func:`~wmm_pin.arms.resolve_robot`), or the paper's robot
+(``arm = "paper"``), each with the options of :meth:`~wmm_pin.robot.WMM.from_urdf`
+(:data:`~wmm_pin.experiments.schema.ROBOT_OPTIONS`: ``ee_frame``, ``locked``, the wheel keys)
+and a ready ``posture``. In a team file the table describes every member; the arms and the
+wheel limits are ``team.arm`` and ``team.max_wheel_speed``, one per robot.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
+from wmm_pin.arms import resolve_robot
 from wmm_pin.errors import FrameNotFound, InvalidParameter
 from wmm_pin.experiments.checks import arm_of
 from wmm_pin.experiments.experiment import Experiment
+from wmm_pin.experiments.schema import ROBOT_OPTIONS
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
 
-#: ``[robot]`` keys passed to :meth:`WMM.from_urdf` as they are.
-OVERRIDES = ("wheel_radius", "half_track", "max_wheel_speed", "wheel_joints")
+#: ``[robot]`` keys passed to :meth:`WMM.from_urdf` as they are (``ee_frame`` is positional).
+OVERRIDES = tuple(k.name for k in ROBOT_OPTIONS if k.name != "ee_frame")
 
 
-def build_robot(exp: Experiment) -> WMM:
+def from_urdf_options(exp: Experiment) -> dict[str, Any]:
+    """The ``[robot]`` options given for :meth:`WMM.from_urdf`, by keyword (``ee_frame`` aside)."""
+    options: dict[str, Any] = {}
+    for name in OVERRIDES:
+        if name in exp.schema.section("robot").names and exp.get(f"robot.{name}") is not None:
+            options[name] = exp.get(f"robot.{name}")
+    return options
+
+
+def build_robot(exp: Experiment, arm: str | None = None, **extra: Any) -> WMM:
     """The robot of ``exp``'s ``[robot]`` table (see the module docstring).
+
+    Args:
+        exp: The experiment.
+        arm: The arm to mount (a team member's ``team.arm``); default the table's.
+        **extra: More options for :meth:`WMM.from_urdf` (a member's ``max_wheel_speed``).
 
     Raises:
         InvalidParameter: A frame, joint or arm name the robot does not have (named by its
             key, the valid names listed), a ready posture that does not fit.
         InvalidURDF: A URDF that is missing or unusable.
     """
-    options: dict[str, Any] = {k: exp.get(f"robot.{k}") for k in OVERRIDES}
-    options = {k: v for k, v in options.items() if v is not None}
-    locked = exp.get("robot.locked") or None
-    if locked is not None:
-        options["locked"] = locked
+    options = {**from_urdf_options(exp), **extra}
     ee_frame = exp.get("robot.ee_frame")
-    arm = arm_of(exp)
+    arm = arm_of(exp) if arm is None and not exp.given("robot.urdf") else arm
     try:
         if arm is None:
-            robot = WMM.from_urdf(_complete_urdf(exp.get("robot.urdf")), ee_frame, **options)
+            urdf = _resolved(exp)
+            robot = WMM.from_urdf(urdf, ee_frame, **options)
         elif arm == "paper":
             robot = WMM.paper(**options)
         else:
@@ -49,7 +63,11 @@ def build_robot(exp: Experiment) -> WMM:
             )  # fmt: skip
     except FrameNotFound as exc:
         raise _named(exc, exp, arm) from None
-    posture = exp.get("robot.posture")
+    except InvalidParameter as exc:
+        if exc.field.split("[")[0] in (*OVERRIDES, "ee_frame"):
+            raise exc.renamed(f"robot.{exc.field}") from None
+        raise
+    posture = exp.get("robot.posture") if exp.kind != "team" else None
     if posture is not None:
         try:
             robot.set_ready(posture)
@@ -58,14 +76,15 @@ def build_robot(exp: Experiment) -> WMM:
     return robot
 
 
-def _complete_urdf(name: str) -> Path:
-    """A URDF file, or the file of an example-robot-data robot (``"tiago"``)."""
-    path = Path(name)
-    if path.is_file() or path.suffix == ".urdf":
-        return path
-    from wmm_pin.arms import resolve_arm
-
-    return resolve_arm(name).path
+def _resolved(exp: Experiment) -> Any:
+    """The file of ``robot.urdf`` (a path, a shipped or an example-robot-data name)."""
+    try:
+        return resolve_robot(exp.get("robot.urdf"))
+    except FrameNotFound as exc:
+        valid = ", ".join(exc.valid)
+        raise InvalidParameter(
+            "robot.urdf", f"neither a file nor a known robot; valid robots: {valid}"
+        ) from None
 
 
 def _named(exc: FrameNotFound, exp: Experiment, arm: str | None) -> InvalidParameter:
@@ -75,9 +94,10 @@ def _named(exc: FrameNotFound, exp: Experiment, arm: str | None) -> InvalidParam
         return InvalidParameter("robot.ee_frame", f"no such frame; valid frames: {valid}")
     if exc.name in (exp.get("robot.locked") or {}):
         return InvalidParameter("robot.locked", f"no such joint; valid joints: {valid}")
-    if exc.name in (exp.get("robot.wheel_joints") or ()):
-        return InvalidParameter("robot.wheel_joints", f"no such joint; valid joints: {valid}")
-    key = "robot.arm" if arm is not None else "robot.urdf"
+    for key in ("wheel_joints", "left_wheels", "right_wheels"):
+        if exc.name in (exp.get(f"robot.{key}") or ()):
+            return InvalidParameter(f"robot.{key}", f"no such joint; valid joints: {valid}")
+    key = ("team.arm" if exp.kind == "team" else "robot.arm") if arm is not None else "robot.urdf"
     return InvalidParameter(key, f"neither a file nor a known robot; valid robots: {valid}")
 
 

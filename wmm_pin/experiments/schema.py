@@ -43,6 +43,65 @@ def _sim_default(name: str) -> object:
 
 
 # ----------------------------------------------------------------------------- robot
+#: The options of ``WMM.from_urdf``: the same names as keys, Python keywords and flags.
+ROBOT_OPTIONS = (
+    Key(
+        "ee_frame",
+        Text(),
+        None,
+        "End-effector frame (unset: the arm's known one, else the "
+        "leaf link below the most movable joints, or the makers' end-effector link between "
+        "tied leaves; `wmm inspect` says which).",
+    ),
+    Key(
+        "locked",
+        NumberTable(),
+        None,
+        "Joints held fixed, with their positions "
+        "(`{ panda_finger_joint1 = 0.02 }`; flag `--lock NAME=VALUE`).",
+        "rad or m",
+    ),
+    Key(
+        "wheel_joints",
+        Names(2),
+        None,
+        "(left, right) wheel joint names (unset: the continuous joints named wheel, not caster).",
+    ),
+    Key(
+        "left_wheels",
+        Names(),
+        None,
+        "Every driven wheel joint of the left side, for a "
+        "skid-steer base (with `right_wheels`; not with `wheel_joints`).",
+    ),
+    Key("right_wheels", Names(), None, "Every driven wheel joint of the right side."),
+    Key(
+        "wheel_radius",
+        POSITIVE,
+        None,
+        "Overrides the wheel radius read off the URDF (a "
+        "cylinder or sphere, a mesh's extent, else the axle height above the lowest "
+        "contact).",
+        "m",
+    ),
+    Key("half_track", POSITIVE, None, "Overrides half the distance between the wheel sides.", "m"),
+    Key(
+        "max_wheel_speed",
+        POSITIVE,
+        None,
+        "Overrides the wheel joints' velocity limit "
+        "(unset and absent from the URDF: 0.5 m/s at the rim).",
+        "rad/s",
+    ),
+    Key(
+        "track_multiplier",
+        POSITIVE,
+        None,
+        "Effective over geometric track, for a "
+        "skid-steer base that turns as if wider (ROS diff_drive_controller's "
+        "`wheel_separation_multiplier`; unset: 1).",
+    ),
+)
 ROBOT = Section(
     "robot",
     (
@@ -51,27 +110,26 @@ ROBOT = Section(
             "paper's robot. Default: the paper's robot in a scenario file, `\"panda\"` in a "
             "track file."),
         Key("urdf", Text(file=True), None, "A complete mobile manipulator instead of an arm: a "
-            'URDF file or an example-robot-data name (`"tiago"`).'),
+            'URDF file, a shipped name (`"paper_wmm"`) or an example-robot-data name '
+            '(`"tiago"`).'),
         Key("base", Text(file=True), None, "Base URDF the arm is mounted on (unset: the shipped "
             "`urdf/diff_drive_base.urdf`)."),
-        Key("ee_frame", Text(), None, "End-effector frame (unset: the arm's known or detected "
-            "one)."),
         Key("mount", Numbers(6), None, "Arm placement (x, y, z, roll, pitch, yaw) on the base's "
             "mount frame (unset: identity).", "m, rad"),
-        Key("locked", NumberTable(), None, "Joints held fixed, with their positions "
-            "(`{ panda_finger_joint1 = 0.02 }`).", "rad or m"),
         Key("posture", Numbers(), None, "The arm's ready posture, one value per arm joint: a "
             "track run starts there (unset: the robot's known ready posture, else each limited "
             "joint mid-range).", "rad or m"),
-        Key("wheel_radius", POSITIVE, None, "Overrides the URDF's wheel radius.", "m"),
-        Key("half_track", POSITIVE, None, "Overrides half the URDF's wheel separation.", "m"),
-        Key("max_wheel_speed", POSITIVE, None, "Overrides the URDF's wheel speed limit.",
-            "rad/s"),
-        Key("wheel_joints", Names(2), None, "(left, right) wheel joint names (unset: found in "
-            "the URDF)."),
+        *ROBOT_OPTIONS,
     ),
     "The robot: the same table in every kind of file.",
 )  # fmt: skip
+#: A team's ``[robot]``: every member's robot; the arms and wheel limits are in ``[team]``.
+TEAM_ROBOT = Section(
+    "robot",
+    tuple(k for k in ROBOT.keys if k.name not in ("arm", "max_wheel_speed", "posture")),
+    "Every member's robot: a complete robot (`urdf`), or the base the `team.arm` arms are "
+    "mounted on, with the options of `WMM.from_urdf` (the wheel limit is `team.max_wheel_speed`).",
+)
 #: The arm of a file whose ``[robot]`` names neither ``arm`` nor ``urdf``, by kind.
 DEFAULT_ARMS = {"scenario": "paper", "track": "panda"}
 
@@ -178,10 +236,11 @@ TRACK = Schema(
 TEAM = Schema(
     "team",
     (
+        TEAM_ROBOT,
         Section("team", (
             Key("robots", Integer(low=1, high=MAX_ROBOTS), 3, "How many robots."),
-            Key("arm", Text(file=True), "panda", 'Arm of each robot on the shipped base (`"paper"`'
-                ": the paper's robot).", "", True),
+            Key("arm", Text(file=True), "panda", "Arm of each robot, mounted on `robot.base` "
+                '(`"paper"`: the paper\'s robot; not with `robot.urdf`).', "", True),
             Key("max_wheel_speed", POSITIVE, 12.0, "Wheel speed limit of each robot.", "rad/s",
                 True),
             Key("stiffness", POSITIVE, 1e4, "Grasp spring stiffness.", "N/m"),

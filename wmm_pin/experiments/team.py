@@ -25,23 +25,28 @@ from multi.team_sim import simulate_team
 from wmm_pin.experiments.checks import robot_options
 from wmm_pin.experiments.experiment import Experiment
 from wmm_pin.experiments.result import TeamResult
+from wmm_pin.experiments.robots import build_robot
 from wmm_pin.kinematics import ee_position
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
 
 
 def build_robots(exp: Experiment) -> list[WMM]:
-    """One robot per member (each its own ``WMM``: robots own their scratch data)."""
+    """One robot per member (each its own ``WMM``: robots own their scratch data).
+
+    Each is the ``[robot]`` table's (:func:`~wmm_pin.experiments.robots.build_robot`): its
+    complete robot, or the member's ``team.arm`` on its base, at the member's wheel limit.
+    """
     count = exp.get("team.robots")
-    robots = []
-    for arm, limit in zip(
-        exp.per_robot("team.arm", count), exp.per_robot("team.max_wheel_speed", count), strict=True
-    ):
-        if arm == "paper":
-            robots.append(WMM.paper(max_wheel_speed=limit))
-        else:
-            robots.append(WMM.mount(arm, max_wheel_speed=limit))
-    return robots
+    complete = exp.given("robot.urdf")
+    return [
+        build_robot(exp, None if complete else arm, max_wheel_speed=limit)
+        for arm, limit in zip(
+            exp.per_robot("team.arm", count),
+            exp.per_robot("team.max_wheel_speed", count),
+            strict=True,
+        )
+    ]
 
 
 def build_payload(exp: Experiment) -> Payload:

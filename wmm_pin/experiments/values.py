@@ -241,23 +241,26 @@ class Numbers:
 
 @dataclass(frozen=True)
 class Names:
-    """A list of non-empty strings of a given length.
+    """A list of non-empty strings, of a given length or any length.
 
     Attributes:
-        size: Required length.
+        size: Required length (``None``: any length, at least one).
     """
 
-    size: int
+    size: int | None = None
 
     def check(self, value: object, field: str) -> tuple[str, ...]:
         """The names as a tuple."""
-        if not isinstance(value, list | tuple) or len(value) != self.size:
-            raise _wrong(value, field, f"a list of {self.size} names")
+        if not isinstance(value, list | tuple) or (
+            len(value) != self.size if self.size is not None else not value
+        ):
+            expected = f"a list of {self.size} names" if self.size else "a non-empty list of names"
+            raise _wrong(value, field, expected)
         return tuple(Text().check(v, f"{field}[{i}]") for i, v in enumerate(value))
 
     def describe(self) -> str:
         """``list of N names``."""
-        return f"list of {self.size} names"
+        return f"list of {self.size} names" if self.size else "list of names"
 
 
 @dataclass(frozen=True)
