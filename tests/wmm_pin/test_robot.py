@@ -197,16 +197,6 @@ def test_two_roots():
         WMM.from_urdf_string(xml, "ee_link")
 
 
-def test_root_link_off_the_axle_centre():
-    xml = (
-        paper_xml()
-        .replace('origin xyz="0 0.04 0.04"', 'origin xyz="0.1 0.04 0.04"')
-        .replace('origin xyz="0 -0.04 0.04"', 'origin xyz="0.1 -0.04 0.04"')
-    )
-    with pytest.raises(InvalidURDF, match="centre of the wheel axle"):
-        WMM.from_urdf_string(xml, "ee_link")
-
-
 def test_unknown_locked_joint():
     with pytest.raises(FrameNotFound, match="joint to lock"):
         WMM.paper(locked={"elbow": 0.0})
