@@ -6,6 +6,7 @@ arm joints) and ``robot.full_model`` (every joint, for drawing).
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 
 import numpy as np
@@ -13,7 +14,7 @@ import pinocchio as pin
 
 from wmm_pin.detection import reference_configuration
 from wmm_pin.errors import InvalidURDF
-from wmm_pin.urdf_io import URDFInfo, with_base_link
+from wmm_pin.urdf_io import URDFInfo
 
 #: Names of the base frame link and its fixed joint, added when the root link is off the base
 #: frame (the names are in :data:`wmm_pin.detection.ADDED_FRAMES`).
@@ -65,3 +66,29 @@ def reduced_model(
         return pin.buildReducedModel(full, lock_ids, reference), reference
     except (RuntimeError, ValueError) as exc:
         raise InvalidURDF(f"{source}: Pinocchio cannot lock {sorted(locked)} ({exc})") from None
+
+
+def with_base_link(
+    info: URDFInfo, origin: tuple[float, float, float], link: str, joint: str
+) -> str:
+    """The URDF text with a new root ``link`` whose fixed ``joint`` holds the old root.
+
+    The old root link hangs at ``-origin`` from the new one, so the new link's frame lies at
+    ``origin`` in the old root link's frame (same axes). The rest of the text is unchanged.
+
+    Args:
+        info: The URDF.
+        origin: Where the new root frame lies in the old root link's frame [m].
+        link: Name of the new root link (not a name the URDF uses).
+        joint: Name of its fixed joint (not a name the URDF uses).
+    """
+    root_el = ET.fromstring(info.xml)
+    xyz = " ".join(repr(-float(v) + 0.0) for v in origin)
+    base = ET.Element("link", {"name": link})
+    fixed = ET.Element("joint", {"name": joint, "type": "fixed"})
+    ET.SubElement(fixed, "parent", {"link": link})
+    ET.SubElement(fixed, "child", {"link": info.root})
+    ET.SubElement(fixed, "origin", {"xyz": xyz, "rpy": "0 0 0"})
+    root_el.insert(0, fixed)
+    root_el.insert(0, base)
+    return ET.tostring(root_el, encoding="unicode")

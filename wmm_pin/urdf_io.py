@@ -375,29 +375,3 @@ def _link_geometry(link_el: ET.Element, where: str) -> tuple[Geometry, ...]:
                 continue
             shapes.append(Geometry(tag, shape.tag, size, filename, xyz, rpy))
     return tuple(shapes)
-
-
-def with_base_link(
-    info: URDFInfo, origin: tuple[float, float, float], link: str, joint: str
-) -> str:
-    """The URDF text with a new root ``link`` whose fixed ``joint`` holds the old root.
-
-    The old root link hangs at ``-origin`` from the new one, so the new link's frame lies at
-    ``origin`` in the old root link's frame (same axes). The rest of the text is unchanged.
-
-    Args:
-        info: The URDF.
-        origin: Where the new root frame lies in the old root link's frame [m].
-        link: Name of the new root link (not a name the URDF uses).
-        joint: Name of its fixed joint (not a name the URDF uses).
-    """
-    root_el = ET.fromstring(info.xml)
-    xyz = " ".join(repr(-float(v) + 0.0) for v in origin)
-    base = ET.Element("link", {"name": link})
-    fixed = ET.Element("joint", {"name": joint, "type": "fixed"})
-    ET.SubElement(fixed, "parent", {"link": link})
-    ET.SubElement(fixed, "child", {"link": info.root})
-    ET.SubElement(fixed, "origin", {"xyz": xyz, "rpy": "0 0 0"})
-    root_el.insert(0, fixed)
-    root_el.insert(0, base)
-    return ET.tostring(root_el, encoding="unicode")
