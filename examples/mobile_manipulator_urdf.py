@@ -31,8 +31,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="out/mobile_manipulator_urdf", help="output folder")
     args = parser.parse_args(argv)
 
-    # 1. TIAGo's URDF from example-robot-data: the root link base_footprint lies under the centre
-    #    of its wheel axle, as WMM.from_urdf requires. Name the wheels and hold the head still.
+    # 1. TIAGo's URDF from example-robot-data, used as published (its root link base_footprint
+    #    lies under the centre of its wheel axle). Name the wheels and hold the head still.
     urdf = resolve_arm("tiago").path
     robot = WMM.from_urdf(
         urdf,

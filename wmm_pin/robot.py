@@ -74,7 +74,7 @@ class WMM:
         self.locked = found.locked
         origin = np.asarray(found.base_origin.value)
         self.root_to_base = np.eye(4)
-        self.root_to_base[:3, 3] = -origin
+        self.root_to_base[:3, 3] = 0.0 - origin
         self.root_to_base.flags.writeable = False
         full = based_model(info, published, origin)
         self.full_model = full
