@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from wmm_pin.detection import Detection, Finding, RobotOptions, detect
+from wmm_pin.detection import Detection, Finding, Missing, RobotOptions, detect
+from wmm_pin.errors import WmmError
 from wmm_pin.models import planar_model
 from wmm_pin.robot import WMM
 from wmm_pin.urdf_io import JointInfo, URDFInfo, read_urdf
@@ -70,15 +71,19 @@ def inspect_urdf(path: str | Path, **options: Any) -> str:
     for warning in found.warnings:
         lines.append(f"warning     {warning}")
     lines.append("")
-    if found.missing:
-        lines.append("missing     (the first is what loading it raises)")
-        for item in found.missing:
-            label = item.option or "(no option)"
-            lines.append(f"  {label}: {item.error}")
-        lines.append("status      not yet a usable WMM: give the options above")
-        return "\n".join(lines)
-    robot = WMM(info, **options)
-    lines += [describe(robot), "", "status      usable: WMM.from_urdf, wmm track --robot FILE"]
+    missing = list(found.missing)
+    if not missing:
+        try:
+            robot = WMM(info, **options)
+        except WmmError as exc:  # what detection could not foresee (Pinocchio's reduction)
+            missing.append(Missing(None, exc))
+        else:
+            lines += [describe(robot), "", "status      usable: WMM.from_urdf, wmm track --robot"]
+            return "\n".join(lines)
+    lines.append("missing     (the first is what loading it raises)")
+    for item in missing:
+        lines.append(f"  {item.option or '(no option)'}: {item.error}")
+    lines.append("status      not yet a usable WMM: give the options above")
     return "\n".join(lines)
 
 

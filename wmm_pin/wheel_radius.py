@@ -210,9 +210,13 @@ def readable_mesh(uri: str, source: str) -> Path | None:
         depth = len(PurePosixPath(rest).parts)
     for candidate in mesh_candidates(uri, urdf):
         root = candidate.parents[depth - 1] if depth else urdf.parent
-        if not candidate.is_file() or candidate.suffix.lower() not in MESH_SUFFIXES:
+        try:
+            if not candidate.is_file() or candidate.suffix.lower() not in MESH_SUFFIXES:
+                continue
+            resolved = candidate.resolve()
+            inside = resolved.is_relative_to(root.resolve())
+            if inside and resolved.stat().st_size <= MAX_MESH_BYTES:
+                return resolved
+        except (OSError, ValueError):  # a name too long for the file system, say
             continue
-        resolved = candidate.resolve()
-        if resolved.is_relative_to(root.resolve()) and resolved.stat().st_size <= MAX_MESH_BYTES:
-            return resolved
     return None

@@ -142,6 +142,28 @@ def test_mutated_urdfs():
     assert counts["valid"] > 0 and counts["InvalidURDF"] > 0
 
 
+def test_inspect_answers_every_well_formed_urdf(tmp_path_factory):
+    """``wmm inspect`` reports on any URDF that parses and builds; only a malformed one raises."""
+    from wmm_pin.errors import InvalidURDF
+    from wmm_pin.inspection import inspect_urdf
+
+    folder = tmp_path_factory.mktemp("inspect")
+
+    def check(case):
+        path = folder / "robot.urdf"
+        path.write_text(case[0])
+        try:
+            report = inspect_urdf(path)
+        except InvalidURDF as exc:  # malformed: not XML, not a tree, refused by Pinocchio
+            assert "not yet a usable" not in str(exc)
+            raise
+        assert "\nstatus      " in report
+
+    counts = run_suite("inspect", mutated_urdf(), check, 300)
+    assert counts["valid"] > 0 and counts["InvalidURDF"] > 0
+    assert set(counts) <= {"valid", "InvalidURDF", "URDFNotFound"}
+
+
 @st.composite
 def mutated_bytes(draw):
     data = URDFS["paper_wmm"].encode()

@@ -260,3 +260,29 @@ def test_inspect_passes_the_robot_flags(capsys):
     assert "joint2=0.5" in out and "half track      0.2 m: given" in out
     assert main(["inspect", "paper_wmm", "--lock", "joint2"]) == 2
     assert "--lock: expected NAME=VALUE" in capsys.readouterr().err
+
+
+def test_the_drawn_geometry_of_an_offset_root_is_where_the_published_file_puts_it():
+    """The viewer loads the published URDF's shapes onto the model with the added base frame."""
+    import pinocchio as pin
+
+    from wmm_pin.viz.drawn_robot import visual_geometry
+
+    xml = (
+        urdf_path("paper_wmm")
+        .read_text()
+        .replace('origin xyz="0 0.04 0.04"', 'origin xyz="0.1 0.04 0.04"')
+        .replace('origin xyz="0 -0.04 0.04"', 'origin xyz="0.1 -0.04 0.04"')
+    )
+    placements = []
+    s = State(0.7, -0.2, 0.9, [0.3, -0.5])
+    root = s.replace(x=0.7 - 0.1 * math.cos(0.9), y=-0.2 - 0.1 * math.sin(0.9))
+    for robot, state in ((WMM.from_urdf_string(xml, "ee_link"), s), (WMM.paper(), root)):
+        geometry = visual_geometry(robot, [])
+        data, geometry_data = robot.full_model.createData(), geometry.createData()
+        pin.forwardKinematics(robot.full_model, data, robot.full_configuration(state))
+        pin.updateGeometryPlacements(robot.full_model, data, geometry, geometry_data)
+        names = [o.name for o in geometry.geometryObjects]
+        chassis = next(i for i, n in enumerate(names) if not n.startswith(("left", "right")))
+        placements.append(geometry_data.oMg[chassis].homogeneous)
+    np.testing.assert_allclose(placements[0], placements[1], atol=1e-14)

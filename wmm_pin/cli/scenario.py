@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from wmm_pin.cli._report import add_output_arguments, execute
+from wmm_pin.cli._robot_flags import add_robot_flags, robot_values
 from wmm_pin.cli._sim_flags import add_sim_flags, flag_values
 
 #: Encoder resolution used by ``--odometry`` when ``--ticks`` is not given.
@@ -32,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--odometry", action="store_true", help="feed the controller odometry (--ticks per rev)"
     )
     parser.add_argument("--ticks", type=int, default=DEFAULT_TICKS, help="with --odometry")
+    add_robot_flags(parser, exclude=("ee_frame",))  # the paper's robot: its ee_link
     add_sim_flags(parser)
     parser.set_defaults(func=run_scenario)
 
@@ -41,6 +43,9 @@ def run_scenario(args: argparse.Namespace) -> int:
     from wmm_pin.experiments import experiment_from_dict
 
     values, labels = flag_values(args, FLAGS)
+    robot, robot_labels = robot_values(args)
+    values.update(robot)
+    labels.update(robot_labels)
     if args.odometry and "sim.odometry_ticks" not in values:
         values["sim.odometry_ticks"] = args.ticks
         labels["sim.odometry_ticks"] = "--ticks"
