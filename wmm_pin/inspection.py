@@ -40,11 +40,12 @@ def describe(robot: WMM) -> str:
         f"end effector {robot.ee_frame}",
         "arm joints",
     ]
+    width = max([20, *(len(n) for n in robot.arm_joints)])
     for name, lo, hi, vmax in zip(
         robot.arm_joints, robot.q_lower, robot.q_upper, robot.qdot_max, strict=True
     ):
         kind = robot.info.joints[name].type
-        lines.append(f"  {name:<20} {kind:<10} [{lo:g}, {hi:g}]  |qdot| <= {vmax:g}")
+        lines.append(f"  {name:<{width}} {kind:<10} [{lo:g}, {hi:g}]  |qdot| <= {vmax:g}")
     if robot.locked:
         lines.append("locked      " + ", ".join(f"{k}={v:g}" for k, v in robot.locked.items()))
     return "\n".join(lines)
@@ -118,12 +119,17 @@ def joint_line(joint: JointInfo) -> str:
 
 
 def candidate_lines(found: Detection) -> list[str]:
-    """The wheel joints the rule finds and the leaf links ranked as end effectors."""
+    """The wheel joints the rule finds and the leaf links ranked as end effectors.
+
+    Leaves fixed to the base (no movable joint above) are listed only when there are no others.
+    """
     wheels = ", ".join(found.wheel_candidates) or "none"
     lines = [f"wheel joint candidates (continuous, named 'wheel', not 'caster'): {wheels}"]
-    ranked = found.ee_candidates[:MAX_EE_CANDIDATES]
+    below_joints = [(leaf, n) for leaf, n in found.ee_candidates if n > 0]
+    candidates = below_joints or list(found.ee_candidates)
+    ranked = candidates[:MAX_EE_CANDIDATES]
     listed = ", ".join(f"{leaf} ({n})" for leaf, n in ranked) or "none"
-    more = len(found.ee_candidates) - len(ranked)
+    more = len(candidates) - len(ranked)
     lines.append(
         "end-effector candidates (leaf links, movable joints above): "
         + listed
