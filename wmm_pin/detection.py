@@ -61,7 +61,8 @@ class RobotOptions:
         half_track: Half the distance between the sides [m] (``None``: from the wheel joints).
         max_wheel_speed: Wheel speed limit [rad/s] (``None``: the joints' limit or default).
         track_multiplier: Effective over geometric track (skid steer turns as if its track
-            were wider; ROS ``diff_drive_controller``'s ``wheel_separation_multiplier``).
+            were wider; ROS ``diff_drive_controller``'s ``wheel_separation_multiplier``); it
+            multiplies ``half_track`` too when that is given.
         locked: Joint positions to hold [rad or m].
     """
 
@@ -208,8 +209,10 @@ def detect(info: URDFInfo, model: pin.Model, options: RobotOptions) -> Detection
             _read_base(info, model, names, sides, options, found)
         except (WheelsOffAxle, NoWheelsFound) as exc:
             missing.append(Missing("wheel_joints", exc))
-        except (WheelRadiusUnknown, InvalidParameter) as exc:
+        except WheelRadiusUnknown as exc:
             missing.append(Missing("wheel_radius", exc))
+        except InvalidParameter as exc:  # a radius of 0 in the file, say
+            missing.append(Missing(exc.field, exc))
     return Detection(**found, missing=tuple(missing))
 
 

@@ -149,7 +149,8 @@ class WMM:
             wheel_radius: Overrides the radius read from the wheels' geometry [m].
             half_track: Overrides half the wheel separation read from the wheel joints [m].
             max_wheel_speed: Overrides the wheel joints' velocity limit [rad/s].
-            track_multiplier: Effective over geometric track, for skid steer [-].
+            track_multiplier: Effective over geometric track, for skid steer (it multiplies
+                ``half_track`` too) [-].
             locked: Joints to hold fixed, with their positions; every joint that is neither a
                 wheel nor on the path to ``ee_frame`` is locked too (at 0, or its range's middle
                 when 0 is outside it).
