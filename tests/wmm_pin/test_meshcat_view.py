@@ -234,15 +234,17 @@ def test_live_view_draws_a_running_simulation_without_changing_it(paper_robot):
     plain = simulate(paper_robot, SlidingModeTracker(paper_robot), trajectory, duration=1.0)
     view = MeshcatView(paper_robot)
     waits: list[float] = []
-    live = LiveView(view, fps=30, speed=0.5, sleep=waits.append)
+    live = LiveView(view, fps=30, speed=0.5, sleep=waits.append, clock=lambda: 0.0)
     followed = simulate(
         paper_robot, SlidingModeTracker(paper_robot), trajectory, duration=1.0, observers=[live]
     )
     assert np.array_equal(plain.x, followed.x) and np.array_equal(plain.q, followed.q)
     assert followed.meta["controller"] == "SlidingModeTracker"  # the real controller
     assert live.frames == 31
-    # at half speed (and no real sleep), the last frame (t = 1 s) is due 2 s after the start
-    assert 1.5 < max(waits) <= 2.0
+    # at half speed, with a clock that stands still, the frame drawn at t waits until 2 t; frames
+    # are drawn at the first sample at or after each 1/30 s
+    drawn = np.ceil(np.arange(1, 31) / 30.0 / 1e-3 - 1e-6) * 1e-3
+    np.testing.assert_allclose(waits, 2.0 * drawn, rtol=1e-9)
     trail = [c for c in view.commands() if "/wmm/live/" in c.decode("latin-1", "replace")]
     assert trail  # the live end-effector trail was drawn
 

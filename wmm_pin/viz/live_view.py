@@ -30,6 +30,7 @@ class LiveView:
         fps: Frames per second of simulated time.
         speed: Largest ratio of simulated to real time (``None``: as fast as it runs).
         sleep: The function used to wait (for tests).
+        clock: The wall clock [s] (for tests).
 
     Attributes:
         frames: Number of frames drawn.
@@ -42,6 +43,7 @@ class LiveView:
         fps: float = 30.0,
         speed: float | None = 1.0,
         sleep: Callable[[float], None] = time.sleep,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         """Follow the runs of ``view``'s robots."""
         if speed is not None and not speed > 0:
@@ -51,6 +53,7 @@ class LiveView:
         self._period = 1.0 / check_fps(fps)
         self._speed = speed
         self._sleep = sleep
+        self._clock = clock
         self._next = 0.0
         self._wall0 = 0.0
         self._trails: list[list[np.ndarray]] = [[] for _ in view.robots]
@@ -59,7 +62,7 @@ class LiveView:
         """Draw the sample's robots when a frame is due (a ``StepRecord`` or team record)."""
         t = float(record.t)  # type: ignore[attr-defined]
         if record.k == 0:  # type: ignore[attr-defined]
-            self._next, self._wall0 = 0.0, time.monotonic()
+            self._next, self._wall0 = 0.0, self._clock()
             self._trails = [[] for _ in self.view.robots]
         if t < self._next - 1e-9:
             return
@@ -86,6 +89,6 @@ class LiveView:
         while self._next <= t + 1e-9:
             self._next += self._period
         if self._speed is not None:
-            delay = self._wall0 + t / self._speed - time.monotonic()
+            delay = self._wall0 + t / self._speed - self._clock()
             if delay > 0:
                 self._sleep(delay)
