@@ -114,5 +114,20 @@ class SweepInterrupted(WmmError):
     """
 
 
+class PhysicsNotInstalled(WmmError):
+    """The MuJoCo plant was asked for, and MuJoCo (the optional extra ``physics``) is missing."""
+
+    def __init__(self) -> None:
+        """Say how to install it."""
+        super().__init__(
+            "the MuJoCo plant needs the optional extra 'physics': "
+            "pip install 'wmm-pin[physics]' (or pip install mujoco)"
+        )
+
+
+class PhysicsModelError(InvalidURDF):
+    """MuJoCo cannot build, or cannot run, the physics model of a robot or a team."""
+
+
 class ViewerError(WmmError):
     """The Meshcat viewer could not start, lost its server, or cannot draw what it was given."""

@@ -1,0 +1,261 @@
+"""One robot of a physics world, as the simulation loops see it: commands in, state and readings out.
+
+:class:`WorldRobot` turns a :class:`~wmm_pin.state.Command` into servo setpoints and reads the
+robot's state back, for :class:`~wmm_pin.physics.MujocoPlant` (a world of one) and a team's
+MuJoCo plant (a world of several robots and their object). Per command:
+
+- **Wheels.** (v, w) become wheel speeds (eq. 15), scaled down to the wheel speed limit as the
+  kinematic plant does (``SimOptions.saturate_wheels``, ``wheel_speed_limit``), and are the
+  setpoints of the wheel velocity servos; the floor decides how far the base goes.
+- **Arm.** The joint rates (clipped to ``SimOptions.joint_rate_limit``) are integrated into a
+  position setpoint, kept within the servo's saturation band of the measured position (anti
+  wind-up) and the joint limits; the servo tracks it with the rates as velocity setpoint, plus
+  the arm's gravity torques from the robot's Pinocchio model when gravity compensation is on.
+
+Per step, the true state is read off the free base (position and yaw of the base link) and the
+arm joints; the wheel angles from the wheel joints feed the same
+:class:`~wmm_pin.sensing.Sensors` as the kinematic plant (odometry, noise, delay), so the
+odometry sees what the wheels did, slip included. The kinematic plant's invented perturbations
+(``slip``, ``slip_spread``, ``disturbance``, ``joint_disturbance``) have no place here: the
+floor's friction is :attr:`~wmm_pin.physics.PhysicsOptions.friction`, and asking for them is
+an error.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+
+from wmm_pin.base import DiffDriveBase
+from wmm_pin.errors import InvalidParameter, InvalidState, PhysicsModelError
+from wmm_pin.plant import Applied
+from wmm_pin.robot import WMM
+from wmm_pin.sensing import Sensors
+from wmm_pin.sim_options import SimOptions
+from wmm_pin.state import Command, State
+
+if TYPE_CHECKING:
+    from wmm_pin.physics.world import World
+
+#: :class:`SimOptions` fields the physics plant refuses, with the physical way to get them.
+KINEMATIC_ONLY = {
+    "slip": "slip comes from the floor's friction (physics.friction)",
+    "slip_spread": "slip comes from the floor's friction (physics.friction)",
+    "disturbance": "the base moves as its wheels and the floor make it",
+    "joint_disturbance": "the joints move as their servos make them",
+}
+
+
+def check_options(options: SimOptions) -> None:
+    """Refuse the kinematic plant's invented perturbations (see the module docstring).
+
+    Raises:
+        InvalidParameter: Naming the field (``slip``, ``disturbance``...).
+    """
+    for name, reason in KINEMATIC_ONLY.items():
+        value = getattr(options, name)
+        if (any(v > 0 for v in value) if isinstance(value, tuple) else value > 0):
+            raise InvalidParameter(name, f"not with the MuJoCo plant: {reason}")
+
+
+class WorldRobot:
+    """Robot ``index`` of ``world`` (see the module docstring).
+
+    Args:
+        world: The compiled world.
+        index: The robot's index in it.
+        robot: The robot.
+        options: Its sensing options and wheel and joint-rate limits.
+    """
+
+    def __init__(self, world: World, index: int, robot: WMM, options: SimOptions) -> None:
+        """Set up; :meth:`place` and :meth:`start` before the first step."""
+        check_options(options)
+        self.world, self.index = world, index
+        self.robot, self.options = robot, options
+        parts = world.parts[index]
+        self.parts = parts
+        base = robot.base
+        limit = options.wheel_speed_limit or base.max_wheel_speed
+        #: The wheel geometry and the speed limit the plant saturates at.
+        self.base = DiffDriveBase(base.wheel_radius, base.half_track, limit)
+        self.sensors = Sensors(robot, options)
+        self._sensed = not self.sensors.exact
+        self._signs = [float(w.sign) for w in robot.wheels]
+        self._position_servo = parts.arm_servo == "position"
+        self._gravity = parts.gravity_compensation
+        self._pin_data = robot.model.createData()
+        self._config = robot.configuration(robot.neutral_state())
+        self._simple_arm = all(n == 1 for n in robot.arm_nq)
+        self._no_torques = np.zeros(robot.n_arm)
+        model = robot.model
+        self._arm_v = np.array(
+            [model.idx_vs[model.getJointId(n)] for n in robot.arm_joints], dtype=int
+        )
+        kp = np.array(parts.arm_kp)
+        effort = np.array(parts.arm_effort)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self._band = np.where(kp > 0, effort / kp, np.inf)
+        self._lower, self._upper = robot.q_lower, robot.q_upper
+        self._wheel_band = [e / parts.wheel_kp for e in parts.wheel_effort]
+        self._wheel_target = [0.0, 0.0]
+        self._wheel_joint = [0.0, 0.0]
+        self._wheel_zero = [0.0, 0.0]
+        inputs = 3 if self._position_servo else 2
+        #: The robot's servo setpoints: 2 per wheel (angle, rate), then ``inputs`` per joint.
+        self._ctrl = np.zeros(4 + inputs * robot.n_arm)
+        self._arm_ctrl = self._ctrl[4:].reshape(robot.n_arm, inputs)
+        self._substep = world.timestep
+        self.seed = 0
+        self.t = 0.0
+        self.state = robot.neutral_state()
+        self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
+        self.wheel_angles = (0.0, 0.0)
+        self._target = self.state.q.copy()
+        #: Largest |wheel servo torque| seen at the end of a step since the start [N m].
+        self.peak_wheel_torque = 0.0
+
+    def place(self, state: State) -> None:
+        """Put the robot at ``state``, at rest, its servos holding it (before the world settles)."""
+        self.robot.check_state(state)
+        self.state = state
+        self._target = np.array(state.q, dtype=float)
+        self.world.place_robot(self.index, state.pose, self._target)
+        self._ctrl[:4] = 0.0  # wheels held at angle 0, at rest
+        arm = self._arm_ctrl
+        arm[:] = 0.0
+        arm[:, -1] = self._gravity_torques(self._target)
+        if self._position_servo:
+            arm[:, 0] = self._target
+        self.world.set_controls(self.index, self._ctrl)
+
+    def start(self, seed: int, rng: np.random.Generator) -> None:
+        """Take the settled robot as the state at t = 0, wheels at 0; sensors from ``rng``."""
+        self.seed = seed
+        self.t = 0.0
+        self._wheel_zero = [float(a) for a in self.world.wheel_angles(self.index)]
+        self._wheel_target = list(self._wheel_zero)
+        self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
+        self.peak_wheel_torque = 0.0
+        self.state = self._read()
+        self._target = np.array(self.state.q, dtype=float)
+        self.sensors.reset(self.state, rng)
+
+    def command(self, command: Command, dt: float) -> None:
+        """Set the servos for holding ``command`` over the coming ``dt`` [s].
+
+        Raises:
+            InvalidState: A command of the wrong size.
+        """
+        qdot = command.qdot
+        q = self.state.q
+        if qdot.shape != q.shape:
+            raise InvalidState(
+                "command.qdot", f"has {qdot.shape[0]} entries, the robot has {q.shape[0]} joints"
+            )
+        v, w, base = command.v, command.w, self.base
+        left, right = base.wheel_speeds(v, w)
+        saturated = False
+        if self.options.saturate_wheels and max(abs(left), abs(right)) > base.max_wheel_speed:
+            v, w = base.saturate(v, w)
+            left, right = base.wheel_speeds(v, w)
+            saturated = True
+        self.applied = Applied(v, w, left, right, saturated)
+        # each servo tracks a ramp, start + rate t, integrated from the commanded rate: its
+        # position setpoint is the ramp's mean at the starts of the physics steps (MuJoCo's
+        # position term acts on the position at the start of each), and the ramp's end stays
+        # within the servo's saturation band of the measured position (anti wind-up)
+        lead = 0.5 * (dt - self._substep)
+        ctrl, target, joint, band = self._ctrl, self._wheel_target, self._wheel_joint, self._wheel_band
+        rate_left, rate_right = self._signs[0] * left, self._signs[1] * right
+        ctrl[0] = target[0] + rate_left * lead
+        ctrl[1] = rate_left
+        ctrl[2] = target[1] + rate_right * lead
+        ctrl[3] = rate_right
+        end = target[0] + rate_left * dt
+        target[0] = min(max(end, joint[0] - band[0]), joint[0] + band[0])
+        end = target[1] + rate_right * dt
+        target[1] = min(max(end, joint[1] - band[1]), joint[1] + band[1])
+        if q.shape[0]:
+            rates = qdot
+            limit = self.options.joint_rate_limit
+            if limit is not None:
+                rates = np.minimum(np.maximum(rates, -limit), limit)
+            start = self._target
+            arm = self._arm_ctrl
+            arm[:, -2] = rates
+            arm[:, -1] = self._gravity_torques(q)
+            if self._position_servo:
+                arm[:, 0] = start + rates * lead
+                end = np.minimum(np.maximum(start + rates * dt, q - self._band), q + self._band)
+                self._target = np.minimum(np.maximum(end, self._lower), self._upper)
+        self.world.set_controls(self.index, ctrl)
+
+    def update(self, dt: float) -> State:
+        """Read the state after the world took its steps over ``dt`` [s]; feed the sensors.
+
+        Raises:
+            PhysicsModelError: The simulation blew up (a non-finite state).
+        """
+        self.t += dt
+        self.state = self._read()
+        torque = self.world.largest_wheel_torque(self.index)
+        if torque > self.peak_wheel_torque:
+            self.peak_wheel_torque = torque
+        if self._sensed:
+            self.sensors.sense(self.t, self.state, self.wheel_angles)
+        return self.state
+
+    def measure(self) -> State:
+        """The sensors' reading (see :class:`~wmm_pin.sensing.Sensors`); the truth without any."""
+        return self.sensors.measured() if self._sensed else self.state
+
+    def step(self, command: Command, dt: float) -> State:
+        """Not for a robot of a shared world: its world steps every robot at once.
+
+        Raises:
+            PhysicsModelError: Always; step the team's plant instead.
+        """
+        raise PhysicsModelError("a robot of a shared physics world steps with its world")
+
+    def reset(self, state: State, rng: np.random.Generator | None = None) -> None:
+        """Not for a robot of a shared world: its world resets every robot at once.
+
+        Raises:
+            PhysicsModelError: Always; reset the team's plant instead.
+        """
+        raise PhysicsModelError("a robot of a shared physics world resets with its world")
+
+    def describe(self) -> dict:
+        """The robot's options, gains and limits, JSON-serialisable."""
+        return {"options": self.options.describe(), **self.parts.describe()}
+
+    def _read(self) -> State:
+        """The state and the wheel angles from the world's positions."""
+        x, y, qw, qx, qy, qz, left, right, *arm = self.world.positions(self.index)
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        previous = self.state.phi
+        phi = previous + math.remainder(yaw - previous, 2.0 * math.pi)  # unwrapped
+        q = np.array(arm, dtype=float)
+        if not math.isfinite(x + y + phi + left + right + sum(arm)):
+            raise PhysicsModelError("the physics simulation became non-finite")
+        q.flags.writeable = False
+        self._wheel_joint = [left, right]
+        zero, signs = self._wheel_zero, self._signs
+        self.wheel_angles = ((left - zero[0]) * signs[0], (right - zero[1]) * signs[1])
+        return State.trusted(x, y, phi, q)
+
+    def _gravity_torques(self, q: np.ndarray) -> np.ndarray:
+        """The arm joints' gravity torques at ``q`` (zero when compensation is off)."""
+        if not self._gravity:
+            return self._no_torques
+        config = self._config
+        if self._simple_arm:
+            config[4:] = q
+        else:
+            config = self.robot.configuration(State.trusted(0.0, 0.0, 0.0, q))
+        torques = pin.computeGeneralizedGravity(self.robot.model, self._pin_data, config)
+        return torques[self._arm_v]

@@ -1,0 +1,328 @@
+"""One robot's MuJoCo model, built from the URDF the robot was loaded from (its ``info.xml``).
+
+MuJoCo parses the URDF (parsing opens no file); the model is then edited before it is compiled:
+
+- **Joints.** The root link gets a free joint (the base floats on the floor). The wheels and the
+  arm joints stay; every joint the robot locks (fingers, casters' swivels, a torso) is removed
+  and its child link welded at the locked value, as in the robot's reduced Pinocchio model.
+- **Collisions.** Only the wheels, the casters and the base link's primitive collision shapes
+  (a chassis box) touch anything, and only the floor. A wheel collides as a sphere of the wheel
+  radius (or the URDF's cylinder, :attr:`PhysicsOptions.wheel_shape`), a caster as a frictionless
+  shape (:mod:`wmm_pin.physics.support`). The arm collides with nothing. Every other shape,
+  every mesh, texture and material is deleted before compiling, so MuJoCo opens no file a robot
+  description names.
+- **Inertias** are the URDF's ``<inertial>`` elements only (never computed from shapes). A link
+  without one has no mass; MuJoCo needs a positive mass and inertia on a moving link, so every
+  link is raised to at least :data:`MIN_MASS` and :data:`MIN_INERTIA` (MuJoCo's ``boundmass``,
+  ``boundinertia``), and inertias that break the triangle inequality are balanced.
+- **Actuators.** Each wheel has a PI velocity servo (MuJoCo's ``pid`` actuator on the
+  integrated speed setpoint and the speed) limited to its torque limit; each arm joint a servo
+  (position, velocity and a gravity feed-forward torque) limited to its URDF effort. Gains come
+  from bandwidths (:class:`PhysicsOptions`) and the robot's mass and inertia.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from wmm_pin.errors import PhysicsModelError
+from wmm_pin.physics.options import PhysicsOptions
+from wmm_pin.physics.support import added_casters, caster_links
+from wmm_pin.robot import WMM
+
+logger = logging.getLogger(__name__)
+
+#: Lower bounds of every link's mass [kg] and principal inertia [kg m^2] in the physics model.
+MIN_MASS, MIN_INERTIA = 1e-3, 1e-6
+#: Collision groups: robot shapes collide with the floor only (bit 1 and bit 2).
+ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
+#: Contact priorities: the floor's friction decides a wheel contact, a caster's (none) its own.
+FLOOR_PRIORITY, CASTER_PRIORITY = 1, 2
+#: pid actuator inputs: position, velocity and feed-forward setpoints.
+PID_POS, PID_VEL, PID_FF = 1, 2, 4
+_PRIMITIVES = (
+    mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+    mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_BOX,
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class RobotParts:
+    """The names and gains of one robot's model (names before a world's prefix).
+
+    Attributes:
+        root: The free-floating base body.
+        wheel_joints: (left, right) wheel joints.
+        arm_joints: The arm joints, base side first.
+        ee_site: The site at the end-effector frame.
+        wheel_kp: Gain of the wheel servos on the integrated speed setpoint [N m/rad].
+        wheel_kv: Gain of the wheel servos on the speed setpoint [N m s/rad].
+        wheel_effort: (left, right) wheel torque limits [N m] (``inf``: none).
+        arm_kp: Position gain of each arm servo [N m/rad or N/m].
+        arm_kv: Velocity gain of each arm servo [N m s/rad or N s/m].
+        arm_effort: Effort limit of each arm servo [N m or N] (``inf``: none).
+        casters: How many casters the model has, and where they come from.
+        arm_servo: ``"position"`` or ``"velocity"`` (:attr:`PhysicsOptions.arm_servo`).
+        gravity_compensation: Whether the arm servos add the arm's gravity torques.
+    """
+
+    root: str
+    wheel_joints: tuple[str, str]
+    arm_joints: tuple[str, ...]
+    ee_site: str
+    wheel_kp: float
+    wheel_kv: float
+    wheel_effort: tuple[float, float]
+    arm_kp: tuple[float, ...]
+    arm_kv: tuple[float, ...]
+    arm_effort: tuple[float, ...]
+    casters: str
+    arm_servo: str
+    gravity_compensation: bool
+
+    def describe(self) -> dict:
+        """Gains, limits and casters, JSON-serialisable."""
+        return {
+            "wheel_kp": self.wheel_kp,
+            "wheel_kv": self.wheel_kv,
+            "wheel_effort_nm": list(self.wheel_effort),
+            "arm_kp": list(self.arm_kp),
+            "arm_kv": list(self.arm_kv),
+            "arm_effort": list(self.arm_effort),
+            "casters": self.casters,
+        }
+
+
+def configure(spec: mujoco.MjSpec) -> None:
+    """The compiler settings every spec of a physics model gets (see the module docstring)."""
+    compiler = spec.compiler
+    compiler.fusestatic = False  # keep the base, mount and end-effector links as bodies
+    compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    compiler.boundmass = MIN_MASS
+    compiler.boundinertia = MIN_INERTIA
+    compiler.balanceinertia = True
+
+
+def robot_spec(robot: WMM, physics: PhysicsOptions) -> tuple[mujoco.MjSpec, RobotParts]:
+    """The edited (not yet compiled) spec of ``robot`` and the names and gains in it.
+
+    Raises:
+        PhysicsModelError: MuJoCo cannot read the URDF, or the robot has nothing but its wheels
+            to stand on.
+    """
+    try:
+        spec = mujoco.MjSpec.from_string(robot.info.xml)
+    except ValueError as exc:
+        logger.debug("MuJoCo's URDF parser: %s", exc)
+        raise PhysicsModelError(f"{robot.source}: MuJoCo cannot read the URDF") from None
+    configure(spec)
+    for mesh in list(spec.meshes) + list(spec.textures) + list(spec.materials):
+        spec.delete(mesh)
+    wheels = tuple(w.joint for w in robot.wheels)
+    kept = set(wheels) | set(robot.arm_joints)
+    _weld_locked(spec, robot, kept)
+    casters = _collisions(spec, robot, wheels, physics)
+    root = spec.body(robot.info.root)
+    root.add_freejoint(name="root")
+    ee_body = robot.ee_frame if spec.body(robot.ee_frame) else robot.info.joints[robot.ee_frame].child
+    spec.body(ee_body).add_site(name="ee_site")
+    inertia, mass = _mass_matrix(robot)
+    wheel_kp, wheel_kv, wheel_effort = _wheel_actuators(spec, robot, physics, mass)
+    kp, kv, effort = _arm_actuators(spec, robot, physics, inertia)
+    parts = RobotParts(
+        root=robot.info.root, wheel_joints=wheels, arm_joints=tuple(robot.arm_joints),
+        ee_site="ee_site", wheel_kp=wheel_kp, wheel_kv=wheel_kv, wheel_effort=wheel_effort, arm_kp=kp, arm_kv=kv,
+        arm_effort=effort, casters=casters, arm_servo=physics.arm_servo,
+        gravity_compensation=physics.gravity_compensation,
+    )  # fmt: skip
+    return spec, parts
+
+
+def _weld_locked(spec: mujoco.MjSpec, robot: WMM, kept: set[str]) -> None:
+    """Remove every joint not in ``kept``, its child welded at the robot's locked value."""
+    removed = set()
+    for joint in list(spec.joints):
+        if joint.name in kept:
+            continue
+        value = float(robot.locked.get(joint.name, 0.0))
+        body = joint.parent
+        axis = np.array(joint.axis, dtype=float)
+        axis /= max(float(np.linalg.norm(axis)), 1e-12)
+        rotation = np.zeros(9)
+        mujoco.mju_quat2Mat(rotation, np.array(body.quat, dtype=float))
+        rotation = rotation.reshape(3, 3)
+        if joint.type == mujoco.mjtJoint.mjJNT_SLIDE:
+            body.pos = np.array(body.pos) + rotation @ (axis * value)
+        elif joint.type == mujoco.mjtJoint.mjJNT_HINGE:
+            turn = np.zeros(4)
+            mujoco.mju_axisAngle2Quat(turn, axis, value)
+            quat = np.zeros(4)
+            mujoco.mju_mulQuat(quat, np.array(body.quat, dtype=float), turn)
+            pivot = np.array(joint.pos, dtype=float)
+            turned = np.zeros(3)
+            mujoco.mju_rotVecQuat(turned, pivot, turn)
+            body.pos = np.array(body.pos) + rotation @ (pivot - turned)
+            body.quat = quat
+        removed.add(joint.name)
+        spec.delete(joint)
+    for equality in list(spec.equalities):  # mimic joints of the removed ones
+        if {equality.name1, equality.name2} & removed:
+            spec.delete(equality)
+
+
+def _collisions(
+    spec: mujoco.MjSpec, robot: WMM, wheels: tuple[str, ...], physics: PhysicsOptions
+) -> str:
+    """Keep the wheels', casters' and chassis' shapes (see the module docstring); describe them."""
+    wheel_bodies = {robot.info.joints[name].child: name for name in wheels}
+    casters = set(caster_links(robot))
+    root = robot.info.root
+    for geom in list(spec.geoms):
+        body = geom.parent.name
+        if body in wheel_bodies:
+            if physics.wheel_shape == "sphere" or geom.type != mujoco.mjtGeom.mjGEOM_CYLINDER:
+                spec.delete(geom)
+            else:
+                _robot_geom(geom)
+        elif body in casters:
+            if geom.type == mujoco.mjtGeom.mjGEOM_MESH:
+                spec.delete(geom)
+            else:
+                _caster_geom(geom)
+        elif body == root and geom.type in _PRIMITIVES:
+            _robot_geom(geom)
+        else:
+            spec.delete(geom)
+    radius = robot.base.wheel_radius
+    for body_name in wheel_bodies:
+        body = spec.body(body_name)
+        if not list(body.geoms):
+            geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[radius, 0.0, 0.0])
+            _robot_geom(geom)
+    for name in casters:  # a caster link whose shapes were meshes: a sphere on its centre
+        body = spec.body(name)
+        if not list(body.geoms):
+            height = _height(robot, name)
+            geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[height, 0.0, 0.0])
+            _caster_geom(geom)
+    if casters:
+        return f"{len(casters)} caster links of the URDF, frictionless"
+    added = added_casters(robot)
+    if not added:
+        raise PhysicsModelError(
+            f"{robot.source}: no caster to stand on (no link named 'caster' with collision "
+            "geometry, no sphere drawn on the base touching the ground)"
+        )
+    base = spec.body(root)
+    for caster in added:
+        geom = base.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[caster.radius, 0.0, 0.0],
+            pos=[caster.x, caster.y, caster.radius],
+        )  # fmt: skip
+        _caster_geom(geom)
+    return f"{len(added)} frictionless caster spheres added (drawn on the base or the paper's)"
+
+
+def _robot_geom(geom: mujoco.MjsGeom) -> None:
+    geom.contype, geom.conaffinity = ROBOT_CONTYPE, ROBOT_CONAFFINITY
+    geom.condim = 3
+
+
+def _caster_geom(geom: mujoco.MjsGeom) -> None:
+    _robot_geom(geom)
+    geom.condim = 1
+    geom.priority = CASTER_PRIORITY
+    geom.friction = [0.0, 0.0, 0.0]
+
+
+def _height(robot: WMM, link: str) -> float:
+    """Height of a link's origin above the ground with the robot in its neutral posture [m]."""
+    model, data = robot.full_model, robot.full_model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    return float(data.oMf[model.getFrameId(link)].translation[2])
+
+
+def _mass_matrix(robot: WMM) -> tuple[np.ndarray, float]:
+    """The reduced model's joint-space inertia in the ready posture, and the robot's mass."""
+    model = robot.model
+    data = model.createData()
+    inertia = pin.crba(model, data, robot.configuration(robot.ready_state()))
+    total = sum(inertia_.mass for inertia_ in robot.full_model.inertias)
+    return np.asarray(inertia), float(total)
+
+
+def _wheel_actuators(
+    spec: mujoco.MjSpec, robot: WMM, physics: PhysicsOptions, mass: float
+) -> tuple[float, float, tuple[float, float]]:
+    """A PI velocity servo on each wheel: a PD on the integrated speed setpoint.
+
+    For the inertia I = m r^2 / 2 of half the robot's mass on a wheel and the bandwidth
+    omega: kv = I omega, kp = I (omega / 2)^2 (a critically damped speed loop whose integral
+    action holds the speed under a steady load, such as turning with the centre of mass ahead
+    of the axle).
+    """
+    moment = 0.5 * mass * robot.base.wheel_radius**2
+    omega = physics.wheel_bandwidth
+    kp, kv = moment * (0.5 * omega) ** 2, moment * omega
+    efforts = []
+    for wheel in robot.wheels:
+        joint = spec.joint(wheel.joint)
+        effort = physics.wheel_effort or _urdf_effort(joint)
+        efforts.append(effort)
+        actuator = spec.add_actuator(
+            name=f"{wheel.joint}_servo", target=wheel.joint, trntype=mujoco.mjtTrn.mjTRN_JOINT
+        )
+        actuator.set_to_pid(kp=kp, kv=kv, ctrlspec=PID_POS | PID_VEL)
+        _limit(joint, actuator, effort)
+    return kp, kv, (efforts[0], efforts[1])
+
+
+def _arm_actuators(
+    spec: mujoco.MjSpec, robot: WMM, physics: PhysicsOptions, inertia: np.ndarray
+) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+    """A servo on each arm joint, its gains from the joint's inertia in the ready posture."""
+    model = robot.model
+    omega, zeta = physics.arm_bandwidth, physics.arm_damping_ratio
+    kps, kvs, efforts = [], [], []
+    for name in robot.arm_joints:
+        index = model.idx_vs[model.getJointId(name)]
+        moment = float(inertia[index, index])
+        joint = spec.joint(name)
+        effort = _urdf_effort(joint) * physics.arm_effort_scale
+        actuator = spec.add_actuator(
+            name=f"{name}_servo", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT
+        )
+        if physics.arm_servo == "position":
+            kp, kv = moment * omega**2, 2.0 * zeta * moment * omega
+            actuator.set_to_pid(kp=kp, kv=kv, ctrlspec=PID_POS | PID_VEL | PID_FF)
+        else:
+            kp, kv = 0.0, moment * omega
+            actuator.set_to_pid(kp=0.0, kv=kv, ctrlspec=PID_VEL | PID_FF)
+        _limit(joint, actuator, effort)
+        kps.append(kp)
+        kvs.append(kv)
+        efforts.append(effort)
+    return tuple(kps), tuple(kvs), tuple(efforts)
+
+
+def _urdf_effort(joint: mujoco.MjsJoint) -> float:
+    """The URDF ``<limit effort>`` of a joint (MuJoCo's actuator force range), ``inf`` if none."""
+    effort = float(joint.actfrcrange[1])
+    return effort if effort > 0 else math.inf
+
+
+def _limit(joint: mujoco.MjsJoint, actuator: mujoco.MjsActuator, effort: float) -> None:
+    """Clamp the actuator, and the total on the joint, to ``effort`` (unless it is ``inf``)."""
+    if math.isinf(effort):
+        joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        return
+    actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    actuator.forcerange = [-effort, effort]
+    joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    joint.actfrcrange = [-effort, effort]

@@ -1,0 +1,95 @@
+"""The options of the physics plant: floor, contacts, actuators, physics step (no MuJoCo needed).
+
+One :class:`PhysicsOptions` describes how :class:`~wmm_pin.physics.MujocoPlant` (and the team's
+MuJoCo plant) turn a robot into a physical one; the ``[physics]`` table of an experiment file
+holds the same fields. Servo gains are given as bandwidths so that one value suits a 10 kg and
+a 50 kg robot: the plant turns them into gains from each robot's own inertia
+(:mod:`wmm_pin.physics.model`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from wmm_pin.errors import InvalidParameter
+from wmm_pin.geometry import require_positive
+
+#: What the arm joints' servos track: ``"position"`` (the commanded rates integrated, with the
+#: rates as a velocity feedforward) or ``"velocity"`` (the commanded rates only).
+ARM_SERVOS = ("position", "velocity")
+#: Collision shapes of the wheels: a sphere of the wheel radius (one contact point under the
+#: axle) or the URDF's cylinder (two contacts at the rim edges, which scrub when turning).
+WHEEL_SHAPES = ("sphere", "cylinder")
+#: Longest physics step the plant takes [s].
+MAX_TIMESTEP = 1e-3
+
+
+@dataclass(frozen=True)
+class PhysicsOptions:
+    """How the physics plant models a robot (see the module docstring).
+
+    Attributes:
+        timestep: Physics step, at most 1 ms; the control step is a whole multiple of it [s].
+        friction: Sliding friction coefficient between the wheels (and chassis) and the floor.
+        wheel_bandwidth: Rate at which a wheel velocity servo removes a speed error of the
+            robot's mass on its wheels; its gain is this times half the robot's mass times the
+            squared wheel radius [rad/s].
+        wheel_effort: Wheel torque limit (unset: each wheel joint's URDF effort, none when the
+            URDF gives none) [N m].
+        arm_servo: What the arm joint servos track: "position" or "velocity".
+        arm_bandwidth: Bandwidth of each arm joint servo, for the joint's inertia in the
+            robot's ready posture [rad/s].
+        arm_damping_ratio: Damping ratio of the arm position servos.
+        arm_effort_scale: Factor on the URDF's arm joint effort limits.
+        gravity_compensation: The arm servos add the arm's own gravity torques (within their
+            effort limits), as a real arm's controller does.
+        wheel_shape: Collision shape of the wheels: "sphere" or "cylinder".
+        contact_time_constant: Time constant of the floor contacts (MuJoCo's solref), at least
+            twice the physics step [s].
+        grasp_time_constant: Time constant of the grasp constraints of a team's object, at
+            least twice the physics step [s].
+        settle: Time the robot is left to settle on its wheels at a reset, before t = 0 [s].
+    """
+
+    timestep: float = 1e-3
+    friction: float = 1.0
+    wheel_bandwidth: float = 100.0
+    wheel_effort: float | None = None
+    arm_servo: str = "position"
+    arm_bandwidth: float = 40.0
+    arm_damping_ratio: float = 1.0
+    arm_effort_scale: float = 1.0
+    gravity_compensation: bool = True
+    wheel_shape: str = "sphere"
+    contact_time_constant: float = 0.005
+    grasp_time_constant: float = 0.005
+    settle: float = 0.2
+
+    def __post_init__(self) -> None:
+        """Validate every field; the error names the field at fault."""
+        for name in (
+            "timestep", "friction", "wheel_bandwidth", "arm_bandwidth", "arm_damping_ratio",
+            "arm_effort_scale", "contact_time_constant", "grasp_time_constant", "settle",
+        ):  # fmt: skip
+            object.__setattr__(self, name, require_positive(getattr(self, name), name))
+        if self.wheel_effort is not None:
+            object.__setattr__(self, "wheel_effort", require_positive(self.wheel_effort, "wheel_effort"))
+        if self.timestep > MAX_TIMESTEP:
+            raise InvalidParameter("timestep", f"must be at most {MAX_TIMESTEP} s, got {self.timestep}")
+        for name in ("contact_time_constant", "grasp_time_constant"):
+            if getattr(self, name) < 2.0 * self.timestep:
+                raise InvalidParameter(
+                    name, f"must be at least twice the physics step {self.timestep} s"
+                )
+        for name, choices in (("arm_servo", ARM_SERVOS), ("wheel_shape", WHEEL_SHAPES)):
+            value = getattr(self, name)
+            if not isinstance(value, str) or value not in choices:
+                raise InvalidParameter(name, f"{value!r} is not one of {', '.join(choices)}")
+        if not isinstance(self.gravity_compensation, bool):
+            raise InvalidParameter(
+                "gravity_compensation", f"expected true or false, got {self.gravity_compensation!r}"
+            )
+
+    def describe(self) -> dict:
+        """The options as JSON-serialisable data."""
+        return asdict(self)

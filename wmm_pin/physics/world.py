@@ -1,0 +1,264 @@
+"""A MuJoCo world: a floor, one or more robots, and optionally a carried object held by grasps.
+
+:class:`World` compiles the robots' specs (:mod:`wmm_pin.physics.model`, each under the prefix
+``r<i>/``) onto a floor plane, with MuJoCo's ``discrete`` integrator (its constraint forces are
+computed against the same inertia that performs the velocity update, so a wheel's velocity servo
+and its floor contact agree: with ``implicitfast`` the base runs ahead of its wheels while it
+accelerates) and elliptic friction cones. An object (:class:`ObjectSpec`) is a free box with the
+given mass and inertia, colliding with nothing; each grasp is a ``connect`` equality (a ball
+joint) between a robot's end-effector site and a site of the object, and its force is read from
+MuJoCo's constraint forces. The world knows no robot type: it reads and writes arrays by index.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from wmm_pin.errors import PhysicsModelError
+from wmm_pin.physics.model import FLOOR_PRIORITY, RobotParts, configure
+from wmm_pin.physics.options import PhysicsOptions
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """A carried rigid object and its grasps.
+
+    Attributes:
+        size: Extent along its x, y, z axes [m] (a box centred on its origin, its centre of
+            mass).
+        mass: Its mass [kg].
+        inertia: Principal moments of inertia about its x, y, z axes [kg m^2].
+        grasps: (robot index, grasp position in the object frame [m]) of each held grasp.
+    """
+
+    size: tuple[float, float, float]
+    mass: float
+    inertia: tuple[float, float, float]
+    grasps: tuple[tuple[int, tuple[float, float, float]], ...]
+
+
+class _Indices:
+    """Where one robot's numbers are in MuJoCo's arrays."""
+
+    def __init__(self, model: mujoco.MjModel, prefix: str, parts: RobotParts) -> None:
+        self.body = model.body(prefix + parts.root).id
+        root = model.joint(prefix + "root")
+        self.free_q, self.free_v = int(root.qposadr[0]), int(root.dofadr[0])
+        wheels = [model.joint(prefix + name) for name in parts.wheel_joints]
+        self.wheel_q = np.array([int(j.qposadr[0]) for j in wheels])
+        self.wheel_v = np.array([int(j.dofadr[0]) for j in wheels])
+        arm = [model.joint(prefix + name) for name in parts.arm_joints]
+        self.arm_q = np.array([int(j.qposadr[0]) for j in arm], dtype=int)
+        self.arm_v = np.array([int(j.dofadr[0]) for j in arm], dtype=int)
+        self.wheel_ctrl = np.array(
+            [int(model.actuator_ctrladr[model.actuator(prefix + f"{n}_servo").id]) for n in parts.wheel_joints]
+        )
+        self.wheel_actuators = np.array(
+            [model.actuator(prefix + f"{n}_servo").id for n in parts.wheel_joints]
+        )
+        arm_ids = [model.actuator(prefix + f"{n}_servo").id for n in parts.arm_joints]
+        self.arm_ctrl = np.array([int(model.actuator_ctrladr[i]) for i in arm_ids], dtype=int)
+        self.arm_actuators = np.array(arm_ids, dtype=int)
+        self.ee_site = model.site(prefix + parts.ee_site).id
+        #: qpos entries of (x, y, quaternion, left and right wheel angles, arm joints).
+        self.positions = np.concatenate(
+            [np.arange(self.free_q, self.free_q + 2), np.arange(self.free_q + 3, self.free_q + 7),
+             self.wheel_q, self.arm_q]
+        ).astype(int)  # fmt: skip
+        first = int(model.actuator_ctrladr[self.wheel_actuators[0]])
+        count = 4 + sum(int(model.actuator_ctrlnum[i]) for i in arm_ids)
+        #: The robot's ctrl entries: its wheel servos' then its arm servos', in one slice.
+        self.ctrl = slice(first, first + count)
+        if list(self.wheel_ctrl) != [first, first + 2] or (
+            arm_ids and int(model.actuator_ctrladr[arm_ids[0]]) != first + 4
+        ):
+            raise PhysicsModelError("the robot's servos are not laid out as the plant expects")
+
+
+class World:
+    """Robots (and an object) on a floor, compiled once (see the module docstring).
+
+    Args:
+        specs: Each robot's spec and parts, from :func:`~wmm_pin.physics.model.robot_spec`.
+        physics: The physics options (step, friction, contacts).
+        carried: The carried object, if any.
+    """
+
+    def __init__(
+        self,
+        specs: Sequence[tuple[mujoco.MjSpec, RobotParts]],
+        physics: PhysicsOptions,
+        carried: ObjectSpec | None = None,
+    ) -> None:
+        """Build and compile the world."""
+        world = mujoco.MjSpec()
+        configure(world)
+        world.modelname = "wmm_world"
+        option = world.option
+        option.timestep = physics.timestep
+        option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
+        option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+        world.worldbody.add_geom(
+            name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0.0, 0.0, 0.05],
+            friction=[physics.friction, 0.005, 1e-4], priority=FLOOR_PRIORITY, contype=1,
+            conaffinity=2, solref=[physics.contact_time_constant, 1.0],
+        )  # fmt: skip
+        self.parts = [parts for _, parts in specs]
+        for i, (spec, _) in enumerate(specs):
+            world.attach(spec, frame=world.worldbody.add_frame(), prefix=f"r{i}/")
+        if carried is not None:
+            _add_object(world, carried, self.parts, physics)
+        try:
+            self.model = world.compile()
+        except ValueError as exc:
+            logger.debug("MuJoCo's compiler: %s", exc)
+            raise PhysicsModelError("MuJoCo cannot compile the physics model") from None
+        self.data = mujoco.MjData(self.model)
+        self.robots = [_Indices(self.model, f"r{i}/", p) for i, p in enumerate(self.parts)]
+        self.carried = carried
+        self.timestep = physics.timestep
+        if carried is not None:
+            model = self.model
+            self._object_body = model.body("object").id
+            joint = model.joint("object_free")
+            self._object_q, self._object_v = int(joint.qposadr[0]), int(joint.dofadr[0])
+            self._grasp_ids = [model.equality(f"grasp{k}").id for k in range(len(carried.grasps))]
+
+    # ------------------------------------------------------------------ placing
+    def place_robot(self, index: int, pose: tuple[float, float, float], q: np.ndarray) -> None:
+        """Put robot ``index`` at the base pose (x, y, phi) [m, rad] with its arm at ``q``, at rest.
+
+        Wheel angles start at 0; call :meth:`forward` after placing.
+        """
+        ids, d = self.robots[index], self.data
+        x, y, phi = pose
+        d.qpos[ids.free_q : ids.free_q + 7] = (x, y, 0.0, math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2))
+        d.qvel[ids.free_v : ids.free_v + 6] = 0.0
+        d.qpos[ids.wheel_q] = 0.0
+        d.qvel[ids.wheel_v] = 0.0
+        d.qpos[ids.arm_q] = q
+        d.qvel[ids.arm_v] = 0.0
+
+    def place_object(self, pose: tuple[float, float, float, float]) -> None:
+        """Put the object at (x, y, z, psi) [m, rad], at rest; call :meth:`forward` after."""
+        x, y, z, psi = pose
+        d, q = self.data, self._object_q
+        d.qpos[q : q + 7] = (x, y, z, math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2))
+        d.qvel[self._object_v : self._object_v + 6] = 0.0
+
+    def forward(self) -> None:
+        """Recompute everything derived from the positions (after placing)."""
+        mujoco.mj_forward(self.model, self.data)
+
+    # ------------------------------------------------------------------ commanding
+    def set_controls(self, index: int, ctrl: np.ndarray) -> None:
+        """Set every servo setpoint of robot ``index`` (laid out as its ``ctrl`` slice)."""
+        self.data.ctrl[self.robots[index].ctrl] = ctrl
+
+    def positions(self, index: int) -> list[float]:
+        """Robot ``index``'s x, y [m], base quaternion, wheel angles and arm positions."""
+        return self.data.qpos[self.robots[index].positions].tolist()
+
+    def largest_wheel_torque(self, index: int) -> float:
+        """Largest |torque| of robot ``index``'s wheel servos over the last step [N m]."""
+        force = self.data.actuator_force
+        left, right = self.robots[index].wheel_actuators
+        return max(abs(float(force[left])), abs(float(force[right])))
+
+    def advance(self, steps: int) -> None:
+        """Take ``steps`` physics steps."""
+        mujoco.mj_step(self.model, self.data, steps)
+
+    # ------------------------------------------------------------------ reading
+    def base_pose(self, index: int) -> tuple[float, float, float, float]:
+        """Robot ``index``'s base position (x, y, z) [m] and heading (yaw) [rad]."""
+        d, body = self.data, self.robots[index].body
+        x, y, z = d.xpos[body]
+        w, qx, qy, qz = d.xquat[body]
+        yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        return float(x), float(y), float(z), yaw
+
+    def tilt(self, index: int) -> float:
+        """Angle between robot ``index``'s base z axis and the vertical [rad]."""
+        zz = float(self.data.xmat[self.robots[index].body][8])
+        return math.acos(max(-1.0, min(1.0, zz)))
+
+    def arm_positions(self, index: int) -> np.ndarray:
+        """Robot ``index``'s arm joint positions (a copy) [rad or m]."""
+        return self.data.qpos[self.robots[index].arm_q]
+
+    def wheel_angles(self, index: int) -> np.ndarray:
+        """Robot ``index``'s (left, right) wheel joint angles (a copy) [rad]."""
+        return self.data.qpos[self.robots[index].wheel_q]
+
+    def wheel_rates(self, index: int) -> np.ndarray:
+        """Robot ``index``'s (left, right) wheel joint rates [rad/s]."""
+        return self.data.qvel[self.robots[index].wheel_v]
+
+    def wheel_torques(self, index: int) -> np.ndarray:
+        """Torques of robot ``index``'s (left, right) wheel servos [N m]."""
+        return self.data.actuator_force[self.robots[index].wheel_actuators]
+
+    def ee_position(self, index: int) -> np.ndarray:
+        """World position of robot ``index``'s end-effector site (a copy) [m]."""
+        return self.data.site_xpos[self.robots[index].ee_site].copy()
+
+    def object_pose(self) -> tuple[float, float, float, float]:
+        """The object's position (x, y, z) [m] and heading (yaw) [rad]."""
+        d, body = self.data, self._object_body
+        x, y, z = d.xpos[body]
+        w, qx, qy, qz = d.xquat[body]
+        yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        return float(x), float(y), float(z), yaw
+
+    def grasp_forces(self) -> np.ndarray:
+        """The force of each grasp on the object, shape (n, 3), world frame [N].
+
+        A connect equality's three constraint forces are the world-frame force on its first
+        site (the object's); they are gathered from MuJoCo's constraint rows.
+        """
+        d = self.data
+        rows = np.nonzero(d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)[0]
+        forces = np.zeros((len(self._grasp_ids), 3))
+        ids = d.efc_id[rows]
+        for k, equality in enumerate(self._grasp_ids):
+            mine = rows[ids == equality]
+            if mine.size == 3:
+                forces[k] = d.efc_force[mine]
+        return forces
+
+    def describe(self) -> dict:
+        """The model's size, JSON-serialisable."""
+        m = self.model
+        return {"nbody": int(m.nbody), "nq": int(m.nq), "nv": int(m.nv), "nu": int(m.nu)}
+
+
+def _add_object(
+    world: mujoco.MjSpec, carried: ObjectSpec, parts: Sequence[RobotParts], physics: PhysicsOptions
+) -> None:
+    """The free object, its grasp sites and one connect equality per grasp."""
+    body = world.worldbody.add_body(name="object")
+    body.add_freejoint(name="object_free")
+    body.mass = carried.mass
+    body.inertia = list(carried.inertia)
+    body.explicitinertial = True
+    half = [max(0.5 * v, 1e-3) for v in carried.size]
+    body.add_geom(
+        name="object_shape", type=mujoco.mjtGeom.mjGEOM_BOX, size=half, contype=0, conaffinity=0,
+        mass=0.0,
+    )  # fmt: skip
+    for k, (robot, position) in enumerate(carried.grasps):
+        body.add_site(name=f"grasp{k}_site", pos=list(position))
+        world.add_equality(
+            name=f"grasp{k}", type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_SITE,
+            name1=f"grasp{k}_site", name2=f"r{robot}/{parts[robot].ee_site}",
+            solref=[physics.grasp_time_constant, 1.0],
+        )  # fmt: skip
