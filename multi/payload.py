@@ -73,13 +73,17 @@ class Payload:
         size: Extent along the object's x, y, z axes [m], centred on its origin.
         grasps: The grasp frames, at least one, pairwise at least
             :data:`MIN_GRASP_SEPARATION` apart, names unique.
-        mass: Mass [kg] (reported, not used by the quasi-static model).
+        mass: Mass [kg] (the physics plant's object has it; the kinematic plant's
+            quasi-static object is weightless).
+        inertia: Principal moments of inertia about its x, y, z axes through its origin, its
+            centre of mass [kg m^2] (``None``: a uniform box of its size and mass).
     """
 
     shape: str
     size: tuple[float, float, float]
     grasps: tuple[Grasp, ...] = field(default_factory=tuple)
     mass: float = 5.0
+    inertia: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         """Validate the shape, the size and the grasps."""
@@ -107,8 +111,29 @@ class Payload:
                         f"{MIN_GRASP_SEPARATION} m)",
                     )
         object.__setattr__(self, "grasps", grasps)
-        if not (math.isfinite(self.mass) and self.mass > 0):
+        if not (
+            isinstance(self.mass, int | float) and math.isfinite(self.mass) and self.mass > 0
+        ):
             raise InvalidTeam("payload.mass", f"must be positive, got {self.mass!r}")
+        if self.inertia is not None:
+            moments = tuple(self.inertia)
+            if len(moments) != 3 or not all(
+                isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in moments
+            ):
+                raise InvalidTeam("payload.inertia", f"expected 3 positive moments, got {moments}")
+            a, b, c = sorted(float(v) for v in moments)
+            if a + b < c * (1.0 - 1e-9):
+                raise InvalidTeam("payload.inertia", "no rigid body has these moments (a + b < c)")
+            object.__setattr__(self, "inertia", tuple(float(v) for v in moments))
+
+    @property
+    def moments(self) -> tuple[float, float, float]:
+        """Principal moments of inertia about the object's axes [kg m^2] (see ``inertia``)."""
+        if self.inertia is not None:
+            return self.inertia
+        x, y, z = self.size
+        m = self.mass / 12.0
+        return (m * (y * y + z * z), m * (x * x + z * z), m * (x * x + y * y))
 
     # ------------------------------------------------------------------ shapes
     @classmethod

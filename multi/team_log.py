@@ -25,9 +25,13 @@ class ObjectLog:
     Attributes:
         pose: Its pose (x, y, z, psi), shape (N+1, 4) [m, rad] (psi unwrapped).
         pose_d: Its desired pose at the virtual time, shape (N+1, 4).
-        forces: Force of each grasp on the object, shape (N+1, n, 3) [N].
+        forces: Internal force of each grasp on the object, shape (N+1, n, 3) [N].
         stretch: Their outward components (positive: stretch, negative: squeeze), (N+1, n) [N].
         grasp_distance_deviation: Largest change of a distance between two grasps, (N+1,) [m].
+        spring_forces: The grasp springs' prediction for the same end-effector positions,
+            shape (N+1, n, 3) [N] (the kinematic plant's ``forces``).
+        grasp_forces: Each grasp's whole force on the object, weight and inertia included,
+            shape (N+1, n, 3) [N] (the kinematic plant's ``forces``).
     """
 
     pose: np.ndarray
@@ -35,6 +39,8 @@ class ObjectLog:
     forces: np.ndarray
     stretch: np.ndarray
     grasp_distance_deviation: np.ndarray
+    spring_forces: np.ndarray
+    grasp_forces: np.ndarray
 
     @property
     def position_error(self) -> np.ndarray:
@@ -48,8 +54,13 @@ class ObjectLog:
 
     @property
     def internal_force(self) -> np.ndarray:
-        """Largest |f_i| at each sample, shape (N+1,) [N]."""
+        """Largest |f_i| of the internal forces at each sample, shape (N+1,) [N]."""
         return np.linalg.norm(self.forces, axis=2).max(axis=1)
+
+    @property
+    def spring_force(self) -> np.ndarray:
+        """Largest |f_i| the grasp springs predict at each sample, shape (N+1,) [N]."""
+        return np.linalg.norm(self.spring_forces, axis=2).max(axis=1)
 
 
 @dataclass
@@ -119,6 +130,9 @@ class TeamLog:
         if "t" not in arrays or count == 0:
             raise InvalidParameter("log", f"{path} is not a team log")
         robots = [Log.from_arrays(arrays, f"robot{i}/") for i in range(count)]
+        for name in ("spring_forces", "grasp_forces"):  # logs saved before physics had them
+            if "object/forces" in arrays:
+                arrays.setdefault(f"object/{name}", arrays["object/forces"])
         parts = []
         for part_type, name in ((ObjectLog, "object"), (CoordinatorLog, "coordinator")):
             keys = [f"{name}/{f.name}" for f in fields(part_type)]
@@ -139,6 +153,8 @@ METRIC_KEYS = (
     "object_max_heading_error_rad",
     "max_grasp_distance_deviation_m",
     "max_internal_force_n",
+    "max_spring_force_n",
+    "max_grasp_force_n",
     "per_robot_max_ee_error_m",
     "lateral_velocity_residual_max",
     "min_time_scale",
@@ -153,7 +169,10 @@ def team_metrics(log: TeamLog) -> dict:
 
     ``object_*`` compare the object's pose with the desired one at the virtual time (the
     slowed timing law); ``max_grasp_distance_deviation_m`` is the largest change of a distance
-    between two end effectors, ``max_internal_force_n`` the largest grasp force,
+    between two end effectors, ``max_internal_force_n`` the largest internal grasp force,
+    ``max_spring_force_n`` the largest the grasp springs predict for the same end-effector
+    positions (the same figure on the kinematic plant), ``max_grasp_force_n`` the largest whole
+    grasp force (weight and inertia included; on the kinematic plant the internal one),
     ``per_robot_max_ee_error_m`` each robot's largest |ee - desired grasp point|,
     ``lateral_velocity_residual_max`` the largest over every base, ``min_time_scale`` the
     smallest lambda (1: never slowed), ``saturation_steps`` how many steps the plant saturated
@@ -167,6 +186,8 @@ def team_metrics(log: TeamLog) -> dict:
         "object_max_heading_error_rad": float(np.abs(obj.heading_error).max()),
         "max_grasp_distance_deviation_m": float(obj.grasp_distance_deviation.max()),
         "max_internal_force_n": float(obj.internal_force.max()),
+        "max_spring_force_n": float(obj.spring_force.max()),
+        "max_grasp_force_n": float(np.linalg.norm(obj.grasp_forces, axis=2).max()),
         "per_robot_max_ee_error_m": [float(r.ee_error.max()) for r in log.robots],
         "lateral_velocity_residual_max": float(
             max(np.abs(r.lateral_residual).max(initial=0.0) for r in log.robots)

@@ -3,8 +3,9 @@
 :class:`KinematicTeamPlant` is one :class:`~wmm_pin.plant.KinematicPlant` per robot (each
 with its own :class:`~wmm_pin.sim_options.SimOptions`, so every perturbation of a single robot
 applies to each member) and the quasi-static object of :class:`~multi.springs.GraspSprings`:
-the object sits where the grasp springs balance and the internal forces follow. A physics
-engine's team plant (one world with every robot and the object) slots in the same way.
+the object sits where the grasp springs balance and the internal forces follow. The physics
+team plant (:class:`~multi.mujoco_team_plant.MujocoTeamPlant`: one world with every robot and
+the object) slots in the same way.
 """
 
 from __future__ import annotations
@@ -29,15 +30,23 @@ class ObjectState(NamedTuple):
 
     Attributes:
         pose: (x, y, z, psi) [m, rad], psi unwrapped.
-        forces: Force of each grasp on the object, n rows of (x, y, z) [N].
-        stretch: Each force's outward component (positive: stretch) [N].
+        forces: Internal force of each grasp on the object (what the grasps exert against each
+            other and moves nothing), n rows of (x, y, z) [N].
+        stretch: Each internal force's outward component (positive: stretch) [N].
         grasp_distance_deviation: Largest change of a distance between two grasps [m].
+        spring_forces: What the grasp springs (:class:`~multi.springs.GraspSprings`) predict
+            for the same end-effector positions, n rows [N] (the kinematic plant's ``forces``).
+        grasp_forces: Each grasp's whole force on the object, its share of the object's weight
+            and inertia included, n rows [N] (the kinematic plant's object is weightless and
+            quasi-static: its ``forces``).
     """
 
     pose: tuple[float, float, float, float]
     forces: list[tuple[float, float, float]]
     stretch: list[float]
     grasp_distance_deviation: float
+    spring_forces: list[tuple[float, float, float]]
+    grasp_forces: list[tuple[float, float, float]]
 
 
 @runtime_checkable
@@ -186,6 +195,8 @@ class KinematicTeamPlant:
             forces,
             springs.stretch(forces, pose),
             grasp_distance_deviation(np.array(points), team.offsets),
+            forces,
+            forces,
         )
 
     def describe(self) -> dict:

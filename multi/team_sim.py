@@ -80,14 +80,20 @@ class _TeamRecorder:
             for i, (recorder, robot) in enumerate(zip(self.robots, self.team.robots, strict=True))
         ]  # fmt: skip
         uses = np.array([s.uses for s in self.signals], dtype=float).reshape(n, size, 2)
+        def rows(name: str) -> np.ndarray:
+            values = [getattr(o, name) for o in self.object]
+            return np.array(values, dtype=float).reshape(n, size, 3)
+
         obj = ObjectLog(
             pose=np.array([o.pose for o in self.object], dtype=float).reshape(n, 4),
             pose_d=np.array([s.pose_d for s in self.signals], dtype=float).reshape(n, 4),
-            forces=np.array([o.forces for o in self.object], dtype=float).reshape(n, size, 3),
+            forces=rows("forces"),
             stretch=np.array([o.stretch for o in self.object], dtype=float).reshape(n, size),
             grasp_distance_deviation=np.array(
                 [o.grasp_distance_deviation for o in self.object], dtype=float
             ),
+            spring_forces=rows("spring_forces"),
+            grasp_forces=rows("grasp_forces"),
         )
         coordinator = CoordinatorLog(
             tau=np.array([s.tau for s in self.signals], dtype=float),

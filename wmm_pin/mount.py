@@ -1,8 +1,8 @@
 """Mounting an arm URDF on a base URDF: one combined description, meshes resolved.
 
 :func:`combine` takes a base description (with a frame to mount on, ``arm_mount`` on the shipped
-``urdf/diff_drive_base.urdf``) and an arm description (a URDF file or an example-robot-data name,
-see :func:`resolve_arm`), and returns the XML of one robot whose tree is the base's with the
+bases; :data:`DEFAULT_BASE` by default) and an arm description (a URDF file or an
+example-robot-data name, see :func:`resolve_arm`), and returns the XML of one robot whose tree is the base's with the
 arm's root link attached to the mount frame by a fixed joint at a given placement.
 
 Names are never merged: a link, joint or material name of the arm that the base already uses is
@@ -36,6 +36,9 @@ if TYPE_CHECKING:
 
 logger = logging.getLogger(__name__)
 
+#: The shipped base an arm is mounted on by default: a mobile manipulator's base (r = 0.1 m,
+#: track 0.4 m, about 30 kg, four casters); ``diff_drive_base.urdf`` is the paper's small base.
+DEFAULT_BASE = "mobile_base.urdf"
 #: Name of the fixed joint that :func:`combine` adds between the mount frame and the arm
 #: (with a number after it when the base already has one).
 MOUNT_JOINT = "arm_mount_fixed_joint"
@@ -290,7 +293,7 @@ def mount_arm(
     from wmm_pin.resources import urdf_path
 
     source = resolve_arm(arm)
-    base_file = Path(base) if base is not None else urdf_path("diff_drive_base.urdf")
+    base_file = Path(base) if base is not None else urdf_path(DEFAULT_BASE)
     if not base_file.is_file():
         raise URDFNotFound(f"base URDF file not found: {base_file}")
     combined = combine(

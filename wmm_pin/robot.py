@@ -226,7 +226,8 @@ class WMM:
         Args:
             arm: A URDF file, or an example-robot-data name (``"panda"``, ``"ur5"``,
                 ``"kinova"``, ...).
-            base: The base URDF (default the shipped ``urdf/diff_drive_base.urdf``).
+            base: The base URDF (default the shipped ``urdf/mobile_base.urdf``, a mobile
+                manipulator's base; ``urdf/diff_drive_base.urdf`` is the paper's small one).
             mount: ``arm_root_to_mount_frame``: ``None`` (identity), a ``pin.SE3``, a 4 x 4
                 matrix, (x, y, z) [m] or (x, y, z, roll, pitch, yaw) [m, rad].
             ee_frame: End-effector frame, an arm name as in the arm's URDF. When ``None``: the

@@ -38,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--robot", metavar="URDF", help="a complete mobile manipulator: URDF or 'tiago'"
     )
-    parser.add_argument("--base", metavar="URDF", help="base URDF (default: diff_drive_base)")
+    parser.add_argument("--base", metavar="URDF", help="base URDF (default: mobile_base)")
     parser.add_argument("--ee-frame", help="end-effector frame")
     parser.add_argument(
         "--mount", nargs=6, type=float, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),

@@ -16,6 +16,7 @@ from controllers.task_space import TaskSpaceGains
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.experiments.schema import DEFAULT_ARMS, PERTURBATION_NAMES
 from wmm_pin.odometry import WheelEncoder
+from wmm_pin.physics.options import PhysicsOptions, check_options
 from wmm_pin.sim_options import SimOptions, whole_steps
 from wmm_pin.trajectory import MotionLimits
 
@@ -28,6 +29,9 @@ DATACLASSES: dict[tuple[str, str], type] = {
     ("scenario", "gains"): SlidingModeGains,
     ("scenario", "limits"): MotionLimits,
     ("track", "gains"): TaskSpaceGains,
+    ("scenario", "physics"): PhysicsOptions,
+    ("track", "physics"): PhysicsOptions,
+    ("team", "physics"): PhysicsOptions,
 }
 #: :class:`SimOptions` fields named otherwise in ``[sim]``.
 _SIM_NAMES = {"encoder": "odometry_ticks", "ticks_per_rev": "odometry_ticks"}
@@ -53,7 +57,22 @@ def check_experiment(exp: Experiment) -> None:
     if exp.kind == "team":
         exp.per_robot("team.arm", robots)
         exp.per_robot("team.max_wheel_speed", robots)
-    robot_options(exp, robots)
+    options = robot_options(exp, robots)
+    if exp.get("sim.plant") == "mujoco":
+        _check_physics(exp, options)
+
+
+def _check_physics(exp: Experiment, options: list[SimOptions]) -> None:
+    """What the MuJoCo plant needs: whole physics steps, no kinematic-only perturbation."""
+    timestep = section_object(exp, "physics", PhysicsOptions).timestep
+    dt = exp.get("sim.dt")
+    if whole_steps(dt, timestep, "sim.dt") < 1:
+        raise InvalidParameter("sim.dt", f"is shorter than the physics step {timestep} s")
+    for index, each in enumerate(options):
+        try:
+            check_options(each)
+        except InvalidParameter as exc:
+            raise exc.renamed(_field(exp, exc.field, index)) from None
 
 
 def check_robot_table(exp: Experiment) -> None:

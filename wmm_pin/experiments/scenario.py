@@ -7,6 +7,7 @@ from collections.abc import Callable
 from controllers.sliding_mode import SlidingModeGains, SlidingModeTracker
 from wmm_pin.experiments.checks import robot_options, section_object
 from wmm_pin.experiments.experiment import Experiment
+from wmm_pin.experiments.plants import physics_figures, robot_plant
 from wmm_pin.experiments.result import Result
 from wmm_pin.experiments.robots import build_robot
 from wmm_pin.metrics import metrics
@@ -55,11 +56,12 @@ def run_scenario(exp: Experiment, progress: Callable[[int, int], None] | None = 
         section_object(exp, "gains", SlidingModeGains),
         period=options.control_period or exp.get("sim.dt"),
     )
+    plant = robot_plant(exp, robot, options)
     log = simulate(
         robot,
         tracker,
         trajectory,
-        options=options,
+        plant=plant,
         duration=exp.get("sim.duration"),
         dt=exp.get("sim.dt"),
         initial_state=displaced_start(trajectory.at(0.0), error),
@@ -68,4 +70,6 @@ def run_scenario(exp: Experiment, progress: Callable[[int, int], None] | None = 
     log.meta["scenario"] = scenario_label(exp)
     log.meta["initial_error"] = list(error)
     log.meta["experiment"] = exp.tables()
-    return Result(exp, (robot,), log, metrics(log), trajectory)
+    figures = {**metrics(log), **physics_figures(plant)}
+    log.meta.update(physics_figures(plant))
+    return Result(exp, (robot,), log, figures, trajectory)

@@ -27,6 +27,7 @@ from wmm_pin.experiments.values import (
     Text,
 )
 from wmm_pin.perturbations import DISTURBANCE_KINDS
+from wmm_pin.physics.options import PhysicsOptions
 from wmm_pin.scenarios import SCENARIOS
 from wmm_pin.sim_options import SimOptions
 from wmm_pin.trajectory import MotionLimits
@@ -53,7 +54,7 @@ ROBOT = Section(
         Key("urdf", Text(file=True), None, "A complete mobile manipulator instead of an arm: a "
             'URDF file or an example-robot-data name (`"tiago"`).'),
         Key("base", Text(file=True), None, "Base URDF the arm is mounted on (unset: the shipped "
-            "`urdf/diff_drive_base.urdf`)."),
+            "`urdf/mobile_base.urdf`; `urdf/diff_drive_base.urdf` is the paper's small base)."),
         Key("ee_frame", Text(), None, "End-effector frame (unset: the arm's known or detected "
             "one)."),
         Key("mount", Numbers(6), None, "Arm placement (x, y, z, roll, pitch, yaw) on the base's "
@@ -79,6 +80,13 @@ DEFAULT_ARMS = {"scenario": "paper", "track": "panda"}
 DT = Key("dt", POSITIVE, 1e-3, "Simulation step.", "s")
 DURATION = Key("duration", POSITIVE, None, "Simulated time (unset: the motion, then time to "
                "settle).", "s")  # fmt: skip
+#: The plants a run can step.
+PLANTS = ("kinematic", "mujoco")
+PLANT = Key("plant", Choice(PLANTS), "kinematic", "The plant: the exact kinematic model, or the "
+            "robot (team and object) in MuJoCo, set up by `[physics]` (needs the `physics` "
+            "extra).")  # fmt: skip
+#: The ``[physics]`` table: the fields of :class:`~wmm_pin.physics.PhysicsOptions`.
+PHYSICS = dataclass_section("physics", PhysicsOptions, "The MuJoCo plant (`sim.plant = \"mujoco\"`)")
 #: Perturbation and sensing keys of ``[sim]``, the :class:`~wmm_pin.sim_options.SimOptions`
 #: fields (``odometry_ticks`` builds its encoder). The same in every kind of file; in a team
 #: file each may be one value or one per robot, except the team-wide ``control_period``, ``seed``.
@@ -140,7 +148,9 @@ SCENARIO = Schema(
         Section("goal", POSTURE_KEYS, "Goal posture (with `[start]`)."),
         dataclass_section("limits", MotionLimits, "Limits of the planned base motion"),
         dataclass_section("gains", SlidingModeGains, "The sliding-mode tracker's gains"),
-        Section("sim", (DT, DURATION, *PERTURBATIONS), "Simulation, sensing and perturbations."),
+        Section("sim", (DT, DURATION, PLANT, *PERTURBATIONS), "Simulation, sensing and "
+                "perturbations."),
+        PHYSICS,
     ),
     "The paper's posture-to-posture manoeuvre, tracked by the sliding-mode tracker.",
 )  # fmt: skip
@@ -168,8 +178,10 @@ TRACK = Schema(
             DT.with_default(0.01),
             DURATION,
             Key("settle_from", NON_NEGATIVE, 5.0, "Start of the steady part of the run.", "s"),
+            PLANT,
             *PERTURBATIONS,
         ), "Simulation, sensing and perturbations."),
+        PHYSICS,
     ),
     "An end-effector path tracked by the task-space tracker (one QP per step).",
 )  # fmt: skip
@@ -182,8 +194,8 @@ TEAM = Schema(
             Key("robots", Integer(low=1, high=MAX_ROBOTS), 3, "How many robots."),
             Key("arm", Text(file=True), "panda", 'Arm of each robot on the shipped base (`"paper"`'
                 ": the paper's robot).", "", True),
-            Key("max_wheel_speed", POSITIVE, 12.0, "Wheel speed limit of each robot.", "rad/s",
-                True),
+            Key("max_wheel_speed", POSITIVE, None, "Wheel speed limit of each robot (unset: "
+                "0.48 m/s at its wheels' rim).", "rad/s", True),
             Key("stiffness", POSITIVE, 1e4, "Grasp spring stiffness.", "N/m"),
         ), "The robots."),
         Section("payload", (
@@ -196,6 +208,10 @@ TEAM = Schema(
             Key("width", POSITIVE, 1.0, "Table: width.", "m"),
             Key("height", POSITIVE, None, "Height it is carried at (unset: the median of the "
                 "arms' ready end-effector heights).", "m"),
+            Key("mass", POSITIVE, 2.0, "Its mass (the MuJoCo plant's object has it; the "
+                "kinematic plant's is weightless).", "kg"),
+            Key("inertia", Numbers(3, POSITIVE), None, "Principal moments of inertia about its "
+                "axes (unset: a uniform box of its size and mass).", "kg m^2"),
         ), "The carried object."),
         Section("path", (
             Key("kind", Choice(("s-curve", "line")), "s-curve", "The object's path."),
@@ -220,9 +236,11 @@ TEAM = Schema(
             Key("settle", POSITIVE, 2.0, "Time simulated after the timing law has ended.", "s"),
             Key("initial_error", NON_NEGATIVE, 0.0, "Move each base this far at the start, in a "
                 "fan of directions.", "m"),
+            PLANT,
             *PERTURBATIONS,
         ), "Simulation, sensing and perturbations; per-robot keys take one value for every "
            "robot or a list of one per robot."),
+        PHYSICS,
     ),
     "Several robots carry one object along a path.",
 )  # fmt: skip

@@ -9,6 +9,7 @@ base URDF's 30 rad/s so that, at a walking-pace object, the wheel limits matter.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 
@@ -24,10 +25,15 @@ from multi.team_log import team_metrics
 from multi.team_sim import simulate_team
 from wmm_pin.experiments.checks import robot_options
 from wmm_pin.experiments.experiment import Experiment
+from wmm_pin.experiments.plants import physics_figures, team_plant
 from wmm_pin.experiments.result import TeamResult
 from wmm_pin.kinematics import ee_position
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
+
+
+#: Speed of the wheels' rim at the default wheel speed limit of a team robot [m/s].
+RIM_SPEED = 0.48
 
 
 def build_robots(exp: Experiment) -> list[WMM]:
@@ -37,25 +43,37 @@ def build_robots(exp: Experiment) -> list[WMM]:
     for arm, limit in zip(
         exp.per_robot("team.arm", count), exp.per_robot("team.max_wheel_speed", count), strict=True
     ):
-        if arm == "paper":
-            robots.append(WMM.paper(max_wheel_speed=limit))
-        else:
-            robots.append(WMM.mount(arm, max_wheel_speed=limit))
+        if limit is None:
+            limit = RIM_SPEED / _wheel_radius(arm)
+        robots.append(_build(arm, limit))
     return robots
+
+
+@functools.lru_cache(maxsize=32)
+def _wheel_radius(arm: str) -> float:
+    """Wheel radius of the robot ``arm`` makes [m] (built once per arm and process)."""
+    return _build(arm, None).base.wheel_radius
+
+
+def _build(arm: str, limit: float | None) -> WMM:
+    if arm == "paper":
+        return WMM.paper(max_wheel_speed=limit)
+    return WMM.mount(arm, max_wheel_speed=limit)
 
 
 def build_payload(exp: Experiment) -> Payload:
     """The payload, sized for the team."""
     kind, length = exp.get("payload.kind"), exp.get("payload.length")
+    body = {"mass": exp.get("payload.mass"), "inertia": exp.get("payload.inertia")}
     if kind == "bar":
-        return Payload.bar(length or 1.2)
+        return Payload.bar(length or 1.2, **body)
     if kind == "table":
-        return Payload.table(length or 1.6, exp.get("payload.width"))
+        return Payload.table(length or 1.6, exp.get("payload.width"), **body)
     count = exp.get("team.robots")
     radius = exp.get("payload.radius")
     if radius is None:  # about 0.8 m of rim per robot, at least 0.6 m
         radius = max(0.6, 0.8 * count / (2.0 * math.pi))
-    return Payload.plate(radius, count)
+    return Payload.plate(radius, count, **body)
 
 
 def build_trajectory(exp: Experiment, robots: list[WMM]) -> ObjectTrajectory:
@@ -110,10 +128,11 @@ def run_team(exp: Experiment, progress: Callable[[int, int], None] | None = None
         The team, its log and :func:`~multi.team_log.team_metrics`.
     """
     team, coordinator, states = build_team(exp)
+    plant = team_plant(exp, team, robot_options(exp, team.size))
     log = simulate_team(
         team,
         coordinator,
-        options=robot_options(exp, team.size),
+        plant=plant,
         dt=exp.get("sim.dt"),
         duration=exp.get("sim.duration"),
         settle=exp.get("sim.settle"),
@@ -121,7 +140,8 @@ def run_team(exp: Experiment, progress: Callable[[int, int], None] | None = None
         progress=progress,
     )
     log.meta["experiment"] = exp.tables()
-    return TeamResult(exp, team, log, team_metrics(log))
+    log.meta.update(physics_figures(plant))
+    return TeamResult(exp, team, log, {**team_metrics(log), **physics_figures(plant)})
 
 
 def fan_offsets(count: int, size: float, centre: float = 0.5, spread: float = 0.6) -> np.ndarray:

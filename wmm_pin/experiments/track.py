@@ -20,6 +20,7 @@ from wmm_pin import ee_paths
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.experiments.checks import robot_options, section_object
 from wmm_pin.experiments.experiment import Experiment
+from wmm_pin.experiments.plants import physics_figures, robot_plant
 from wmm_pin.experiments.result import Result
 from wmm_pin.experiments.robots import build_robot, start_state
 from wmm_pin.kinematics import ee_position, mount_position
@@ -81,16 +82,18 @@ def run_track(exp: Experiment, progress: Callable[[int, int], None] | None = Non
         robot, section_object(exp, "gains", TaskSpaceGains), period=options.control_period or dt
     )
     duration = exp.get("sim.duration")
+    plant = robot_plant(exp, robot, options)
     log = simulate(
         robot,
         tracker,
         trajectory,
-        options=options,
+        plant=plant,
         duration=trajectory.duration + SETTLE if duration is None else duration,
         dt=dt,
         initial_state=state,
         progress=progress,
     )
     log.meta["experiment"] = exp.tables()
-    figures = tracking_figures(robot, log, exp.get("sim.settle_from"))
+    figures = {**tracking_figures(robot, log, exp.get("sim.settle_from")), **physics_figures(plant)}
+    log.meta.update(physics_figures(plant))
     return Result(exp, (robot,), log, figures, trajectory)

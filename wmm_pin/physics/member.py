@@ -30,7 +30,8 @@ import numpy as np
 import pinocchio as pin
 
 from wmm_pin.base import DiffDriveBase
-from wmm_pin.errors import InvalidParameter, InvalidState, PhysicsModelError
+from wmm_pin.errors import InvalidState, PhysicsModelError
+from wmm_pin.physics.options import check_options
 from wmm_pin.plant import Applied
 from wmm_pin.robot import WMM
 from wmm_pin.sensing import Sensors
@@ -39,27 +40,6 @@ from wmm_pin.state import Command, State
 
 if TYPE_CHECKING:
     from wmm_pin.physics.world import World
-
-#: :class:`SimOptions` fields the physics plant refuses, with the physical way to get them.
-KINEMATIC_ONLY = {
-    "slip": "slip comes from the floor's friction (physics.friction)",
-    "slip_spread": "slip comes from the floor's friction (physics.friction)",
-    "disturbance": "the base moves as its wheels and the floor make it",
-    "joint_disturbance": "the joints move as their servos make them",
-}
-
-
-def check_options(options: SimOptions) -> None:
-    """Refuse the kinematic plant's invented perturbations (see the module docstring).
-
-    Raises:
-        InvalidParameter: Naming the field (``slip``, ``disturbance``...).
-    """
-    for name, reason in KINEMATIC_ONLY.items():
-        value = getattr(options, name)
-        if (any(v > 0 for v in value) if isinstance(value, tuple) else value > 0):
-            raise InvalidParameter(name, f"not with the MuJoCo plant: {reason}")
-
 
 class WorldRobot:
     """Robot ``index`` of ``world`` (see the module docstring).

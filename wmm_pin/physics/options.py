@@ -13,6 +13,7 @@ from dataclasses import asdict, dataclass
 
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.geometry import require_positive
+from wmm_pin.sim_options import SimOptions
 
 #: What the arm joints' servos track: ``"position"`` (the commanded rates integrated, with the
 #: rates as a velocity feedforward) or ``"velocity"`` (the commanded rates only).
@@ -93,3 +94,25 @@ class PhysicsOptions:
     def describe(self) -> dict:
         """The options as JSON-serialisable data."""
         return asdict(self)
+
+
+#: :class:`~wmm_pin.sim_options.SimOptions` fields the physics plant refuses: the kinematic
+#: plant's invented perturbations, which physics produces (or not) by itself.
+KINEMATIC_ONLY = {
+    "slip": "slip comes from the floor's friction (physics.friction)",
+    "slip_spread": "slip comes from the floor's friction (physics.friction)",
+    "disturbance": "the base moves as its wheels and the floor make it",
+    "joint_disturbance": "the joints move as their servos make them",
+}
+
+
+def check_options(options: SimOptions) -> None:
+    """Refuse the options of :data:`KINEMATIC_ONLY` (set, non-zero) for the physics plant.
+
+    Raises:
+        InvalidParameter: Naming the field (``slip``, ``disturbance``...).
+    """
+    for name, reason in KINEMATIC_ONLY.items():
+        value = getattr(options, name)
+        if any(v > 0 for v in value) if isinstance(value, tuple) else value > 0:
+            raise InvalidParameter(name, f"not with the MuJoCo plant: {reason}")

@@ -105,7 +105,7 @@ class MujocoPlant:
         """
         seed, generator = seeded(self.options, rng)
         world = self.world
-        mujoco.mj_resetData(world.model, world.data)
+        world.reset()
         self.member.place(state)
         world.forward()
         world.advance(self._settle)

@@ -130,9 +130,15 @@ class World:
             self._object_body = model.body("object").id
             joint = model.joint("object_free")
             self._object_q, self._object_v = int(joint.qposadr[0]), int(joint.dofadr[0])
-            self._grasp_ids = [model.equality(f"grasp{k}").id for k in range(len(carried.grasps))]
+            count = len(carried.grasps)
+            self._grasp_ids = [model.equality(f"grasp{k}").id for k in range(count)]
+            self._grasp_sites = [model.site(f"grasp{k}_site").id for k in range(count)]
 
     # ------------------------------------------------------------------ placing
+    def reset(self) -> None:
+        """Every position, velocity, force and solver warm start back to the compiled model's."""
+        mujoco.mj_resetData(self.model, self.data)
+
     def place_robot(self, index: int, pose: tuple[float, float, float], q: np.ndarray) -> None:
         """Put robot ``index`` at the base pose (x, y, phi) [m, rad] with its arm at ``q``, at rest.
 
@@ -157,6 +163,14 @@ class World:
     def forward(self) -> None:
         """Recompute everything derived from the positions (after placing)."""
         mujoco.mj_forward(self.model, self.data)
+
+    def kinematics(self) -> None:
+        """Recompute the bodies' and sites' poses from the positions now.
+
+        After a step, MuJoCo's poses are those at the start of the step; this brings them to
+        its end (without touching the simulation).
+        """
+        mujoco.mj_kinematics(self.model, self.data)
 
     # ------------------------------------------------------------------ commanding
     def set_controls(self, index: int, ctrl: np.ndarray) -> None:
@@ -218,6 +232,10 @@ class World:
         w, qx, qy, qz = d.xquat[body]
         yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         return float(x), float(y), float(z), yaw
+
+    def grasp_points(self) -> np.ndarray:
+        """World positions of the object's grasp sites, shape (n, 3) [m] (a copy)."""
+        return self.data.site_xpos[self._grasp_sites].copy()
 
     def grasp_forces(self) -> np.ndarray:
         """The force of each grasp on the object, shape (n, 3), world frame [N].
