@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 
-from wmm_pin.experiments.schema import PERTURBATIONS, Key
+from wmm_pin.experiments.schema import PERTURBATIONS, PLANTS, Key
 from wmm_pin.experiments.values import Choice, Flag, Integer, Numbers
 
 #: Metavariables of the vector flags.
@@ -25,6 +25,15 @@ def flag(key: Key) -> str:
 
 def _help(key: Key) -> str:
     return key.doc + (f" [{key.unit}]" if key.unit else "")
+
+
+def add_plant_flag(parser: argparse.ArgumentParser) -> None:
+    """``--plant {kinematic,mujoco}``: sets ``sim.plant`` (unset: the file's, else kinematic)."""
+    parser.add_argument(
+        "--plant", choices=PLANTS, default=None,
+        help="the plant: the exact kinematic model (default) or the robot in MuJoCo "
+        "(pip install 'wmm-pin[physics]'; settings in the file's [physics] table)",
+    )  # fmt: skip
 
 
 def add_sim_flags(parser: argparse.ArgumentParser, exclude: tuple[str, ...] = ()) -> None:

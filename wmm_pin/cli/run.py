@@ -5,12 +5,14 @@ from __future__ import annotations
 import argparse
 
 from wmm_pin.cli._report import add_output_arguments, execute, label_of
+from wmm_pin.cli._sim_flags import add_plant_flag
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``run``."""
     run = sub.add_parser("run", help="run an experiment file (scenario, track or team)")
     run.add_argument("experiment", help="the .toml file (see docs/experiments.md)")
+    add_plant_flag(run)
     add_output_arguments(run)
     run.set_defaults(func=run_file)
 
@@ -20,4 +22,6 @@ def run_file(args: argparse.Namespace) -> int:
     from wmm_pin.experiments import load_experiment
 
     exp = load_experiment(args.experiment)
+    if args.plant is not None:
+        exp = exp.updated({"sim.plant": args.plant}, {"sim.plant": "--plant"})
     return execute(exp, args, label_of(exp, args.experiment))

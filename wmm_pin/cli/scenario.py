@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from wmm_pin.cli._report import add_output_arguments, execute
-from wmm_pin.cli._sim_flags import add_sim_flags, flag_values
+from wmm_pin.cli._sim_flags import add_plant_flag, add_sim_flags, flag_values
 
 #: Encoder resolution used by ``--odometry`` when ``--ticks`` is not given.
 DEFAULT_TICKS = 2048
@@ -14,6 +14,7 @@ FLAGS = (
     ("--dt", "dt", "sim.dt"),
     ("--duration", "duration", "sim.duration"),
     ("--initial-error", "initial_error", "scenario.initial_error"),
+    ("--plant", "plant", "sim.plant"),
 )
 
 
@@ -21,6 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add ``scenario``."""
     parser = sub.add_parser("scenario", help="run one of the paper's scenarios (Tables 1, 2)")
     parser.add_argument("number", choices=("1", "2"), help="scenario number")
+    add_plant_flag(parser)
     add_output_arguments(parser)
     parser.add_argument("--dt", type=float, help="simulation step [s] (default 0.001)")
     parser.add_argument("--duration", type=float, help="simulated time [s]")

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 
 from wmm_pin.cli._report import add_output_arguments, execute, label_of
-from wmm_pin.cli._sim_flags import add_sim_flags, flag_values
+from wmm_pin.cli._sim_flags import add_plant_flag, add_sim_flags, flag_values
 
 #: Flags that set one experiment key each: (flag, dest, key).
 FLAGS = (
@@ -23,6 +23,7 @@ FLAGS = (
     ("--initial-error", "initial_error", "sim.initial_error"),
     ("--dt", "dt", "sim.dt"),
     ("--duration", "duration", "sim.duration"),
+    ("--plant", "plant", "sim.plant"),
 )
 
 
@@ -44,6 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--initial-error", type=float, help="move each base this far [m]")
     parser.add_argument("--dt", type=float, help="control and simulation step [s]")
     parser.add_argument("--duration", type=float, help="simulated time [s]")
+    add_plant_flag(parser)
     add_output_arguments(parser)
     add_sim_flags(parser)
     parser.set_defaults(func=run)

@@ -41,6 +41,19 @@ from wmm_pin.state import Command, State
 if TYPE_CHECKING:
     from wmm_pin.physics.world import World
 
+def _weighs(member: WorldRobot, robot: WMM) -> bool:
+    """Whether gravity loads the arm's joints at all (not when they all turn about the vertical).
+
+    Checked at the ready posture and a few random ones (seeded: the same answer every time).
+    """
+    rng = np.random.default_rng(0)
+    lower = np.where(np.isfinite(robot.q_lower), robot.q_lower, -np.pi)
+    upper = np.where(np.isfinite(robot.q_upper), robot.q_upper, np.pi)
+    postures = [robot.ready_state().q] + [rng.uniform(lower, upper) for _ in range(3)]
+    member._gravity = True
+    return any(float(np.abs(member._gravity_torques(q)).max(initial=0.0)) > 1e-9 for q in postures)
+
+
 class WorldRobot:
     """Robot ``index`` of ``world`` (see the module docstring).
 
@@ -65,8 +78,6 @@ class WorldRobot:
         self.sensors = Sensors(robot, options)
         self._sensed = not self.sensors.exact
         self._signs = [float(w.sign) for w in robot.wheels]
-        self._position_servo = parts.arm_servo == "position"
-        self._gravity = parts.gravity_compensation
         self._pin_data = robot.model.createData()
         self._config = robot.configuration(robot.neutral_state())
         self._simple_arm = all(n == 1 for n in robot.arm_nq)
@@ -75,26 +86,26 @@ class WorldRobot:
         self._arm_v = np.array(
             [model.idx_vs[model.getJointId(n)] for n in robot.arm_joints], dtype=int
         )
-        kp = np.array(parts.arm_kp)
-        effort = np.array(parts.arm_effort)
+        self._gravity = parts.gravity_compensation and _weighs(self, robot)
+        # every servo (two wheels, then the arm joints) as one vector of joint coordinates
+        kp = np.array([parts.wheel_kp, parts.wheel_kp, *parts.arm_kp])
+        effort = np.array([*parts.wheel_effort, *parts.arm_effort])
         with np.errstate(divide="ignore", invalid="ignore"):
             self._band = np.where(kp > 0, effort / kp, np.inf)
-        self._lower, self._upper = robot.q_lower, robot.q_upper
-        self._wheel_band = [e / parts.wheel_kp for e in parts.wheel_effort]
-        self._wheel_target = [0.0, 0.0]
-        self._wheel_joint = [0.0, 0.0]
+        self._lower = np.concatenate([[-np.inf, -np.inf], robot.q_lower])
+        self._upper = np.concatenate([[np.inf, np.inf], robot.q_upper])
+        self._joints = np.zeros(2 + robot.n_arm)  # measured wheel (joint) angles and arm joints
+        self._target = np.zeros(2 + robot.n_arm)  # the servos' integrated targets
+        self._rates = np.zeros(2 + robot.n_arm)
+        #: The servos' (position, velocity, feed-forward) setpoints, laid out as MuJoCo's ctrl.
+        self._ctrl = np.zeros((2 + robot.n_arm, 3))
         self._wheel_zero = [0.0, 0.0]
-        inputs = 3 if self._position_servo else 2
-        #: The robot's servo setpoints: 2 per wheel (angle, rate), then ``inputs`` per joint.
-        self._ctrl = np.zeros(4 + inputs * robot.n_arm)
-        self._arm_ctrl = self._ctrl[4:].reshape(robot.n_arm, inputs)
         self._substep = world.timestep
         self.seed = 0
         self.t = 0.0
         self.state = robot.neutral_state()
         self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
         self.wheel_angles = (0.0, 0.0)
-        self._target = self.state.q.copy()
         #: Largest |wheel servo torque| seen at the end of a step since the start [N m].
         self.peak_wheel_torque = 0.0
 
@@ -102,26 +113,26 @@ class WorldRobot:
         """Put the robot at ``state``, at rest, its servos holding it (before the world settles)."""
         self.robot.check_state(state)
         self.state = state
-        self._target = np.array(state.q, dtype=float)
-        self.world.place_robot(self.index, state.pose, self._target)
-        self._ctrl[:4] = 0.0  # wheels held at angle 0, at rest
-        arm = self._arm_ctrl
-        arm[:] = 0.0
-        arm[:, -1] = self._gravity_torques(self._target)
-        if self._position_servo:
-            arm[:, 0] = self._target
-        self.world.set_controls(self.index, self._ctrl)
+        q = np.array(state.q, dtype=float)
+        self.world.place_robot(self.index, state.pose, q)
+        self._joints[:2] = 0.0
+        self._joints[2:] = q
+        self._target[:] = self._joints
+        ctrl = self._ctrl
+        ctrl[:, 0] = self._target
+        ctrl[:, 1] = 0.0
+        ctrl[2:, 2] = self._gravity_torques(q)
+        self.world.set_controls(self.index, ctrl)
 
     def start(self, seed: int, rng: np.random.Generator) -> None:
         """Take the settled robot as the state at t = 0, wheels at 0; sensors from ``rng``."""
         self.seed = seed
         self.t = 0.0
         self._wheel_zero = [float(a) for a in self.world.wheel_angles(self.index)]
-        self._wheel_target = list(self._wheel_zero)
         self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
         self.peak_wheel_torque = 0.0
         self.state = self._read()
-        self._target = np.array(self.state.q, dtype=float)
+        self._target[:] = self._joints
         self.sensors.reset(self.state, rng)
 
     def command(self, command: Command, dt: float) -> None:
@@ -144,34 +155,23 @@ class WorldRobot:
             left, right = base.wheel_speeds(v, w)
             saturated = True
         self.applied = Applied(v, w, left, right, saturated)
-        # each servo tracks a ramp, start + rate t, integrated from the commanded rate: its
+        # each servo tracks a ramp, target + rate t, integrated from the commanded rate: its
         # position setpoint is the ramp's mean at the starts of the physics steps (MuJoCo's
         # position term acts on the position at the start of each), and the ramp's end stays
-        # within the servo's saturation band of the measured position (anti wind-up)
-        lead = 0.5 * (dt - self._substep)
-        ctrl, target, joint, band = self._ctrl, self._wheel_target, self._wheel_joint, self._wheel_band
-        rate_left, rate_right = self._signs[0] * left, self._signs[1] * right
-        ctrl[0] = target[0] + rate_left * lead
-        ctrl[1] = rate_left
-        ctrl[2] = target[1] + rate_right * lead
-        ctrl[3] = rate_right
-        end = target[0] + rate_left * dt
-        target[0] = min(max(end, joint[0] - band[0]), joint[0] + band[0])
-        end = target[1] + rate_right * dt
-        target[1] = min(max(end, joint[1] - band[1]), joint[1] + band[1])
-        if q.shape[0]:
-            rates = qdot
-            limit = self.options.joint_rate_limit
-            if limit is not None:
-                rates = np.minimum(np.maximum(rates, -limit), limit)
-            start = self._target
-            arm = self._arm_ctrl
-            arm[:, -2] = rates
-            arm[:, -1] = self._gravity_torques(q)
-            if self._position_servo:
-                arm[:, 0] = start + rates * lead
-                end = np.minimum(np.maximum(start + rates * dt, q - self._band), q + self._band)
-                self._target = np.minimum(np.maximum(end, self._lower), self._upper)
+        # within the servo's saturation band of the measured position (anti wind-up) and
+        # within the joint limits
+        rates, target, joints, band = self._rates, self._target, self._joints, self._band
+        rates[0] = self._signs[0] * left
+        rates[1] = self._signs[1] * right
+        limit = self.options.joint_rate_limit
+        rates[2:] = qdot if limit is None else np.clip(qdot, -limit, limit)
+        ctrl = self._ctrl
+        ctrl[:, 0] = target + rates * (0.5 * (dt - self._substep))
+        ctrl[:, 1] = rates
+        ctrl[2:, 2] = self._gravity_torques(q)
+        low = np.maximum(joints - band, self._lower)
+        high = np.minimum(joints + band, self._upper)
+        np.clip(target + rates * dt, low, high, out=target)
         self.world.set_controls(self.index, ctrl)
 
     def update(self, dt: float) -> State:
@@ -223,7 +223,9 @@ class WorldRobot:
         if not math.isfinite(x + y + phi + left + right + sum(arm)):
             raise PhysicsModelError("the physics simulation became non-finite")
         q.flags.writeable = False
-        self._wheel_joint = [left, right]
+        joints = self._joints
+        joints[0], joints[1] = left, right
+        joints[2:] = q
         zero, signs = self._wheel_zero, self._signs
         self.wheel_angles = ((left - zero[0]) * signs[0], (right - zero[1]) * signs[1])
         return State.trusted(x, y, phi, q)

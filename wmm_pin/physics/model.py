@@ -46,6 +46,8 @@ ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
 FLOOR_PRIORITY, CASTER_PRIORITY = 1, 2
 #: pid actuator inputs: position, velocity and feed-forward setpoints.
 PID_POS, PID_VEL, PID_FF = 1, 2, 4
+#: The inputs of every servo (wheels and arm), in this order in MuJoCo's ``ctrl``.
+SERVO_INPUTS = PID_POS | PID_VEL | PID_FF
 _PRIMITIVES = (
     mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_ELLIPSOID,
     mujoco.mjtGeom.mjGEOM_CYLINDER, mujoco.mjtGeom.mjGEOM_BOX,
@@ -278,7 +280,7 @@ def _wheel_actuators(
         actuator = spec.add_actuator(
             name=f"{wheel.joint}_servo", target=wheel.joint, trntype=mujoco.mjtTrn.mjTRN_JOINT
         )
-        actuator.set_to_pid(kp=kp, kv=kv, ctrlspec=PID_POS | PID_VEL)
+        actuator.set_to_pid(kp=kp, kv=kv, ctrlspec=SERVO_INPUTS)
         _limit(joint, actuator, effort)
     return kp, kv, (efforts[0], efforts[1])
 
@@ -300,10 +302,9 @@ def _arm_actuators(
         )
         if physics.arm_servo == "position":
             kp, kv = moment * omega**2, 2.0 * zeta * moment * omega
-            actuator.set_to_pid(kp=kp, kv=kv, ctrlspec=PID_POS | PID_VEL | PID_FF)
-        else:
+        else:  # no position term: the position setpoint is there, with no gain
             kp, kv = 0.0, moment * omega
-            actuator.set_to_pid(kp=0.0, kv=kv, ctrlspec=PID_VEL | PID_FF)
+        actuator.set_to_pid(kp=kp, kv=kv, ctrlspec=SERVO_INPUTS)
         _limit(joint, actuator, effort)
         kps.append(kp)
         kvs.append(kv)

@@ -58,29 +58,26 @@ class _Indices:
         arm = [model.joint(prefix + name) for name in parts.arm_joints]
         self.arm_q = np.array([int(j.qposadr[0]) for j in arm], dtype=int)
         self.arm_v = np.array([int(j.dofadr[0]) for j in arm], dtype=int)
-        self.wheel_ctrl = np.array(
-            [int(model.actuator_ctrladr[model.actuator(prefix + f"{n}_servo").id]) for n in parts.wheel_joints]
-        )
-        self.wheel_actuators = np.array(
-            [model.actuator(prefix + f"{n}_servo").id for n in parts.wheel_joints]
-        )
-        arm_ids = [model.actuator(prefix + f"{n}_servo").id for n in parts.arm_joints]
-        self.arm_ctrl = np.array([int(model.actuator_ctrladr[i]) for i in arm_ids], dtype=int)
-        self.arm_actuators = np.array(arm_ids, dtype=int)
+        ids = [model.actuator(prefix + f"{n}_servo").id for n in parts.wheel_joints]
+        self.wheel_actuators = np.array(ids, dtype=int)
+        #: The wheel servos' entries of MuJoCo's actuator arrays, as a slice.
+        self.wheel_torques = slice(ids[0], ids[0] + 2)
+        if ids[1] != ids[0] + 1:
+            raise PhysicsModelError("the robot's servos are not laid out as the plant expects")
+        ids += [model.actuator(prefix + f"{n}_servo").id for n in parts.arm_joints]
+        first = int(model.actuator_ctrladr[ids[0]])
+        #: The robot's ctrl entries, one slice: (position, velocity, feed-forward) setpoints of
+        #: its left and right wheel servos, then of each arm servo.
+        self.ctrl = slice(first, first + 3 * len(ids))
+        expected = [first + 3 * k for k in range(len(ids))]
+        if [int(model.actuator_ctrladr[i]) for i in ids] != expected:
+            raise PhysicsModelError("the robot's servos are not laid out as the plant expects")
         self.ee_site = model.site(prefix + parts.ee_site).id
         #: qpos entries of (x, y, quaternion, left and right wheel angles, arm joints).
         self.positions = np.concatenate(
             [np.arange(self.free_q, self.free_q + 2), np.arange(self.free_q + 3, self.free_q + 7),
              self.wheel_q, self.arm_q]
         ).astype(int)  # fmt: skip
-        first = int(model.actuator_ctrladr[self.wheel_actuators[0]])
-        count = 4 + sum(int(model.actuator_ctrlnum[i]) for i in arm_ids)
-        #: The robot's ctrl entries: its wheel servos' then its arm servos', in one slice.
-        self.ctrl = slice(first, first + count)
-        if list(self.wheel_ctrl) != [first, first + 2] or (
-            arm_ids and int(model.actuator_ctrladr[arm_ids[0]]) != first + 4
-        ):
-            raise PhysicsModelError("the robot's servos are not laid out as the plant expects")
 
 
 class World:
@@ -174,8 +171,9 @@ class World:
 
     # ------------------------------------------------------------------ commanding
     def set_controls(self, index: int, ctrl: np.ndarray) -> None:
-        """Set every servo setpoint of robot ``index`` (laid out as its ``ctrl`` slice)."""
-        self.data.ctrl[self.robots[index].ctrl] = ctrl
+        """Set every servo setpoint of robot ``index``: (position, velocity, feed-forward) rows
+        of its left wheel, right wheel and arm joints, shape (2 + n_arm, 3)."""
+        self.data.ctrl[self.robots[index].ctrl] = ctrl.reshape(-1)
 
     def positions(self, index: int) -> list[float]:
         """Robot ``index``'s x, y [m], base quaternion, wheel angles and arm positions."""
@@ -183,9 +181,8 @@ class World:
 
     def largest_wheel_torque(self, index: int) -> float:
         """Largest |torque| of robot ``index``'s wheel servos over the last step [N m]."""
-        force = self.data.actuator_force
-        left, right = self.robots[index].wheel_actuators
-        return max(abs(float(force[left])), abs(float(force[right])))
+        left, right = self.data.actuator_force[self.robots[index].wheel_torques].tolist()
+        return max(abs(left), abs(right))
 
     def advance(self, steps: int) -> None:
         """Take ``steps`` physics steps."""
