@@ -117,15 +117,16 @@ def test_written_urdf_has_absolute_existing_meshes(mounted_robots, tmp_path):
 
 
 def test_mount_placement_puts_the_arm_root_where_asked():
-    """arm_mount is 0.25 m ahead of the axle, 0.10 m up; the mount adds (x, y, z, r, p, y)."""
+    """arm_mount (urdf/mobile_base.urdf) is 0.18 m ahead of the axle, 0.26 m up; the mount adds
+    (x, y, z, r, p, y)."""
     yaw = math.pi / 2
     robot = WMM.mount(urdf_path("compact_arm"), mount=(0.05, 0.0, 0.02, 0.0, 0.0, yaw))
     state = State(1.0, 2.0, 0.3, robot.ready_state().q)
     # first arm joint: 0.08 m above the pedestal origin, at the mount point
-    expected_xy = np.array([1.0, 2.0]) + 0.30 * np.array([math.cos(0.3), math.sin(0.3)])
+    expected_xy = np.array([1.0, 2.0]) + 0.23 * np.array([math.cos(0.3), math.sin(0.3)])
     first = mount_position(robot, state)
     np.testing.assert_allclose(first[:2], expected_xy, atol=1e-12)
-    assert first[2] == pytest.approx(0.10 + 0.02 + 0.08, abs=1e-12)
+    assert first[2] == pytest.approx(0.26 + 0.02 + 0.08, abs=1e-12)
     # turning the mount by yaw turns the arm's zero direction: with turret_yaw = -yaw the arm
     # points where the unturned one points with turret_yaw = 0
     plain = WMM.mount(urdf_path("compact_arm"), mount=(0.05, 0.0, 0.02))
@@ -284,4 +285,4 @@ def test_arm_joint_named_like_its_own_link_is_renamed(tmp_path):
     assert robot.locked["finger_joint"] == 0.01
     # the hand is 0.3 m from the shoulder along the upper arm: straight out at q = 0
     state = State(0.0, 0.0, 0.0, [0.0, 0.0])
-    np.testing.assert_allclose(ee_position(robot, state), [0.25 + 0.3, 0.0, 0.1 + 0.1], atol=1e-12)
+    np.testing.assert_allclose(ee_position(robot, state), [0.18 + 0.3, 0.0, 0.26 + 0.1], atol=1e-12)

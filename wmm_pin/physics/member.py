@@ -156,22 +156,21 @@ class WorldRobot:
             saturated = True
         self.applied = Applied(v, w, left, right, saturated)
         # each servo tracks a ramp, target + rate t, integrated from the commanded rate: its
-        # position setpoint is the ramp's mean at the starts of the physics steps (MuJoCo's
-        # position term acts on the position at the start of each), and the ramp's end stays
-        # within the servo's saturation band of the measured position (anti wind-up) and
-        # within the joint limits
+        # position setpoint is the ramp's mean at the ends of the physics steps (the discrete
+        # integrator takes a servo's position and velocity terms at the end of each step), and
+        # the ramp's end stays within the servo's saturation band of the measured position
+        # (anti wind-up) and within the joint limits
         rates, target, joints, band = self._rates, self._target, self._joints, self._band
         rates[0] = self._signs[0] * left
         rates[1] = self._signs[1] * right
         limit = self.options.joint_rate_limit
         rates[2:] = qdot if limit is None else np.clip(qdot, -limit, limit)
         ctrl = self._ctrl
-        ctrl[:, 0] = target + rates * (0.5 * (dt - self._substep))
+        ctrl[:, 0] = target + rates * (0.5 * (dt + self._substep))
         ctrl[:, 1] = rates
         ctrl[2:, 2] = self._gravity_torques(q)
-        low = np.maximum(joints - band, self._lower)
-        high = np.minimum(joints + band, self._upper)
-        np.clip(target + rates * dt, low, high, out=target)
+        lag = np.clip(target - joints, -band, band)  # the servo's lag, as it may be at most
+        np.clip(joints + lag + rates * dt, self._lower, self._upper, out=target)
         self.world.set_controls(self.index, ctrl)
 
     def update(self, dt: float) -> State:
@@ -182,12 +181,28 @@ class WorldRobot:
         """
         self.t += dt
         self.state = self._read()
-        torque = self.world.largest_wheel_torque(self.index)
+        torque = self.wheel_torque()
         if torque > self.peak_wheel_torque:
             self.peak_wheel_torque = torque
         if self._sensed:
             self.sensors.sense(self.t, self.state, self.wheel_angles)
         return self.state
+
+    def wheel_torque(self) -> float:
+        """Largest |torque| the wheel servos applied over the last physics step [N m].
+
+        The discrete integrator takes a servo's terms at the end of the step, so this is
+        kp (setpoint - angle) + kv (rate setpoint - rate) with the angles and rates at the end,
+        clamped to the torque limit (MuJoCo's ``actuator_force`` holds the terms at its start).
+        """
+        parts, ctrl = self.parts, self._ctrl
+        rates = self.world.wheel_rates(self.index).tolist()
+        largest = 0.0
+        for i in (0, 1):
+            term = parts.wheel_kp * (ctrl[i, 0] - self._joints[i])
+            term += parts.wheel_kv * (ctrl[i, 1] - rates[i])
+            largest = max(largest, min(abs(float(term)), parts.wheel_effort[i]))
+        return largest
 
     def measure(self) -> State:
         """The sensors' reading (see :class:`~wmm_pin.sensing.Sensors`); the truth without any."""

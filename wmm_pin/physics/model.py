@@ -134,8 +134,8 @@ def robot_spec(robot: WMM, physics: PhysicsOptions) -> tuple[mujoco.MjSpec, Robo
     root.add_freejoint(name="root")
     ee_body = robot.ee_frame if spec.body(robot.ee_frame) else robot.info.joints[robot.ee_frame].child
     spec.body(ee_body).add_site(name="ee_site")
-    inertia, mass = _mass_matrix(robot)
-    wheel_kp, wheel_kv, wheel_effort = _wheel_actuators(spec, robot, physics, mass)
+    inertia = _mass_matrix(robot)
+    wheel_kp, wheel_kv, wheel_effort = _wheel_actuators(spec, robot, physics, inertia)
     kp, kv, effort = _arm_actuators(spec, robot, physics, inertia)
     parts = RobotParts(
         root=robot.info.root, wheel_joints=wheels, arm_joints=tuple(robot.arm_joints),
@@ -250,26 +250,41 @@ def _height(robot: WMM, link: str) -> float:
     return float(data.oMf[model.getFrameId(link)].translation[2])
 
 
-def _mass_matrix(robot: WMM) -> tuple[np.ndarray, float]:
-    """The reduced model's joint-space inertia in the ready posture, and the robot's mass."""
+def _mass_matrix(robot: WMM) -> np.ndarray:
+    """The reduced model's joint-space inertia in the ready posture (base: v_x, v_y, w)."""
     model = robot.model
     data = model.createData()
     inertia = pin.crba(model, data, robot.configuration(robot.ready_state()))
-    total = sum(inertia_.mass for inertia_ in robot.full_model.inertias)
-    return np.asarray(inertia), float(total)
+    return np.asarray(inertia)
+
+
+def wheel_inertia(robot: WMM, inertia: np.ndarray) -> float:
+    """The robot's inertia as one wheel feels it: the larger of J^T M J for either wheel [kg m^2].
+
+    J maps the wheel's rate to the base's (v_x, v_y, w): (r / 2, 0, -+r / (2 b)); M is the
+    base block of the joint-space inertia. Both the robot's mass and its yaw inertia count (on
+    a narrow track the yaw inertia dominates).
+    """
+    r, b = robot.base.wheel_radius, robot.base.half_track
+    block = inertia[:3, :3]
+    values = []
+    for sign in (-1.0, 1.0):
+        column = np.array([0.5 * r, 0.0, sign * 0.5 * r / b])
+        values.append(float(column @ block @ column))
+    return max(values)
 
 
 def _wheel_actuators(
-    spec: mujoco.MjSpec, robot: WMM, physics: PhysicsOptions, mass: float
+    spec: mujoco.MjSpec, robot: WMM, physics: PhysicsOptions, inertia: np.ndarray
 ) -> tuple[float, float, tuple[float, float]]:
     """A PI velocity servo on each wheel: a PD on the integrated speed setpoint.
 
-    For the inertia I = m r^2 / 2 of half the robot's mass on a wheel and the bandwidth
-    omega: kv = I omega, kp = I (omega / 2)^2 (a critically damped speed loop whose integral
-    action holds the speed under a steady load, such as turning with the centre of mass ahead
-    of the axle).
+    For the robot's inertia I on a wheel (:func:`wheel_inertia`) and the bandwidth omega:
+    kv = I omega, kp = I (omega / 2)^2 (a critically damped speed loop whose integral action
+    holds the speed under a steady load, such as turning with the centre of mass ahead of the
+    axle).
     """
-    moment = 0.5 * mass * robot.base.wheel_radius**2
+    moment = wheel_inertia(robot, inertia)
     omega = physics.wheel_bandwidth
     kp, kv = moment * (0.5 * omega) ** 2, moment * omega
     efforts = []
@@ -294,8 +309,9 @@ def _arm_actuators(
     kps, kvs, efforts = [], [], []
     for name in robot.arm_joints:
         index = model.idx_vs[model.getJointId(name)]
-        moment = float(inertia[index, index])
+        moment = float(inertia[index, index]) + physics.arm_armature
         joint = spec.joint(name)
+        joint.armature = physics.arm_armature
         effort = _urdf_effort(joint) * physics.arm_effort_scale
         actuator = spec.add_actuator(
             name=f"{name}_servo", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.geometry import require_positive
+from wmm_pin.geometry import require_non_negative, require_positive
 from wmm_pin.sim_options import SimOptions
 
 #: What the arm joints' servos track: ``"position"`` (the commanded rates integrated, with the
@@ -32,9 +32,8 @@ class PhysicsOptions:
     Attributes:
         timestep: Physics step, at most 1 ms; the control step is a whole multiple of it [s].
         friction: Sliding friction coefficient between the wheels (and chassis) and the floor.
-        wheel_bandwidth: Rate at which a wheel velocity servo removes a speed error of the
-            robot's mass on its wheels; its gain is this times half the robot's mass times the
-            squared wheel radius [rad/s].
+        wheel_bandwidth: Rate at which a wheel velocity servo removes a speed error, for the
+            robot's mass and yaw inertia as the wheel feels them [rad/s].
         wheel_effort: Wheel torque limit (unset: each wheel joint's URDF effort, none when the
             URDF gives none) [N m].
         arm_servo: What the arm joint servos track: "position" or "velocity".
@@ -42,6 +41,9 @@ class PhysicsOptions:
             robot's ready posture [rad/s].
         arm_damping_ratio: Damping ratio of the arm position servos.
         arm_effort_scale: Factor on the URDF's arm joint effort limits.
+        arm_armature: Reflected inertia of each arm joint's drive (motor and gearbox), added
+            to the joint's own (MuJoCo's armature) and to the inertia its servo's gains are
+            made for, so that a light wrist still holds a load [kg m^2 or kg].
         gravity_compensation: The arm servos add the arm's own gravity torques (within their
             effort limits), as a real arm's controller does.
         wheel_shape: Collision shape of the wheels: "sphere" or "cylinder".
@@ -60,6 +62,7 @@ class PhysicsOptions:
     arm_bandwidth: float = 40.0
     arm_damping_ratio: float = 1.0
     arm_effort_scale: float = 1.0
+    arm_armature: float = 0.1
     gravity_compensation: bool = True
     wheel_shape: str = "sphere"
     contact_time_constant: float = 0.005
@@ -73,6 +76,7 @@ class PhysicsOptions:
             "arm_effort_scale", "contact_time_constant", "grasp_time_constant", "settle",
         ):  # fmt: skip
             object.__setattr__(self, name, require_positive(getattr(self, name), name))
+        object.__setattr__(self, "arm_armature", require_non_negative(self.arm_armature, "arm_armature"))
         if self.wheel_effort is not None:
             object.__setattr__(self, "wheel_effort", require_positive(self.wheel_effort, "wheel_effort"))
         if self.timestep > MAX_TIMESTEP:

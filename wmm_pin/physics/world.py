@@ -60,10 +60,6 @@ class _Indices:
         self.arm_v = np.array([int(j.dofadr[0]) for j in arm], dtype=int)
         ids = [model.actuator(prefix + f"{n}_servo").id for n in parts.wheel_joints]
         self.wheel_actuators = np.array(ids, dtype=int)
-        #: The wheel servos' entries of MuJoCo's actuator arrays, as a slice.
-        self.wheel_torques = slice(ids[0], ids[0] + 2)
-        if ids[1] != ids[0] + 1:
-            raise PhysicsModelError("the robot's servos are not laid out as the plant expects")
         ids += [model.actuator(prefix + f"{n}_servo").id for n in parts.arm_joints]
         first = int(model.actuator_ctrladr[ids[0]])
         #: The robot's ctrl entries, one slice: (position, velocity, feed-forward) setpoints of
@@ -179,11 +175,6 @@ class World:
         """Robot ``index``'s x, y [m], base quaternion, wheel angles and arm positions."""
         return self.data.qpos[self.robots[index].positions].tolist()
 
-    def largest_wheel_torque(self, index: int) -> float:
-        """Largest |torque| of robot ``index``'s wheel servos over the last step [N m]."""
-        left, right = self.data.actuator_force[self.robots[index].wheel_torques].tolist()
-        return max(abs(left), abs(right))
-
     def advance(self, steps: int) -> None:
         """Take ``steps`` physics steps."""
         mujoco.mj_step(self.model, self.data, steps)
@@ -213,10 +204,6 @@ class World:
     def wheel_rates(self, index: int) -> np.ndarray:
         """Robot ``index``'s (left, right) wheel joint rates [rad/s]."""
         return self.data.qvel[self.robots[index].wheel_v]
-
-    def wheel_torques(self, index: int) -> np.ndarray:
-        """Torques of robot ``index``'s (left, right) wheel servos [N m]."""
-        return self.data.actuator_force[self.robots[index].wheel_actuators]
 
     def ee_position(self, index: int) -> np.ndarray:
         """World position of robot ``index``'s end-effector site (a copy) [m]."""

@@ -1,0 +1,134 @@
+"""The MuJoCo plant against closed forms: wheel kinematics, rest, a held object's weight, slip.
+
+Each check drives the plant open loop (commands straight to the plant, no controller) and reads
+what MuJoCo did from the plant's true state and wheel angles; the closed forms are the
+unicycle's v = r w and w_z = r (w_R - w_L) / (2 b) (eq. 15 inverted), and m g for the weight.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from multi.mujoco_team_plant import MujocoTeamPlant
+from multi.object_path import LinePath2, ObjectTrajectory
+from multi.payload import Payload
+from multi.team import Team
+from wmm_pin import WMM, Command, WheelEncoder, urdf_path
+from wmm_pin.kinematics import ee_position
+from wmm_pin.physics import MujocoPlant, PhysicsOptions
+from wmm_pin.plant import Plant
+from wmm_pin.sim_options import SimOptions
+
+GRAVITY = 9.81
+
+
+@pytest.fixture(scope="module")
+def robots():
+    """The paper's robot, and the compact arm on the default mobile base."""
+    return {"paper": WMM.paper(), "mobile": WMM.mount(urdf_path("compact_arm"))}
+
+
+def hold(plant, command, seconds, dt=1e-3):
+    for _ in range(round(seconds / dt)):
+        plant.step(command, dt)
+
+
+@pytest.mark.parametrize("name", ["paper", "mobile"])
+def test_is_a_plant_and_starts_at_rest_where_placed(robots, name):
+    robot = robots[name]
+    plant = MujocoPlant(robot)
+    assert isinstance(plant, Plant)
+    start = robot.ready_state().replace(x=0.3, y=-0.2, phi=2.0)
+    plant.reset(start)
+    assert plant.wheel_angles == (0.0, 0.0)
+    assert math.hypot(plant.state.x - 0.3, plant.state.y + 0.2) < 1e-5  # settled in place
+    assert abs(plant.state.phi - 2.0) < 1e-4
+    np.testing.assert_allclose(plant.state.q, start.q, atol=1e-3)
+    assert plant.describe()["plant"] == "mujoco"
+
+
+@pytest.mark.parametrize("name", ["paper", "mobile"])
+def test_equal_wheel_speeds_drive_at_r_w(robots, name):
+    robot = robots[name]
+    r = robot.base.wheel_radius
+    wheel = 0.4 / r  # 0.4 m/s
+    plant = MujocoPlant(robot)
+    plant.reset(robot.ready_state())
+    command = Command(r * wheel, 0.0, np.zeros(robot.n_arm))
+    hold(plant, command, 1.0)
+    before, angles = plant.state, plant.wheel_angles
+    hold(plant, command, 0.5)
+    after = plant.state
+    speed = math.hypot(after.x - before.x, after.y - before.y) / 0.5
+    turned = np.subtract(plant.wheel_angles, angles) / 0.5
+    assert speed == pytest.approx(r * wheel, rel=0.01)  # the issue's 1 %
+    assert speed == pytest.approx(r * turned.mean(), rel=0.01)  # and from the wheels' own turn
+    assert abs(after.phi - before.phi) < 1e-3
+
+
+@pytest.mark.parametrize("name", ["paper", "mobile"])
+def test_opposite_wheel_speeds_turn_at_r_w_over_b(robots, name):
+    robot = robots[name]
+    r, b = robot.base.wheel_radius, robot.base.half_track
+    wheel = 1.0 * b / r  # yaw 1 rad/s
+    plant = MujocoPlant(robot)
+    plant.reset(robot.ready_state())
+    command = Command(0.0, r * wheel / b, np.zeros(robot.n_arm))
+    hold(plant, command, 1.0)
+    before = plant.state
+    hold(plant, command, 0.5)
+    rate = (plant.state.phi - before.phi) / 0.5
+    assert rate == pytest.approx(r * wheel / b, rel=0.02)  # the issue's 2 %
+    assert math.hypot(plant.state.x - before.x, plant.state.y - before.y) < 0.01
+
+
+@pytest.mark.parametrize("name", ["paper", "mobile"])
+def test_at_rest_the_robot_drifts_under_a_millimetre_in_10_s(robots, name):
+    robot = robots[name]
+    plant = MujocoPlant(robot)
+    plant.reset(robot.ready_state())
+    start = plant.state
+    hold(plant, Command(0.0, 0.0, np.zeros(robot.n_arm)), 10.0, dt=0.01)
+    end = plant.state
+    assert math.hypot(end.x - start.x, end.y - start.y) < 1e-3
+    assert abs(end.phi - start.phi) < 1e-3
+    assert plant.wheel_angles == pytest.approx((0.0, 0.0), abs=1e-3)
+
+
+def test_a_held_object_weighs_on_its_grasps_as_m_g():
+    robots = [WMM.mount(urdf_path("compact_arm")) for _ in range(2)]
+    payload = Payload.bar(1.2, mass=2.0)
+    height = float(ee_position(robots[0], robots[0].ready_state())[2])
+    team = Team(robots, payload, ObjectTrajectory(LinePath2(1.0), height))
+    plant = MujocoTeamPlant(team)
+    plant.reset(team.start)
+    zero = [Command(0.0, 0.0, np.zeros(r.n_arm)) for r in robots]
+    for _ in range(100):
+        plant.step(zero, 0.01)
+    state = plant.object_state()
+    whole = np.array(state.grasp_forces)
+    assert whole[:, 2].sum() == pytest.approx(2.0 * GRAVITY, rel=0.01)  # the issue's 1 %
+    np.testing.assert_allclose(whole[:, :2].sum(axis=0), 0.0, atol=0.02)
+    internal = np.array(state.forces)
+    np.testing.assert_allclose(internal.sum(axis=0), 0.0, atol=1e-9)  # internal: zero sum
+    assert abs(state.pose[2] - height) < 0.05  # held up (open loop: the arms give a little)
+
+
+def test_on_a_slippery_floor_a_hard_start_parts_odometry_from_truth(robots):
+    """Slip is measured: the wheel encoders' odometry runs ahead of the true base."""
+    robot = robots["paper"]
+    encoder = SimOptions(encoder=WheelEncoder(4096))
+    gaps = {}
+    for friction, accel in ((1.0, 0.3), (0.05, math.inf)):
+        plant = MujocoPlant(robot, PhysicsOptions(friction=friction), encoder)
+        plant.reset(robot.ready_state())
+        for k in range(1000):  # to 0.3 m/s: a ramp at 0.3 m/s^2, or a step
+            speed = min(0.3, accel * (k + 1) * 1e-3)
+            plant.step(Command(speed, 0.0, np.zeros(robot.n_arm)), 1e-3)
+        truth, odometry = plant.state, plant.measure()
+        gaps[friction, accel] = math.hypot(odometry.x - truth.x, odometry.y - truth.y)
+    assert gaps[1.0, 0.3] < 2e-3  # a gentle start on a grippy floor: the wheels roll
+    assert gaps[0.05, math.inf] > 0.05  # a hard start there: the wheels spin
