@@ -56,7 +56,7 @@ class PhysicsOptions:
 
     timestep: float = 1e-3
     friction: float = 1.0
-    wheel_bandwidth: float = 100.0
+    wheel_bandwidth: float = 50.0
     wheel_effort: float | None = None
     arm_servo: str = "position"
     arm_bandwidth: float = 40.0
