@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     # 1. Four compact arms; robot 1 (rear left) with half the wheel speed limit.
-    limits = (12.0, 6.0, 12.0, 12.0)
+    limits = (4.8, 2.4, 4.8, 4.8)
     robots = [WMM.mount("compact_arm", max_wheel_speed=limit) for limit in limits]
 
     # 2. A 1.6 m x 1.0 m table top held at its four corners.

@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     # 1. Three different arms on the shipped base (example-robot-data names and a shipped URDF).
-    robots = [WMM.mount(arm, max_wheel_speed=12.0) for arm in ("panda", "ur5", "compact_arm")]
+    robots = [WMM.mount(arm, max_wheel_speed=4.8) for arm in ("panda", "ur5", "compact_arm")]
 
     # 2. A plate with three grasps on a 0.6 m circle, at the median of the arms' ready heights.
     plate = Payload.plate(0.6, 3)

@@ -32,8 +32,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="out/team_two_carry_bar", help="output folder")
     args = parser.parse_args(argv)
 
-    # 1. Two Pandas on the shipped base; wheels limited to 12 rad/s (0.48 m/s).
-    robots = [WMM.mount("panda", max_wheel_speed=12.0) for _ in range(2)]
+    # 1. Two Pandas on the shipped mobile base; wheels limited to 4.8 rad/s (0.48 m/s).
+    robots = [WMM.mount("panda", max_wheel_speed=4.8) for _ in range(2)]
 
     # 2. The bar: grasps 5 cm in from each end, carried at the Panda's ready end-effector height.
     bar = Payload.bar(1.2)

@@ -27,7 +27,7 @@ from wmm_pin.kinematics import ee_jacobian, ee_position, mount_position
 
 @pytest.fixture(scope="module")
 def team():
-    robots = [WMM.mount(arm, max_wheel_speed=12.0) for arm in ("panda", "ur5", "compact_arm")]
+    robots = [WMM.mount(arm, max_wheel_speed=4.8) for arm in ("panda", "ur5", "compact_arm")]
     heights = [ee_position(r, r.ready_state())[2] for r in robots]
     path = ObjectTrajectory(SCurvePath(5.0, 0.6), height=float(np.median(heights)))
     return Team(robots, Payload.plate(0.6, 3), path)

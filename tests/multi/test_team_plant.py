@@ -26,7 +26,7 @@ from wmm_pin.sim import SimOptions
 
 @pytest.fixture(scope="module")
 def team():
-    robots = [WMM.mount("compact_arm", max_wheel_speed=12.0) for _ in range(2)]
+    robots = [WMM.mount("compact_arm", max_wheel_speed=4.8) for _ in range(2)]
     height = float(ee_position(robots[0], robots[0].ready_state())[2])
     return Team(robots, Payload.bar(1.2), ObjectTrajectory(LinePath2(1.0), height=height))
 

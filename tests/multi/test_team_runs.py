@@ -17,6 +17,10 @@ from wmm_pin.state import State
 MODES = ("decentralised", "centralised")
 #: The internal-force bound of the issue at the default stiffness 1e4 N/m [N].
 FORCE_BOUND = 20.0
+#: The default team wheel limit on the shipped mobile base (0.48 m/s at the rim of its 0.1 m
+#: wheels), and one robot's halved.
+NOMINAL = 4.8
+HALVED = [NOMINAL, NOMINAL, NOMINAL / 2]
 
 
 def _check_log_consistency(team, log):
@@ -68,9 +72,12 @@ def test_three_robots_carry_a_plate_along_the_s_curve(team_run, mode):
 
 @pytest.mark.parametrize("mode", MODES)
 def test_halved_wheel_limit_slows_the_team_and_keeps_the_force_bound(team_run, mode):
-    team, log, figures = team_run(mode=mode, max_wheel_speed=[12.0, 12.0, 6.0])
-    _, nominal_log, nominal = team_run(mode=mode)
-    assert team.robots[2].base.max_wheel_speed == 6.0
+    team, log, figures = team_run(mode=mode, max_wheel_speed=HALVED)
+    nominal_team, nominal_log, nominal = team_run(mode=mode)
+    for robot in nominal_team.robots:  # unset: 0.48 m/s at the rim of each robot's wheels
+        assert robot.base.max_wheel_speed * robot.base.wheel_radius == pytest.approx(0.48)
+        assert robot.base.max_wheel_speed == pytest.approx(NOMINAL)
+    assert team.robots[2].base.max_wheel_speed == NOMINAL / 2
     assert figures["min_time_scale"] < 0.8  # slowed, and reported
     assert log.t[-1] > nominal_log.t[-1] + 2.0  # and took longer
     assert figures["max_internal_force_n"] < FORCE_BOUND
@@ -84,7 +91,7 @@ def test_halved_wheel_limit_slows_the_team_and_keeps_the_force_bound(team_run, m
 
 
 def test_without_slowing_the_halved_limit_breaks_the_force_bound(team_run):
-    team, log, figures = team_run(max_wheel_speed=[12.0, 12.0, 6.0], slowing=False)
+    team, log, figures = team_run(max_wheel_speed=HALVED, slowing=False)
     assert figures["min_time_scale"] == 1.0
     assert figures["saturation_steps"][2] > 0 or log.coordinator.rate_use[:, 2].max() >= 1.0 - 1e-9
     assert figures["max_internal_force_n"] > FORCE_BOUND
@@ -94,7 +101,7 @@ def test_without_slowing_the_halved_limit_breaks_the_force_bound(team_run):
 def test_centralised_qp_without_slowing_keeps_the_grasps_but_lets_the_object_lag(team_run):
     # the QP's soft rigid-grasp equalities weigh more than the object twist: it slows the
     # object itself rather than stretch the grasps, so the object falls behind its reference
-    _, _, figures = team_run(mode="centralised", max_wheel_speed=[12.0, 12.0, 6.0], slowing=False)
+    _, _, figures = team_run(mode="centralised", max_wheel_speed=HALVED, slowing=False)
     assert figures["max_internal_force_n"] < FORCE_BOUND
     assert figures["object_max_pos_error_m"] > 0.05
 

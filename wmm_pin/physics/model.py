@@ -196,7 +196,7 @@ def _collisions(
             if geom.type == mujoco.mjtGeom.mjGEOM_MESH:
                 spec.delete(geom)
             else:
-                _caster_geom(geom)
+                _caster_geom(geom, physics)
         elif body == root and geom.type in _PRIMITIVES:
             _robot_geom(geom)
         else:
@@ -212,7 +212,7 @@ def _collisions(
         if not list(body.geoms):
             height = _height(robot, name)
             geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[height, 0.0, 0.0])
-            _caster_geom(geom)
+            _caster_geom(geom, physics)
     if casters:
         return f"{len(casters)} caster links of the URDF, frictionless"
     added = added_casters(robot)
@@ -227,7 +227,7 @@ def _collisions(
             type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[caster.radius, 0.0, 0.0],
             pos=[caster.x, caster.y, caster.radius],
         )  # fmt: skip
-        _caster_geom(geom)
+        _caster_geom(geom, physics)
     return f"{len(added)} frictionless caster spheres added (drawn on the base or the paper's)"
 
 
@@ -236,11 +236,13 @@ def _robot_geom(geom: mujoco.MjsGeom) -> None:
     geom.condim = 3
 
 
-def _caster_geom(geom: mujoco.MjsGeom) -> None:
+def _caster_geom(geom: mujoco.MjsGeom, physics: PhysicsOptions) -> None:
+    """Frictionless, and (its priority decides its contacts) the floor's contact stiffness."""
     _robot_geom(geom)
     geom.condim = 1
     geom.priority = CASTER_PRIORITY
     geom.friction = [0.0, 0.0, 0.0]
+    geom.solref = [physics.contact_time_constant, 1.0]
 
 
 def _height(robot: WMM, link: str) -> float:

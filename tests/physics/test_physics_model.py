@@ -1,0 +1,132 @@
+"""The physics model built from a URDF: kinematics against Pinocchio, casters, inertias, meshes."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from wmm_pin import WMM, State, urdf_path
+from wmm_pin.errors import PhysicsModelError
+from wmm_pin.kinematics import ee_position
+from wmm_pin.physics import MujocoPlant, PhysicsOptions, support
+from wmm_pin.physics.model import MIN_INERTIA, MIN_MASS, robot_spec
+from wmm_pin.physics.world import World
+
+
+def world_of(robot, physics=None):
+    physics = physics or PhysicsOptions()
+    return World([robot_spec(robot, physics)], physics)
+
+
+@pytest.mark.parametrize("name", ["paper", "panda"])
+def test_the_end_effector_is_where_pinocchio_puts_it(name):
+    """Same URDF, two engines: MuJoCo's end-effector site against Pinocchio's frame."""
+    robot = WMM.paper() if name == "paper" else WMM.mount("panda", locked={"panda_finger_joint1": 0.03})
+    world = world_of(robot)
+    rng = np.random.default_rng(3)
+    lower = np.where(np.isfinite(robot.q_lower), robot.q_lower, -np.pi)
+    upper = np.where(np.isfinite(robot.q_upper), robot.q_upper, np.pi)
+    for _ in range(5):
+        state = State(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-3, 3), rng.uniform(lower, upper))
+        world.place_robot(0, state.pose, np.array(state.q))
+        world.forward()
+        np.testing.assert_allclose(world.ee_position(0), ee_position(robot, state), atol=1e-9)
+    if name == "panda":  # locked joints are welded where the robot holds them
+        model, data = world.model, world.data
+        full, full_data = robot.full_model, robot.full_model.createData()
+        import pinocchio as pin
+
+        pin.framesForwardKinematics(full, full_data, robot.full_configuration(state))
+        for link in ("panda_leftfinger", "panda_rightfinger"):
+            expected = full_data.oMf[full.getFrameId(link)].translation
+            np.testing.assert_allclose(data.xpos[model.body(f"r0/{link}").id], expected, atol=1e-9)
+        assert model.njnt == 1 + 2 + 7  # free base, wheels, arm: the fingers' joints are gone
+
+
+def test_the_mass_is_the_urdf_s():
+    for robot in (WMM.paper(), WMM.mount("panda")):
+        model = world_of(robot).model
+        urdf_mass = sum(inertia.mass for inertia in robot.full_model.inertias)
+        bounded = int(np.sum(model.body_mass[1:] == MIN_MASS))  # links without a mass
+        assert model.body_mass.sum() == pytest.approx(urdf_mass + bounded * MIN_MASS, abs=1e-9)
+
+
+def test_casters_come_from_the_urdf_or_the_paper_robot_s_support():
+    mobile = robot_spec(WMM.mount("compact_arm"), PhysicsOptions())[1]
+    assert mobile.casters.startswith("4 caster links")
+    paper = robot_spec(WMM.paper(), PhysicsOptions())[1]
+    assert paper.casters.startswith("2 frictionless")
+    small_base = WMM.mount("compact_arm", base=urdf_path("diff_drive_base"))
+    assert [c.x for c in support.added_casters(small_base)] == [0.27]  # its one drawn caster
+
+
+def test_the_paper_robot_tips_on_its_one_caster_and_stands_on_two(monkeypatch):
+    """Arm out to the side: on one caster (the drawn one) the 8 cm track tips over."""
+    robot = WMM.paper()
+    sideways = State(0.0, 0.0, 0.0, [math.pi / 2, 0.0])
+    tilts = {}
+    for casters in ("two", "one"):
+        if casters == "one":
+            monkeypatch.setattr(support, "SUPPORT", {})
+        plant = MujocoPlant(robot, PhysicsOptions(settle=1.0))
+        plant.reset(sideways)
+        tilts[casters] = plant.tilt()
+    assert tilts["two"] < 0.01
+    assert tilts["one"] > 0.2  # lying on its side
+
+
+ROBOT_WITH_FILES = """<robot name="hostile">
+  <link name="base_link">
+    <visual><geometry><mesh filename="{outside}"/></geometry>
+      <material name="m"><texture filename="{outside_png}"/></material></visual>
+    <collision><geometry><mesh filename="{missing}"/></geometry></collision>
+    <inertial><origin xyz="0.1 0 0.05"/><mass value="5"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <link name="left_wheel"><collision><origin rpy="1.5708 0 0"/><geometry><cylinder radius="0.05" length="0.02"/></geometry></collision>
+    <inertial><mass value="0.5"/><inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="left_wheel_joint" type="continuous"><parent link="base_link"/><child link="left_wheel"/>
+    <origin xyz="0 0.1 0.05"/><axis xyz="0 1 0"/><limit effort="2" velocity="10"/></joint>
+  <link name="right_wheel"><collision><origin rpy="1.5708 0 0"/><geometry><cylinder radius="0.05" length="0.02"/></geometry></collision>
+    <inertial><mass value="0.5"/><inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="right_wheel_joint" type="continuous"><parent link="base_link"/><child link="right_wheel"/>
+    <origin xyz="0 -0.1 0.05"/><axis xyz="0 1 0"/><limit effort="2" velocity="10"/></joint>
+  <link name="caster"><collision><geometry><mesh filename="{missing}"/></geometry></collision></link>
+  <joint name="caster_joint" type="fixed"><parent link="base_link"/><child link="caster"/><origin xyz="0.2 0 0.02"/></joint>
+  <link name="link1"><collision><geometry><mesh filename="{missing}"/></geometry></collision></link>
+  <joint name="joint1" type="revolute"><parent link="base_link"/><child link="link1"/>
+    <origin xyz="0.1 0 0.2"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <link name="tool"/>
+  <joint name="tool_joint" type="fixed"><parent link="link1"/><child link="tool"/><origin xyz="0.3 0 0"/></joint>
+</robot>
+"""
+
+
+def test_no_file_a_robot_names_is_opened_and_a_link_without_inertial_gets_the_bounds(tmp_path):
+    outside = tmp_path.parent / "outside.stl"  # exists, outside the robot's folder
+    outside.write_bytes(b"\0" * 84)
+    xml = ROBOT_WITH_FILES.format(
+        outside=outside, outside_png=tmp_path.parent / "outside.png",
+        missing=tmp_path / "no_such_mesh.stl",
+    )  # fmt: skip
+    robot = WMM.from_urdf_string(xml, "tool")
+    plant = MujocoPlant(robot)  # compiles: every mesh and texture was deleted, none was read
+    model = plant.world.model
+    assert model.nmesh == 0 and model.ntex == 0
+    link1 = model.body("r0/link1").id  # no <inertial>: MuJoCo's lower bounds
+    assert model.body_mass[link1] == pytest.approx(MIN_MASS)
+    assert model.body_inertia[link1] == pytest.approx([MIN_INERTIA] * 3)
+    caster = [g for g in range(model.ngeom) if model.geom_bodyid[g] == model.body("r0/caster").id]
+    assert len(caster) == 1 and model.geom_type[caster[0]] == mujoco.mjtGeom.mjGEOM_SPHERE
+    assert model.geom_size[caster[0]][0] == pytest.approx(0.02)  # touching the ground
+    plant.reset(robot.neutral_state())
+    assert plant.tilt() < 0.01
+
+
+def test_a_robot_with_nothing_but_wheels_is_a_named_error():
+    xml = ROBOT_WITH_FILES.format(outside="a.stl", outside_png="a.png", missing="b.stl")
+    xml = xml.replace('<link name="caster">', '<link name="lamp">').replace('"caster"/>', '"lamp"/>')
+    with pytest.raises(PhysicsModelError, match="no caster to stand on"):
+        MujocoPlant(WMM.from_urdf_string(xml, "tool"))
