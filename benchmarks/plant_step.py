@@ -87,9 +87,15 @@ def main() -> None:
     kinematic = per_call(run, 1, args.repeat)
     physical = per_call(lambda: run(plant), 1, args.repeat)
     print(f"\nScenario 2 at 1 ms, {simulated:.2f} s simulated:")
-    print(f"  kinematic plant {kinematic:6.3f} s: {simulated / kinematic:6.1f}x faster than real time")
-    print(f"  MuJoCo plant    {physical:6.3f} s: {simulated / physical:6.1f}x faster than real time")
-    print(f"  MuJoCo / kinematic: {physical / kinematic:.2f}x (target: >= 10x faster than real time)")
+    print(
+        f"  kinematic plant {kinematic:6.3f} s: {simulated / kinematic:6.1f}x faster than real time"
+    )
+    print(
+        f"  MuJoCo plant    {physical:6.3f} s: {simulated / physical:6.1f}x faster than real time"
+    )
+    print(
+        f"  MuJoCo / kinematic: {physical / kinematic:.2f}x (target: >= 10x faster than real time)"
+    )
 
 
 if __name__ == "__main__":

@@ -101,13 +101,16 @@ class MujocoTeamPlant:
             size=payload.size,
             mass=payload.mass,
             inertia=payload.moments,
-            grasps=tuple((i, tuple(float(v) for v in team.offsets[i])) for i in range(team.size)),
+            grasps=tuple(
+                (i, (float(x), float(y), float(z))) for i, (x, y, z) in enumerate(team.offsets)
+            ),
         )
         self.team = team
         self.physics = physics
         self.world = World([robot_spec(r, physics) for r in team.robots], physics, carried)
         self.robots = [
-            WorldRobot(self.world, i, robot, o) for i, (robot, o) in enumerate(zip(team.robots, each, strict=True))
+            WorldRobot(self.world, i, robot, o)
+            for i, (robot, o) in enumerate(zip(team.robots, each, strict=True))
         ]
         self.control_period = each[0].control_period
         self.sensing_delay = max(o.sensing_delay for o in each)
@@ -165,14 +168,14 @@ class MujocoTeamPlant:
         whole = world.grasp_forces()
         internal = internal_forces(whole, world.grasp_points(), np.array((x, y, z)))
         springs = team.springs
-        forces = [tuple(f) for f in internal.tolist()]
+        forces = [(fx, fy, fz) for fx, fy, fz in internal.tolist()]
         return ObjectState(
             pose,
-            forces,  # type: ignore[arg-type]
-            springs.stretch(forces, pose),  # type: ignore[arg-type]
+            forces,
+            springs.stretch(forces, pose),
             grasp_distance_deviation(ends, team.offsets),
             springs.forces(ends.tolist(), springs.equilibrium(ends.tolist())),
-            [tuple(f) for f in whole.tolist()],  # type: ignore[misc]
+            [(fx, fy, fz) for fx, fy, fz in whole.tolist()],
         )
 
     def describe(self) -> dict:

@@ -111,9 +111,7 @@ class Payload:
                         f"{MIN_GRASP_SEPARATION} m)",
                     )
         object.__setattr__(self, "grasps", grasps)
-        if not (
-            isinstance(self.mass, int | float) and math.isfinite(self.mass) and self.mass > 0
-        ):
+        if not (isinstance(self.mass, int | float) and math.isfinite(self.mass) and self.mass > 0):
             raise InvalidTeam("payload.mass", f"must be positive, got {self.mass!r}")
         if self.inertia is not None:
             moments = tuple(self.inertia)
@@ -121,8 +119,8 @@ class Payload:
                 isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in moments
             ):
                 raise InvalidTeam("payload.inertia", f"expected 3 positive moments, got {moments}")
-            a, b, c = sorted(float(v) for v in moments)
-            if a + b < c * (1.0 - 1e-9):
+            low, middle, high = sorted(float(v) for v in moments)
+            if low + middle < high * (1.0 - 1e-9):
                 raise InvalidTeam("payload.inertia", "no rigid body has these moments (a + b < c)")
             object.__setattr__(self, "inertia", tuple(float(v) for v in moments))
 

@@ -80,6 +80,7 @@ class _TeamRecorder:
             for i, (recorder, robot) in enumerate(zip(self.robots, self.team.robots, strict=True))
         ]  # fmt: skip
         uses = np.array([s.uses for s in self.signals], dtype=float).reshape(n, size, 2)
+
         def rows(name: str) -> np.ndarray:
             values = [getattr(o, name) for o in self.object]
             return np.array(values, dtype=float).reshape(n, size, 3)

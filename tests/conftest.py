@@ -54,6 +54,21 @@ def scenario2_log(paper_robot):
     return simulate(paper_robot, SlidingModeTracker(paper_robot), trajectory)
 
 
+@pytest.fixture(scope="session")
+def scenario2_mujoco_log(paper_robot):
+    """Scenario 2 as ``scenario2_log``, on the MuJoCo plant (the physics extra)."""
+    from controllers.sliding_mode import SlidingModeTracker
+    from wmm_pin.physics import MujocoPlant
+    from wmm_pin.scenarios import scenario
+    from wmm_pin.sim import simulate
+    from wmm_pin.trajectory import PostureTrajectory
+
+    scen = scenario("2")
+    trajectory = PostureTrajectory(paper_robot, scen.start, scen.goal)
+    plant = MujocoPlant(paper_robot)
+    return simulate(paper_robot, SlidingModeTracker(paper_robot), trajectory, plant=plant)
+
+
 # ---------------------------------------------------------------- mounted arms (issue 4)
 #: Robots the arm tests run over: the paper's, three example-robot-data arms on the shipped
 #: base, and the project's compact arm.

@@ -2,8 +2,9 @@
 
 :func:`combine` takes a base description (with a frame to mount on, ``arm_mount`` on the shipped
 bases; :data:`DEFAULT_BASE` by default) and an arm description (a URDF file or an
-example-robot-data name, see :func:`resolve_arm`), and returns the XML of one robot whose tree is the base's with the
-arm's root link attached to the mount frame by a fixed joint at a given placement.
+example-robot-data name, see :func:`resolve_arm`), and returns the XML of one robot whose tree
+is the base's with the arm's root link attached to the mount frame by a fixed joint at a given
+placement.
 
 Names are never merged: a link, joint or material name of the arm that the base already uses is
 either prefixed (``on_clash="prefix"``, the default; the renames are returned) or reported

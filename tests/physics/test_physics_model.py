@@ -24,13 +24,17 @@ def world_of(robot, physics=None):
 @pytest.mark.parametrize("name", ["paper", "panda"])
 def test_the_end_effector_is_where_pinocchio_puts_it(name):
     """Same URDF, two engines: MuJoCo's end-effector site against Pinocchio's frame."""
-    robot = WMM.paper() if name == "paper" else WMM.mount("panda", locked={"panda_finger_joint1": 0.03})
+    robot = (
+        WMM.paper() if name == "paper" else WMM.mount("panda", locked={"panda_finger_joint1": 0.03})
+    )
     world = world_of(robot)
     rng = np.random.default_rng(3)
     lower = np.where(np.isfinite(robot.q_lower), robot.q_lower, -np.pi)
     upper = np.where(np.isfinite(robot.q_upper), robot.q_upper, np.pi)
     for _ in range(5):
-        state = State(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-3, 3), rng.uniform(lower, upper))
+        state = State(
+            rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-3, 3), rng.uniform(lower, upper)
+        )
         world.place_robot(0, state.pose, np.array(state.q))
         world.forward()
         np.testing.assert_allclose(world.ee_position(0), ee_position(robot, state), atol=1e-9)
@@ -78,30 +82,49 @@ def test_the_paper_robot_tips_on_its_one_caster_and_stands_on_two(monkeypatch):
     assert tilts["one"] > 0.2  # lying on its side
 
 
-ROBOT_WITH_FILES = """<robot name="hostile">
+INERTIAL = (
+    '<inertial><mass value="{m}"/>'
+    '<inertia ixx="{i}" iyy="{i}" izz="{i}" ixy="0" ixz="0" iyz="0"/></inertial>'
+)
+WHEEL = """
+  <link name="{side}_wheel">
+    <collision><origin rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.02"/></geometry></collision>
+    {inertial}
+  </link>
+  <joint name="{side}_wheel_joint" type="continuous">
+    <parent link="base_link"/><child link="{side}_wheel"/>
+    <origin xyz="0 {y} 0.05"/><axis xyz="0 1 0"/><limit effort="2" velocity="10"/>
+  </joint>"""
+#: A small robot whose base draws a mesh and a texture outside its folder, and whose caster and
+#: arm link collide as missing mesh files; the arm link has no ``<inertial>``.
+ROBOT_WITH_FILES = (
+    """<robot name="hostile">
   <link name="base_link">
     <visual><geometry><mesh filename="{outside}"/></geometry>
       <material name="m"><texture filename="{outside_png}"/></material></visual>
     <collision><geometry><mesh filename="{missing}"/></geometry></collision>
-    <inertial><origin xyz="0.1 0 0.05"/><mass value="5"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>
+    <inertial><origin xyz="0.1 0 0.05"/><mass value="5"/>
+      <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>"""
+    + WHEEL.format(side="left", y=0.1, inertial=INERTIAL.format(m=0.5, i=0.001))
+    + WHEEL.format(side="right", y=-0.1, inertial=INERTIAL.format(m=0.5, i=0.001))
+    + """
+  <link name="caster"><collision><geometry><mesh filename="{missing}"/></geometry></collision>
   </link>
-  <link name="left_wheel"><collision><origin rpy="1.5708 0 0"/><geometry><cylinder radius="0.05" length="0.02"/></geometry></collision>
-    <inertial><mass value="0.5"/><inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <joint name="left_wheel_joint" type="continuous"><parent link="base_link"/><child link="left_wheel"/>
-    <origin xyz="0 0.1 0.05"/><axis xyz="0 1 0"/><limit effort="2" velocity="10"/></joint>
-  <link name="right_wheel"><collision><origin rpy="1.5708 0 0"/><geometry><cylinder radius="0.05" length="0.02"/></geometry></collision>
-    <inertial><mass value="0.5"/><inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <joint name="right_wheel_joint" type="continuous"><parent link="base_link"/><child link="right_wheel"/>
-    <origin xyz="0 -0.1 0.05"/><axis xyz="0 1 0"/><limit effort="2" velocity="10"/></joint>
-  <link name="caster"><collision><geometry><mesh filename="{missing}"/></geometry></collision></link>
-  <joint name="caster_joint" type="fixed"><parent link="base_link"/><child link="caster"/><origin xyz="0.2 0 0.02"/></joint>
-  <link name="link1"><collision><geometry><mesh filename="{missing}"/></geometry></collision></link>
+  <joint name="caster_joint" type="fixed"><parent link="base_link"/><child link="caster"/>
+    <origin xyz="0.2 0 0.02"/></joint>
+  <link name="link1"><collision><geometry><mesh filename="{missing}"/></geometry></collision>
+  </link>
   <joint name="joint1" type="revolute"><parent link="base_link"/><child link="link1"/>
-    <origin xyz="0.1 0 0.2"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+    <origin xyz="0.1 0 0.2"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
   <link name="tool"/>
-  <joint name="tool_joint" type="fixed"><parent link="link1"/><child link="tool"/><origin xyz="0.3 0 0"/></joint>
+  <joint name="tool_joint" type="fixed"><parent link="link1"/><child link="tool"/>
+    <origin xyz="0.3 0 0"/></joint>
 </robot>
 """
+)
 
 
 def test_no_file_a_robot_names_is_opened_and_a_link_without_inertial_gets_the_bounds(tmp_path):
@@ -127,6 +150,8 @@ def test_no_file_a_robot_names_is_opened_and_a_link_without_inertial_gets_the_bo
 
 def test_a_robot_with_nothing_but_wheels_is_a_named_error():
     xml = ROBOT_WITH_FILES.format(outside="a.stl", outside_png="a.png", missing="b.stl")
-    xml = xml.replace('<link name="caster">', '<link name="lamp">').replace('"caster"/>', '"lamp"/>')
+    xml = xml.replace('<link name="caster">', '<link name="lamp">').replace(
+        '"caster"/>', '"lamp"/>'
+    )
     with pytest.raises(PhysicsModelError, match="no caster to stand on"):
         MujocoPlant(WMM.from_urdf_string(xml, "tool"))

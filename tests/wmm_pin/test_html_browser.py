@@ -29,14 +29,22 @@ def browser():
     return found
 
 
+@pytest.fixture(scope="module", params=["kinematic", "mujoco"])
+def run_log(request):
+    """Scenario 2's log on each plant: a physics run's log is drawn like any other."""
+    return request.getfixturevalue(
+        "scenario2_log" if request.param == "kinematic" else "scenario2_mujoco_log"
+    )
+
+
 @pytest.fixture(scope="module")
-def shots(browser, tmp_path_factory, paper_robot, scenario2_log):
+def shots(browser, tmp_path_factory, paper_robot, run_log):
     import matplotlib.image
 
     from wmm_pin.viz.meshcat_view import MeshcatView
 
     folder = tmp_path_factory.mktemp("browser")
-    view = MeshcatView(paper_robot, scenario2_log)
+    view = MeshcatView(paper_robot, run_log)
     html = view.export_html(folder / "s2.html")
     images = {}
     for t in TIMES:
@@ -74,13 +82,13 @@ def window(image, pixel, half=18):
     return image[max(row - half, 0) : row + half, max(col - half, 0) : col + half]
 
 
-def test_the_robot_is_drawn_where_it_stands_and_moves(shots, scenario2_log):
+def test_the_robot_is_drawn_where_it_stands_and_moves(shots, run_log):
     view, images, _ = shots
     first, later = images[TIMES[0]], images[TIMES[1]]
     assert first.shape == later.shape == (SIZE[1], SIZE[0], 3)
     # Background: each row's median colour (meshcat's gradient sky and floor; the grid is thin).
     for t, image in images.items():
-        pixel = project(view, robot_point(scenario2_log, t))
+        pixel = project(view, robot_point(run_log, t))
         assert 0 <= pixel[0] < SIZE[0] and 0 <= pixel[1] < SIZE[1], pixel
         background = np.median(image, axis=1, keepdims=True)
         differs = np.abs(image - background).max(axis=2) > 0.25
@@ -89,9 +97,9 @@ def test_the_robot_is_drawn_where_it_stands_and_moves(shots, scenario2_log):
     # The animation plays: the two frames differ where the robot was and where it went.
     changed = np.abs(first - later).max(axis=2) > 0.25
     for t in TIMES:
-        pixel = project(view, robot_point(scenario2_log, t))
+        pixel = project(view, robot_point(run_log, t))
         assert window(changed, pixel).sum() >= 40, f"nothing changed around {pixel} (t = {t} s)"
-    far = robot_point(scenario2_log, TIMES[0]) - robot_point(scenario2_log, TIMES[1])
+    far = robot_point(run_log, TIMES[0]) - robot_point(run_log, TIMES[1])
     assert np.linalg.norm(far[:2]) > 1.0  # the two poses are well apart on the floor
 
 

@@ -31,7 +31,6 @@ from wmm_pin.kinematics import ee_position
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
 
-
 #: Speed of the wheels' rim at the default wheel speed limit of a team robot [m/s].
 RIM_SPEED = 0.48
 

@@ -1,4 +1,4 @@
-"""One robot of a physics world, as the simulation loops see it: commands in, state and readings out.
+"""One robot of a physics world as the loops see it: commands in, state and readings out.
 
 :class:`WorldRobot` turns a :class:`~wmm_pin.state.Command` into servo setpoints and reads the
 robot's state back, for :class:`~wmm_pin.physics.MujocoPlant` (a world of one) and a team's
@@ -40,6 +40,7 @@ from wmm_pin.state import Command, State
 
 if TYPE_CHECKING:
     from wmm_pin.physics.world import World
+
 
 def _weighs(member: WorldRobot, robot: WMM) -> bool:
     """Whether gravity loads the arm's joints at all (not when they all turn about the vertical).

@@ -126,21 +126,23 @@ def robot_spec(robot: WMM, physics: PhysicsOptions) -> tuple[mujoco.MjSpec, Robo
     configure(spec)
     for mesh in list(spec.meshes) + list(spec.textures) + list(spec.materials):
         spec.delete(mesh)
-    wheels = tuple(w.joint for w in robot.wheels)
+    wheels = (robot.wheels[0].joint, robot.wheels[1].joint)
     kept = set(wheels) | set(robot.arm_joints)
     _weld_locked(spec, robot, kept)
     casters = _collisions(spec, robot, wheels, physics)
     root = spec.body(robot.info.root)
     root.add_freejoint(name="root")
-    ee_body = robot.ee_frame if spec.body(robot.ee_frame) else robot.info.joints[robot.ee_frame].child
+    ee_body = (
+        robot.ee_frame if spec.body(robot.ee_frame) else robot.info.joints[robot.ee_frame].child
+    )
     spec.body(ee_body).add_site(name="ee_site")
     inertia = _mass_matrix(robot)
     wheel_kp, wheel_kv, wheel_effort = _wheel_actuators(spec, robot, physics, inertia)
     kp, kv, effort = _arm_actuators(spec, robot, physics, inertia)
     parts = RobotParts(
         root=robot.info.root, wheel_joints=wheels, arm_joints=tuple(robot.arm_joints),
-        ee_site="ee_site", wheel_kp=wheel_kp, wheel_kv=wheel_kv, wheel_effort=wheel_effort, arm_kp=kp, arm_kv=kv,
-        arm_effort=effort, casters=casters, arm_servo=physics.arm_servo,
+        ee_site="ee_site", wheel_kp=wheel_kp, wheel_kv=wheel_kv, wheel_effort=wheel_effort,
+        arm_kp=kp, arm_kv=kv, arm_effort=effort, casters=casters, arm_servo=physics.arm_servo,
         gravity_compensation=physics.gravity_compensation,
     )  # fmt: skip
     return spec, parts
@@ -156,9 +158,9 @@ def _weld_locked(spec: mujoco.MjSpec, robot: WMM, kept: set[str]) -> None:
         body = joint.parent
         axis = np.array(joint.axis, dtype=float)
         axis /= max(float(np.linalg.norm(axis)), 1e-12)
-        rotation = np.zeros(9)
-        mujoco.mju_quat2Mat(rotation, np.array(body.quat, dtype=float))
-        rotation = rotation.reshape(3, 3)
+        flat = np.zeros(9)
+        mujoco.mju_quat2Mat(flat, np.array(body.quat, dtype=float))
+        rotation = flat.reshape(3, 3)
         if joint.type == mujoco.mjtJoint.mjJNT_SLIDE:
             body.pos = np.array(body.pos) + rotation @ (axis * value)
         elif joint.type == mujoco.mjtJoint.mjJNT_HINGE:
@@ -256,8 +258,7 @@ def _mass_matrix(robot: WMM) -> np.ndarray:
     """The reduced model's joint-space inertia in the ready posture (base: v_x, v_y, w)."""
     model = robot.model
     data = model.createData()
-    inertia = pin.crba(model, data, robot.configuration(robot.ready_state()))
-    return np.asarray(inertia)
+    return np.asarray(pin.crba(model, data, robot.configuration(robot.ready_state())))
 
 
 def wheel_inertia(robot: WMM, inertia: np.ndarray) -> float:

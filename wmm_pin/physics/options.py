@@ -76,11 +76,17 @@ class PhysicsOptions:
             "arm_effort_scale", "contact_time_constant", "grasp_time_constant", "settle",
         ):  # fmt: skip
             object.__setattr__(self, name, require_positive(getattr(self, name), name))
-        object.__setattr__(self, "arm_armature", require_non_negative(self.arm_armature, "arm_armature"))
+        object.__setattr__(
+            self, "arm_armature", require_non_negative(self.arm_armature, "arm_armature")
+        )
         if self.wheel_effort is not None:
-            object.__setattr__(self, "wheel_effort", require_positive(self.wheel_effort, "wheel_effort"))
+            object.__setattr__(
+                self, "wheel_effort", require_positive(self.wheel_effort, "wheel_effort")
+            )
         if self.timestep > MAX_TIMESTEP:
-            raise InvalidParameter("timestep", f"must be at most {MAX_TIMESTEP} s, got {self.timestep}")
+            raise InvalidParameter(
+                "timestep", f"must be at most {MAX_TIMESTEP} s, got {self.timestep}"
+            )
         for name in ("contact_time_constant", "grasp_time_constant"):
             if getattr(self, name) < 2.0 * self.timestep:
                 raise InvalidParameter(

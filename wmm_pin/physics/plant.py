@@ -57,7 +57,10 @@ class MujocoPlant:
         """Build and compile the robot's physics model."""
         physics = physics or PhysicsOptions()
         options = options or SimOptions()
-        for name, value, kind in (("physics", physics, PhysicsOptions), ("options", options, SimOptions)):
+        for name, value, kind in (
+            ("physics", physics, PhysicsOptions),
+            ("options", options, SimOptions),
+        ):
             if not isinstance(value, kind):
                 raise InvalidParameter(name, f"expected {kind.__name__}, got {value!r}")
         self.physics = physics

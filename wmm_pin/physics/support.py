@@ -80,7 +80,10 @@ def added_casters(robot: WMM) -> list[Caster]:
             if sphere is None:
                 continue
             origin = visual.find("origin")
-            xyz = [float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()]
+            xyz = [
+                float(v)
+                for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()
+            ]
             radius = float(sphere.get("radius", "0"))
             if len(xyz) == 3 and radius > 0 and math.isfinite(radius):
                 if abs(xyz[2] - radius) < GROUND_TOLERANCE:

@@ -139,7 +139,15 @@ class World:
         """
         ids, d = self.robots[index], self.data
         x, y, phi = pose
-        d.qpos[ids.free_q : ids.free_q + 7] = (x, y, 0.0, math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2))
+        d.qpos[ids.free_q : ids.free_q + 7] = (
+            x,
+            y,
+            0.0,
+            math.cos(phi / 2),
+            0.0,
+            0.0,
+            math.sin(phi / 2),
+        )
         d.qvel[ids.free_v : ids.free_v + 6] = 0.0
         d.qpos[ids.wheel_q] = 0.0
         d.qvel[ids.wheel_v] = 0.0
@@ -167,8 +175,13 @@ class World:
 
     # ------------------------------------------------------------------ commanding
     def set_controls(self, index: int, ctrl: np.ndarray) -> None:
-        """Set every servo setpoint of robot ``index``: (position, velocity, feed-forward) rows
-        of its left wheel, right wheel and arm joints, shape (2 + n_arm, 3)."""
+        """Set every servo setpoint of robot ``index``.
+
+        Args:
+            index: The robot.
+            ctrl: (position, velocity, feed-forward) setpoint rows of its left wheel, right
+                wheel and arm joints, shape (2 + n_arm, 3).
+        """
         self.data.ctrl[self.robots[index].ctrl] = ctrl.reshape(-1)
 
     def positions(self, index: int) -> list[float]:
