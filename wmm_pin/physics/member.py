@@ -93,6 +93,7 @@ class WorldRobot:
         effort = np.array([*parts.wheel_effort, *parts.arm_effort])
         with np.errstate(divide="ignore", invalid="ignore"):
             self._band = np.where(kp > 0, effort / kp, np.inf)
+        self._negative_band = -self._band
         self._lower = np.concatenate([[-np.inf, -np.inf], robot.q_lower])
         self._upper = np.concatenate([[np.inf, np.inf], robot.q_upper])
         self._joints = np.zeros(2 + robot.n_arm)  # measured wheel (joint) angles and arm joints
@@ -165,13 +166,13 @@ class WorldRobot:
         rates[0] = self._signs[0] * left
         rates[1] = self._signs[1] * right
         limit = self.options.joint_rate_limit
-        rates[2:] = qdot if limit is None else np.clip(qdot, -limit, limit)
+        rates[2:] = qdot if limit is None else np.minimum(np.maximum(qdot, -limit), limit)
         ctrl = self._ctrl
         ctrl[:, 0] = target + rates * (0.5 * (dt + self._substep))
         ctrl[:, 1] = rates
         ctrl[2:, 2] = self._gravity_torques(q)
-        lag = np.clip(target - joints, -band, band)  # the servo's lag, as it may be at most
-        np.clip(joints + lag + rates * dt, self._lower, self._upper, out=target)
+        lag = np.minimum(np.maximum(target - joints, self._negative_band), band)  # at most band
+        np.minimum(np.maximum(joints + lag + rates * dt, self._lower), self._upper, out=target)
         self.world.set_controls(self.index, ctrl)
 
     def update(self, dt: float) -> State:
