@@ -11,7 +11,7 @@ import argparse
 
 from wmm_pin.cli._report import add_output_arguments, execute, label_of
 from wmm_pin.cli._robot_flags import add_robot_flags, robot_values
-from wmm_pin.cli._sim_flags import add_sim_flags, flag_values
+from wmm_pin.cli._sim_flags import add_plant_flag, add_sim_flags, flag_values
 
 #: Flags that set one experiment key each: (flag, dest, key).
 FLAGS = (
@@ -25,6 +25,7 @@ FLAGS = (
     ("--initial-error", "initial_error", "path.initial_error"),
     ("--dt", "dt", "sim.dt"),
     ("--duration", "duration", "sim.duration"),
+    ("--plant", "plant", "sim.plant"),
 )
 
 
@@ -39,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--robot", metavar="ROBOT", help="a complete mobile manipulator: a URDF file, a shipped "
         "name or an example-robot-data name ('tiago')",
     )  # fmt: skip
-    parser.add_argument("--base", metavar="URDF", help="base URDF (default: diff_drive_base)")
+    parser.add_argument("--base", metavar="URDF", help="base URDF (default: mobile_base)")
     parser.add_argument(
         "--mount", nargs=6, type=float, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
         help="arm placement on the base's mount frame [m, rad]",
@@ -56,6 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--dt", type=float, help="control and simulation step [s]")
     parser.add_argument("--duration", type=float, help="simulated time [s]")
     add_robot_flags(parser)
+    add_plant_flag(parser)
     add_output_arguments(parser)
     add_sim_flags(parser)
     parser.set_defaults(func=run)

@@ -24,11 +24,15 @@ from multi.team_log import team_metrics
 from multi.team_sim import simulate_team
 from wmm_pin.experiments.checks import robot_options
 from wmm_pin.experiments.experiment import Experiment
+from wmm_pin.experiments.plants import physics_figures, team_plant
 from wmm_pin.experiments.result import TeamResult
 from wmm_pin.experiments.robots import build_robot
 from wmm_pin.kinematics import ee_position
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
+
+#: Speed of the wheels' rim at the default wheel speed limit of a team robot [m/s].
+RIM_SPEED = 0.48
 
 
 def build_robots(exp: Experiment) -> list[WMM]:
@@ -39,28 +43,42 @@ def build_robots(exp: Experiment) -> list[WMM]:
     """
     count = exp.get("team.robots")
     complete = exp.given("robot.urdf")
-    return [
-        build_robot(exp, None if complete else arm, max_wheel_speed=limit)
-        for arm, limit in zip(
-            exp.per_robot("team.arm", count),
-            exp.per_robot("team.max_wheel_speed", count),
-            strict=True,
-        )
-    ]
+    robots = []
+    for arm, limit in zip(
+        exp.per_robot("team.arm", count), exp.per_robot("team.max_wheel_speed", count), strict=True
+    ):
+        member = None if complete else arm
+        if limit is None:
+            limit = RIM_SPEED / _wheel_radius(exp, member)
+        robots.append(build_robot(exp, member, max_wheel_speed=limit))
+    return robots
+
+
+def _wheel_radius(exp: Experiment, arm: str | None) -> float:
+    """Wheel radius of a member's robot [m] (each robot description read once per process)."""
+    key = (arm, repr(exp.get("robot")))
+    if key not in _RADII:
+        _RADII[key] = build_robot(exp, arm).base.wheel_radius
+    return _RADII[key]
+
+
+#: Wheel radius by (arm, robot table) [m].
+_RADII: dict[tuple[str | None, str], float] = {}
 
 
 def build_payload(exp: Experiment) -> Payload:
     """The payload, sized for the team."""
     kind, length = exp.get("payload.kind"), exp.get("payload.length")
+    body = {"mass": exp.get("payload.mass"), "inertia": exp.get("payload.inertia")}
     if kind == "bar":
-        return Payload.bar(length or 1.2)
+        return Payload.bar(length or 1.2, **body)
     if kind == "table":
-        return Payload.table(length or 1.6, exp.get("payload.width"))
+        return Payload.table(length or 1.6, exp.get("payload.width"), **body)
     count = exp.get("team.robots")
     radius = exp.get("payload.radius")
     if radius is None:  # about 0.8 m of rim per robot, at least 0.6 m
         radius = max(0.6, 0.8 * count / (2.0 * math.pi))
-    return Payload.plate(radius, count)
+    return Payload.plate(radius, count, **body)
 
 
 def build_trajectory(exp: Experiment, robots: list[WMM]) -> ObjectTrajectory:
@@ -115,10 +133,11 @@ def run_team(exp: Experiment, progress: Callable[[int, int], None] | None = None
         The team, its log and :func:`~multi.team_log.team_metrics`.
     """
     team, coordinator, states = build_team(exp)
+    plant = team_plant(exp, team, robot_options(exp, team.size))
     log = simulate_team(
         team,
         coordinator,
-        options=robot_options(exp, team.size),
+        plant=plant,
         dt=exp.get("sim.dt"),
         duration=exp.get("sim.duration"),
         settle=exp.get("sim.settle"),
@@ -126,7 +145,8 @@ def run_team(exp: Experiment, progress: Callable[[int, int], None] | None = None
         progress=progress,
     )
     log.meta["experiment"] = exp.tables()
-    return TeamResult(exp, team, log, team_metrics(log))
+    log.meta.update(physics_figures(plant))
+    return TeamResult(exp, team, log, {**team_metrics(log), **physics_figures(plant)})
 
 
 def fan_offsets(count: int, size: float, centre: float = 0.5, spread: float = 0.6) -> np.ndarray:
