@@ -56,7 +56,8 @@ def build_robots(exp: Experiment) -> list[WMM]:
 
 def _wheel_radius(exp: Experiment, arm: str | None) -> float:
     """Wheel radius of a member's robot [m] (each robot description read once per process)."""
-    key = (arm, repr(exp.get("robot")))
+    robot = {k: v for k, v in exp.values.items() if k.partition(".")[0] == "robot"}
+    key = (arm, repr(sorted(robot.items())))
     if key not in _RADII:
         _RADII[key] = build_robot(exp, arm).base.wheel_radius
     return _RADII[key]
