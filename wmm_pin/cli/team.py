@@ -12,7 +12,7 @@ import argparse
 
 from wmm_pin.cli._report import add_output_arguments, execute, label_of
 from wmm_pin.cli._robot_flags import add_robot_flags, robot_values
-from wmm_pin.cli._sim_flags import add_sim_flags, flag_values
+from wmm_pin.cli._sim_flags import add_plant_flag, add_sim_flags, flag_values
 
 #: Flags that set one experiment key each: (flag, dest, key).
 FLAGS = (
@@ -27,6 +27,7 @@ FLAGS = (
     ("--initial-error", "initial_error", "sim.initial_error"),
     ("--dt", "dt", "sim.dt"),
     ("--duration", "duration", "sim.duration"),
+    ("--plant", "plant", "sim.plant"),
 )
 
 
@@ -54,6 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--dt", type=float, help="control and simulation step [s]")
     parser.add_argument("--duration", type=float, help="simulated time [s]")
     add_robot_flags(parser, exclude=("max_wheel_speed",))
+    add_plant_flag(parser)
     add_output_arguments(parser)
     add_sim_flags(parser)
     parser.set_defaults(func=run)
