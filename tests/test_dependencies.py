@@ -46,13 +46,14 @@ def _extras() -> dict[str, set[str]]:
 
 
 @cache
-def _module_owners() -> dict[str, str]:
-    """Top-level module name -> installed distribution, from every distribution's RECORD.
+def _module_owners() -> dict[str, set[str]]:
+    """Top-level module name -> installed distributions with files in it, from their RECORDs.
 
     Reads the files below any ``site-packages`` folder, so the cmeel wheels (pin,
     example-robot-data-loaders), which install under ``cmeel.prefix/lib/.../site-packages``, count.
+    Several distributions may share a module folder (mujoco's studio wheels add to ``mujoco/``).
     """
-    owners: dict[str, str] = {}
+    owners: dict[str, set[str]] = {}
     for dist in distributions():
         name = canonical(dist.metadata["Name"])
         for file in dist.files or []:
@@ -63,12 +64,16 @@ def _module_owners() -> dict[str, str]:
                 continue
             top = parts[0].split(".")[0] if len(parts) == 1 else parts[0]
             if top.isidentifier():
-                owners.setdefault(top, name)
+                owners.setdefault(top, set()).add(name)
     return owners
 
 
-def _imports(module_file: Path) -> list[tuple[str, bool]]:
-    """(top-level module, imported when the module loads) for every absolute import in a file."""
+def _imports(module_file: Path, top: bool = True) -> list[tuple[str, bool]]:
+    """(module, imported when the module loads) for every absolute import in a file.
+
+    With ``top`` the top-level module's name; otherwise the dotted name, and for ``from P import
+    N`` also ``P.N`` (which is a module when N is one).
+    """
     tree = ast.parse(module_file.read_text())
     at_load = {id(node) for node in tree.body}
     found = []
@@ -77,10 +82,41 @@ def _imports(module_file: Path) -> list[tuple[str, bool]]:
             names = [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
             names = [node.module]
+            if not top:
+                names += [f"{node.module}.{alias.name}" for alias in node.names]
         else:
             continue
-        found += [(name.split(".")[0], id(node) in at_load) for name in names]
+        found += [(name.split(".")[0] if top else name, id(node) in at_load) for name in names]
     return found
+
+
+def _module_name(file: str) -> str:
+    parts = Path(file).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _loaded_only_on_demand(files: set[str]) -> set[str]:
+    """The files among ``files`` that no shipped module imports when it loads, except each other.
+
+    A module that imports an optional dependency at load time is fine when the modules that do not
+    need the extra reach it only from inside a function (``wmm_pin.physics.plant`` behind
+    ``wmm_pin.physics.__getattr__``).
+    """
+    gated = set(files)
+    while True:
+        names = {_module_name(f) for f in gated}
+        leaking = set()
+        for package in SHIPPED:
+            for file in (ROOT / package).rglob("*.py"):
+                importer = str(file.relative_to(ROOT))
+                if importer in gated:
+                    continue
+                for module, at_load in _imports(file, top=False):
+                    if at_load and module in names:
+                        leaking |= {f for f in gated if _module_name(f) == module}
+        if not leaking:
+            return gated
+        gated -= leaking
 
 
 @cache
@@ -103,19 +139,20 @@ def test_every_imported_module_is_declared():
     owners = _module_owners()
     problems = []
     for module, files in sorted(third_party_imports().items()):
-        owner = owners.get(module)
-        if owner is None:
+        owned = owners.get(module)
+        if owned is None:
             problems.append(f"{module} (imported by {sorted(files)}): no installed distribution")
             continue
-        if owner in runtime:
+        if owned & runtime:
             continue
         in_extras = sorted(
-            e for e, names in extras.items() if owner in names and e not in TOOL_EXTRAS
+            e for e, names in extras.items() if owned & names and e not in TOOL_EXTRAS
         )
         if not in_extras:
-            problems.append(f"{module} ({owner}, imported by {sorted(files)}) is not declared")
+            problems.append(f"{module} ({owned}, imported by {sorted(files)}) is not declared")
             continue
-        eager = sorted(f for f, at_load in files.items() if at_load)
+        eager = {f for f, at_load in files.items() if at_load}
+        eager = sorted(eager - _loaded_only_on_demand(eager))
         if eager:
             problems.append(
                 f"{module} is in the extra {in_extras} but {eager} import it when they load: "
@@ -125,7 +162,8 @@ def test_every_imported_module_is_declared():
 
 
 def test_every_runtime_dependency_is_imported():
-    imported = {_module_owners().get(module) for module in third_party_imports()}
+    owners = _module_owners()
+    imported = set().union(*(owners.get(module, set()) for module in third_party_imports()))
     unused = sorted(_runtime() - imported - set(DECLARED_NOT_IMPORTED))
     assert not unused, f"declared in [project] dependencies, never imported by {SHIPPED}: {unused}"
 
@@ -136,6 +174,12 @@ def test_the_scan_sees_the_imports_it_must():
     owners = _module_owners()
     assert imports["umsgpack"]["wmm_pin/viz/meshcat_server.py"] is True
     assert imports["matplotlib"]["wmm_pin/viz/figures.py"] is False
-    assert owners["pinocchio"] == "pin"
-    assert owners["zmq"] == "pyzmq"
-    assert owners["example_robot_data"] == "example-robot-data-loaders"
+    assert owners["pinocchio"] == {"pin"}
+    assert owners["zmq"] == {"pyzmq"}
+    assert owners["example_robot_data"] == {"example-robot-data-loaders"}
+
+
+def test_a_module_imported_at_load_by_the_core_is_not_gated():
+    """The on-demand rule: physics.plant is reached lazily, physics.options is not."""
+    gated = _loaded_only_on_demand({"wmm_pin/physics/plant.py", "wmm_pin/physics/options.py"})
+    assert gated == {"wmm_pin/physics/plant.py"}
