@@ -35,7 +35,8 @@ def metrics(log: Log) -> dict:
     Keys: ``final_ee_error_m`` (|ee - ee_d| at the end), ``final_posture_error_rad`` (|phi_e|,
     |theta_e,i| at the end), ``max_pos_error_m`` and ``max_heading_error_rad`` (over the run),
     ``time_to_1cm_s`` and ``time_to_1mm_s`` (base position error staying below; ``None`` if
-    never), ``peak_v``, ``peak_w``, ``peak_wheel_speed`` (commanded), ``tv_w_over_tv_wd`` (total
+    never), ``peak_v``, ``peak_w``, ``peak_wheel_speed`` (commanded), ``peak_w_time_s`` (the first
+    time the commanded |w| reaches its peak), ``tv_w_over_tv_wd`` (total
     variation of w over that of w_d: chattering shows as a large ratio),
     ``lateral_velocity_residual_max``, ``saturation_steps``, ``motion_end_s``, ``steps``,
     ``wall_s``.
@@ -54,6 +55,7 @@ def metrics(log: Log) -> dict:
         "time_to_1mm_s": settling_time(log.t, pos_error, 0.001),
         "peak_v": float(np.abs(log.v).max()),
         "peak_w": float(np.abs(log.w).max()),
+        "peak_w_time_s": float(log.t[int(np.argmax(np.abs(log.w)))]),
         "peak_wheel_speed": float(np.abs(log.wheel_speeds).max()),
         "tv_w_over_tv_wd": total_variation(log.w) / tv_wd if tv_wd > 0 else math.inf,
         "lateral_velocity_residual_max": float(np.abs(log.lateral_residual).max(initial=0.0)),

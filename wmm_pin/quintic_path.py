@@ -2,11 +2,16 @@ r"""The base path of the paper's manoeuvre: a quintic Hermite curve, curvature c
 
 .. math::
 
-    P(u) = H_0(u) p_0 + H_1(u) k t_0 + H_4(u) k t_1 + H_5(u) p_1, \qquad u \in [0, 1]
+    P(u) = H_0 p_0 + H_1 k_0 t_0 + H_2 \kappa_0 k_0^2 n_0 + H_3 \kappa_1 k_1^2 n_1
+           + H_4 k_1 t_1 + H_5 p_1, \qquad u \in [0, 1]
 
-with unit tangents :math:`t_0, t_1` along the initial and final headings and zero second
-derivative at both ends, so the unicycle leaves and arrives driving forward with zero curvature.
-The tangent length k is chosen to minimise the bending energy :math:`\int \kappa^2 ds`.
+(the quintic Hermite basis: :math:`H_0, H_5` carry the end points, :math:`H_1, H_4` the end
+tangents, :math:`H_2, H_3` the end second derivatives) with unit tangents :math:`t_0, t_1` along
+the initial and final headings and normals :math:`n_0, n_1`, so the unicycle leaves and arrives
+driving forward, with curvatures :math:`\kappa_0, \kappa_1` at the ends (0 by default). With
+one tangent length k and straight ends, k is chosen to minimise the bending energy
+:math:`\int \kappa^2 ds` (the default path); :mod:`wmm_pin.path_shapes` chooses all four
+(:math:`k_0, k_1, \kappa_0, \kappa_1`) for a lower peak curvature.
 """
 
 from __future__ import annotations
@@ -20,6 +25,47 @@ from wmm_pin.errors import InfeasibleTrajectory
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(6)
 
+#: The quintic Hermite basis H_0 .. H_5 (rows), coefficients highest power first: H_0, H_5 weigh
+#: the end points, H_1, H_4 the end first derivatives, H_2, H_3 the end second derivatives.
+HERMITE_BASIS = np.array(
+    [
+        [-6.0, 15.0, -10.0, 0.0, 0.0, 1.0],
+        [-3.0, 8.0, -6.0, 0.0, 1.0, 0.0],
+        [-0.5, 1.5, -1.5, 0.5, 0.0, 0.0],
+        [0.5, -1.0, 0.5, 0.0, 0.0, 0.0],
+        [-3.0, 7.0, -4.0, 0.0, 0.0, 0.0],
+        [6.0, -15.0, 10.0, 0.0, 0.0, 0.0],
+    ]
+)
+
+
+def control_points(
+    start: tuple[float, float, float],
+    goal: tuple[float, float, float],
+    k0: float,
+    k1: float,
+    kappa0: float,
+    kappa1: float,
+) -> np.ndarray:
+    """The Hermite data (p_0, P'(0), P''(0), P''(1), P'(1), p_1), shape (6, 2).
+
+    P''(u) is along the normal at both ends, so the speed |P'| is stationary there and the
+    curvature is kappa (P' x P'' / |P'|^3 = k kappa k^2 / k^3).
+    """
+    (x0, y0, h0), (x1, y1, h1) = start, goal
+    c0, s0, c1, s1 = math.cos(h0), math.sin(h0), math.cos(h1), math.sin(h1)
+    a0, a1 = kappa0 * k0 * k0, kappa1 * k1 * k1
+    return np.array(
+        [
+            [x0, y0],
+            [k0 * c0, k0 * s0],
+            [-a0 * s0, a0 * c0],
+            [-a1 * s1, a1 * c1],
+            [k1 * c1, k1 * s1],
+            [x1, y1],
+        ]
+    )
+
 
 class QuinticPath:
     """A planar quintic Hermite curve between two oriented points (see the module docstring).
@@ -27,14 +73,23 @@ class QuinticPath:
     Args:
         start: (x, y, heading) at u = 0.
         goal: (x, y, heading) at u = 1.
-        tangent: Tangent length k [m]; chosen by least bending energy when ``None``.
+        tangents: Tangent lengths (k_0, k_1) [m]; with ``None``, one length for both ends,
+            chosen by least bending energy.
+        end_curvatures: Curvatures (kappa_0, kappa_1) at the ends [1/m].
+        table_size: Intervals of the arc-length table.
+
+    Attributes:
+        tangents: (k_0, k_1) [m].
+        end_curvatures: (kappa_0, kappa_1) [1/m].
+        length: Arc length [m].
     """
 
     def __init__(
         self,
         start: tuple[float, float, float],
         goal: tuple[float, float, float],
-        tangent: float | None = None,
+        tangents: tuple[float, float] | None = None,
+        end_curvatures: tuple[float, float] = (0.0, 0.0),
         table_size: int = 2000,
     ) -> None:
         """Build the curve and its arc-length table."""
@@ -42,12 +97,14 @@ class QuinticPath:
         chord = math.hypot(goal[0] - start[0], goal[1] - start[1])
         if chord < 1e-9:
             raise InfeasibleTrajectory("base start and goal coincide: no path to plan")
-        if tangent is None:
+        self.end_curvatures = (float(end_curvatures[0]), float(end_curvatures[1]))
+        if tangents is None:
             candidates = chord * np.linspace(0.3, 2.5, 45)
             energies = [self._bending_energy(k) for k in candidates]
-            tangent = float(candidates[int(np.argmin(energies))])
-        self.tangent = tangent
-        self._coef = self._coefficients(tangent)
+            best = float(candidates[int(np.argmin(energies))])
+            tangents = (best, best)
+        self.tangents = (float(tangents[0]), float(tangents[1]))
+        self._coef = self._coefficients(*self.tangents)
         self._d1 = np.array([np.polyder(c) for c in self._coef])
         self._d2 = np.array([np.polyder(c, 2) for c in self._coef])
         self._d3 = np.array([np.polyder(c, 3) for c in self._coef])
@@ -65,29 +122,12 @@ class QuinticPath:
         self._heading_table = np.unwrap(np.arctan2(y1, x1))
 
     # polynomial coefficients, highest power first, one row per coordinate
-    def _coefficients(self, k: float) -> np.ndarray:
-        (x0, y0, h0), (x1, y1, h1) = self.start, self.goal
-        basis = {
-            "h0": [-6, 15, -10, 0, 0, 1],
-            "h1": [-3, 8, -6, 0, 1, 0],
-            "h4": [-3, 7, -4, 0, 0, 0],
-            "h5": [6, -15, 10, 0, 0, 0],
-        }
-        rows = []
-        for p0, m0, m1, p1 in (
-            (x0, math.cos(h0), math.cos(h1), x1),
-            (y0, math.sin(h0), math.sin(h1), y1),
-        ):
-            rows.append(
-                p0 * np.array(basis["h0"], float)
-                + k * m0 * np.array(basis["h1"], float)
-                + k * m1 * np.array(basis["h4"], float)
-                + p1 * np.array(basis["h5"], float)
-            )
-        return np.array(rows)
+    def _coefficients(self, k0: float, k1: float) -> np.ndarray:
+        data = control_points(self.start, self.goal, k0, k1, *self.end_curvatures)
+        return (HERMITE_BASIS.T @ data).T
 
     def _bending_energy(self, k: float) -> float:
-        coef = self._coefficients(k)
+        coef = self._coefficients(k, k)
         u = np.linspace(0.0, 1.0, 401)
         d1 = np.array([np.polyval(np.polyder(c), u) for c in coef])
         d2 = np.array([np.polyval(np.polyder(c, 2), u) for c in coef])

@@ -2,7 +2,8 @@ r"""The paper's posture-to-posture manoeuvre: base path, comfort speed profile, 
 
 Given an initial and a final *posture* (end-effector position, base heading, arm joints), the base
 start and goal follow from the inverse posture map. The base path is a quintic Hermite curve
-(:class:`~wmm_pin.quintic_path.QuinticPath`), curvature continuous, and the speed along it the
+(:class:`~wmm_pin.quintic_path.QuinticPath`), curvature continuous, of the family
+``MotionLimits.path`` names (:mod:`wmm_pin.path_shapes`), and the speed along it the
 comfort profile of :class:`~wmm_pin.speed_profile.SpeedProfile`, its cruise speed V and ramp
 time T_a set so that the speed, acceleration, jerk, lateral acceleration, yaw-rate and
 wheel-speed limits all hold. The
@@ -22,7 +23,7 @@ import numpy as np
 from wmm_pin.errors import InfeasibleTrajectory, InvalidParameter
 from wmm_pin.geometry import require_finite, require_positive
 from wmm_pin.kinematics import base_pose_for
-from wmm_pin.quintic_path import QuinticPath
+from wmm_pin.path_shapes import PATH_SHAPES, plan_path
 from wmm_pin.reference import PostureReference
 from wmm_pin.robot import WMM
 from wmm_pin.speed_profile import SpeedProfile
@@ -61,6 +62,8 @@ class MotionLimits:
         w_max: Largest yaw rate [rad/s].
         wheel_speed_fraction: Share of the robot's wheel speed limit the reference may use
             (the rest is left to the feedback).
+        path: The base path's family, ``"least_bending"`` or ``"least_time"`` (the quintic
+            whose motion within these limits is shortest; see :mod:`wmm_pin.path_shapes`).
     """
 
     v_max: float = 0.5
@@ -69,9 +72,12 @@ class MotionLimits:
     a_lat_max: float = 0.5
     w_max: float = 1.0
     wheel_speed_fraction: float = 0.8
+    path: str = "least_bending"
 
     def __post_init__(self) -> None:
-        """Validate: every limit positive (``inf`` allowed), the fraction in (0, 1]."""
+        """Validate: every limit positive (``inf`` allowed), the fraction in (0, 1], the path."""
+        if not isinstance(self.path, str) or self.path not in PATH_SHAPES:
+            raise InvalidParameter("path", f"{self.path!r} is not one of {', '.join(PATH_SHAPES)}")
         for name in ("v_max", "a_max", "j_max", "a_lat_max", "w_max", "wheel_speed_fraction"):
             value = require_positive(getattr(self, name), name, allow_inf=True)
             object.__setattr__(self, name, value)
@@ -123,20 +129,10 @@ class PostureTrajectory:
             self.path = None
             self.profile = SpeedProfile(0.0, limits.v_max, 0.0)
         else:
-            self.path = QuinticPath(s0.pose, s1.pose)
+            self.path = plan_path(s0.pose, s1.pose, limits.path, self._base_duration)
             if not math.isfinite(self.path.length):
                 raise InfeasibleTrajectory(f"the base path length is {self.path.length} m")
-            kmax = max(self.path.max_curvature(), 1e-12)
-            base = robot.base
-            cruise = min(
-                limits.v_max,
-                math.sqrt(limits.a_lat_max / kmax),
-                limits.w_max / kmax,
-                limits.wheel_speed_fraction
-                * base.max_wheel_speed
-                * base.wheel_radius
-                / (1.0 + base.half_track * kmax),
-            )
+            cruise = self._cruise(max(self.path.max_curvature(), 1e-12))
             if not (math.isfinite(cruise) and cruise > 0.0):
                 raise InfeasibleTrajectory(
                     f"no positive cruise speed fits the limits and the robot's wheels ({cruise})"
@@ -152,6 +148,26 @@ class PostureTrajectory:
             self.profile = self._stretch(self.duration)
             self.duration = self.profile.duration
         self._heading_offset = self._unwrap_offset()
+
+    def _cruise(self, kmax: float) -> float:
+        """The fastest cruise speed on a path of peak curvature ``kmax`` [1/m] [m/s]."""
+        limits, base = self.limits, self.robot.base
+        return min(
+            limits.v_max,
+            math.sqrt(limits.a_lat_max / kmax),
+            limits.w_max / kmax,
+            limits.wheel_speed_fraction
+            * base.max_wheel_speed
+            * base.wheel_radius
+            / (1.0 + base.half_track * kmax),
+        )
+
+    def _base_duration(self, length: float, kmax: float) -> float:
+        """Duration of the base motion along ``length`` [m] of peak curvature ``kmax`` [s]."""
+        cruise = self._cruise(kmax)
+        if not cruise > 0.0:
+            return math.inf
+        return SpeedProfile.fit(length, cruise, self.limits.a_max, self.limits.j_max).duration
 
     def _joint_duration(self) -> float:
         delta = np.abs(self._q1 - self._q0)

@@ -1,17 +1,27 @@
 """The sliding-mode tracker on the paper's scenarios, and its parts against independent checks.
 
-The figures asserted here are the acceptance figures of the paper issue; EQUATIONS.md explains
-why the printed law fails Scenario 2 (a test below shows it does).
+The bounds asserted on Scenario 2 and the robustness box are the acceptance figures of issue 13:
+an independent implementation of the paper reaches 1 mm at 4.77 s with a peak yaw rate of
+1.45 rad/s; every recovery from the box (+-0.6 m, +-0.6 m, +-0.5 rad, centred on zero and on
+Table 2's error) keeps |w| <= 3 rad/s, |v| <= 1.5 x cruise and TV(w)/TV(w_d) <= 5 and ends below
+1 mm. docs/equations.md derives why the default law meets them and where the paper's does not.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 import pytest
 
-from controllers.sliding_mode import SlidingModeGains, SlidingModeTracker
+from controllers.sliding_mode import (
+    SlidingModeGains,
+    SlidingModeTracker,
+    damped_inverse,
+    damped_solve,
+    rows_solve,
+)
 from wmm_pin import WMM, InvalidParameter, State
 from wmm_pin.errors import WrongReference
 from wmm_pin.metrics import metrics
@@ -19,6 +29,26 @@ from wmm_pin.reference import EEReference
 from wmm_pin.scenarios import SCENARIOS, displaced_start
 from wmm_pin.sim import simulate
 from wmm_pin.trajectory import PostureTrajectory
+
+TABLE_2 = SCENARIOS["2"].initial_error
+#: The paper's law with the gains of issue 13's independent implementation, the tracker's
+#: command limits lifted (the print has none): heading term sgn(y_e), linear lateral term.
+PAPER_LAW = {
+    "heading_term": "paper",
+    "lateral_band": math.inf,
+    "gamma_x": 2.0,
+    "gamma_y": 2.0,
+    "p_x": 1.0,
+    "p_y": 1.0,
+    "q_x": 0.2,
+    "q_y": 0.2,
+    "boundary": 0.002,
+    "accel_max": 2.0,
+    "yaw_accel_max": math.inf,
+    "wheel_accel_max": math.inf,
+    "speed_max": math.inf,
+    "reverse_max": 0.05,
+}
 
 
 @pytest.fixture(scope="module")
@@ -44,11 +74,16 @@ def scenario_1(paper_robot, trajectories):
     return run(paper_robot, trajectories["1"])
 
 
-@pytest.fixture(
-    scope="module", params=[SCENARIOS["2"].initial_error, (0.3, -0.4, 0.2)], ids=["table2", "other"]
-)
-def scenario_2(request, paper_robot, trajectories):
-    return run(paper_robot, trajectories["2"], request.param)
+@pytest.fixture(scope="module")
+def table_2(paper_robot, trajectories):
+    return run(paper_robot, trajectories["2"], TABLE_2)
+
+
+@pytest.fixture(scope="module", params=["table2", "other"])
+def scenario_2(request, table_2, paper_robot, trajectories):
+    if request.param == "table2":
+        return table_2
+    return run(paper_robot, trajectories["2"], (0.3, -0.4, 0.2))
 
 
 def test_scenario_1_tracks_without_error(scenario_1):
@@ -60,7 +95,7 @@ def test_scenario_1_tracks_without_error(scenario_1):
     assert m["lateral_velocity_residual_max"] < 1e-10
 
 
-def test_scenario_2_converges_without_heading_flip_or_chattering(scenario_2):
+def test_scenario_2_converges_without_heading_flip_or_chattering(scenario_2, trajectories):
     log, m = scenario_2
     assert m["time_to_1cm_s"] is not None and m["time_to_1cm_s"] < 6.0
     assert m["time_to_1mm_s"] is not None and m["time_to_1mm_s"] < m["motion_end_s"]
@@ -68,9 +103,51 @@ def test_scenario_2_converges_without_heading_flip_or_chattering(scenario_2):
     assert max(m["final_posture_error_rad"]) < 2e-3
     assert m["max_heading_error_rad"] < math.pi / 2
     assert m["peak_w"] < 3.0
+    assert m["peak_v"] <= 1.5 * trajectories["2"].profile.cruise
     assert m["tv_w_over_tv_wd"] < 5.0
     assert m["lateral_velocity_residual_max"] < 1e-10
     assert np.all(np.isfinite(log.diagnostics))
+
+
+def test_scenario_2_is_as_fast_as_the_independent_implementation(table_2):
+    _, m = table_2
+    assert m["time_to_1mm_s"] <= 4.77
+    assert m["peak_w"] <= 1.5
+    assert m["peak_w_time_s"] > 0.0
+
+
+def test_no_jump_from_rest(table_2, paper_robot, trajectories):
+    """From rest the commands respect the acceleration limits from the first step.
+
+    Successive commands are means over their periods, so they differ by h times the mean of two
+    accelerations within the limits, plus (for v, kept as v_d + delta) the reference's own
+    curvature term h^2 v_d'' / 2, bounded by the profile's jerk limit.
+    """
+    log, m = table_2
+    g, h = SlidingModeGains(), log.t[1]
+    slack = 0.5 * h * h * trajectories["2"].limits.j_max
+    v = np.concatenate([[0.0], log.v])  # at rest before the first command
+    w = np.concatenate([[0.0], log.w])
+    dv, dw = np.diff(v), np.diff(w)
+    assert np.abs(dw).max() <= g.yaw_accel_max * h * (1 + 1e-9)
+    assert np.abs(dv).max() <= g.accel_max * h + slack
+    r, b = paper_robot.base.wheel_radius, paper_robot.base.half_track
+    wheels = np.abs(np.stack([(dv - b * dw) / r, (dv + b * dw) / r]))  # eq. (15)
+    assert wheels.max() <= g.wheel_accel_max * h + slack / r
+    # the yaw rate cannot reach its peak faster than the yaw-acceleration limit allows
+    assert m["peak_w"] <= g.yaw_accel_max * (m["peak_w_time_s"] + h)
+
+
+def test_the_wheel_acceleration_limit_binds(paper_robot, trajectories):
+    gains = SlidingModeGains(wheel_accel_max=8.0)
+    log, m = run(paper_robot, trajectories["2"], TABLE_2, gains, dt=2e-3, duration=3.0)
+    r, b, h = paper_robot.base.wheel_radius, paper_robot.base.half_track, 2e-3
+    v, w = np.concatenate([[0.0], log.v]), np.concatenate([[0.0], log.w])
+    dv, dw = np.diff(v), np.diff(w)
+    slack = 0.5 * h * h * trajectories["2"].limits.j_max / r
+    wheels = np.abs(np.stack([(dv - b * dw) / r, (dv + b * dw) / r]))
+    assert wheels.max() <= 8.0 * h + slack
+    assert wheels.max() > 0.99 * 8.0 * h  # it did bind
 
 
 def test_sliding_variables_reach_their_surfaces(scenario_2):
@@ -82,30 +159,67 @@ def test_sliding_variables_reach_their_surfaces(scenario_2):
     assert late < 1e-3 * max(start, 1e-3)
 
 
-def test_the_law_as_printed_fails_scenario_2(paper_robot, trajectories):
-    """sigma = sgn(y_e) in s2 (the paper's) turns the base away from its path in Scenario 2."""
-    paper = SlidingModeGains(heading_term="paper", lateral_band=math.inf)
-    _, m = run(paper_robot, trajectories["2"], SCENARIOS["2"].initial_error, paper)
-    assert (
-        m["time_to_1mm_s"] is None or m["max_heading_error_rad"] > math.pi / 2 or m["peak_w"] > 3.0
-    )
+def box_starts(centre, random_count, seed):
+    """The 8 corners of the robustness box around ``centre``, then seeded random starts."""
+    half = (0.6, 0.6, 0.5)
+    corners = [
+        tuple(c + s * hw for c, s, hw in zip(centre, signs, half, strict=True))
+        for signs in itertools.product((-1.0, 1.0), repeat=3)
+    ]
+    rng = np.random.default_rng(seed)
+    random = [
+        tuple(c + rng.uniform(-hw, hw) for c, hw in zip(centre, half, strict=True))
+        for _ in range(random_count)
+    ]
+    return corners + random
 
 
-def test_robust_to_random_initial_errors(paper_robot, trajectories):
-    """100 random initial errors: x_e, y_e in [-0.6, 0.6] m, phi_e in [-0.5, 0.5] rad, seeded.
+@pytest.mark.parametrize(
+    ("centre", "random_count"), [((0.0, 0.0, 0.0), 16), (TABLE_2, 4)], ids=["zero", "table2"]
+)
+def test_robust_to_random_initial_errors(paper_robot, trajectories, centre, random_count):
+    """Recoveries from the box's corners and random starts in it are bounded and converge.
 
     At 500 Hz and 0.5 s past the end of the motion (the claim is convergence to 1 mm by the end
     of the manoeuvre, which holds at the paper's 1 kHz as at this rate).
     """
-    rng = np.random.default_rng(12345)
-    converged = 0
     traj = trajectories["2"]
-    for _ in range(100):
-        error = (rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(-0.5, 0.5))
+    cruise = traj.profile.cruise
+    for error in box_starts(centre, random_count, seed=12345):
         log, m = run(paper_robot, traj, error, dt=2e-3, duration=traj.duration + 0.5)
         assert np.all(np.isfinite(log.x)) and np.all(np.isfinite(log.v))
-        converged += m["time_to_1mm_s"] is not None
-    assert converged >= 95
+        assert m["time_to_1mm_s"] is not None, error
+        assert m["peak_w"] <= 3.0, error
+        assert m["peak_v"] <= 1.5 * cruise, error
+        assert m["tv_w_over_tv_wd"] <= 5.0, error
+        assert m["max_heading_error_rad"] < math.pi / 2, error
+
+
+def test_paper_heading_term_with_gamma_0_above_every_reference_speed_flips_scenario_2(
+    paper_robot, trajectories
+):
+    """sigma = sgn(y_e), gamma_0 = 1.2 m/s > v_d <= 0.5 m/s: with y_e < 0 the lateral gain
+    v cos(phi_e) + gamma_0 sigma stays negative for the whole run, the base turns its back on
+    the path and never gets within 1 mm."""
+    gains = SlidingModeGains(**PAPER_LAW, gamma_0=1.2, authority=0.4, damping=0.4)
+    _, m = run(paper_robot, trajectories["2"], TABLE_2, gains, dt=2e-3)
+    assert m["time_to_1mm_s"] is None
+    assert m["max_heading_error_rad"] > math.pi / 2
+
+
+@pytest.mark.parametrize(("threshold", "converges"), [(0.4, True), (0.05, False)])
+def test_paper_heading_term_with_small_gamma_0_converges_only_with_wide_damping(
+    paper_robot, trajectories, threshold, converges
+):
+    """sigma = sgn(y_e), gamma_0 = 0.1 m/s: the lateral gain is wrong-signed only while
+    v < 0.1 m/s; a damping threshold above gamma_0 mutes that direction until the base is fast
+    enough (1 mm in Scenario 2), a threshold below it does not and the base turns around."""
+    gains = SlidingModeGains(**PAPER_LAW, gamma_0=0.1, authority=threshold, damping=threshold)
+    log, m = run(paper_robot, trajectories["2"], TABLE_2, gains, dt=2e-3)
+    if converges:
+        assert m["time_to_1mm_s"] is not None and m["max_heading_error_rad"] < math.pi / 2
+    else:
+        assert m["max_heading_error_rad"] > math.pi / 2
 
 
 def test_zero_command_at_rest_on_the_goal(paper_robot, trajectories):
@@ -119,37 +233,47 @@ def test_zero_command_at_rest_on_the_goal(paper_robot, trajectories):
     np.testing.assert_allclose(command.qdot, 0.0, atol=1e-15)
 
 
-def test_base_solve_is_exact_when_well_conditioned(paper_robot):
-    tracker = SlidingModeTracker(paper_robot)
+def test_base_solve_is_exact_when_well_conditioned():
     rng = np.random.default_rng(3)
     for _ in range(100):
         m = rng.uniform(-2, 2, (2, 2))
         if np.linalg.svd(m, compute_uv=False).min() < 0.2:
             continue
         a = rng.uniform(-1, 1, 2)
-        np.testing.assert_allclose(
-            tracker._solve(*m.ravel(), *a), np.linalg.solve(m, a), rtol=1e-10
-        )
+        expected = np.linalg.solve(m, a)
+        np.testing.assert_allclose(damped_solve(*m.ravel(), *a, 0.1, 0.1), expected, rtol=1e-10)
+        # the paper's row-by-row form has the joint solution as its fixed point
+        rows = rows_solve(*m.ravel(), *a, expected[1], 0.1, 0.1)
+        if min(abs(m[0, 0]), abs(m[1, 1])) >= 0.1:
+            np.testing.assert_allclose(rows, expected, rtol=1e-9, atol=1e-12)
 
 
-def test_base_solve_stays_bounded_through_the_singularity(paper_robot):
+def test_base_solve_stays_bounded_through_the_singularity():
     """At det M = 0 the damped solve returns a bounded command, continuous in M."""
-    g = SlidingModeGains()
-    tracker = SlidingModeTracker(paper_robot, g)
+    damping = 0.1
     results = []
     for eps in (1e-3, 1e-6, 0.0, -1e-6, -1e-3):
         # v = -gamma_0 + eps, phi_e = 0: M = [[1, 0], [0, eps]]
-        results.append(tracker._solve(1.0, 0.0, 0.0, eps, 0.3, 0.2))
+        results.append(damped_solve(1.0, 0.0, 0.0, eps, 0.3, 0.2, 0.1, damping))
     results = np.array(results)
     assert np.all(np.isfinite(results))
-    assert np.abs(results).max() < 0.3 / (2 * g.damping) + 1.0
+    assert np.abs(results).max() < 0.3 / (2 * damping) + 1.0
     assert np.abs(np.diff(results[:, 1])).max() < 0.1  # no jump across det = 0
 
 
-def test_wheel_speed_limit_is_never_exceeded(trajectories):
+def test_damped_inverse_is_the_inverse_above_the_threshold_and_bounded_below():
+    d = np.linspace(-1.0, 1.0, 20001)
+    values = np.array([damped_inverse(x, 0.4, 0.4) for x in d])
+    outside = np.abs(d) >= 0.4
+    np.testing.assert_allclose(values[outside], 1.0 / d[outside], rtol=1e-15)
+    assert np.abs(values).max() <= 1.0 / 0.4 + 1e-12  # |d| / (d^2 + lambda^2) <= 1 / threshold
+    assert np.abs(np.diff(values)).max() < 1e-3  # continuous, through d = 0 too
+
+
+def test_wheel_speed_limit_is_never_exceeded():
     robot = WMM.paper(max_wheel_speed=14.0)
     traj = PostureTrajectory(robot, SCENARIOS["2"].start, SCENARIOS["2"].goal)
-    log, m = run(robot, traj, SCENARIOS["2"].initial_error)
+    log, m = run(robot, traj, TABLE_2)
     wheels = np.abs(log.wheel_speeds).max(axis=1)
     assert wheels.max() <= 14.0 * (1 + 1e-12)
     assert np.all(
@@ -194,14 +318,23 @@ def test_any_number_of_joints(spatial_robot):
         ({"gamma_x": -1.0}, "gamma_x"),
         ({"p_y": math.nan}, "p_y"),
         ({"heading_term": "other"}, "heading_term"),
+        ({"solve": "lu"}, "solve"),
         ({"reverse_max": 2.0}, "reverse_max"),
+        ({"reverse_max": -0.1}, "reverse_max"),
         ({"lateral_band": 0.0}, "lateral_band"),
+        ({"yaw_accel_max": 0.0}, "yaw_accel_max"),
+        ({"gamma_0": math.inf}, "gamma_0"),
     ],
 )
 def test_gains_validation(kwargs, field):
     with pytest.raises(InvalidParameter) as info:
         SlidingModeGains(**kwargs)
     assert info.value.field == field
+
+
+def test_limits_may_be_lifted_and_reversing_forbidden():
+    gains = SlidingModeGains(yaw_accel_max=math.inf, speed_max=math.inf, reverse_max=0.0)
+    assert (gains.yaw_accel_max, gains.speed_max, gains.reverse_max) == (math.inf, math.inf, 0.0)
 
 
 def test_bad_period(paper_robot):

@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from wmm_pin import InvalidParameter
@@ -176,6 +177,25 @@ def test_summary_counts_match_the_records(tmp_path):
     times = sorted(1.0 + r.params["scenario.initial_error"][0] for r in sweep.runs
                    if r.params["gains.gamma_y"] == 4.0)  # fmt: skip
     assert summary["time_to_1mm_s_median"] == pytest.approx(times[1])
+
+
+def test_summary_distributions_are_over_the_successful_runs():
+    # independent: numpy's percentile of the values written, non-finite and missing ones dropped
+    peaks = [0.5, 1.5, 2.5, 0.25, float("inf"), None]
+    records = [
+        {"id": str(i), "index": i, "status": "ok", "metrics": {"peak_w": p, "peak_v": 0.7}}
+        for i, p in enumerate(peaks)
+    ] + [{"id": "x", "index": 9, "status": "failed", "metrics": None}]
+    summary = summarize(records)
+    finite = [0.5, 1.5, 2.5, 0.25]
+    assert summary["peak_w"] == {
+        "runs": 4,
+        "median": pytest.approx(float(np.median(finite))),
+        "p95": pytest.approx(float(np.percentile(finite, 95))),
+        "max": 2.5,
+    }
+    assert summary["peak_v"]["max"] == 0.7 and summary["peak_v"]["runs"] == 6
+    assert summary["tv_w_over_tv_wd"] is None  # no run recorded it
 
 
 # ----------------------------------------------------------------------------- real runs

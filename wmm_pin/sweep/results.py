@@ -18,6 +18,8 @@ RESULTS_FILE = "results.jsonl"
 SWEEP_FILE = "sweep.json"
 #: Thresholds of the convergence fractions [m].
 CONVERGENCE_KEYS = {"1mm": "time_to_1mm_s", "1cm": "time_to_1cm_s"}
+#: Metrics whose distribution over the successful runs the summary gives.
+DISTRIBUTION_KEYS = ("peak_w", "peak_v", "tv_w_over_tv_wd", "time_to_1mm_s")
 
 
 def read_results(folder: str | Path, *, repair: bool = False) -> list[dict]:
@@ -71,7 +73,9 @@ def summarize(records: Iterable[dict]) -> dict:
         ``time_to_1cm_s_median`` (over converged runs; ``None`` without any), and
         ``by_disturbance``: rows ``{"low", "high", "runs", "converged_1mm_fraction",
         "converged_1cm_fraction"}`` over 8 equal bins of the disturbance amplitude (see
-        :func:`disturbance_amplitude`).
+        :func:`disturbance_amplitude`), and for each of :data:`DISTRIBUTION_KEYS` its
+        distribution ``{"runs", "median", "p95", "max"}`` over the successful runs where it is
+        a finite number (``None`` without any; p95 by linear interpolation).
     """
     latest: dict[str, dict] = {}
     for record in records:
@@ -85,7 +89,24 @@ def summarize(records: Iterable[dict]) -> dict:
         result[f"converged_{label}_fraction"] = _fraction(len(times), len(runs))
         result[f"time_to_{label}_s_median"] = statistics.median(times) if times else None
     result["by_disturbance"] = _by_disturbance(runs)
+    for key in DISTRIBUTION_KEYS:
+        result[key] = _distribution([r["metrics"].get(key) for r in ok])
     return result
+
+
+def _distribution(values: list) -> dict | None:
+    finite = np.array(
+        [v for v in values if isinstance(v, int | float) and not isinstance(v, bool)], float
+    )
+    finite = finite[np.isfinite(finite)]
+    if finite.size == 0:
+        return None
+    return {
+        "runs": int(finite.size),
+        "median": float(np.median(finite)),
+        "p95": float(np.percentile(finite, 95.0)),
+        "max": float(finite.max()),
+    }
 
 
 def disturbance_amplitude(record: dict) -> float:
