@@ -293,9 +293,7 @@ class SlidingModeTracker:
         )
         m22 = v * c + k0
         if self._rows:
-            v_dot, dw = rows_solve(
-                c, -v * s, s, m22, a1, a2, self.w - w_d, g.authority, g.damping
-            )
+            v_dot, dw = rows_solve(c, -v * s, s, m22, a1, a2, self.w - w_d, g.authority, g.damping)
         else:
             v_dot, dw = damped_solve(c, -v * s, s, m22, a1, a2, g.authority, g.damping)
         h = self.period

@@ -87,9 +87,7 @@ class SlidingModeGains:
             if f.name in _CHOICES:
                 choices = _CHOICES[f.name]
                 if not isinstance(value, str) or value not in choices:
-                    raise InvalidParameter(
-                        f.name, f"{value!r} is not one of {', '.join(choices)}"
-                    )
+                    raise InvalidParameter(f.name, f"{value!r} is not one of {', '.join(choices)}")
                 continue
             if f.name in _ZERO_ALLOWED:
                 number = require_finite(value, f.name)

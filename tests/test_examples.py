@@ -10,7 +10,7 @@ import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 #: Examples that take no --no-viz/--duration flags, with the arguments they run with instead.
-OTHER_ARGS = {"heading_term_ablation.py": ["--dt", "0.004"]}
+OTHER_ARGS = {"heading_term_ablation.py": ["--starts", "1", "--dt", "0.02", "--starts-dt", "0.02"]}
 
 
 @pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("*.py")))

@@ -103,7 +103,7 @@ def least_time_path(
     reference = QuinticPath(start, goal)
     chord = math.hypot(goal[0] - start[0], goal[1] - start[1])
 
-    def shape_of(x: Sequence[float]) -> tuple[float, float, float, float]:
+    def shape_of(x: Sequence[float] | np.ndarray) -> tuple[float, float, float, float]:
         # tangent lengths as logarithms (so positive), curvatures scaled by the chord
         return chord * math.exp(x[0]), chord * math.exp(x[1]), x[2] / chord, x[3] / chord
 

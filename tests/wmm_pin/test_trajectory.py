@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -9,6 +10,7 @@ import pytest
 
 from wmm_pin import WMM, InfeasibleTrajectory, InvalidParameter
 from wmm_pin.kinematics import base_pose_for, ee_position
+from wmm_pin.path_shapes import PATH_SHAPES, plan_path
 from wmm_pin.quintic_path import QuinticPath
 from wmm_pin.scenarios import SCENARIOS
 from wmm_pin.speed_profile import SpeedProfile
@@ -17,10 +19,13 @@ from wmm_pin.trajectory import MotionLimits, Posture, PostureTrajectory
 DT = 1e-3
 
 
-@pytest.fixture(scope="module", params=["1", "2"])
+@pytest.fixture(
+    scope="module", params=list(itertools.product(["1", "2"], PATH_SHAPES)), ids="-".join
+)
 def planned(request, paper_robot):
-    scen = SCENARIOS[request.param]
-    traj = PostureTrajectory(paper_robot, scen.start, scen.goal)
+    name, shape = request.param
+    scen = SCENARIOS[name]
+    traj = PostureTrajectory(paper_robot, scen.start, scen.goal, MotionLimits(path=shape))
     times = np.arange(0.0, traj.duration + DT / 2, DT)
     return traj, traj.sample_arrays(times)
 
@@ -36,7 +41,10 @@ def test_reference_is_a_unicycle_motion(planned):
     # O(DT^2) truncation of the central difference: bounded by DT^2 times the third derivative
     np.testing.assert_allclose(d("x"), (a["v"] * np.cos(a["phi"]))[inner], atol=1e-6)
     np.testing.assert_allclose(d("y"), (a["v"] * np.sin(a["phi"]))[inner], atol=1e-6)
-    np.testing.assert_allclose(d("phi"), a["w"][inner], atol=1e-6)
+    # the truncation of d(phi) is DT^2 / 6 times the third derivative of phi, w'' here taken
+    # from the samples
+    w_jerk = np.abs(np.diff(a["w_dot"])).max() / DT
+    np.testing.assert_allclose(d("phi"), a["w"][inner], atol=max(1e-6, 1.5 * DT**2 / 6 * w_jerk))
     np.testing.assert_allclose(d("v"), a["v_dot"][inner], atol=1e-6)
     np.testing.assert_allclose(d("w"), a["w_dot"][inner], atol=1e-5)
     np.testing.assert_allclose(d("q"), a["qdot"][inner], atol=1e-6)
@@ -117,6 +125,51 @@ def test_path_geometry():
         np.hypot(*np.diff(path.point(np.linspace(0, ui, 20001)), axis=1)).sum() for ui in u_s
     ]
     np.testing.assert_allclose(partial, s, atol=1e-8)
+
+
+def test_path_with_end_curvatures_and_two_tangent_lengths():
+    start, goal = (-0.4, -0.5, 0.3), (4.0, 2.7, -math.pi / 4)
+    path = QuinticPath(start, goal, tangents=(2.0, 5.0), end_curvatures=(0.4, -0.7))
+    x, y, heading, kappa, _ = path.geometry(np.array([0.0, 1.0]))
+    assert (x[0], y[0], heading[0]) == pytest.approx(start, abs=1e-12)
+    assert (x[1], y[1]) == pytest.approx(goal[:2], abs=1e-12)
+    assert kappa == pytest.approx([0.4, -0.7], abs=1e-12)
+    # the tangent lengths are |P'| at the ends: central differences of the points
+    h = 1e-6
+    ends = [np.hypot(*(path.point(u + h) - path.point(u - h))) / (2 * h) for u in (h, 1 - h)]
+    assert ends == pytest.approx([2.0, 5.0], rel=1e-6)
+    # curvature from the points alone (turning of the chord directions over arc length)
+    u = np.linspace(0.0, 1.0, 20001)
+    pts = path.point(u)
+    seg = np.diff(pts, axis=1)
+    turn = np.diff(np.unwrap(np.arctan2(seg[1], seg[0])))
+    ds = 0.5 * (np.hypot(*seg)[1:] + np.hypot(*seg)[:-1])
+    np.testing.assert_allclose(turn / ds, path.geometry(u[1:-1])[3], atol=2e-3)
+
+
+def test_least_time_path_is_faster_and_its_peak_curvature_is_the_cruise_cap(paper_robot):
+    """Scenario 1's cruise is capped by the least-bending path's curvature (0.434 m/s under the
+    1 rad/s yaw limit); the least-time path lowers the peak until the 0.5 m/s speed limit caps
+    instead, kappa = w_max / v_max = 2 1/m, and takes less time."""
+    scen = SCENARIOS["1"]
+    bending = PostureTrajectory(paper_robot, scen.start, scen.goal)
+    fast = PostureTrajectory(paper_robot, scen.start, scen.goal, MotionLimits(path="least_time"))
+    assert bending.profile.cruise == pytest.approx(1.0 / bending.path.max_curvature())
+    assert fast.path.max_curvature() < bending.path.max_curvature()
+    assert fast.path.max_curvature() == pytest.approx(2.0, rel=2e-3)
+    assert fast.profile.cruise == pytest.approx(0.5, rel=2e-3)
+    assert fast.duration < bending.duration - 1.0
+    for end, pose in ((0.0, fast.start_state), (1.0, fast.goal_state)):
+        x, y, heading, _, _ = fast.path.geometry(np.array([end]))
+        assert (x[0], y[0]) == pytest.approx((pose.x, pose.y), abs=1e-12)
+        assert math.remainder(heading[0] - pose.phi, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_unknown_path_family_is_refused():
+    with pytest.raises(InvalidParameter, match="^path"):
+        MotionLimits(path="spiral")
+    with pytest.raises(InvalidParameter, match="^duration"):
+        plan_path((0.0, 0.0, 0.0), (1.0, 1.0, 0.0), "least_time")
 
 
 def test_speed_profile_on_a_short_path_lowers_the_cruise():

@@ -37,6 +37,25 @@ def pyplot() -> Any:
     return plt
 
 
+#: The paper's figures that show the arm's joint angles beside the base velocities (Fig. 7 does,
+#: Fig. 10 does not).
+_JOINTS_IN_THE_PAPER = (7,)
+
+
+def figure_subjects(numbers: Sequence[int | None]) -> tuple[str, str, str]:
+    """The subjects of the three titles of :func:`write_figures`, panels beyond the paper's named.
+
+    Args:
+        numbers: The paper's numbers of the path, velocity and error figures (or ``None``).
+    """
+    joints = "joint angles" if numbers[1] in _JOINTS_IN_THE_PAPER else "added: joint angles"
+    return (
+        "path of the mobile manipulator\n(base and end effector; desired and real starts marked)",
+        f"desired and real velocities v, w\n({joints}, desired and real)",
+        "evolution of the errors: x_e, y_e; phi_e\n(added: joint errors; error norms, log scale)",
+    )
+
+
 def _draw_robot(ax: Any, robot: WMM, state: State, color: str, alpha: float) -> None:
     from matplotlib.patches import Polygon
 
@@ -48,6 +67,19 @@ def _draw_robot(ax: Any, robot: WMM, state: State, color: str, alpha: float) -> 
     world = corners @ np.array([[c, s], [-s, c]]) + (state.x, state.y)
     ax.add_patch(Polygon(world, closed=True, fill=False, edgecolor=color, alpha=alpha, lw=1.0))
     ax.plot(points[1:, 0], points[1:, 1], "-o", color=color, alpha=alpha, lw=1.5, ms=2.5)
+
+
+def _mark_starts(ax: Any, log: Log) -> None:
+    """The desired start (hollow) and the real one (filled), of the base and the end effector."""
+    style = {"ms": 7, "linestyle": "none"}
+    if log.ee_d is not None:
+        ax.plot(*log.ee_d[0, :2], "o", mfc="none", mec="tab:green", mew=1.6, **style,
+                label="end-effector start, desired")  # fmt: skip
+    ax.plot(*log.ee[0, :2], "o", color="tab:green", **style, label="end-effector start, real")
+    if log.x_d is not None and log.y_d is not None:
+        ax.plot(log.x_d[0], log.y_d[0], "D", mfc="none", mec="tab:blue", mew=1.4, **style,
+                label="base start, desired")  # fmt: skip
+    ax.plot(log.x[0], log.y[0], "D", color="tab:blue", **style, label="base start, real")
 
 
 def path_figure(robot: WMM, log: Log, title: str, snapshots: int = 8) -> Figure:
@@ -80,7 +112,7 @@ def path_figure(robot: WMM, log: Log, title: str, snapshots: int = 8) -> Figure:
     for i, k in enumerate(np.linspace(0, min(last, log.steps), snapshots).astype(int)):
         state = State(log.x[k], log.y[k], log.phi[k], log.q[k])
         _draw_robot(ax, robot, state, "0.25", 0.35 + 0.65 * i / max(1, snapshots - 1))
-    ax.plot(log.ee[0, 0], log.ee[0, 1], "o", color="tab:green", label="start")
+    _mark_starts(ax, log)
     ax.plot(log.ee[-1, 0], log.ee[-1, 1], "s", color="tab:purple", label="end")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
@@ -118,26 +150,32 @@ def velocity_figure(robot: WMM, log: Log, title: str) -> Figure:
 
 
 def error_figure(robot: WMM, log: Log, title: str) -> Figure:
-    """Tracking errors x_e, y_e, phi_e, theta_e over time, and |position error| on a log scale."""
+    """Tracking errors over time, a quantity per unit on its own axes.
+
+    Panels: x_e and y_e [m]; phi_e [rad]; the joint errors theta_e (when the robot has an arm);
+    |position error| of the base and the end effector on a log scale [m], with the 1 cm and
+    1 mm lines.
+    """
     plt = pyplot()
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.2), sharex=True)
-    axes[0].plot(log.t, log.x_e, label="x_e [m]")
-    axes[0].plot(log.t, log.y_e, label="y_e [m]")
-    axes[0].plot(log.t, log.phi_e, label="phi_e [rad]")
-    axes[0].set_ylabel("base errors")
-    for i, name in enumerate(robot.arm_joints):
-        axes[1].plot(log.t, log.theta_e[:, i], label=f"theta_e {name} [rad]")
-    axes[1].set_ylabel("joint errors")
+    rows = 4 if robot.n_arm else 3
+    fig, axes = plt.subplots(rows, 1, figsize=(7.5, 2.2 * rows + 0.6), sharex=True)
+    axes[0].plot(log.t, log.x_e, label="x_e")
+    axes[0].plot(log.t, log.y_e, label="y_e")
+    axes[0].set_ylabel("position error [m]")
+    axes[1].plot(log.t, log.phi_e, color="tab:green", label="phi_e")
+    axes[1].set_ylabel("heading error [rad]")
+    if robot.n_arm:
+        for i, name in enumerate(robot.arm_joints):
+            axes[2].plot(log.t, log.theta_e[:, i], label=f"theta_e {name}")
+        axes[2].set_ylabel("joint errors [rad]")
     floor = 1e-15
-    axes[2].semilogy(
-        log.t, np.maximum(log.position_error, floor), label="|base position error| [m]"
-    )
+    axes[-1].semilogy(log.t, np.maximum(log.position_error, floor), label="|base position error|")
     if log.ee_d is not None:
         ee_error = log.ee_error
-        axes[2].semilogy(log.t, np.maximum(ee_error, floor), label="|end-effector error| [m]")
+        axes[-1].semilogy(log.t, np.maximum(ee_error, floor), label="|end-effector error|")
     for level in (1e-2, 1e-3):
-        axes[2].axhline(level, color="0.6", lw=0.8, ls=":")
-    axes[2].set_ylabel("error norm")
+        axes[-1].axhline(level, color="0.6", lw=0.8, ls=":")
+    axes[-1].set_ylabel("error norm [m]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=8)
@@ -167,11 +205,7 @@ def write_figures(
         The paths written.
     """
     names = ("path", "velocities", "errors")
-    subjects = (
-        "path of the mobile manipulator",
-        "desired and real velocities, joint angles",
-        "evolution of the errors",
-    )
+    subjects = figure_subjects(figure_numbers)
     builders = (path_figure, velocity_figure, error_figure)
     figures = []
     for name, subject, number, build in zip(names, subjects, figure_numbers, builders, strict=True):
