@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 from wmm_pin.cli._report import add_output_arguments, execute
-from wmm_pin.cli._sim_flags import add_sim_flags, flag_values
+from wmm_pin.cli._robot_flags import add_robot_flags, robot_values
+from wmm_pin.cli._sim_flags import add_plant_flag, add_sim_flags, flag_values
 
 #: Encoder resolution used by ``--odometry`` when ``--ticks`` is not given.
 DEFAULT_TICKS = 2048
@@ -14,6 +15,7 @@ FLAGS = (
     ("--dt", "dt", "sim.dt"),
     ("--duration", "duration", "sim.duration"),
     ("--initial-error", "initial_error", "scenario.initial_error"),
+    ("--plant", "plant", "sim.plant"),
 )
 
 
@@ -21,6 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add ``scenario``."""
     parser = sub.add_parser("scenario", help="run one of the paper's scenarios (Tables 1, 2)")
     parser.add_argument("number", choices=("1", "2"), help="scenario number")
+    add_plant_flag(parser)
     add_output_arguments(parser)
     parser.add_argument("--dt", type=float, help="simulation step [s] (default 0.001)")
     parser.add_argument("--duration", type=float, help="simulated time [s]")
@@ -32,6 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--odometry", action="store_true", help="feed the controller odometry (--ticks per rev)"
     )
     parser.add_argument("--ticks", type=int, default=DEFAULT_TICKS, help="with --odometry")
+    add_robot_flags(parser, exclude=("ee_frame",))  # the paper's robot: its ee_link
     add_sim_flags(parser)
     parser.set_defaults(func=run_scenario)
 
@@ -41,6 +45,9 @@ def run_scenario(args: argparse.Namespace) -> int:
     from wmm_pin.experiments import experiment_from_dict
 
     values, labels = flag_values(args, FLAGS)
+    robot, robot_labels = robot_values(args)
+    values.update(robot)
+    labels.update(robot_labels)
     if args.odometry and "sim.odometry_ticks" not in values:
         values["sim.odometry_ticks"] = args.ticks
         labels["sim.odometry_ticks"] = "--ticks"

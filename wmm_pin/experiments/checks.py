@@ -12,10 +12,11 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from controllers.sliding_mode import SlidingModeGains
-from controllers.task_space import TaskSpaceGains
+from controllers.task_space_gains import TaskSpaceGains
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.experiments.schema import DEFAULT_ARMS, PERTURBATION_NAMES
 from wmm_pin.odometry import WheelEncoder
+from wmm_pin.physics.options import PhysicsOptions, check_options
 from wmm_pin.sim_options import SimOptions, whole_steps
 from wmm_pin.trajectory import MotionLimits
 
@@ -28,6 +29,9 @@ DATACLASSES: dict[tuple[str, str], type] = {
     ("scenario", "gains"): SlidingModeGains,
     ("scenario", "limits"): MotionLimits,
     ("track", "gains"): TaskSpaceGains,
+    ("scenario", "physics"): PhysicsOptions,
+    ("track", "physics"): PhysicsOptions,
+    ("team", "physics"): PhysicsOptions,
 }
 #: :class:`SimOptions` fields named otherwise in ``[sim]``.
 _SIM_NAMES = {"encoder": "odometry_ticks", "ticks_per_rev": "odometry_ticks"}
@@ -39,8 +43,7 @@ def check_experiment(exp: Experiment) -> None:
     Raises:
         InvalidParameter: Naming the dotted key at fault.
     """
-    if exp.kind != "team":
-        check_robot_table(exp)
+    check_robot_table(exp)
     if exp.kind == "scenario":
         _check_postures(exp)
     for (kind, section), cls in DATACLASSES.items():
@@ -53,23 +56,44 @@ def check_experiment(exp: Experiment) -> None:
     if exp.kind == "team":
         exp.per_robot("team.arm", robots)
         exp.per_robot("team.max_wheel_speed", robots)
-    robot_options(exp, robots)
+    options = robot_options(exp, robots)
+    if exp.get("sim.plant") == "mujoco":
+        _check_physics(exp, options)
+
+
+def _check_physics(exp: Experiment, options: list[SimOptions]) -> None:
+    """What the MuJoCo plant needs: whole physics steps, no kinematic-only perturbation."""
+    timestep = section_object(exp, "physics", PhysicsOptions).timestep
+    dt = exp.get("sim.dt")
+    if whole_steps(dt, timestep, "sim.dt") < 1:
+        raise InvalidParameter("sim.dt", f"is shorter than the physics step {timestep} s")
+    for index, each in enumerate(options):
+        try:
+            check_options(each)
+        except InvalidParameter as exc:
+            raise exc.renamed(_field(exp, exc.field, index)) from None
 
 
 def check_robot_table(exp: Experiment) -> None:
-    """The ``[robot]`` keys that go together.
+    """The ``[robot]`` keys that go together (with ``team.arm`` in a team file).
 
     Raises:
         InvalidParameter: An arm with a complete URDF, a base or mount without an arm to mount,
             or a base, mount or end-effector frame with the paper's robot.
     """
+    team = exp.kind == "team"
     if exp.given("robot.urdf"):
-        for key in ("arm", "base", "mount"):
+        for key in ("team.arm",) if team else ("robot.arm",):
+            if exp.given(key):
+                raise InvalidParameter(key, "not with robot.urdf (a complete robot has its own)")
+        for key in ("base", "mount"):
             if exp.given(f"robot.{key}"):
                 raise InvalidParameter(
                     f"robot.{key}", "not with robot.urdf (a complete robot has its own)"
                 )
-    elif arm_of(exp) == "paper":
+        return
+    arms = exp.per_robot("team.arm", exp.get("team.robots")) if team else [arm_of(exp)]
+    if "paper" in arms:
         for key in ("base", "mount", "ee_frame"):
             if exp.given(f"robot.{key}"):
                 raise InvalidParameter(f"robot.{key}", "not with the paper's robot")

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 
 from controllers.sliding_mode import SlidingModeGains
-from controllers.task_space import TaskSpaceGains
+from controllers.task_space_gains import TaskSpaceGains
 from wmm_pin.experiments.keys import REQUIRED, Key, Schema, Section, dataclass_section
 from wmm_pin.experiments.values import (
     Choice,
@@ -27,6 +27,7 @@ from wmm_pin.experiments.values import (
     Text,
 )
 from wmm_pin.perturbations import DISTURBANCE_KINDS
+from wmm_pin.physics.options import PhysicsOptions
 from wmm_pin.scenarios import SCENARIOS
 from wmm_pin.sim_options import SimOptions
 from wmm_pin.trajectory import MotionLimits
@@ -43,6 +44,65 @@ def _sim_default(name: str) -> object:
 
 
 # ----------------------------------------------------------------------------- robot
+#: The options of ``WMM.from_urdf``: the same names as keys, Python keywords and flags.
+ROBOT_OPTIONS = (
+    Key(
+        "ee_frame",
+        Text(),
+        None,
+        "End-effector frame (unset: the arm's known one, else the "
+        "leaf link below the most movable joints, or the makers' end-effector link between "
+        "tied leaves; `wmm inspect` says which).",
+    ),
+    Key(
+        "locked",
+        NumberTable(),
+        None,
+        "Joints held fixed, with their positions "
+        "(`{ panda_finger_joint1 = 0.02 }`; flag `--lock NAME=VALUE`).",
+        "rad or m",
+    ),
+    Key(
+        "wheel_joints",
+        Names(2),
+        None,
+        "(left, right) wheel joint names (unset: the continuous joints named wheel, not caster).",
+    ),
+    Key(
+        "left_wheels",
+        Names(),
+        None,
+        "Every driven wheel joint of the left side, for a "
+        "skid-steer base (with `right_wheels`; not with `wheel_joints`).",
+    ),
+    Key("right_wheels", Names(), None, "Every driven wheel joint of the right side."),
+    Key(
+        "wheel_radius",
+        POSITIVE,
+        None,
+        "Overrides the wheel radius read off the URDF (a "
+        "cylinder or sphere, a mesh's extent, else the axle height above the lowest "
+        "contact).",
+        "m",
+    ),
+    Key("half_track", POSITIVE, None, "Overrides half the distance between the wheel sides.", "m"),
+    Key(
+        "max_wheel_speed",
+        POSITIVE,
+        None,
+        "Overrides the wheel joints' velocity limit "
+        "(unset and absent from the URDF: 0.5 m/s at the rim).",
+        "rad/s",
+    ),
+    Key(
+        "track_multiplier",
+        POSITIVE,
+        None,
+        "Effective over geometric track, for a "
+        "skid-steer base that turns as if wider (ROS diff_drive_controller's "
+        "`wheel_separation_multiplier`; unset: 1).",
+    ),
+)
 ROBOT = Section(
     "robot",
     (
@@ -51,27 +111,26 @@ ROBOT = Section(
             "paper's robot. Default: the paper's robot in a scenario file, `\"panda\"` in a "
             "track file."),
         Key("urdf", Text(file=True), None, "A complete mobile manipulator instead of an arm: a "
-            'URDF file or an example-robot-data name (`"tiago"`).'),
+            'URDF file, a shipped name (`"paper_wmm"`) or an example-robot-data name '
+            '(`"tiago"`).'),
         Key("base", Text(file=True), None, "Base URDF the arm is mounted on (unset: the shipped "
-            "`urdf/diff_drive_base.urdf`)."),
-        Key("ee_frame", Text(), None, "End-effector frame (unset: the arm's known or detected "
-            "one)."),
+            "`urdf/mobile_base.urdf`; `urdf/diff_drive_base.urdf` is the paper's small base)."),
         Key("mount", Numbers(6), None, "Arm placement (x, y, z, roll, pitch, yaw) on the base's "
             "mount frame (unset: identity).", "m, rad"),
-        Key("locked", NumberTable(), None, "Joints held fixed, with their positions "
-            "(`{ panda_finger_joint1 = 0.02 }`).", "rad or m"),
         Key("posture", Numbers(), None, "The arm's ready posture, one value per arm joint: a "
             "track run starts there (unset: the robot's known ready posture, else each limited "
             "joint mid-range).", "rad or m"),
-        Key("wheel_radius", POSITIVE, None, "Overrides the URDF's wheel radius.", "m"),
-        Key("half_track", POSITIVE, None, "Overrides half the URDF's wheel separation.", "m"),
-        Key("max_wheel_speed", POSITIVE, None, "Overrides the URDF's wheel speed limit.",
-            "rad/s"),
-        Key("wheel_joints", Names(2), None, "(left, right) wheel joint names (unset: found in "
-            "the URDF)."),
+        *ROBOT_OPTIONS,
     ),
     "The robot: the same table in every kind of file.",
 )  # fmt: skip
+#: A team's ``[robot]``: every member's robot; the arms and wheel limits are in ``[team]``.
+TEAM_ROBOT = Section(
+    "robot",
+    tuple(k for k in ROBOT.keys if k.name not in ("arm", "max_wheel_speed", "posture")),
+    "Every member's robot: a complete robot (`urdf`), or the base the `team.arm` arms are "
+    "mounted on, with the options of `WMM.from_urdf` (the wheel limit is `team.max_wheel_speed`).",
+)
 #: The arm of a file whose ``[robot]`` names neither ``arm`` nor ``urdf``, by kind.
 DEFAULT_ARMS = {"scenario": "paper", "track": "panda"}
 
@@ -79,6 +138,13 @@ DEFAULT_ARMS = {"scenario": "paper", "track": "panda"}
 DT = Key("dt", POSITIVE, 1e-3, "Simulation step.", "s")
 DURATION = Key("duration", POSITIVE, None, "Simulated time (unset: the motion, then time to "
                "settle).", "s")  # fmt: skip
+#: The plants a run can step.
+PLANTS = ("kinematic", "mujoco")
+PLANT = Key("plant", Choice(PLANTS), "kinematic", "The plant: the exact kinematic model, or the "
+            "robot (team and object) in MuJoCo, set up by `[physics]` (needs the `physics` "
+            "extra).")  # fmt: skip
+#: The ``[physics]`` table: the fields of :class:`~wmm_pin.physics.PhysicsOptions`.
+PHYSICS = dataclass_section("physics", PhysicsOptions, 'The MuJoCo plant (`sim.plant = "mujoco"`)')
 #: Perturbation and sensing keys of ``[sim]``, the :class:`~wmm_pin.sim_options.SimOptions`
 #: fields (``odometry_ticks`` builds its encoder). The same in every kind of file; in a team
 #: file each may be one value or one per robot, except the team-wide ``control_period``, ``seed``.
@@ -140,7 +206,9 @@ SCENARIO = Schema(
         Section("goal", POSTURE_KEYS, "Goal posture (with `[start]`)."),
         dataclass_section("limits", MotionLimits, "Limits of the planned base motion"),
         dataclass_section("gains", SlidingModeGains, "The sliding-mode tracker's gains"),
-        Section("sim", (DT, DURATION, *PERTURBATIONS), "Simulation, sensing and perturbations."),
+        Section("sim", (DT, DURATION, PLANT, *PERTURBATIONS), "Simulation, sensing and "
+                "perturbations."),
+        PHYSICS,
     ),
     "The paper's posture-to-posture manoeuvre, tracked by the sliding-mode tracker.",
 )  # fmt: skip
@@ -168,8 +236,10 @@ TRACK = Schema(
             DT.with_default(0.01),
             DURATION,
             Key("settle_from", NON_NEGATIVE, 5.0, "Start of the steady part of the run.", "s"),
+            PLANT,
             *PERTURBATIONS,
         ), "Simulation, sensing and perturbations."),
+        PHYSICS,
     ),
     "An end-effector path tracked by the task-space tracker (one QP per step).",
 )  # fmt: skip
@@ -178,12 +248,13 @@ TRACK = Schema(
 TEAM = Schema(
     "team",
     (
+        TEAM_ROBOT,
         Section("team", (
             Key("robots", Integer(low=1, high=MAX_ROBOTS), 3, "How many robots."),
-            Key("arm", Text(file=True), "panda", 'Arm of each robot on the shipped base (`"paper"`'
-                ": the paper's robot).", "", True),
-            Key("max_wheel_speed", POSITIVE, 12.0, "Wheel speed limit of each robot.", "rad/s",
-                True),
+            Key("arm", Text(file=True), "panda", "Arm of each robot, mounted on `robot.base` "
+                '(`"paper"`: the paper\'s robot; not with `robot.urdf`).', "", True),
+            Key("max_wheel_speed", POSITIVE, None, "Wheel speed limit of each robot (unset: "
+                "0.48 m/s at its wheels' rim).", "rad/s", True),
             Key("stiffness", POSITIVE, 1e4, "Grasp spring stiffness.", "N/m"),
         ), "The robots."),
         Section("payload", (
@@ -196,6 +267,10 @@ TEAM = Schema(
             Key("width", POSITIVE, 1.0, "Table: width.", "m"),
             Key("height", POSITIVE, None, "Height it is carried at (unset: the median of the "
                 "arms' ready end-effector heights).", "m"),
+            Key("mass", POSITIVE, 2.0, "Its mass (the MuJoCo plant's object has it; the "
+                "kinematic plant's is weightless).", "kg"),
+            Key("inertia", Numbers(3, POSITIVE), None, "Principal moments of inertia about its "
+                "axes (unset: a uniform box of its size and mass).", "kg m^2"),
         ), "The carried object."),
         Section("path", (
             Key("kind", Choice(("s-curve", "line")), "s-curve", "The object's path."),
@@ -220,9 +295,11 @@ TEAM = Schema(
             Key("settle", POSITIVE, 2.0, "Time simulated after the timing law has ended.", "s"),
             Key("initial_error", NON_NEGATIVE, 0.0, "Move each base this far at the start, in a "
                 "fan of directions.", "m"),
+            PLANT,
             *PERTURBATIONS,
         ), "Simulation, sensing and perturbations; per-robot keys take one value for every "
            "robot or a list of one per robot."),
+        PHYSICS,
     ),
     "Several robots carry one object along a path.",
 )  # fmt: skip

@@ -1,0 +1,260 @@
+"""One robot of a physics world as the loops see it: commands in, state and readings out.
+
+:class:`WorldRobot` turns a :class:`~wmm_pin.state.Command` into servo setpoints and reads the
+robot's state back, for :class:`~wmm_pin.physics.MujocoPlant` (a world of one) and a team's
+MuJoCo plant (a world of several robots and their object). Per command:
+
+- **Wheels.** (v, w) become wheel speeds (eq. 15), scaled down to the wheel speed limit as the
+  kinematic plant does (``SimOptions.saturate_wheels``, ``wheel_speed_limit``), and are the
+  setpoints of the wheel velocity servos; the floor decides how far the base goes.
+- **Arm.** The joint rates (clipped to ``SimOptions.joint_rate_limit``) are integrated into a
+  position setpoint, kept within the servo's saturation band of the measured position (anti
+  wind-up) and the joint limits; the servo tracks it with the rates as velocity setpoint, plus
+  the arm's gravity torques from the robot's Pinocchio model when gravity compensation is on.
+
+Per step, the true state is read off the free base (position and yaw of the base link) and the
+arm joints; the wheel angles from the wheel joints feed the same
+:class:`~wmm_pin.sensing.Sensors` as the kinematic plant (odometry, noise, delay), so the
+odometry sees what the wheels did, slip included. The kinematic plant's invented perturbations
+(``slip``, ``slip_spread``, ``disturbance``, ``joint_disturbance``) have no place here: the
+floor's friction is :attr:`~wmm_pin.physics.PhysicsOptions.friction`, and asking for them is
+an error.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+
+from wmm_pin.base import DiffDriveBase
+from wmm_pin.errors import InvalidState, PhysicsModelError
+from wmm_pin.physics.options import check_options
+from wmm_pin.plant import Applied
+from wmm_pin.robot import WMM
+from wmm_pin.sensing import Sensors
+from wmm_pin.sim_options import SimOptions
+from wmm_pin.state import Command, State
+
+if TYPE_CHECKING:
+    from wmm_pin.physics.world import World
+
+
+def _weighs(member: WorldRobot, robot: WMM) -> bool:
+    """Whether gravity loads the arm's joints at all (not when they all turn about the vertical).
+
+    Checked at the ready posture and a few random ones (seeded: the same answer every time).
+    """
+    rng = np.random.default_rng(0)
+    lower = np.where(np.isfinite(robot.q_lower), robot.q_lower, -np.pi)
+    upper = np.where(np.isfinite(robot.q_upper), robot.q_upper, np.pi)
+    postures = [robot.ready_state().q] + [rng.uniform(lower, upper) for _ in range(3)]
+    member._gravity = True
+    return any(float(np.abs(member._gravity_torques(q)).max(initial=0.0)) > 1e-9 for q in postures)
+
+
+class WorldRobot:
+    """Robot ``index`` of ``world`` (see the module docstring).
+
+    Args:
+        world: The compiled world.
+        index: The robot's index in it.
+        robot: The robot.
+        options: Its sensing options and wheel and joint-rate limits.
+    """
+
+    def __init__(self, world: World, index: int, robot: WMM, options: SimOptions) -> None:
+        """Set up; :meth:`place` and :meth:`start` before the first step."""
+        check_options(options)
+        self.world, self.index = world, index
+        self.robot, self.options = robot, options
+        parts = world.parts[index]
+        self.parts = parts
+        base = robot.base
+        limit = options.wheel_speed_limit or base.max_wheel_speed
+        #: The wheel geometry and the speed limit the plant saturates at.
+        self.base = DiffDriveBase(base.wheel_radius, base.half_track, limit)
+        self.sensors = Sensors(robot, options)
+        self._sensed = not self.sensors.exact
+        self._signs = [float(w.sign) for w in robot.wheels]
+        self._pin_data = robot.model.createData()
+        self._config = robot.configuration(robot.neutral_state())
+        self._simple_arm = all(n == 1 for n in robot.arm_nq)
+        self._no_torques = np.zeros(robot.n_arm)
+        model = robot.model
+        self._arm_v = np.array(
+            [model.idx_vs[model.getJointId(n)] for n in robot.arm_joints], dtype=int
+        )
+        self._gravity = parts.gravity_compensation and _weighs(self, robot)
+        # every servo (two wheels, then the arm joints) as one vector of joint coordinates
+        kp = np.array([parts.wheel_kp, parts.wheel_kp, *parts.arm_kp])
+        effort = np.array([*parts.wheel_effort, *parts.arm_effort])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self._band = np.where(kp > 0, effort / kp, np.inf)
+        self._negative_band = -self._band
+        self._lower = np.concatenate([[-np.inf, -np.inf], robot.q_lower])
+        self._upper = np.concatenate([[np.inf, np.inf], robot.q_upper])
+        self._joints = np.zeros(2 + robot.n_arm)  # measured wheel (joint) angles and arm joints
+        self._target = np.zeros(2 + robot.n_arm)  # the servos' integrated targets
+        self._rates = np.zeros(2 + robot.n_arm)
+        #: The servos' (position, velocity, feed-forward) setpoints, laid out as MuJoCo's ctrl.
+        self._ctrl = np.zeros((2 + robot.n_arm, 3))
+        self._wheel_zero = [0.0, 0.0]
+        self._substep = world.timestep
+        self.seed = 0
+        self.t = 0.0
+        self.state = robot.neutral_state()
+        self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
+        self.wheel_angles = (0.0, 0.0)
+        #: Largest |wheel servo torque| seen at the end of a step since the start [N m].
+        self.peak_wheel_torque = 0.0
+
+    def place(self, state: State) -> None:
+        """Put the robot at ``state``, at rest, its servos holding it (before the world settles)."""
+        self.robot.check_state(state)
+        self.state = state
+        q = np.array(state.q, dtype=float)
+        self.world.place_robot(self.index, state.pose, q)
+        self._joints[:2] = 0.0
+        self._joints[2:] = q
+        self._target[:] = self._joints
+        ctrl = self._ctrl
+        ctrl[:, 0] = self._target
+        ctrl[:, 1] = 0.0
+        ctrl[2:, 2] = self._gravity_torques(q)
+        self.world.set_controls(self.index, ctrl)
+
+    def start(self, seed: int, rng: np.random.Generator) -> None:
+        """Take the settled robot as the state at t = 0, wheels at 0; sensors from ``rng``."""
+        self.seed = seed
+        self.t = 0.0
+        self._wheel_zero = [float(a) for a in self.world.wheel_angles(self.index)]
+        self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
+        self.peak_wheel_torque = 0.0
+        self.state = self._read()
+        self._target[:] = self._joints
+        self.sensors.reset(self.state, rng)
+
+    def command(self, command: Command, dt: float) -> None:
+        """Set the servos for holding ``command`` over the coming ``dt`` [s].
+
+        Raises:
+            InvalidState: A command of the wrong size.
+        """
+        qdot = command.qdot
+        q = self.state.q
+        if qdot.shape != q.shape:
+            raise InvalidState(
+                "command.qdot", f"has {qdot.shape[0]} entries, the robot has {q.shape[0]} joints"
+            )
+        v, w, base = command.v, command.w, self.base
+        left, right = base.wheel_speeds(v, w)
+        saturated = False
+        if self.options.saturate_wheels and max(abs(left), abs(right)) > base.max_wheel_speed:
+            v, w = base.saturate(v, w)
+            left, right = base.wheel_speeds(v, w)
+            saturated = True
+        self.applied = Applied(v, w, left, right, saturated)
+        # each servo tracks a ramp, target + rate t, integrated from the commanded rate: its
+        # position setpoint is the ramp's mean at the ends of the physics steps (the discrete
+        # integrator takes a servo's position and velocity terms at the end of each step), and
+        # the ramp's end stays within the servo's saturation band of the measured position
+        # (anti wind-up) and within the joint limits
+        rates, target, joints, band = self._rates, self._target, self._joints, self._band
+        rates[0] = self._signs[0] * left
+        rates[1] = self._signs[1] * right
+        limit = self.options.joint_rate_limit
+        rates[2:] = qdot if limit is None else np.minimum(np.maximum(qdot, -limit), limit)
+        ctrl = self._ctrl
+        ctrl[:, 0] = target + rates * (0.5 * (dt + self._substep))
+        ctrl[:, 1] = rates
+        ctrl[2:, 2] = self._gravity_torques(q)
+        lag = np.minimum(np.maximum(target - joints, self._negative_band), band)  # at most band
+        np.minimum(np.maximum(joints + lag + rates * dt, self._lower), self._upper, out=target)
+        self.world.set_controls(self.index, ctrl)
+
+    def update(self, dt: float) -> State:
+        """Read the state after the world took its steps over ``dt`` [s]; feed the sensors.
+
+        Raises:
+            PhysicsModelError: The simulation blew up (a non-finite state).
+        """
+        self.t += dt
+        self.state = self._read()
+        torque = self.wheel_torque()
+        if torque > self.peak_wheel_torque:
+            self.peak_wheel_torque = torque
+        if self._sensed:
+            self.sensors.sense(self.t, self.state, self.wheel_angles)
+        return self.state
+
+    def wheel_torque(self) -> float:
+        """Largest |torque| the wheel servos applied over the last physics step [N m].
+
+        The discrete integrator takes a servo's terms at the end of the step, so this is
+        kp (setpoint - angle) + kv (rate setpoint - rate) with the angles and rates at the end,
+        clamped to the torque limit (MuJoCo's ``actuator_force`` holds the terms at its start).
+        """
+        parts, ctrl = self.parts, self._ctrl
+        rates = self.world.wheel_rates(self.index).tolist()
+        largest = 0.0
+        for i in (0, 1):
+            term = parts.wheel_kp * (ctrl[i, 0] - self._joints[i])
+            term += parts.wheel_kv * (ctrl[i, 1] - rates[i])
+            largest = max(largest, min(abs(float(term)), parts.wheel_effort[i]))
+        return largest
+
+    def measure(self) -> State:
+        """The sensors' reading (see :class:`~wmm_pin.sensing.Sensors`); the truth without any."""
+        return self.sensors.measured() if self._sensed else self.state
+
+    def step(self, command: Command, dt: float) -> State:
+        """Not for a robot of a shared world: its world steps every robot at once.
+
+        Raises:
+            PhysicsModelError: Always; step the team's plant instead.
+        """
+        raise PhysicsModelError("a robot of a shared physics world steps with its world")
+
+    def reset(self, state: State, rng: np.random.Generator | None = None) -> None:
+        """Not for a robot of a shared world: its world resets every robot at once.
+
+        Raises:
+            PhysicsModelError: Always; reset the team's plant instead.
+        """
+        raise PhysicsModelError("a robot of a shared physics world resets with its world")
+
+    def describe(self) -> dict:
+        """The robot's options, gains and limits, JSON-serialisable."""
+        return {"options": self.options.describe(), **self.parts.describe()}
+
+    def _read(self) -> State:
+        """The state and the wheel angles from the world's positions."""
+        x, y, qw, qx, qy, qz, left, right, *arm = self.world.positions(self.index)
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        previous = self.state.phi
+        phi = previous + math.remainder(yaw - previous, 2.0 * math.pi)  # unwrapped
+        q = np.array(arm, dtype=float)
+        if not math.isfinite(x + y + phi + left + right + sum(arm)):
+            raise PhysicsModelError("the physics simulation became non-finite")
+        q.flags.writeable = False
+        joints = self._joints
+        joints[0], joints[1] = left, right
+        joints[2:] = q
+        zero, signs = self._wheel_zero, self._signs
+        self.wheel_angles = ((left - zero[0]) * signs[0], (right - zero[1]) * signs[1])
+        return State.trusted(x, y, phi, q)
+
+    def _gravity_torques(self, q: np.ndarray) -> np.ndarray:
+        """The arm joints' gravity torques at ``q`` (zero when compensation is off)."""
+        if not self._gravity:
+            return self._no_torques
+        config = self._config
+        if self._simple_arm:
+            config[4:] = q
+        else:
+            config = self.robot.configuration(State.trusted(0.0, 0.0, 0.0, q))
+        torques = pin.computeGeneralizedGravity(self.robot.model, self._pin_data, config)
+        return torques[self._arm_v]
