@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-from tests.conftest import PAPER_L1, PAPER_L2
 
+from tests.conftest import PAPER_L1, PAPER_L2
 from wmm_pin import State
 from wmm_pin.kinematics import arc_step, ee_position, mount_position
 
