@@ -206,9 +206,9 @@ class SlidingModeTracker:
         self._n_arm = n
         self._no_joints = np.zeros(0)
         self._no_joints.flags.writeable = False
-        self._qdot_max = [float(v) for v in robot.qdot_max]
-        self._q_lower = [float(v) for v in robot.q_lower]
-        self._q_upper = [float(v) for v in robot.q_upper]
+        limits = robot.qdot_max.tolist(), robot.q_lower.tolist(), robot.q_upper.tolist()
+        self._joint_limits = tuple(zip(*limits, strict=True))  # (rate, lower, upper) per joint
+        self._joint_gains = (gains.gamma_theta, gains.p_theta, gains.q_theta, gains.boundary_theta)
         base = robot.base
         self._half_track = base.half_track
         self._rim_accel = base.wheel_radius * gains.wheel_accel_max  # |v'| + b |w'| at most
@@ -343,31 +343,47 @@ class SlidingModeTracker:
 
     def _joint_rates(self, q: np.ndarray, ref: PostureReference) -> tuple[np.ndarray, list[float]]:
         # Plain floats: for a handful of joints this is several times faster than numpy.
-        g = self.gains
         h = self.period
-        gt, pt, qt, width = g.gamma_theta, g.p_theta, g.q_theta, g.boundary_theta
+        gt, pt, qt, width = self._joint_gains
+        half_h = 0.5 * h
         sent, speeds, integrals, sliding = [], [], [], []
-        for i, (qi, qref, qdi, qddi) in enumerate(
-            zip(q.tolist(), ref.q.tolist(), ref.qdot.tolist(), ref.qddot.tolist(), strict=True)
+        for qi, qref, qdi, qddi, now, dq, (vmax, lower, upper) in zip(
+            q.tolist(),
+            ref.q.tolist(),
+            ref.qdot.tolist(),
+            ref.qddot.tolist(),
+            self._qdot,
+            self._dq,
+            self._joint_limits,
+            strict=True,
         ):
             e = qi - qref
-            e_dot = self._qdot[i] - qdi
+            e_dot = now - qdi
             s = e_dot + gt * e
             sliding.append(s)
             # feedback part of the joint acceleration (the feed-forward is qdd_d)
-            feedback = -pt * s - qt * _sat(s / width) - gt * e_dot
-            dq = self._dq[i]
-            rate = qdi + 0.5 * h * (qddi + feedback) + dq  # the midpoint, as for v
+            z = s / width
+            feedback = -pt * s - qt * (1.0 if z > 1.0 else (-1.0 if z < -1.0 else z)) - gt * e_dot
+            rate = qdi + half_h * (qddi + feedback) + dq  # the midpoint, as for v
             dq += feedback * h
             # velocity limit, then do not cross a position limit within the next period
-            vmax = self._qdot_max[i]
-            rate = max(-vmax, min(vmax, rate))
-            rate = max((self._q_lower[i] - qi) / h, min((self._q_upper[i] - qi) / h, rate))
+            if rate > vmax:
+                rate = vmax
+            elif rate < -vmax:
+                rate = -vmax
+            bound = (upper - qi) / h
+            if rate > bound:
+                rate = bound
+            bound = (lower - qi) / h
+            if rate < bound:
+                rate = bound
             speed = qdi + h * qddi + dq  # the rate at t + h
-            if speed > vmax or speed < -vmax:  # anti-windup
-                clipped = max(-vmax, min(vmax, speed))
-                dq += clipped - speed
-                speed = clipped
+            if speed > vmax:  # anti-windup
+                dq -= speed - vmax
+                speed = vmax
+            elif speed < -vmax:
+                dq -= speed + vmax
+                speed = -vmax
             sent.append(rate)
             speeds.append(speed)
             integrals.append(dq)
