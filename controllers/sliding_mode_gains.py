@@ -6,6 +6,7 @@ each choice and ``examples/heading_term_ablation.py`` shows what the paper's own
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass, fields
 
 from wmm_pin.errors import InvalidParameter
@@ -15,6 +16,8 @@ from wmm_pin.geometry import require_finite, require_positive
 HEADING_TERMS = ("consistent", "paper")
 #: How the two base reaching laws are solved for (v', w).
 SOLVES = ("joint", "rows")
+#: How far above the reference's own peaks the command limits reach, at least.
+HEADROOM = 1.5
 _CHOICES = {"heading_term": HEADING_TERMS, "solve": SOLVES}
 _ZERO_ALLOWED = ("reverse_max",)
 _INF_ALLOWED = ("lateral_band", "accel_max", "yaw_accel_max", "wheel_accel_max", "speed_max")
@@ -102,6 +105,43 @@ class SlidingModeGains:
                 f"{self.reverse_max} must stay below gamma_0 = {self.gamma_0}: at v = -gamma_0 "
                 "the base law is singular",
             )
+
+    def with_headroom(
+        self,
+        peak_v: float,
+        peak_v_dot: float,
+        peak_w_dot: float,
+        half_track: float,
+        wheel_radius: float,
+        keep: Collection[str] = (),
+    ) -> SlidingModeGains:
+        """The gains with each command limit raised, where needed, to 1.5 x the reference's peak.
+
+        The default limits are sized for the paper's planner limits (1.5 x Scenario 2's cruise);
+        a faster reference (the planner's limits raised) would otherwise be out of reach of the
+        tracker's own limits, and the run would lag its reference for good. Limits are only raised,
+        never lowered, and those named in ``keep`` (given by the user) are left alone.
+
+        Args:
+            peak_v: Largest |v_d| of the reference [m/s].
+            peak_v_dot: Largest |v_d'| [m/s^2].
+            peak_w_dot: Largest |w_d'| [rad/s^2].
+            half_track: The base's half track b [m].
+            wheel_radius: Its wheel radius r [m].
+            keep: Names of limits not to change.
+        """
+        needed = {
+            "speed_max": HEADROOM * peak_v,
+            "accel_max": HEADROOM * peak_v_dot,
+            "yaw_accel_max": HEADROOM * peak_w_dot,
+            "wheel_accel_max": HEADROOM * (peak_v_dot + half_track * peak_w_dot) / wheel_radius,
+        }
+        raised = {
+            name: value
+            for name, value in needed.items()
+            if name not in keep and value > getattr(self, name)
+        }
+        return self.replace(**raised) if raised else self
 
     def replace(self, **changes: object) -> SlidingModeGains:
         """A copy with some gains changed."""

@@ -130,3 +130,30 @@ def test_wmm_run_takes_every_kind(tmp_path, capsys, text, words):
     path.write_text(text)
     assert main(["run", str(path)]) == 0
     assert words in capsys.readouterr().out
+
+
+#: The planner's default limits (``[limits]``), doubled below.
+PLANNER_LIMITS = {"v_max": 0.5, "a_max": 0.5, "j_max": 1.0, "a_lat_max": 0.5, "w_max": 1.0}
+
+
+def test_the_tracker_keeps_up_with_a_faster_reference():
+    """Planner limits doubled: the tracker's command limits follow the reference's peaks.
+
+    With the default command limits (speed_max 0.75 m/s) a reference cruising at 0.9 m/s would be
+    out of reach for good; raised to 1.5 x the reference's peaks, Scenario 2 converges as at the
+    paper's limits. A limit the [gains] table sets is kept, and then the run lags.
+    """
+    limits = {key: 2.0 * value for key, value in PLANNER_LIMITS.items()}
+    tables = {"kind": "scenario", "scenario": {"name": "2"}, "limits": limits, "sim": {"dt": 0.002}}
+    result = run_experiment(experiment_from_dict(tables))
+    peak_v = float(np.max(np.abs(result.log.v_d)))
+    assert peak_v > 0.75
+    gains = result.log.meta["gains"]
+    assert gains["speed_max"] == pytest.approx(1.5 * peak_v, rel=1e-3)
+    assert result.metrics["time_to_1mm_s"] < result.trajectory.duration
+    assert result.metrics["peak_v"] <= gains["speed_max"] + 1e-9
+
+    kept = {**tables, "gains": {"speed_max": 0.75}}
+    lagging = run_experiment(experiment_from_dict(kept))
+    assert lagging.log.meta["gains"]["speed_max"] == 0.75
+    assert lagging.metrics["final_ee_error_m"] > 1e-2

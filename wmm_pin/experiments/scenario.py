@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import numpy as np
+
 from controllers.sliding_mode import SlidingModeGains, SlidingModeTracker
 from wmm_pin.experiments.checks import robot_options, section_object
 from wmm_pin.experiments.experiment import Experiment
@@ -11,6 +13,7 @@ from wmm_pin.experiments.plants import physics_figures, robot_plant
 from wmm_pin.experiments.result import Result
 from wmm_pin.experiments.robots import build_robot
 from wmm_pin.metrics import metrics
+from wmm_pin.robot import WMM
 from wmm_pin.scenarios import displaced_start, scenario
 from wmm_pin.sim import simulate
 from wmm_pin.trajectory import MotionLimits, Posture, PostureTrajectory
@@ -37,6 +40,29 @@ def scenario_label(exp: Experiment) -> str | None:
     return None if exp.has_section("start") else str(exp.get("scenario.name"))
 
 
+def tracker_gains(exp: Experiment, robot: WMM, trajectory: PostureTrajectory) -> SlidingModeGains:
+    """The ``[gains]`` table, its command limits raised to leave the reference 1.5x headroom.
+
+    See :meth:`~controllers.sliding_mode_gains.SlidingModeGains.with_headroom`; a limit the
+    table sets is kept.
+    """
+    gains = section_object(exp, "gains", SlidingModeGains)
+    a = trajectory.sample_arrays(np.linspace(0.0, trajectory.duration, PEAK_SAMPLES))
+    given = {key.partition(".")[2] for key in exp.values if key.startswith("gains.")}
+    return gains.with_headroom(
+        float(np.max(np.abs(a["v"]))),
+        float(np.max(np.abs(a["v_dot"]))),
+        float(np.max(np.abs(a["w_dot"]))),
+        robot.base.half_track,
+        robot.base.wheel_radius,
+        keep=given,
+    )
+
+
+#: Samples of the reference its peaks are read from.
+PEAK_SAMPLES = 4001
+
+
 def run_scenario(exp: Experiment, progress: Callable[[int, int], None] | None = None) -> Result:
     """Plan the manoeuvre, track it with the sliding-mode tracker, simulate.
 
@@ -53,7 +79,7 @@ def run_scenario(exp: Experiment, progress: Callable[[int, int], None] | None = 
     (options,) = robot_options(exp)
     tracker = SlidingModeTracker(
         robot,
-        section_object(exp, "gains", SlidingModeGains),
+        tracker_gains(exp, robot, trajectory),
         period=options.control_period or exp.get("sim.dt"),
     )
     plant = robot_plant(exp, robot, options)
