@@ -25,7 +25,7 @@ DECLARED_NOT_IMPORTED = {
 }
 
 #: Extras that carry tools for developers, not features of the library.
-TOOL_EXTRAS = {"test", "dev"}
+TOOL_EXTRAS = {"test", "dev", "bench"}
 
 
 def _name(requirement: str) -> str:
