@@ -23,6 +23,9 @@ subject to
 
     |v \pm b w| / r \le \omega_{max}, \qquad |u - u_{k-1}| \le a_{max} dt \; (optional)
 
+and, with an ``avoidance``, the distance dampers of :mod:`controllers.distance_limit` (a fixed
+block of rows after the wheel rows).
+
 The posture term (towards the posture the robot had at :meth:`TaskSpaceTracker.reset`, or one
 given) keeps the arm away from its reach boundary: as the end effector moves away, holding the
 arm's posture is only possible by moving the base, so the base carries the arm along. The
@@ -43,6 +46,7 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
+from controllers.distance_limit import CollisionAvoidance
 from controllers.qp import OSQP_INFINITY, FixedPatternQP, dense_csc, exact_solution
 from controllers.task_space_gains import TaskSpaceGains
 from controllers.task_space_qp import OSQP_SETTINGS, TaskSpaceQP
@@ -83,6 +87,7 @@ class TaskSpaceTracker:
         accel_max: npt.ArrayLike | None = None,
         period: float = 0.01,
         osqp_settings: dict | None = None,
+        avoidance: CollisionAvoidance | None = None,
     ) -> None:
         """Set up the tracker.
 
@@ -96,6 +101,7 @@ class TaskSpaceTracker:
             period: The control period used for the first step and the acceleration limits
                 when the time between calls is not known yet [s].
             osqp_settings: Extra osqp settings (they override the defaults).
+            avoidance: Distance dampers against a scene and other robots (``None``: none).
         """
         self.robot = robot
         self.gains = gains or TaskSpaceGains()
@@ -126,6 +132,8 @@ class TaskSpaceTracker:
         #: The sliding surface and reaching law, integrated into the task velocity x_c.
         self.surface = TaskSurface(self.gains)
         self._settings = {**OSQP_SETTINGS, **(osqp_settings or {})}
+        #: The distance dampers (``None``: no collision avoidance).
+        self.avoidance = avoidance
         self._layout(robot)
         self._ready = False
 
@@ -143,14 +151,17 @@ class TaskSpaceTracker:
         self._mid = robot.q_mid
         self._wheel_max = base.max_wheel_speed if math.isfinite(base.max_wheel_speed) else None
 
-        # constant constraint matrix: identity rows then the two wheel rows (eq. 15)
-        a_dense = np.zeros((n + 2, n))
+        # identity rows, the two wheel rows (eq. 15), then the distance rows (column-major, so
+        # that osqp's values of A are a view of it)
+        pairs = self.avoidance.rows if self.avoidance is not None else 0
+        a_dense = np.zeros((n + 2 + pairs, n), order="F")
         a_dense[:n, :n] = np.eye(n)
         r, b = base.wheel_radius, base.half_track
         a_dense[n, :2] = (1.0 / r, -b / r)  # left wheel, then right (eq. 15)
         a_dense[n + 1, :2] = (1.0 / r, b / r)
         self._A = a_dense
         self._A_csc = dense_csc(a_dense)
+        self._A_x = a_dense.reshape(-1, order="F") if pairs else None
         rows, cols = np.triu_indices(n)
         order = np.lexsort((rows, cols))  # CSC: column by column, rows ascending
         #: Where osqp's stored entries of P (its upper triangle, column by column) sit in P.
@@ -163,12 +174,13 @@ class TaskSpaceTracker:
         self._q = np.zeros(n)
         self._arm_gradient = self._q[2:]
         self._arm_scratch = np.zeros(robot.n_arm)
-        self._lower = np.full(n + 2, -OSQP_INFINITY)
-        self._upper = np.full(n + 2, OSQP_INFINITY)
+        self._lower = np.full(n + 2 + pairs, -OSQP_INFINITY)
+        self._upper = np.full(n + 2 + pairs, OSQP_INFINITY)
+        self._pair_rows = (a_dense[n + 2 :], self._lower[n + 2 :], self._upper[n + 2 :])
         self._arm_lower, self._arm_upper = self._lower[2:n], self._upper[2:n]
         if self._wheel_max is not None:
-            self._lower[n:] = -self._wheel_max
-            self._upper[n:] = self._wheel_max
+            self._lower[n : n + 2] = -self._wheel_max
+            self._upper[n : n + 2] = self._wheel_max
         self._weights = np.ones(6)
         self._weights[3:] = g.rotation_weight
         self._reg = np.full(n, g.damping)
@@ -220,7 +232,7 @@ class TaskSpaceTracker:
         self._u[:] = 0.0
         self.surface.reset()
         self._t_prev = None
-        self._solver.warm_start(x=np.zeros(self._n), y=np.zeros(self._n + 2))
+        self._solver.warm_start(x=np.zeros(self._n), y=np.zeros(self._lower.shape[0]))
         self._ready = True
 
     def command(self, t: float, state: State, reference: Reference) -> Command:
@@ -274,6 +286,8 @@ class TaskSpaceTracker:
         xc, sliding, err = surface.task_velocity, surface.sliding, surface.error
         hessian, gradient = self._cost(jac[:rows], state.q, rotate)
         lower, upper = self._bounds(state.q, dt)
+        if self.avoidance is not None and self.avoidance.enabled:
+            self.avoidance.fill(t, state, *self._pair_rows, gradient)
         self.problem = TaskSpaceQP(hessian, gradient, self._A, lower, upper, xc, sliding, err)
         return self.problem
 
@@ -347,7 +361,8 @@ class TaskSpaceTracker:
                 self._solver.warm_start(x=self._u)
             np.take(problem.P.reshape(-1), self._triu_flat, out=self._P_x)
             x = self._solver.solve(
-                problem, P_x=self._P_x, q=problem.q, lower=problem.lower, upper=problem.upper
+                problem, P_x=self._P_x, A_x=self._A_x, q=problem.q, lower=problem.lower,
+                upper=problem.upper,
             )
         self._last_exact = self.solved_exactly
         if self.solved_exactly:

@@ -29,10 +29,10 @@ class TaskSpaceQP(NamedTuple):
     Attributes:
         P: Cost Hessian, shape (n, n), symmetric.
         q: Cost gradient, shape (n,).
-        A: Constraint matrix, shape (n + 2, n): identity rows (input bounds), then the two wheel
-            rows (v +- b w) / r.
-        lower: Constraint lower bounds, shape (n + 2,).
-        upper: Constraint upper bounds, shape (n + 2,).
+        A: Constraint matrix, shape (n + 2 + m, n): identity rows (input bounds), the two wheel
+            rows (v +- b w) / r, then m distance-damper rows (none without avoidance).
+        lower: Constraint lower bounds, shape (n + 2 + m,).
+        upper: Constraint upper bounds, shape (n + 2 + m,).
         task_velocity: The commanded task velocity x_c, shape (6,) [m/s, rad/s].
         sliding: The sliding variable s, shape (6,) (rotation part 0 when unused).
         error: The task error e, shape (6,) [m, rad].

@@ -155,3 +155,23 @@ class PhysicsModelError(InvalidURDF):
 
 class ViewerError(WmmError):
     """The Meshcat viewer could not start, lost its server, or cannot draw what it was given."""
+
+
+class CollisionError(WmmError):
+    """Two shapes overlap although collision avoidance was on: the pair could not be kept apart.
+
+    Attributes:
+        pair: The two shapes, ``robot/object - obstacle or robot/object``.
+        t: When [s].
+        distance: Their signed distance [m] (negative: the depth of the overlap).
+    """
+
+    def __init__(self, pair: str, t: float, distance: float) -> None:
+        """Name the pair, the time and the distance."""
+        self.pair = pair
+        self.t = t
+        self.distance = distance
+        super().__init__(
+            f"collision at t = {t:.3f} s: {pair} overlap by {-distance * 1e3:.1f} mm "
+            "although avoidance is on"
+        )

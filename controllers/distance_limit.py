@@ -1,0 +1,228 @@
+r"""Collision avoidance as velocity-damper rows of a QP: one robot against a scene and others.
+
+For a pair at signed distance d, witness points p_a on the robot and p_b on the other shape,
+and unit normal n from a to b, the distance changes as d' = n^T (J_b u_b - J_a u_a); the
+damper (Faverjon and Tournassoud) keeps d above the safety distance d_s once it is inside the
+influence distance d_i:
+
+.. math::
+
+    n^T (J_b u_b - J_a u_a) \ge -\xi \, \frac{d - d_s}{d_i - d_s} \qquad (d < d_i),
+
+so d approaches d_s no faster than exponentially, at rate xi / (d_i - d_s). The rows use the
+nonholonomic Jacobian (columns v, w, qdot_arm): a base steers around an obstacle, never
+sideways. A static obstacle (or another robot taken as still) has u_b = 0.
+
+The rows are a fixed block of :attr:`AvoidanceGains.max_pairs` rows of the QP: the closest
+pairs within d_i fill the first rows, the rest are zero with infinite bounds. The Jacobian rows
+of all pairs are computed at once from the joint Jacobians of one ``pin.computeJointJacobians``
+pass (:meth:`wmm_pin.collision_model.CollisionModel.update`): with the world-frame joint
+Jacobians (J_v, J_w) at the world origin, a point p on joint j moves as
+(J_v - [p]_x J_w) restricted to j's supporting joints, so n^T J_p = (n^T J_v + (p x n)^T J_w)
+on those columns.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from wmm_pin.collision_model import CollisionModel
+from wmm_pin.errors import CollisionError, InvalidParameter
+from wmm_pin.proximity import Contact, Obstacles, near_contacts
+from wmm_pin.robot import WMM
+from wmm_pin.scene import Scene
+from wmm_pin.state import State
+
+#: What osqp treats as infinite (the same as controllers.qp).
+INFINITY = 1e30
+
+
+@dataclass(frozen=True)
+class AvoidanceGains:
+    """Parameters of the distance dampers.
+
+    Attributes:
+        safety_distance: d_s, the distance kept [m].
+        influence_distance: d_i, the distance below which a pair enters the QP [m].
+        damping: xi, the approach speed allowed at d_i [m/s].
+        max_pairs: Rows reserved in the QP per robot (the closest pairs fill them).
+        repulsion: w_r, weight of the cost term that rewards moving a pair apart (see
+            :meth:`CollisionAvoidance.fill`); 0 for the dampers alone.
+    """
+
+    safety_distance: float = 0.05
+    influence_distance: float = 0.3
+    damping: float = 0.5
+    max_pairs: int = 8
+    repulsion: float = 0.05
+
+    def __post_init__(self) -> None:
+        """Validate: 0 <= d_s < d_i finite, xi > 0, at least one pair."""
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise InvalidParameter(f.name, "must be a number")
+            if not math.isfinite(value):
+                raise InvalidParameter(f.name, "must be finite")
+        if self.safety_distance < 0.0:
+            raise InvalidParameter("safety_distance", "must not be negative")
+        if not self.influence_distance > self.safety_distance:
+            raise InvalidParameter("influence_distance", "must exceed safety_distance")
+        if self.repulsion < 0.0:
+            raise InvalidParameter("repulsion", "must not be negative")
+        if not self.damping > 0.0:
+            raise InvalidParameter("damping", "must be positive")
+        if not (float(self.max_pairs).is_integer() and 1 <= self.max_pairs <= 256):
+            raise InvalidParameter("max_pairs", "must be a whole number in [1, 256]")
+        object.__setattr__(self, "max_pairs", int(self.max_pairs))
+
+    def lower(self, distance: np.ndarray) -> np.ndarray:
+        """The damper's lower bound on d' for each distance [m/s]."""
+        d_s, d_i = self.safety_distance, self.influence_distance
+        return -self.damping * (distance - d_s) / (d_i - d_s)
+
+
+def support_columns(robot: WMM) -> np.ndarray:
+    """Which nonholonomic columns move each joint, shape (njoints, n_inputs), floats 0/1."""
+    model = robot.model
+    mask = np.zeros((model.njoints, model.nv))
+    for joint in range(1, model.njoints):
+        for s in model.supports[joint]:
+            if s > 0:
+                mask[joint, model.idx_vs[s] : model.idx_vs[s] + model.nvs[s]] = 1.0
+    return mask.take(robot.nonholonomic_columns, axis=1)
+
+
+def point_rows(
+    model: CollisionModel, masks: np.ndarray, objects: np.ndarray, points: np.ndarray,
+    normals: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """n_k^T J(p_k) for points p_k on objects k of ``model`` (placed), shape (m, n_inputs).
+
+    Args:
+        model: The robot's geometry, placed at the state of interest.
+        masks: :func:`support_columns` of its robot.
+        objects: Geometry object of each point, shape (m,).
+        points: World points, shape (m, 3) [m].
+        normals: World directions, shape (m, 3).
+    """
+    robot = model.robot
+    jac = robot.data.J.take(robot.nonholonomic_columns, axis=1)  # world frame, at the origin
+    moments = np.cross(points, normals)
+    rows = normals @ jac[:3] + moments @ jac[3:]
+    rows *= masks[model.joints[objects]]
+    return rows
+
+
+class CollisionAvoidance:
+    """The distance-damper rows of one robot: its geometry, the scene, the other robots.
+
+    Attributes:
+        model: The robot's geometry.
+        obstacles: The scene's obstacles (``None``: none).
+        gains: The dampers' parameters.
+        enabled: Whether the rows enter the QP (the distances are measured either way).
+        peers: Other robots' geometry, taken as still (set by a coordinator).
+        contacts: The pairs of the last :meth:`fill`, closest first.
+    """
+
+    def __init__(
+        self,
+        robot: WMM,
+        scene: Scene | None = None,
+        gains: AvoidanceGains | None = None,
+        *,
+        enabled: bool = True,
+        model: CollisionModel | None = None,
+    ) -> None:
+        """Build the robot's geometry (or take ``model``) and the scene's shapes."""
+        self.model = model if model is not None else CollisionModel(robot)
+        self.obstacles = Obstacles(scene) if scene is not None and len(scene) else None
+        self.gains = gains or AvoidanceGains()
+        self.enabled = bool(enabled)
+        self.peers: Sequence[CollisionModel] = ()
+        self.contacts: list[Contact] = []
+        self.masks = support_columns(robot)
+
+    @property
+    def rows(self) -> int:
+        """Rows this limit adds to a QP (0 when disabled)."""
+        return self.gains.max_pairs if self.enabled else 0
+
+    def contacts_at(self, state: State, peers: Sequence[CollisionModel] | None = None):
+        """The closest pairs within d_i at ``state`` (the model placed; peers placed already)."""
+        self.model.update(state)
+        group = self.peers if peers is None else peers
+        g = self.gains
+        return near_contacts(self.model, self.obstacles, group, g.influence_distance, g.max_pairs)
+
+    def fill(
+        self,
+        t: float,
+        state: State,
+        rows: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        gradient: np.ndarray | None = None,
+    ) -> None:
+        r"""Write the damper rows of ``state`` into a QP's row block (views), in place.
+
+        With a ``gradient`` (the QP's q over this robot's inputs), the repulsion term
+        :math:`-w_r \sum_k s_k \dot d_k`, :math:`s_k = (d_i - d_k) / (d_i - d_s)` clipped to
+        [0, 1], is added to it: the dampers only stop an approach, and a nonholonomic base
+        blocked head-on has no reason to turn away; this term gives it one before it is
+        blocked (the gradient of a repulsive potential, in the inputs).
+
+        Args:
+            t: Time, for the error [s].
+            state: The robot's state.
+            rows: The block of A, shape (max_pairs, n_inputs).
+            lower, upper: Its bounds, shape (max_pairs,).
+            gradient: The cost gradient to add the repulsion to, shape (n_inputs,).
+
+        Raises:
+            CollisionError: A pair already overlaps (negative distance).
+        """
+        contacts = self.contacts_at(state)
+        self.contacts = contacts
+        rows[:] = 0.0
+        lower[:] = -INFINITY
+        upper[:] = INFINITY
+        if not contacts:
+            return
+        self.check(t, contacts)
+        m = len(contacts)
+        objects = np.fromiter((c.own for c in contacts), np.intp, m)
+        points = np.array([c.point_own for c in contacts])
+        normals = np.array([c.normal for c in contacts])
+        distances = np.fromiter((c.distance for c in contacts), float, m)
+        # d' = n^T (J_b u_b - J_a u_a): the robot's own rate enters with a minus sign
+        np.negative(point_rows(self.model, self.masks, objects, points, normals), out=rows[:m])
+        g = self.gains
+        lower[:m] = g.lower(distances)
+        if gradient is not None and g.repulsion > 0.0:
+            share = np.clip(
+                (g.influence_distance - distances) / (g.influence_distance - g.safety_distance),
+                0.0, 1.0,
+            )  # fmt: skip
+            gradient -= g.repulsion * (share @ rows[:m])
+
+    def check(self, t: float, contacts: Sequence[Contact]) -> None:
+        """Raise :class:`CollisionError` for the first overlapping pair of ``contacts``."""
+        for c in contacts:
+            if c.distance < 0.0:
+                raise CollisionError(self.pair_name(c), t, c.distance)
+
+    def pair_name(self, contact: Contact) -> str:
+        """``robot/link object - obstacle or robot/object`` for messages."""
+        own = f"{self.model.robot.name}/{self.model.names[contact.own]}"
+        if contact.peer < 0:
+            assert self.obstacles is not None
+            return f"{own} - {self.obstacles.scene.obstacles[contact.other].label}"
+        peer = self.peers[contact.peer]
+        return f"{own} - {peer.robot.name}/{peer.names[contact.other]}"
+

@@ -1,0 +1,202 @@
+r"""A robot's collision geometry, placed by its kinematics, and the Jacobian of a point on it.
+
+The geometry is the URDF's ``<collision>`` elements (``pin.buildGeomFromUrdfString`` on the
+robot's reduced model, every mesh file found through :mod:`wmm_pin.meshes` and replaced by its
+convex hull, which contains it); a robot without collision elements gets a box around its
+wheels and says so (:attr:`CollisionModel.fallback`).
+
+**Broad phase.** Each geometry object has a bounding sphere (its local box's centre and
+radius, fixed in its joint's frame); a pair whose spheres are farther apart than a distance
+cannot be closer than it.
+
+**Point Jacobian.** For a point p fixed on joint j (origin o_j), with that joint's Jacobian
+(linear rows J_v, angular rows J_w, world axes) the rate of n' p is
+
+.. math::
+
+    n^T \dot p = \big(n^T J_v + (r \times n)^T J_\omega\big) \dot q, \qquad r = p - o_j,
+
+and the nonholonomic columns (v, w, qdot_arm) are kept, so a base's point moves only along
+the directions its wheels allow.
+"""
+
+from __future__ import annotations
+
+import logging
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from wmm_pin.errors import InvalidURDF
+from wmm_pin.meshes import resolve_mesh_uri
+from wmm_pin.robot import WMM
+from wmm_pin.state import State
+
+logger = logging.getLogger(__name__)
+
+#: Height [m] of the fallback box (a robot without collision elements), from the ground.
+FALLBACK_HEIGHT = 0.3
+
+
+def collision_xml(robot: WMM) -> str:
+    """The robot's URDF text with every collision mesh resolved, and the rest dropped.
+
+    Each ``<collision>`` mesh goes through :func:`wmm_pin.meshes.resolve_mesh_uri` (the
+    project's one resolver); a collision element whose mesh it does not find on disk is
+    removed (logged), so Pinocchio is never asked to look a file up itself. Visual elements
+    are dropped (not needed).
+    """
+    root = ET.fromstring(robot.info.xml)
+    source = Path(str(robot.source))
+    urdf_file = source if source.is_file() else None
+    for link in root.iter("link"):
+        for visual in link.findall("visual"):
+            link.remove(visual)
+        for element in link.findall("collision"):
+            for mesh in element.iter("mesh"):
+                uri = mesh.get("filename") or ""
+                resolved = resolve_mesh_uri(uri, urdf_file) if uri else ""
+                if not resolved or not Path(resolved).is_absolute():
+                    logger.warning(
+                        "%s: a collision mesh of link %s was not found; that element is left out",
+                        robot.name, link.get("name"),
+                    )  # fmt: skip
+                    link.remove(element)
+                    break
+                mesh.set("filename", resolved)
+    return ET.tostring(root, encoding="unicode")
+
+
+def _convex(shape: coal.CollisionGeometry) -> coal.CollisionGeometry:
+    """A mesh's convex hull (GJK distances, two orders of magnitude faster), else the shape."""
+    if not isinstance(shape, coal.BVHModelBase):
+        return shape
+    shape.buildConvexHull(True, "Qt")
+    return shape.convex
+
+
+def _fallback_geometry(robot: WMM) -> pin.GeometryModel:
+    """One box around the wheels on the base joint (a robot without collision elements)."""
+    base = robot.base
+    lateral = [abs(w.lateral) for w in robot.wheels] or [base.half_track]
+    length = 2.0 * base.wheel_radius
+    width = 2.0 * (max(lateral) + 0.5 * base.wheel_radius)
+    placement = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.5 * FALLBACK_HEIGHT]))
+    box = coal.Box(length, width, FALLBACK_HEIGHT)
+    geometry = pin.GeometryModel()
+    frame = robot.model.getFrameId(robot.model.frames[1].name) if robot.model.nframes > 1 else 0
+    geometry.addGeometryObject(pin.GeometryObject("base_bounding_box", frame, 1, placement, box))
+    return geometry
+
+
+def build_collision_geometry(robot: WMM) -> tuple[pin.GeometryModel, bool]:
+    """The robot's collision geometry on its reduced model, and whether it is the fallback.
+
+    Raises:
+        InvalidURDF: Pinocchio cannot read the collision elements.
+    """
+    try:
+        geometry = pin.buildGeomFromUrdfString(
+            robot.model, collision_xml(robot), pin.COLLISION, None, []
+        )
+    except (RuntimeError, ValueError) as exc:
+        raise InvalidURDF(f"{robot.source}: cannot load the collision geometry ({exc})") from None
+    if geometry.ngeoms == 0:
+        logger.warning(
+            "%s has no collision elements: its base's bounding box is its collision geometry",
+            robot.name,
+        )
+        return _fallback_geometry(robot), True
+    for obj in geometry.geometryObjects:
+        obj.geometry = _convex(obj.geometry)
+    return geometry, False
+
+
+class CollisionModel:
+    """A robot's collision geometry and where it is (updated with :meth:`update`).
+
+    Attributes:
+        robot: The robot.
+        geometry: Its ``pin.GeometryModel`` (meshes as convex hulls).
+        fallback: Whether the geometry is the fallback box (no collision elements).
+        names: Each geometry object's name.
+        shapes: Each object's coal shape.
+        joints: Each object's parent joint id, shape (k,).
+        radii: Each object's bounding-sphere radius [m], shape (k,).
+        centres: Each bounding sphere's world centre after :meth:`update`, shape (k, 3) [m].
+    """
+
+    def __init__(self, robot: WMM) -> None:
+        """Build the geometry (see :func:`build_collision_geometry`)."""
+        self.robot = robot
+        self.geometry, self.fallback = build_collision_geometry(robot)
+        self.geometry_data = pin.GeometryData(self.geometry)
+        objects = list(self.geometry.geometryObjects)
+        self.names = [o.name for o in objects]
+        self.shapes = [o.geometry for o in objects]
+        self.joints = np.array([o.parentJoint for o in objects], dtype=np.intp)
+        local = np.zeros((len(objects), 3))
+        radii = np.zeros(len(objects))
+        for k, obj in enumerate(objects):
+            obj.geometry.computeLocalAABB()
+            local[k] = obj.placement.act(np.asarray(obj.geometry.aabb_center, dtype=float))
+            radii[k] = float(obj.geometry.aabb_radius)
+        self._local_centres = local
+        self.radii = radii
+        self.centres = np.zeros_like(local)
+        joint_list, slot = np.unique(self.joints, return_inverse=True)
+        self._joint_list = [int(j) for j in joint_list]
+        self._joint_slot = slot.reshape(-1)
+        self._poses = np.zeros((len(joint_list), 4, 4))
+        self.state: State | None = None
+
+    def __len__(self) -> int:
+        """How many geometry objects."""
+        return len(self.names)
+
+    def update(self, state: State) -> None:
+        """Place the geometry at ``state``: joint placements and Jacobians (one pass).
+
+        ``pin.computeJointJacobians`` runs the forward kinematics and every joint's Jacobian
+        at once; ``pin.updateGeometryPlacements`` then places each object from the joint
+        placements, and the bounding spheres follow. Nothing is done again for the same state
+        object.
+        """
+        if state is self.state:
+            return
+        robot = self.robot
+        model, data = robot.model, robot.data
+        pin.computeJointJacobians(model, data, robot.scratch_configuration(state))
+        pin.updateGeometryPlacements(model, data, self.geometry, self.geometry_data)
+        placements, poses = data.oMi, self._poses
+        for k, joint in enumerate(self._joint_list):
+            poses[k] = placements[joint].homogeneous
+        pose = poses[self._joint_slot]
+        np.einsum("kij,kj->ki", pose[:, :3, :3], self._local_centres, out=self.centres)
+        self.centres += pose[:, :3, 3]
+        self.state = state
+
+    def placement(self, index: int) -> pin.SE3:
+        """``object_to_world`` of geometry object ``index`` after :meth:`update`."""
+        return self.geometry_data.oMg[int(index)]
+
+    def point_row(self, index: int, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """n^T J_p: the rate of ``normal . p`` per input, for ``point`` on object ``index``.
+
+        Args:
+            index: Geometry object (its parent joint carries the point).
+            point: World point, shape (3,) [m].
+            normal: World direction, shape (3,).
+
+        Returns:
+            Shape (n_inputs,): columns (v, w, qdot_arm) (see the module docstring).
+        """
+        robot = self.robot
+        joint = int(self.joints[index])
+        jac = pin.getJointJacobian(robot.model, robot.data, joint, pin.LOCAL_WORLD_ALIGNED)
+        lever = point - robot.data.oMi[joint].translation
+        row = normal @ jac[:3] + np.cross(lever, normal) @ jac[3:]
+        return row.take(robot.nonholonomic_columns)

@@ -1,0 +1,207 @@
+"""Distances between robots and obstacles: broad phase on bounding spheres, then coal.
+
+:func:`near_contacts` gives the pairs of one robot within a distance of an obstacle or another
+robot, closest first (what a velocity damper needs); :func:`closest_distances` the smallest
+robot-obstacle and robot-robot distances of a team at one instant (what is measured). Both
+compute exact distances (``coal.distance``, signed: negative when shapes overlap) only for pairs
+whose bounding spheres are close enough to matter.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import NamedTuple
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from wmm_pin.collision_model import CollisionModel
+from wmm_pin.scene import Obstacle, Scene
+
+
+class Contact(NamedTuple):
+    """One pair of shapes and their distance.
+
+    Attributes:
+        distance: Signed distance [m] (negative when they overlap).
+        own: The robot's geometry object.
+        peer: -1 for an obstacle, else the other robot (its index in the peers given).
+        other: The obstacle's index, or the other robot's geometry object.
+        point_own: Witness point on the robot, shape (3,) [m].
+        point_other: Witness point on the other shape, shape (3,) [m].
+        normal: Unit direction from the robot's shape to the other, shape (3,).
+    """
+
+    distance: float
+    own: int
+    peer: int
+    other: int
+    point_own: np.ndarray
+    point_other: np.ndarray
+    normal: np.ndarray
+
+
+def obstacle_shape(obstacle: Obstacle) -> coal.CollisionGeometry:
+    """The coal shape of an obstacle (a cylinder's axis is its z axis)."""
+    if obstacle.shape == "box":
+        return coal.Box(*obstacle.size)
+    radius, height = obstacle.size
+    return coal.Cylinder(radius, height)
+
+
+class Obstacles:
+    """A scene's obstacles as coal shapes, with their placements and bounding spheres.
+
+    Attributes:
+        scene: The scene.
+        shapes: One coal shape per obstacle.
+        placements: ``obstacle_to_world`` of each, a ``pin.SE3``.
+        centres: Bounding-sphere centres, shape (m, 3) [m].
+        radii: Bounding-sphere radii, shape (m,) [m].
+    """
+
+    def __init__(self, scene: Scene) -> None:
+        """Make the shapes."""
+        self.scene = scene
+        self.shapes = [obstacle_shape(o) for o in scene.obstacles]
+        self.placements = [pin.SE3(o.placement) for o in scene.obstacles]
+        self.centres = np.array([o.position for o in scene.obstacles], dtype=float).reshape(-1, 3)
+        self.radii = np.array(
+            [0.5 * math.hypot(*o.size) if o.shape == "box" else math.hypot(*o.size[:1],
+             0.5 * o.size[1]) for o in scene.obstacles], dtype=float,
+        )  # fmt: skip
+
+    def __len__(self) -> int:
+        """How many obstacles."""
+        return len(self.shapes)
+
+
+_REQUEST = coal.DistanceRequest()
+_RESULT = coal.DistanceResult()
+
+
+def _distance(
+    shape_a: coal.CollisionGeometry, pose_a: pin.SE3, shape_b: coal.CollisionGeometry,
+    pose_b: pin.SE3,
+) -> float:  # fmt: skip
+    """Signed distance [m]; its witness points and normal stay in the module's result."""
+    _RESULT.clear()  # coal keeps the smallest distance seen in a result: start afresh
+    return float(coal.distance(shape_a, pose_a, shape_b, pose_b, _REQUEST, _RESULT))
+
+
+def _witness() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Witness points on a and b and the unit normal from a to b of the last distance."""
+    point_a = np.array(_RESULT.getNearestPoint1())
+    point_b = np.array(_RESULT.getNearestPoint2())
+    gap = point_b - point_a
+    length = math.sqrt(float(gap @ gap))
+    if _RESULT.min_distance > 1e-9 and length > 0.0:  # exact when apart
+        return point_a, point_b, gap / length
+    return point_a, point_b, np.array(_RESULT.normal)
+
+
+def shape_distance(
+    shape_a: coal.CollisionGeometry,
+    pose_a: pin.SE3,
+    shape_b: coal.CollisionGeometry,
+    pose_b: pin.SE3,
+) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """Signed distance, witness points on a and b and the unit normal from a to b (world)."""
+    distance = _distance(shape_a, pose_a, shape_b, pose_b)
+    return (distance, *_witness())
+
+
+def _gaps(centres_a: np.ndarray, radii_a: np.ndarray, centres_b: np.ndarray, radii_b: np.ndarray):
+    """Lower bounds of the distances between every pair of bounding spheres, (k_a, k_b)."""
+    diff = centres_a[:, None, :] - centres_b[None, :, :]
+    return np.sqrt(np.einsum("ijk,ijk->ij", diff, diff)) - radii_a[:, None] - radii_b[None, :]
+
+
+def near_contacts(
+    model: CollisionModel,
+    obstacles: Obstacles | None,
+    peers: Sequence[CollisionModel],
+    reach: float,
+    limit: int,
+) -> list[Contact]:
+    """The robot's pairs closer than ``reach``, closest first, at most ``limit`` of them.
+
+    Every model must have been placed (:meth:`CollisionModel.update`).
+
+    Args:
+        model: The robot's geometry.
+        obstacles: The static obstacles (``None``: none).
+        peers: Other robots' geometry.
+        reach: Distance beyond which pairs are left out [m].
+        limit: Most pairs returned.
+    """
+    contacts: list[Contact] = []
+    if obstacles is not None and len(obstacles):
+        gaps = _gaps(model.centres, model.radii, obstacles.centres, obstacles.radii)
+        for own, other in zip(*(i.tolist() for i in np.nonzero(gaps < reach)), strict=True):
+            d = _distance(
+                model.shapes[own], model.placement(own),
+                obstacles.shapes[other], obstacles.placements[other],
+            )  # fmt: skip
+            if d < reach:
+                contacts.append(Contact(d, own, -1, other, *_witness()))
+    for p, peer in enumerate(peers):
+        gaps = _gaps(model.centres, model.radii, peer.centres, peer.radii)
+        for own, other in zip(*(i.tolist() for i in np.nonzero(gaps < reach)), strict=True):
+            d = _distance(
+                model.shapes[own], model.placement(own), peer.shapes[other], peer.placement(other)
+            )
+            if d < reach:
+                contacts.append(Contact(d, own, p, other, *_witness()))
+    contacts.sort(key=lambda c: c.distance)
+    # one pair per (joint, other shape): rows of one body against one shape are near parallel
+    kept: dict[tuple[int, int, int], Contact] = {}
+    for c in contacts:
+        kept.setdefault((int(model.joints[c.own]), c.peer, c.other), c)
+    return list(kept.values())[:limit]
+
+
+def _smallest(gaps: np.ndarray, exact: Callable[..., float], best: float) -> float:
+    """The smaller of ``best`` and the exact distances, pairs visited by their lower bound."""
+    flat = gaps.reshape(-1)
+    for index in np.argsort(flat):
+        if flat[index] >= best:
+            break
+        best = min(best, exact(*np.unravel_index(index, gaps.shape)))
+    return best
+
+
+def closest_distances(
+    models: Sequence[CollisionModel], obstacles: Obstacles | None
+) -> tuple[float, float]:
+    """The smallest robot-obstacle and robot-robot distances [m] (inf when there is none).
+
+    Every model must have been placed (:meth:`CollisionModel.update`). Exact: pairs are
+    visited by their bounding spheres' lower bound until it exceeds the best distance found.
+    """
+    to_obstacle = math.inf
+    if obstacles is not None and len(obstacles):
+        for model in models:
+            gaps = _gaps(model.centres, model.radii, obstacles.centres, obstacles.radii)
+
+            def exact(own: int, other: int, model: CollisionModel = model) -> float:
+                return _distance(
+                    model.shapes[own], model.placement(own),
+                    obstacles.shapes[other], obstacles.placements[other],
+                )  # fmt: skip
+
+            to_obstacle = _smallest(gaps, exact, to_obstacle)
+    to_robot = math.inf
+    for i, a in enumerate(models):
+        for b in models[i + 1 :]:
+            gaps = _gaps(a.centres, a.radii, b.centres, b.radii)
+
+            def exact(own: int, other: int, a: CollisionModel = a, b: CollisionModel = b) -> float:
+                return _distance(
+                    a.shapes[own], a.placement(own), b.shapes[other], b.placement(other)
+                )
+
+            to_robot = _smallest(gaps, exact, to_robot)
+    return to_obstacle, to_robot
