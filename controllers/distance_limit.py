@@ -205,11 +205,20 @@ class CollisionAvoidance:
         g = self.gains
         lower[:m] = g.lower(distances)
         if gradient is not None and g.repulsion > 0.0:
-            share = np.clip(
-                (g.influence_distance - distances) / (g.influence_distance - g.safety_distance),
-                0.0, 1.0,
-            )  # fmt: skip
-            gradient -= g.repulsion * (share @ rows[:m])
+            gradient -= self.repulsion(objects, distances) @ rows[:m]
+
+    def repulsion(self, objects: np.ndarray, distances: np.ndarray) -> np.ndarray:
+        """w_r s_k of each pair, s_k = (d_i - d_k) / (d_i - d_s) clipped to [0, 1].
+
+        Args:
+            objects: The robot's geometry object of each pair, shape (m,).
+            distances: Their distances, shape (m,) [m].
+        """
+        g = self.gains
+        share = (g.influence_distance - distances) / (g.influence_distance - g.safety_distance)
+        np.clip(share, 0.0, 1.0, out=share)
+        share *= g.repulsion
+        return share
 
     def check(self, t: float, contacts: Sequence[Contact]) -> None:
         """Raise :class:`CollisionError` for the first overlapping pair of ``contacts``."""

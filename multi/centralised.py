@@ -15,6 +15,8 @@ xi_c = xi_d + k_o (pose_d - pose_hat) is the object's commanded twist and the ri
 pulls every end effector back onto the fitted rigid body (see :mod:`multi.coordination` for the
 estimate, the grasp references and the slowing). The rigid-grasp equalities are softened by the
 slacks only: with w_sigma >> w_o the QP slows the object rather than stretch the grasps.
+With collision avoidance the distance dampers of :mod:`multi.pair_rows` follow the wheel rows
+(pairs between robots as rows over both robots' inputs).
 """
 
 from __future__ import annotations
@@ -28,8 +30,10 @@ import numpy as np
 import scipy.sparse as sparse
 
 from controllers.qp import OSQP_INFINITY, FixedPatternQP
+from controllers.distance_limit import CollisionAvoidance
 from multi.coordination import ObjectLoop, SlowingLaw
 from multi.errors import InvalidTeam
+from multi.pair_rows import fill_pair_rows, pair_row_count
 from multi.team import Team
 from wmm_pin.geometry import require_non_negative, require_positive
 from wmm_pin.state import Command, State
@@ -114,9 +118,17 @@ class CentralisedCoordinator(ObjectLoop):
         slowing: SlowingLaw | None = None,
         period: float = 0.01,
         osqp_settings: dict | None = None,
+        avoidance: Sequence[CollisionAvoidance] | None = None,
     ) -> None:
-        """Lay out the QP (its sparsity pattern is fixed; the solver is set up at reset)."""
+        """Lay out the QP (its sparsity pattern is fixed; the solver is set up at reset).
+
+        ``avoidance``: one per robot, or ``None`` (see :mod:`multi.pair_rows`).
+        """
         super().__init__(team, slowing, period)
+        if avoidance is not None and len(avoidance) != team.size:
+            raise InvalidTeam("avoidance", f"{len(avoidance)} given for {team.size} robots")
+        enabled = avoidance is not None and all(limit.enabled for limit in avoidance)
+        self.avoidance = list(avoidance) if enabled and avoidance is not None else None
         self.gains = g = gains or CentralGains()
         robots = team.robots
         n = team.size
@@ -172,8 +184,10 @@ class CentralisedCoordinator(ObjectLoop):
         self._sigma = nu + 4
         nz = nu + 4 + 3 * n
         self._nz = nz
-        rows = 3 * n + nz + 2 * n
+        pair_rows = pair_row_count(self.avoidance)
+        rows = 3 * n + nz + 2 * n + pair_rows
         mask = np.zeros((rows, nz), dtype=bool)
+        mask[rows - pair_rows :, :nu] = True  # the pair rows, dense over every robot's inputs
         a = np.zeros((rows, nz))
         for i, robot in enumerate(robots):
             c0, c1 = starts[i], starts[i + 1]
@@ -191,6 +205,7 @@ class CentralisedCoordinator(ObjectLoop):
         a[3 * n : 3 * n + nz] = np.eye(nz)
         mask[3 * n : 3 * n + nz] = np.eye(nz, dtype=bool)
         self._A = a
+        self._pair_start = rows - pair_rows
         self._mask_t = mask.T.copy()
         cols, rows_nz = np.nonzero(self._mask_t)
         indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=nz))])
@@ -278,6 +293,12 @@ class CentralisedCoordinator(ObjectLoop):
         """
         frames = self.begin(t, states)
         self.build_qp(states, frames)
+        if self.avoidance is not None:
+            first = self._pair_start
+            fill_pair_rows(
+                self.avoidance, t, states, self._starts, self._A[first:, : self._xi],
+                self._lower[first:], self._q[: self._xi],
+            )  # fmt: skip
         if self._solver is None:
             raise InvalidTeam("coordinator", "call reset() before step()")
         z = self._solver.solve(

@@ -13,6 +13,11 @@ commanded object pose, between the desired pose and the estimate (see
 so all references stay one rigid body; rho, the residual of the rigid fit (the largest spring
 stretch), is small while the grasps are consistent (beta near 0: each robot tracks the desired
 grasp) and grows when one robot lags, and then the others wait for it.
+
+With collision avoidance, each tracker's QP holds the distance dampers of its robot
+(:mod:`controllers.distance_limit`) against the scene and the other robots' geometry, placed
+at their current states and taken as still (each robot keeps its own distance; two robots
+approaching each other both slow).
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from controllers.distance_limit import CollisionAvoidance
 from controllers.task_space import TaskSpaceTracker
 from controllers.task_space_gains import TaskSpaceGains
 from multi.coordination import ObjectLoop, SlowingLaw
@@ -59,8 +65,12 @@ class DecentralisedCoordinator(ObjectLoop):
         consistency_residual: float = 2e-3,
         slowing: SlowingLaw | None = None,
         period: float = 0.01,
+        avoidance: Sequence[CollisionAvoidance] | None = None,
     ) -> None:
-        """One tracker per robot, with ``gains`` (the tracker's defaults when ``None``)."""
+        """One tracker per robot, with ``gains`` (the tracker's defaults when ``None``).
+
+        ``avoidance``: one per robot (their ``peers`` the other robots' models), or ``None``.
+        """
         super().__init__(team, slowing, period)
         if not (isinstance(consistency, int | float) and 0.0 <= consistency < 1.0):
             raise InvalidTeam("consistency", f"must be in [0, 1), got {consistency!r}")
@@ -69,7 +79,15 @@ class DecentralisedCoordinator(ObjectLoop):
             consistency_residual, "consistency_residual", error=InvalidTeam
         )
         self.beta = 0.0
-        self.trackers = [TaskSpaceTracker(r, gains, period=period) for r in team.robots]
+        if avoidance is not None and len(avoidance) != team.size:
+            raise InvalidTeam("avoidance", f"{len(avoidance)} given for {team.size} robots")
+        enabled = avoidance is not None and any(limit.enabled for limit in avoidance)
+        self.avoidance = list(avoidance) if enabled and avoidance is not None else None
+        limits = self.avoidance or [None] * team.size
+        self.trackers = [
+            TaskSpaceTracker(r, gains, period=period, avoidance=limit)
+            for r, limit in zip(team.robots, limits, strict=True)
+        ]
 
     def reset(self, states: Sequence[State]) -> None:
         """Restart the timing law and every tracker."""
@@ -85,6 +103,9 @@ class DecentralisedCoordinator(ObjectLoop):
     def step(self, t: float, states: Sequence[State]) -> list[Command]:
         """Every robot's command for this step; then advance the timing law."""
         frames = self.begin(t, states)
+        if self.avoidance is not None:  # every robot placed before any QP looks at its peers
+            for limit, state in zip(self.avoidance, states, strict=True):
+                limit.model.update(state)
         ref = self.object_reference
         # the commanded pose, between the desired one and the estimate (beta from the fit's
         # residual); the velocity and acceleration fed forward are the desired motion's

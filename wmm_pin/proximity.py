@@ -165,6 +165,8 @@ def near_contacts(
 
 def _smallest(gaps: np.ndarray, exact: Callable[..., float], best: float) -> float:
     """The smaller of ``best`` and the exact distances, pairs visited by their lower bound."""
+    if not gaps.size or float(gaps.min()) >= best:
+        return best
     flat = gaps.reshape(-1)
     for index in np.argsort(flat):
         if flat[index] >= best:
@@ -174,14 +176,22 @@ def _smallest(gaps: np.ndarray, exact: Callable[..., float], best: float) -> flo
 
 
 def closest_distances(
-    models: Sequence[CollisionModel], obstacles: Obstacles | None
+    models: Sequence[CollisionModel],
+    obstacles: Obstacles | None,
+    below: tuple[float, float] = (math.inf, math.inf),
 ) -> tuple[float, float]:
     """The smallest robot-obstacle and robot-robot distances [m] (inf when there is none).
 
     Every model must have been placed (:meth:`CollisionModel.update`). Exact: pairs are
     visited by their bounding spheres' lower bound until it exceeds the best distance found.
+
+    Args:
+        models: The robots' geometry.
+        obstacles: The obstacles (``None``: none).
+        below: Bounds (obstacle, robot) [m]: a distance at or above its bound is not looked
+            for and the bound is returned instead (what a running minimum needs).
     """
-    to_obstacle = math.inf
+    to_obstacle = below[0]
     if obstacles is not None and len(obstacles):
         for model in models:
             gaps = _gaps(model.centres, model.radii, obstacles.centres, obstacles.radii)
@@ -193,7 +203,7 @@ def closest_distances(
                 )  # fmt: skip
 
             to_obstacle = _smallest(gaps, exact, to_obstacle)
-    to_robot = math.inf
+    to_robot = below[1]
     for i, a in enumerate(models):
         for b in models[i + 1 :]:
             gaps = _gaps(a.centres, a.radii, b.centres, b.radii)

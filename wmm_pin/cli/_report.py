@@ -97,8 +97,20 @@ def _track_summary(label: str, f: dict) -> str:
         f"{_g(f['max_joint_velocity_ratio'], '.3f')}, "
         f"wheels {_g(f['max_wheel_speed_ratio'], '.3f')} of {_g(f['max_wheel_speed_rad_s'])} "
         "rad/s; "
-        f"step {_g(f['step_us_median'], '.1f')} us"
+        f"step {_g(f['step_us_median'], '.1f')} us{_clearance(f)}"
     )
+
+
+def _clearance(f: dict) -> str:
+    """``; min distance to obstacles ... m, robots ... m, collisions N`` when measured."""
+    if "collisions" not in f:
+        return ""
+    parts = [
+        f"{what} {_g(f[key], '.3f')} m"
+        for what, key in (("obstacles", "min_obstacle_distance_m"), ("robots", "min_robot_distance_m"))
+        if key in f
+    ]
+    return f"; min distance to {', '.join(parts)}; collisions {f['collisions']}"
 
 
 def _team_summary(label: str, f: dict) -> str:
@@ -109,6 +121,7 @@ def _team_summary(label: str, f: dict) -> str:
         f"{_g(f['max_grasp_distance_deviation_m'])} m, internal force "
         f"{_g(f['max_internal_force_n'])} N; time scale >= {_g(f['min_time_scale'], '.3f')}; "
         f"wheel saturation steps {f['saturation_steps']}; {_g(f['wall_s'], '.2f')} s"
+        f"{_clearance(f)}"
     )
 
 

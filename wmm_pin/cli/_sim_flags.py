@@ -94,3 +94,21 @@ def flag_values(
             values[key] = list(value) if isinstance(value, list) else value
             labels[key] = name
     return values, labels
+
+
+#: The collision flags of ``wmm track`` and ``wmm team``: (flag, dest, key).
+COLLISION_FLAGS = (
+    ("--scene", "scene", "collisions.scene"),
+    ("--no-avoidance", "avoidance", "collisions.avoidance"),
+)
+
+
+def add_collision_flags(parser: argparse.ArgumentParser) -> None:
+    """``--scene FILE`` and ``--no-avoidance``."""
+    parser.add_argument(
+        "--scene", metavar="FILE", help="scene file of static obstacles ([[obstacles]] tables)"
+    )
+    parser.add_argument(
+        "--no-avoidance", dest="avoidance", action="store_const", const=False, default=None,
+        help="no distance dampers (the distances are still measured and reported)",
+    )  # fmt: skip

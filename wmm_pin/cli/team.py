@@ -12,7 +12,7 @@ import argparse
 
 from wmm_pin.cli._report import add_output_arguments, execute, label_of
 from wmm_pin.cli._robot_flags import add_robot_flags, robot_values
-from wmm_pin.cli._sim_flags import add_plant_flag, add_sim_flags, flag_values
+from wmm_pin.cli._sim_flags import COLLISION_FLAGS, add_collision_flags, add_plant_flag, add_sim_flags, flag_values
 
 #: Flags that set one experiment key each: (flag, dest, key).
 FLAGS = (
@@ -56,6 +56,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--duration", type=float, help="simulated time [s]")
     add_robot_flags(parser, exclude=("max_wheel_speed",))
     add_plant_flag(parser)
+    add_collision_flags(parser)
     add_output_arguments(parser)
     add_sim_flags(parser)
     parser.set_defaults(func=run)
@@ -69,7 +70,7 @@ def experiment_from_args(args: argparse.Namespace):
         exp = load_experiment(args.config, "team")
     else:
         exp = experiment_from_dict({}, "team")
-    values, labels = flag_values(args, FLAGS)
+    values, labels = flag_values(args, FLAGS + COLLISION_FLAGS)
     robot, robot_labels = robot_values(args)
     values.update(robot)
     labels.update(robot_labels)

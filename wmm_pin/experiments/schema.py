@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+from controllers.distance_limit import AvoidanceGains
 from controllers.sliding_mode import SlidingModeGains
 from controllers.task_space_gains import TaskSpaceGains
 from wmm_pin.experiments.keys import REQUIRED, Key, Schema, Section, dataclass_section
@@ -185,6 +186,20 @@ PERTURBATIONS = (
 )  # fmt: skip
 PERTURBATION_NAMES = tuple(k.name for k in PERTURBATIONS)
 
+# ----------------------------------------------------------------------------- collisions
+COLLISIONS = Section(
+    "collisions",
+    (
+        Key("scene", Text(file=True), None, "Scene file of static obstacles (`[[obstacles]]` "
+            "tables; unset: none)."),
+        Key("avoidance", Flag(), True, "Keep the robots off obstacles and off each other with "
+            "distance dampers in the QP (false: the distances are only measured)."),
+        *dataclass_section("collisions", AvoidanceGains, "").keys,
+    ),
+    "Obstacles, and the distance dampers that keep the robots off them and off each other "
+    "(the other keys are the fields of `AvoidanceGains`, which checks their ranges).",
+)  # fmt: skip
+
 # ----------------------------------------------------------------------------- scenario
 POSTURE_KEYS = (
     Key("ee", Numbers(2), REQUIRED, "End-effector position (x_E, y_E).", "m"),
@@ -239,6 +254,7 @@ TRACK = Schema(
             PLANT,
             *PERTURBATIONS,
         ), "Simulation, sensing and perturbations."),
+        COLLISIONS,
         PHYSICS,
     ),
     "An end-effector path tracked by the task-space tracker (one QP per step).",
@@ -299,6 +315,7 @@ TEAM = Schema(
             *PERTURBATIONS,
         ), "Simulation, sensing and perturbations; per-robot keys take one value for every "
            "robot or a list of one per robot."),
+        COLLISIONS,
         PHYSICS,
     ),
     "Several robots carry one object along a path.",

@@ -23,6 +23,13 @@ from multi.team import Team
 from multi.team_log import team_metrics
 from multi.team_sim import simulate_team
 from wmm_pin.experiments.checks import robot_options
+from wmm_pin.experiments.collisions import (
+    avoidances,
+    clearance,
+    clearance_figures,
+    clearance_series,
+    scene_of,
+)
 from wmm_pin.experiments.experiment import Experiment
 from wmm_pin.experiments.plants import physics_figures, team_plant
 from wmm_pin.experiments.result import TeamResult
@@ -110,12 +117,16 @@ def build_team(exp: Experiment) -> tuple[Team, Coordinator, list[State] | None]:
     period = exp.get("sim.control_period") or exp.get("sim.dt")
     slowing = SlowingLaw(enabled=exp.get("coordinator.slowing"))
     coordinator: Coordinator
+    limits = avoidances(exp, robots)
     if exp.get("coordinator.mode") == "centralised":
-        coordinator = CentralisedCoordinator(team, slowing=slowing, period=period)
+        coordinator = CentralisedCoordinator(
+            team, slowing=slowing, period=period, avoidance=limits
+        )
     else:
         coordinator = DecentralisedCoordinator(
-            team, consistency=exp.get("coordinator.consistency"), slowing=slowing, period=period
-        )
+            team, consistency=exp.get("coordinator.consistency"), slowing=slowing, period=period,
+            avoidance=limits,
+        )  # fmt: skip
     states = None
     error = exp.get("sim.initial_error")
     if error:
@@ -147,7 +158,12 @@ def run_team(exp: Experiment, progress: Callable[[int, int], None] | None = None
     )
     log.meta["experiment"] = exp.tables()
     log.meta.update(physics_figures(plant))
-    return TeamResult(exp, team, log, {**team_metrics(log), **physics_figures(plant)})
+    figures = {**team_metrics(log), **physics_figures(plant)}
+    if exp.has_section("collisions"):
+        measured = clearance(team.robots, log.robots, scene_of(exp))
+        figures.update(clearance_figures(measured))
+        log.meta["clearance"] = clearance_series(measured)
+    return TeamResult(exp, team, log, figures)
 
 
 def fan_offsets(count: int, size: float, centre: float = 0.5, spread: float = 0.6) -> np.ndarray:

@@ -20,6 +20,13 @@ from controllers.task_space_gains import TaskSpaceGains
 from wmm_pin import ee_paths
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.experiments.checks import robot_options, section_object
+from wmm_pin.experiments.collisions import (
+    avoidances,
+    clearance,
+    clearance_figures,
+    clearance_series,
+    scene_of,
+)
 from wmm_pin.experiments.experiment import Experiment
 from wmm_pin.experiments.plants import physics_figures, robot_plant
 from wmm_pin.experiments.result import Result
@@ -79,8 +86,12 @@ def run_track(exp: Experiment, progress: Callable[[int, int], None] | None = Non
     trajectory = ee_path(exp, robot, state)
     (options,) = robot_options(exp)
     dt = exp.get("sim.dt")
+    limits = avoidances(exp, [robot])
     tracker = TaskSpaceTracker(
-        robot, section_object(exp, "gains", TaskSpaceGains), period=options.control_period or dt
+        robot,
+        section_object(exp, "gains", TaskSpaceGains),
+        period=options.control_period or dt,
+        avoidance=limits[0] if limits else None,
     )
     duration = exp.get("sim.duration")
     plant = robot_plant(exp, robot, options)
@@ -97,4 +108,8 @@ def run_track(exp: Experiment, progress: Callable[[int, int], None] | None = Non
     log.meta["experiment"] = exp.tables()
     figures = {**tracking_figures(robot, log, exp.get("sim.settle_from")), **physics_figures(plant)}
     log.meta.update(physics_figures(plant))
+    if limits:
+        measured = clearance([robot], [log], scene_of(exp))
+        figures.update(clearance_figures(measured))
+        log.meta["clearance"] = clearance_series(measured)
     return Result(exp, (robot,), log, figures, trajectory)
