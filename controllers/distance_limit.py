@@ -220,6 +220,16 @@ class CollisionAvoidance:
         share *= g.repulsion
         return share
 
+    def clearance_use(self) -> float:
+        """(d_i - d) / (d_i - d_s) of the closest pair of the last :meth:`fill`, in [0, 1]."""
+        if not self.contacts:
+            return 0.0
+        g = self.gains
+        use = (g.influence_distance - self.contacts[0].distance) / (
+            g.influence_distance - g.safety_distance
+        )
+        return min(1.0, max(0.0, use))
+
     def check(self, t: float, contacts: Sequence[Contact]) -> None:
         """Raise :class:`CollisionError` for the first overlapping pair of ``contacts``."""
         for c in contacts:

@@ -20,7 +20,8 @@ should be at g_i = o + a_i with a_i = R_z(psi) r_i, moving with
 **Slowing.** Each step every robot's use of its limits is measured from its command and state:
 wheel speed and joint rates over their limits (rate limits, which scale with the time scale
 lambda), joint positions (|q - centre| / half-range) and reach (distance from the mount to the
-end effector over the arm's outer reach) (position limits). The allowed time scale is
+end effector over the arm's outer reach) and, with collision avoidance, clearance
+((d_i - d) / (d_i - d_s) of the robot's closest pair) (position limits). The allowed time scale is
 lambda u* / u for a rate use u above 0 (u* = :attr:`SlowingLaw.target`) and falls linearly from
 1 to the floor as a position use goes from :attr:`SlowingLaw.position_start` to 1; the smallest
 over all robots and limits is the team's, and lambda follows it with a first-order lag and rate
@@ -36,6 +37,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+from controllers.distance_limit import CollisionAvoidance
 from multi.errors import InvalidTeam
 from multi.object_path import ObjectReference
 from multi.team import Team
@@ -253,6 +255,8 @@ class ObjectLoop:
         self.time_scale = 1.0
         self.time_scale_rate = 0.0
         self._uses: list[tuple[float, float]] = [(0.0, 0.0)] * team.size
+        #: Each robot's distance dampers (set by a coordinator with collision avoidance).
+        self.avoidance: list[CollisionAvoidance] | None = None
         self.object_reference = team.trajectory.at(0.0, 0.0)
         self.pose_hat: Pose = self.object_reference.pose
         self.diagnostics: list[tuple[float, ...]] = [()] * team.size
@@ -316,6 +320,11 @@ class ObjectLoop:
                 self._limits, commands, states, frames, strict=True
             )
         ]
+        if self.avoidance is not None:  # a robot held off its grasp by a damper slows the team
+            self._uses = [
+                (rate, max(position, limit.clearance_use()))
+                for (rate, position), limit in zip(self._uses, self.avoidance, strict=True)
+            ]
         self.tau = min(self.tau + lam * dt, self.team.trajectory.duration)
         self.time_scale = law.follow(lam, law.allowed(lam, self._uses), dt)
         self.time_scale_rate = (self.time_scale - lam) / dt
