@@ -129,6 +129,17 @@ SUMMARIES = {"scenario": _scenario_summary, "track": _track_summary, "team": _te
 
 
 def _figures(result, folder: str, label: str) -> list[Path]:
+    written = _kind_figures(result, folder, label)
+    series = result.log.meta.get("clearance")
+    if series:
+        from wmm_pin.viz.clearance_figure import write_clearance_figure
+
+        d_s = result.experiment.get("collisions.safety_distance")
+        written += write_clearance_figure(series, d_s, folder, label)
+    return written
+
+
+def _kind_figures(result, folder: str, label: str) -> list[Path]:
     kind = result.experiment.kind
     if kind == "team":
         from multi.figures import write_team_figures

@@ -1,0 +1,183 @@
+"""Distances against closed forms, and the damper rows against finite differences.
+
+The shipped base (``urdf/mobile_base.urdf``) has a 0.56 m x 0.34 m chassis box centred on the
+axle, 0.06 m to 0.26 m above the ground; its wheels and casters lie inside that footprint along
+x, so behind the base its closest shape is the chassis' rear face at x = -0.28 m.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from controllers.distance_limit import AvoidanceGains, CollisionAvoidance, point_rows
+from wmm_pin.collision_model import CollisionModel
+from wmm_pin.errors import CollisionError, InvalidParameter
+from wmm_pin.kinematics import body_velocity
+from wmm_pin.proximity import Obstacles, closest_distances, near_contacts, shape_distance
+from wmm_pin.resources import urdf_path
+from wmm_pin.robot import WMM
+from wmm_pin.scene import Obstacle, Scene
+from wmm_pin.state import Command, State
+
+HALF_LENGTH = 0.28  # half the chassis length of urdf/mobile_base.urdf [m]
+
+
+@pytest.fixture(scope="module")
+def compact() -> WMM:
+    return WMM.mount(urdf_path("compact_arm"))
+
+
+@pytest.fixture(scope="module")
+def model(compact) -> CollisionModel:
+    return CollisionModel(compact)
+
+
+def closest_to(model: CollisionModel, obstacle: Obstacle, state: State) -> float:
+    model.state = None
+    model.update(state)
+    return closest_distances([model], Obstacles(Scene((obstacle,))))[0]
+
+
+def test_geometry_comes_from_the_urdf_collision_elements(model):
+    assert not model.fallback
+    assert "base_link_0" in model.names
+    assert {"left_wheel_0", "right_wheel_0"} <= set(model.names)
+
+
+@pytest.mark.parametrize("phi", [0.0, 0.5 * math.pi, 2.0])
+def test_box_behind_the_base_closed_form(compact, model, phi):
+    # a 0.4 m box whose near face is parallel to the chassis' rear face, 1 m behind its centre
+    c, s = math.cos(phi), math.sin(phi)
+    state = compact.ready_state().replace(x=0.3, y=-0.2, phi=phi)
+    centre = (0.3 - 1.0 * c, -0.2 - 1.0 * s, 0.5)
+    box = Obstacle("box", (0.4, 0.4, 1.0), centre, yaw=phi)
+    assert closest_to(model, box, state) == pytest.approx(1.0 - 0.2 - HALF_LENGTH, abs=1e-6)
+
+
+def test_cylinder_and_turned_box_closed_forms(compact, model):
+    state = compact.ready_state().replace(x=0.0, y=0.0, phi=0.0)
+    pillar = Obstacle("cylinder", (0.15, 1.0), (-1.0, 0.0, 0.5))
+    assert closest_to(model, pillar, state) == pytest.approx(1.0 - 0.15 - HALF_LENGTH, abs=1e-6)
+    # turned by 45 degrees, the box shows the base its vertical edge, a / sqrt(2) from its centre
+    corner = Obstacle("box", (0.4, 0.4, 1.0), (-1.0, 0.0, 0.5), yaw=math.pi / 4)
+    expected = 1.0 - 0.4 / math.sqrt(2.0) - HALF_LENGTH
+    assert closest_to(model, corner, state) == pytest.approx(expected, abs=1e-6)
+
+
+def test_overlap_is_a_negative_distance(compact, model):
+    state = compact.ready_state().replace(x=0.0, y=0.0, phi=0.0)
+    box = Obstacle("box", (0.4, 0.4, 1.0), (-0.4, 0.0, 0.5))  # 0.08 m into the chassis
+    assert closest_to(model, box, state) == pytest.approx(-0.08, abs=1e-6)
+
+
+def test_robot_robot_distance_closed_form(compact):
+    # two bases back to back on the x axis, 1.2 m apart: rear faces 1.2 - 2 * 0.28 apart
+    a, b = CollisionModel(compact), CollisionModel(WMM.mount(urdf_path("compact_arm")))
+    a.update(compact.ready_state().replace(x=0.0, y=0.0, phi=0.0))
+    b.update(compact.ready_state().replace(x=-1.2, y=0.0, phi=math.pi))
+    assert closest_distances([a, b], None)[1] == pytest.approx(1.2 - 2 * HALF_LENGTH, abs=1e-6)
+
+
+def test_shape_distance_witness_points_and_normal():
+    import coal
+
+    one = coal.Box(1.0, 1.0, 1.0)
+    d, pa, pb, n = shape_distance(
+        one, pin.SE3.Identity(), coal.Cylinder(0.2, 1.0), pin.SE3(np.eye(3), np.array([1.0, 0, 0]))
+    )
+    assert d == pytest.approx(0.3, abs=1e-9)
+    assert pa[0] == pytest.approx(0.5) and pb[0] == pytest.approx(0.8)
+    np.testing.assert_allclose(n, [1.0, 0.0, 0.0], atol=1e-9)
+
+
+def robot_and_box(name: str, mounted_robots):
+    robot = mounted_robots[name]
+    rng = np.random.default_rng(3)
+    state = robot.ready_state().replace(q=robot.ready_state().q + rng.normal(0.0, 0.3, robot.n_arm))
+    state = state.replace(x=0.1, y=-0.2, phi=0.4)
+    box = Obstacle("box", (0.3, 0.3, 1.5), (0.55, 0.2, 0.75), yaw=0.2)
+    return robot, state, box
+
+
+@pytest.mark.parametrize("name", ["panda", "compact"])
+def test_damper_rows_match_finite_differences_of_the_distance(name, mounted_robots):
+    robot, state, box = robot_and_box(name, mounted_robots)
+    model = CollisionModel(robot)
+    obstacles = Obstacles(Scene((box,)))
+    model.update(state)
+    contacts = near_contacts(model, obstacles, [], 0.8, 12)
+    assert len(contacts) >= (3 if name == "panda" else 1)  # the compact arm has no collision elements
+    limit = CollisionAvoidance(robot, model=model)
+    objects = np.array([c.own for c in contacts])
+    rows = point_rows(
+        model, limit.masks, objects, np.array([c.point_own for c in contacts]),
+        np.array([c.normal for c in contacts]),
+    )  # fmt: skip
+    config, h = robot.configuration(state), 1e-6
+    for i in range(robot.n_inputs):
+        unit = np.zeros(robot.n_inputs)
+        unit[i] = 1.0
+        step = body_velocity(robot, Command(unit[0], unit[1], unit[2:])) * h
+        moved = []
+        for sign in (1.0, -1.0):  # stepped on the manifold, the base along its wheels only
+            model.state = None
+            model.update(robot.state(pin.integrate(robot.model, config, sign * step)))
+            moved.append(
+                [
+                    shape_distance(
+                        model.shapes[c.own], model.placement(c.own), obstacles.shapes[c.other],
+                        obstacles.placements[c.other],
+                    )[0]
+                    for c in contacts
+                ]
+            )  # fmt: skip
+        rate = (np.array(moved[0]) - np.array(moved[1])) / (2.0 * h)
+        # d' = -n^T J(p_own) u for a still obstacle
+        np.testing.assert_allclose(-rows[:, i], rate, atol=1e-6)
+
+
+def test_fill_writes_the_damper_rows_and_bounds(mounted_robots):
+    robot, state, box = robot_and_box("compact", mounted_robots)
+    gains = AvoidanceGains(max_pairs=4)
+    limit = CollisionAvoidance(robot, Scene((box,)), gains)
+    rows, lower, upper = np.ones((4, robot.n_inputs)), np.zeros(4), np.zeros(4)
+    gradient = np.zeros(robot.n_inputs)
+    limit.fill(0.0, state, rows, lower, upper, gradient)
+    m = len(limit.contacts)
+    assert 1 <= m <= 4
+    d = np.array([c.distance for c in limit.contacts])
+    np.testing.assert_allclose(lower[:m], -gains.damping * (d - 0.05) / (0.3 - 0.05))
+    assert np.all(lower[m:] <= -1e29) and np.all(upper >= 1e29) and not rows[m:].any()
+    # the repulsion rewards the rates that open the closest pairs
+    assert float(gradient @ rows[0]) < 0.0
+
+
+def test_overlap_with_avoidance_on_is_a_named_error(mounted_robots):
+    robot = mounted_robots["compact"]
+    state = robot.ready_state().replace(x=0.0, y=0.0, phi=0.0)
+    limit = CollisionAvoidance(robot, Scene((Obstacle("box", (0.4, 0.4, 1.0), (-0.4, 0, 0.5)),)))
+    n, pairs = robot.n_inputs, limit.rows
+    with pytest.raises(CollisionError) as info:
+        limit.fill(1.5, state, np.zeros((pairs, n)), np.zeros(pairs), np.zeros(pairs))
+    assert info.value.t == 1.5 and info.value.distance == pytest.approx(-0.08, abs=1e-6)
+    assert "base_link_0" in info.value.pair and "1.500 s" in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("values", "field"),
+    [
+        ({"safety_distance": -0.1}, "safety_distance"),
+        ({"influence_distance": 0.05}, "influence_distance"),
+        ({"damping": 0.0}, "damping"),
+        ({"max_pairs": 0}, "max_pairs"),
+        ({"repulsion": math.nan}, "repulsion"),
+    ],
+)
+def test_avoidance_gains_name_the_field(values, field):
+    with pytest.raises(InvalidParameter) as info:
+        AvoidanceGains(**values)
+    assert info.value.field == field
