@@ -112,7 +112,9 @@ def point_rows(
     """
     robot = model.robot
     jac = robot.data.J.take(robot.nonholonomic_columns, axis=1)  # world frame, at the origin
-    moments = np.cross(points, normals)
+    px, py, pz = points.T
+    nx, ny, nz = normals.T
+    moments = np.column_stack((py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx))
     rows = normals @ jac[:3] + moments @ jac[3:]
     rows *= masks[model.joints[objects]]
     return rows
@@ -147,6 +149,8 @@ class CollisionAvoidance:
         self.peers: Sequence[CollisionModel] = ()
         self.contacts: list[Contact] = []
         self.masks = support_columns(robot)
+        #: Whether the last :meth:`fill` changed the rows (a solver's matrix needs updating).
+        self.changed = True
 
     @property
     def rows(self) -> int:
@@ -154,10 +158,16 @@ class CollisionAvoidance:
         return self.gains.max_pairs if self.enabled else 0
 
     def contacts_at(self, state: State, peers: Sequence[CollisionModel] | None = None):
-        """The closest pairs within d_i at ``state`` (the model placed; peers placed already)."""
-        self.model.update(state)
+        """The closest pairs within d_i at ``state`` (peers placed already).
+
+        Nothing is placed when the robot's envelope (:meth:`CollisionModel.envelope`) is
+        farther than d_i from every obstacle's and every peer's.
+        """
         group = self.peers if peers is None else peers
         g = self.gains
+        if not self.model.near(state, self.obstacles, group, g.influence_distance):
+            return []
+        self.model.update(state)
         return near_contacts(self.model, self.obstacles, group, g.influence_distance, g.max_pairs)
 
     def fill(
@@ -188,7 +198,10 @@ class CollisionAvoidance:
             CollisionError: A pair already overlaps (negative distance).
         """
         contacts = self.contacts_at(state)
+        self.changed = bool(contacts or self.contacts)
         self.contacts = contacts
+        if not self.changed:
+            return  # the rows are zero and unbounded already
         rows[:] = 0.0
         lower[:] = -INFINITY
         upper[:] = INFINITY

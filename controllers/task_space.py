@@ -162,6 +162,7 @@ class TaskSpaceTracker:
         self._A = a_dense
         self._A_csc = dense_csc(a_dense)
         self._A_x = a_dense.reshape(-1, order="F") if pairs else None
+        self._A_stale = False
         rows, cols = np.triu_indices(n)
         order = np.lexsort((rows, cols))  # CSC: column by column, rows ascending
         #: Where osqp's stored entries of P (its upper triangle, column by column) sit in P.
@@ -356,14 +357,17 @@ class TaskSpaceTracker:
         """
         x = exact_solution(problem.P, problem.q, problem.A, problem.lower, problem.upper)
         self.solved_exactly = x is not None
+        if self.avoidance is not None and self.avoidance.changed:
+            self._A_stale = True  # osqp's A is behind the distance rows until it is updated
         if x is None:
             if self._last_exact:
                 self._solver.warm_start(x=self._u)
             np.take(problem.P.reshape(-1), self._triu_flat, out=self._P_x)
             x = self._solver.solve(
-                problem, P_x=self._P_x, A_x=self._A_x, q=problem.q, lower=problem.lower,
-                upper=problem.upper,
+                problem, P_x=self._P_x, A_x=self._A_x if self._A_stale else None,
+                q=problem.q, lower=problem.lower, upper=problem.upper,
             )
+            self._A_stale = False
         self._last_exact = self.solved_exactly
         if self.solved_exactly:
             return x  # within every bound already

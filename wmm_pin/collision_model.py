@@ -23,14 +23,18 @@ the directions its wheels allow.
 from __future__ import annotations
 
 import logging
+import math
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import coal
 import numpy as np
 import pinocchio as pin
 
 from wmm_pin.errors import InvalidURDF
+from wmm_pin.kinematics import arm_reach
 from wmm_pin.meshes import resolve_mesh_uri
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
@@ -152,6 +156,51 @@ class CollisionModel:
         self._joint_slot = slot.reshape(-1)
         self._poses = np.zeros((len(joint_list), 4, 4))
         self.state: State | None = None
+        self._envelope_radius = self._radius_about_mount(robot)
+
+    def _radius_about_mount(self, robot: WMM) -> float:
+        """A radius about the mount point M holding every shape in every configuration [m].
+
+        Shapes on the base joint are fixed in the base frame; any other shape's sphere centre
+        lies on a link of the arm, whose joints are no farther from M than the arm's outer
+        reach plus the shape's own distance from its joint.
+        """
+        mount = np.asarray(robot.mount_in_base)
+        radius = 0.0
+        outer = arm_reach(robot)[1]
+        for k, joint in enumerate(self.joints.tolist()):
+            centre, r = self._local_centres[k], float(self.radii[k])
+            if joint == 1:
+                radius = max(radius, float(np.linalg.norm(centre - mount)) + r)
+            else:
+                radius = max(radius, outer + float(np.linalg.norm(centre)) + r)
+        return radius
+
+    def envelope(self, state: State) -> tuple[np.ndarray, float]:
+        """A sphere holding the whole robot at ``state``: centre at M (no Pinocchio), radius."""
+        mx, my, mz = self.robot.mount_in_base
+        c, s = math.cos(state.phi), math.sin(state.phi)
+        centre = np.array([state.x + c * mx - s * my, state.y + s * mx + c * my, mz])
+        return centre, self._envelope_radius
+
+    def near(self, state: State, obstacles: Any, peers: Sequence[CollisionModel], reach: float) -> bool:
+        """Whether the envelope at ``state`` is within ``reach`` of an obstacle's or a peer's.
+
+        ``obstacles`` has ``centres`` (m, 3) and ``radii`` (m,), or is ``None``; a peer's
+        envelope is taken at its last placed state (a peer never placed counts as near).
+        """
+        centre, radius = self.envelope(state)
+        if obstacles is not None and len(obstacles):
+            gaps = np.linalg.norm(obstacles.centres - centre, axis=1) - obstacles.radii - radius
+            if float(gaps.min()) < reach:
+                return True
+        for peer in peers:
+            if peer.state is None:
+                return True
+            other, r = peer.envelope(peer.state)
+            if float(np.linalg.norm(other - centre)) - r - radius < reach:
+                return True
+        return False
 
     def __len__(self) -> int:
         """How many geometry objects."""

@@ -128,7 +128,11 @@ def near_contacts(
 ) -> list[Contact]:
     """The robot's pairs closer than ``reach``, closest first, at most ``limit`` of them.
 
-    Every model must have been placed (:meth:`CollisionModel.update`).
+    One pair per (joint of the robot, other shape): rows of one rigid body against one shape
+    are near parallel, so only the closest of its shapes is kept. Candidates are visited by
+    their bounding spheres' lower bound, and a candidate that cannot beat the pair already
+    found for its (joint, other shape) is never computed. Every model must have been placed
+    (:meth:`CollisionModel.update`).
 
     Args:
         model: The robot's geometry.
@@ -137,30 +141,48 @@ def near_contacts(
         reach: Distance beyond which pairs are left out [m].
         limit: Most pairs returned.
     """
-    contacts: list[Contact] = []
+    bounds, owns, groups, others = [], [], [], []
     if obstacles is not None and len(obstacles):
         gaps = _gaps(model.centres, model.radii, obstacles.centres, obstacles.radii)
-        for own, other in zip(*(i.tolist() for i in np.nonzero(gaps < reach)), strict=True):
-            d = _distance(
-                model.shapes[own], model.placement(own),
-                obstacles.shapes[other], obstacles.placements[other],
-            )  # fmt: skip
-            if d < reach:
-                contacts.append(Contact(d, own, -1, other, *_witness()))
+        own, other = np.nonzero(gaps < reach)
+        bounds.append(gaps[own, other])
+        owns.append(own)
+        groups.append(np.full(own.shape, -1))
+        others.append(other)
     for p, peer in enumerate(peers):
         gaps = _gaps(model.centres, model.radii, peer.centres, peer.radii)
-        for own, other in zip(*(i.tolist() for i in np.nonzero(gaps < reach)), strict=True):
-            d = _distance(
-                model.shapes[own], model.placement(own), peer.shapes[other], peer.placement(other)
-            )
-            if d < reach:
-                contacts.append(Contact(d, own, p, other, *_witness()))
-    contacts.sort(key=lambda c: c.distance)
-    # one pair per (joint, other shape): rows of one body against one shape are near parallel
-    kept: dict[tuple[int, int, int], Contact] = {}
-    for c in contacts:
-        kept.setdefault((int(model.joints[c.own]), c.peer, c.other), c)
-    return list(kept.values())[:limit]
+        own, other = np.nonzero(gaps < reach)
+        bounds.append(gaps[own, other])
+        owns.append(own)
+        groups.append(np.full(own.shape, p))
+        others.append(other)
+    if not bounds:
+        return []
+    bound = np.concatenate(bounds)
+    order = np.argsort(bound, kind="stable")
+    rows = zip(
+        bound[order].tolist(),
+        np.concatenate(owns)[order].tolist(),
+        np.concatenate(groups)[order].tolist(),
+        np.concatenate(others)[order].tolist(),
+        strict=True,
+    )
+    joints = model.joints.tolist()
+    best: dict[tuple[int, int, int], Contact] = {}
+    for lower, own, p, other in rows:
+        key = (joints[own], p, other)
+        found = best.get(key)
+        if found is not None and lower >= found.distance:
+            continue  # this shape cannot beat its body's pair with that shape
+        if p < 0:
+            assert obstacles is not None
+            shape, pose = obstacles.shapes[other], obstacles.placements[other]
+        else:
+            shape, pose = peers[p].shapes[other], peers[p].placement(other)
+        d = _distance(model.shapes[own], model.placement(own), shape, pose)
+        if d < reach and (found is None or d < found.distance):
+            best[key] = Contact(d, own, p, other, *_witness())
+    return sorted(best.values(), key=lambda c: c.distance)[:limit]
 
 
 def _smallest(gaps: np.ndarray, exact: Callable[..., float], best: float) -> float:

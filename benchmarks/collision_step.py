@@ -1,0 +1,86 @@
+"""Time a TaskSpaceTracker step with 0, 4 and 16 active distance pairs against the step without.
+
+The Panda on the shipped base stands among short posts (0.05 m radius, 0.2 m tall, on a 0.5 m
+ring round the base, so only the base meets them, each post within the influence distance is
+one pair in the QP):
+
+- none: the tracker without collision geometry;
+- 0 pairs: with geometry and one post far away (the broad phase finds nothing);
+- 4 pairs / 16 pairs: 4 or 16 posts round the base (``max_pairs`` 16 for the last).
+
+Each case replays the same states and references of a real run of a 0.3 m line (0.1 m/s), so
+the warm starts are those of a run, and prints the median step and its ratio to "none", all in
+one run. Target (issue 15): 4 active pairs at most 2 times the step without geometry.
+
+Usage: ``python benchmarks/collision_step.py [--repeat N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+
+import numpy as np
+
+from controllers.distance_limit import AvoidanceGains, CollisionAvoidance
+from controllers.task_space import TaskSpaceTracker
+from wmm_pin import WMM
+from wmm_pin.ee_paths import line
+from wmm_pin.kinematics import ee_position
+from wmm_pin.scene import Obstacle, Scene
+from wmm_pin.sim import simulate
+
+DT = 0.01
+
+
+def posts(count: int, radius: float = 0.5) -> Scene:
+    """``count`` short posts on a ring round the base at the origin (one far away for 0)."""
+    if count == 0:
+        return Scene((Obstacle("cylinder", (0.05, 0.2), (5.0, 5.0, 0.1)),))
+    angles = math.pi / 4 + 2.0 * math.pi * np.arange(count) / count
+    return Scene(
+        tuple(
+            Obstacle("cylinder", (0.05, 0.2), (radius * math.cos(a), radius * math.sin(a), 0.1))
+            for a in angles
+        )
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=7, help="batches per measurement")
+    args = parser.parse_args()
+
+    robot = WMM.mount("panda")
+    start = robot.ready_state()
+    path = line(ee_position(robot, start), ee_position(robot, start) + [0.3, 0.0, 0.0], speed=0.1)
+    run = simulate(robot, TaskSpaceTracker(robot), path, duration=2.0, dt=DT, initial_state=start)
+    states = [start.replace(x=0.0, y=0.0, phi=0.0, q=q) for q in run.q]  # the base stays put
+    refs = path.sample(run.t)
+
+    cases = [("none", None, None)] + [
+        (f"{n} pairs", posts(n), AvoidanceGains(max_pairs=max(8, n))) for n in (0, 4, 16)
+    ]
+    medians: dict[str, float] = {}
+    for name, scene, gains in cases:
+        avoidance = None if scene is None else CollisionAvoidance(robot, scene, gains)
+        tracker = TaskSpaceTracker(robot, avoidance=avoidance)
+        samples, active = [], 0
+        for _ in range(args.repeat):
+            tracker.reset(states[0], refs[0])
+            begin = time.perf_counter()
+            for k, (state, ref) in enumerate(zip(states, refs, strict=True)):
+                tracker.command(k * DT, state, ref)
+            samples.append((time.perf_counter() - begin) / len(states))
+            active = len(avoidance.contacts) if avoidance is not None else 0
+        medians[name] = statistics.median(samples)
+        print(f"{name:>9}: {medians[name] * 1e6:8.1f} us per step, {active} pairs in the QP")
+    base = medians["none"]
+    for name in medians:
+        print(f"{name:>9} / none: {medians[name] / base:.2f}")
+
+
+if __name__ == "__main__":
+    main()
