@@ -1,12 +1,12 @@
 """Time a TaskSpaceTracker step with 0, 4 and 16 active distance pairs against the step without.
 
 The Panda on the shipped base stands among short posts (0.05 m radius, 0.2 m tall, on a 0.5 m
-ring round the base, so only the base meets them, each post within the influence distance is
-one pair in the QP):
+ring round the base, so only the base's shapes are within the influence distance of them):
 
 - none: the tracker without collision geometry;
 - 0 pairs: with geometry and one post far away (the broad phase finds nothing);
-- 4 pairs / 16 pairs: 4 or 16 posts round the base (``max_pairs`` 16 for the last).
+- 4 pairs / 16 pairs: 4 or 16 posts round the base, ``max_pairs`` 4 or 16 (the closest pairs
+  of the base's shapes and the posts fill the rows).
 
 Each case replays the same states and references of a real run of a 0.3 m line (0.1 m/s), so
 the warm starts are those of a run, and prints the median step and its ratio to "none", all in
@@ -61,7 +61,7 @@ def main() -> None:
     refs = path.sample(run.t)
 
     cases = [("none", None, None)] + [
-        (f"{n} pairs", posts(n), AvoidanceGains(max_pairs=max(8, n))) for n in (0, 4, 16)
+        (f"{n} pairs", posts(n), AvoidanceGains(max_pairs=n or 8)) for n in (0, 4, 16)
     ]
     medians: dict[str, float] = {}
     for name, scene, gains in cases:

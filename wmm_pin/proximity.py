@@ -128,10 +128,10 @@ def near_contacts(
 ) -> list[Contact]:
     """The robot's pairs closer than ``reach``, closest first, at most ``limit`` of them.
 
-    One pair per (joint of the robot, other shape): rows of one rigid body against one shape
-    are near parallel, so only the closest of its shapes is kept. Candidates are visited by
-    their bounding spheres' lower bound, and a candidate that cannot beat the pair already
-    found for its (joint, other shape) is never computed. Every model must have been placed
+    One pair per (shape of the robot, other shape). (Keeping only the closest shape of each
+    rigid body is not enough: while one shape of the base is closest, another may be the one
+    turning towards the obstacle.) Candidates are visited by their bounding spheres' lower
+    bound, and none is computed once ``limit`` pairs closer than its bound are found. Every model must have been placed
     (:meth:`CollisionModel.update`).
 
     Args:
@@ -167,22 +167,20 @@ def near_contacts(
         np.concatenate(others)[order].tolist(),
         strict=True,
     )
-    joints = model.joints.tolist()
-    best: dict[tuple[int, int, int], Contact] = {}
+    found: list[Contact] = []
     for lower, own, p, other in rows:
-        key = (joints[own], p, other)
-        found = best.get(key)
-        if found is not None and lower >= found.distance:
-            continue  # this shape cannot beat its body's pair with that shape
+        if len(found) >= limit and lower >= found[limit - 1].distance:
+            break  # no pair left can be among the closest ``limit``
         if p < 0:
             assert obstacles is not None
             shape, pose = obstacles.shapes[other], obstacles.placements[other]
         else:
             shape, pose = peers[p].shapes[other], peers[p].placement(other)
         d = _distance(model.shapes[own], model.placement(own), shape, pose)
-        if d < reach and (found is None or d < found.distance):
-            best[key] = Contact(d, own, p, other, *_witness())
-    return sorted(best.values(), key=lambda c: c.distance)[:limit]
+        if d < reach:
+            found.append(Contact(d, own, p, other, *_witness()))
+            found.sort(key=lambda c: c.distance)
+    return found[:limit]
 
 
 def _smallest(gaps: np.ndarray, exact: Callable[..., float], best: float) -> float:

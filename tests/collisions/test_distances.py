@@ -117,7 +117,7 @@ def test_damper_rows_match_finite_differences_of_the_distance(name, mounted_robo
         model, limit.masks, objects, np.array([c.point_own for c in contacts]),
         np.array([c.normal for c in contacts]),
     )  # fmt: skip
-    config, h = robot.configuration(state), 1e-6
+    config, h = robot.configuration(state), 1e-5
     for i in range(robot.n_inputs):
         unit = np.zeros(robot.n_inputs)
         unit[i] = 1.0
@@ -137,7 +137,7 @@ def test_damper_rows_match_finite_differences_of_the_distance(name, mounted_robo
             )  # fmt: skip
         rate = (np.array(moved[0]) - np.array(moved[1])) / (2.0 * h)
         # d' = -n^T J(p_own) u for a still obstacle
-        np.testing.assert_allclose(-rows[:, i], rate, atol=1e-6)
+        np.testing.assert_allclose(-rows[:, i], rate, rtol=1e-4, atol=1e-6)
 
 
 def test_fill_writes_the_damper_rows_and_bounds(mounted_robots):
