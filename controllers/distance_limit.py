@@ -50,8 +50,8 @@ class AvoidanceGains:
         influence_distance: d_i, the distance below which a pair enters the QP [m].
         damping: xi, the approach speed allowed at d_i [m/s].
         max_pairs: Rows reserved in the QP per robot (the closest pairs fill them).
-        repulsion: w_r, weight of the cost term that rewards moving a pair apart (see
-            :meth:`CollisionAvoidance.fill`); 0 for the dampers alone.
+        repulsion: w_r, weight of the cost term that rewards moving a close pair apart; 0 for
+            the dampers alone.
     """
 
     safety_distance: float = 0.05
@@ -157,7 +157,9 @@ class CollisionAvoidance:
         """Rows this limit adds to a QP (0 when disabled)."""
         return self.gains.max_pairs if self.enabled else 0
 
-    def contacts_at(self, state: State, peers: Sequence[CollisionModel] | None = None):
+    def contacts_at(
+        self, state: State, peers: Sequence[CollisionModel] | None = None
+    ) -> list[Contact]:
         """The closest pairs within d_i at ``state`` (peers placed already).
 
         Nothing is placed when the robot's envelope (:meth:`CollisionModel.envelope`) is
@@ -191,7 +193,8 @@ class CollisionAvoidance:
             t: Time, for the error [s].
             state: The robot's state.
             rows: The block of A, shape (max_pairs, n_inputs).
-            lower, upper: Its bounds, shape (max_pairs,).
+            lower: Its lower bounds, shape (max_pairs,).
+            upper: Its upper bounds, shape (max_pairs,).
             gradient: The cost gradient to add the repulsion to, shape (n_inputs,).
 
         Raises:
@@ -257,4 +260,3 @@ class CollisionAvoidance:
             return f"{own} - {self.obstacles.scene.obstacles[contact.other].label}"
         peer = self.peers[contact.peer]
         return f"{own} - {peer.robot.name}/{peer.names[contact.other]}"
-

@@ -364,8 +364,12 @@ class TaskSpaceTracker:
                 self._solver.warm_start(x=self._u)
             np.take(problem.P.reshape(-1), self._triu_flat, out=self._P_x)
             x = self._solver.solve(
-                problem, P_x=self._P_x, A_x=self._A_x if self._A_stale else None,
-                q=problem.q, lower=problem.lower, upper=problem.upper,
+                problem,
+                P_x=self._P_x,
+                A_x=self._A_x if self._A_stale else None,
+                q=problem.q,
+                lower=problem.lower,
+                upper=problem.upper,
             )
             self._A_stale = False
         self._last_exact = self.solved_exactly

@@ -49,8 +49,10 @@ def main(argv: list[str] | None = None) -> int:
     result = run_team(experiment)
     f = result.metrics
     print(f"avoidance {'off' if args.no_avoidance else 'on'}: {result.log.steps} steps")
-    print(f"min distance to obstacles {f['min_obstacle_distance_m']:.4f} m, between robots "
-          f"{f['min_robot_distance_m']:.4f} m; collisions {f['collisions']}")
+    print(
+        f"min distance to obstacles {f['min_obstacle_distance_m']:.4f} m, between robots "
+        f"{f['min_robot_distance_m']:.4f} m; collisions {f['collisions']}"
+    )
     print(f"object error max {f['object_max_pos_error_m']:.2e} m, final "
           f"{f['object_final_pos_error_m']:.2e} m; time scale >= {f['min_time_scale']:.3f}; "
           f"internal force max {f['max_internal_force_n']:.1f} N")  # fmt: skip

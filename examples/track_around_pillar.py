@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     robot = WMM.mount("panda")
     state = robot.ready_state()
 
-    # 2. The scene: one pillar beside the line, in the base's way (the same as examples/pillar.toml).
+    # 2. The scene: one pillar beside the line, in the base's way (examples/pillar.toml).
     scene = Scene((Obstacle("cylinder", (0.1, 1.2), (1.2, 0.25, 0.6), name="pillar"),))
 
     # 3. The path: 2 m straight ahead of the end effector, rest to rest at 0.2 m/s.
@@ -58,8 +58,10 @@ def main(argv: list[str] | None = None) -> int:
     measured = clearance([robot], [log], scene, every=1)
     clear = np.asarray(measured["obstacle_distance"]) >= avoidance.gains.influence_distance
     print(f"avoidance {'off' if args.no_avoidance else 'on'}: {log.steps} steps")
-    print(f"min distance to the pillar {measured['min_obstacle_distance_m']:.4f} m "
-          f"(d_s = {avoidance.gains.safety_distance} m); collisions {measured['collisions']}")
+    print(
+        f"min distance to the pillar {measured['min_obstacle_distance_m']:.4f} m "
+        f"(d_s = {avoidance.gains.safety_distance} m); collisions {measured['collisions']}"
+    )
     print(f"end-effector error: max {log.ee_error[clear].max():.2e} m where the path is clear, "
           f"{log.ee_error.max():.3f} m over the run")  # fmt: skip
 

@@ -29,8 +29,8 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sparse
 
-from controllers.qp import OSQP_INFINITY, FixedPatternQP
 from controllers.distance_limit import CollisionAvoidance
+from controllers.qp import OSQP_INFINITY, FixedPatternQP
 from multi.coordination import ObjectLoop, SlowingLaw
 from multi.errors import InvalidTeam
 from multi.pair_rows import fill_pair_rows, pair_row_count

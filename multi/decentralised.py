@@ -83,7 +83,9 @@ class DecentralisedCoordinator(ObjectLoop):
             raise InvalidTeam("avoidance", f"{len(avoidance)} given for {team.size} robots")
         enabled = avoidance is not None and any(limit.enabled for limit in avoidance)
         self.avoidance = list(avoidance) if enabled and avoidance is not None else None
-        limits = self.avoidance or [None] * team.size
+        limits: list[CollisionAvoidance | None] = (
+            list(self.avoidance) if self.avoidance is not None else [None] * team.size
+        )
         self.trackers = [
             TaskSpaceTracker(r, gains, period=period, avoidance=limit)
             for r, limit in zip(team.robots, limits, strict=True)

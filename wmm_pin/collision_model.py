@@ -183,7 +183,9 @@ class CollisionModel:
         centre = np.array([state.x + c * mx - s * my, state.y + s * mx + c * my, mz])
         return centre, self._envelope_radius
 
-    def near(self, state: State, obstacles: Any, peers: Sequence[CollisionModel], reach: float) -> bool:
+    def near(
+        self, state: State, obstacles: Any, peers: Sequence[CollisionModel], reach: float
+    ) -> bool:
         """Whether the envelope at ``state`` is within ``reach`` of an obstacle's or a peer's.
 
         ``obstacles`` has ``centres`` (m, 3) and ``radii`` (m,), or is ``None``; a peer's

@@ -113,7 +113,9 @@ def shape_distance(
     return (distance, *_witness())
 
 
-def _gaps(centres_a: np.ndarray, radii_a: np.ndarray, centres_b: np.ndarray, radii_b: np.ndarray):
+def _gaps(
+    centres_a: np.ndarray, radii_a: np.ndarray, centres_b: np.ndarray, radii_b: np.ndarray
+) -> np.ndarray:
     """Lower bounds of the distances between every pair of bounding spheres, (k_a, k_b)."""
     diff = centres_a[:, None, :] - centres_b[None, :, :]
     return np.sqrt(np.einsum("ijk,ijk->ij", diff, diff)) - radii_a[:, None] - radii_b[None, :]
@@ -131,8 +133,8 @@ def near_contacts(
     One pair per (shape of the robot, other shape). (Keeping only the closest shape of each
     rigid body is not enough: while one shape of the base is closest, another may be the one
     turning towards the obstacle.) Candidates are visited by their bounding spheres' lower
-    bound, and none is computed once ``limit`` pairs closer than its bound are found. Every model must have been placed
-    (:meth:`CollisionModel.update`).
+    bound, and none is computed once ``limit`` pairs closer than its bound are found. Every
+    model must have been placed (:meth:`CollisionModel.update`).
 
     Args:
         model: The robot's geometry.
@@ -228,10 +230,12 @@ def closest_distances(
         for b in models[i + 1 :]:
             gaps = _gaps(a.centres, a.radii, b.centres, b.radii)
 
-            def exact(own: int, other: int, a: CollisionModel = a, b: CollisionModel = b) -> float:
+            def between(
+                own: int, other: int, a: CollisionModel = a, b: CollisionModel = b
+            ) -> float:
                 return _distance(
                     a.shapes[own], a.placement(own), b.shapes[other], b.placement(other)
                 )
 
-            to_robot = _smallest(gaps, exact, to_robot)
+            to_robot = _smallest(gaps, between, to_robot)
     return to_obstacle, to_robot

@@ -110,7 +110,9 @@ def test_damper_rows_match_finite_differences_of_the_distance(name, mounted_robo
     obstacles = Obstacles(Scene((box,)))
     model.update(state)
     contacts = near_contacts(model, obstacles, [], 0.8, 12)
-    assert len(contacts) >= (3 if name == "panda" else 1)  # the compact arm has no collision elements
+    assert len(contacts) >= (
+        3 if name == "panda" else 1
+    )  # the compact arm has no collision elements
     limit = CollisionAvoidance(robot, model=model)
     objects = np.array([c.own for c in contacts])
     rows = point_rows(

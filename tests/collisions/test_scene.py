@@ -33,7 +33,12 @@ def write(tmp_path, text: str):
 def test_scene_file_reads_every_obstacle(tmp_path):
     scene = Scene.from_file(write(tmp_path, GOOD))
     box, pillar = scene.obstacles
-    assert (box.shape, box.size, box.position, box.yaw) == ("box", (0.4, 0.4, 1.0), (2, 0, 0.5), 0.3)
+    assert (box.shape, box.size, box.position, box.yaw) == (
+        "box",
+        (0.4, 0.4, 1.0),
+        (2, 0, 0.5),
+        0.3,
+    )
     assert (pillar.shape, pillar.size, pillar.label) == ("cylinder", (0.2, 1.0), "pillar")
     # the placement turns about z by the yaw
     pose = box.placement
@@ -43,7 +48,10 @@ def test_scene_file_reads_every_obstacle(tmp_path):
 @pytest.mark.parametrize(
     ("table", "field"),
     [
-        ('shape = "box"\nsize = [1, 1, 1]\nposition = [0, 0, 0]\ncolour = 1', "obstacles[0].colour"),
+        (
+            'shape = "box"\nsize = [1, 1, 1]\nposition = [0, 0, 0]\ncolour = 1',
+            "obstacles[0].colour",
+        ),
         ('shape = "sphere"\nsize = [1]\nposition = [0, 0, 0]', "obstacles[0].shape"),
         ('shape = "box"\nsize = [1, 1]\nposition = [0, 0, 0]', "obstacles[0].size"),
         ('shape = "box"\nsize = [1, 0, 1]\nposition = [0, 0, 0]', "obstacles[0].size"),

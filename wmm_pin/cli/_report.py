@@ -107,7 +107,10 @@ def _clearance(f: dict) -> str:
         return ""
     parts = [
         f"{what} {_g(f[key], '.3f')} m"
-        for what, key in (("obstacles", "min_obstacle_distance_m"), ("robots", "min_robot_distance_m"))
+        for what, key in (
+            ("obstacles", "min_obstacle_distance_m"),
+            ("robots", "min_robot_distance_m"),
+        )
         if key in f
     ]
     return f"; min distance to {', '.join(parts)}; collisions {f['collisions']}"

@@ -11,7 +11,13 @@ import argparse
 
 from wmm_pin.cli._report import add_output_arguments, execute, label_of
 from wmm_pin.cli._robot_flags import add_robot_flags, robot_values
-from wmm_pin.cli._sim_flags import COLLISION_FLAGS, add_collision_flags, add_plant_flag, add_sim_flags, flag_values
+from wmm_pin.cli._sim_flags import (
+    COLLISION_FLAGS,
+    add_collision_flags,
+    add_plant_flag,
+    add_sim_flags,
+    flag_values,
+)
 
 #: Flags that set one experiment key each: (flag, dest, key).
 FLAGS = (

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -54,7 +55,7 @@ def avoidance_gains(exp: Experiment) -> AvoidanceGains:
         InvalidParameter: Out of range, named ``collisions.field``.
     """
     names = set(OWN_KEYS)
-    values = {
+    values: dict[str, Any] = {
         k.partition(".")[2]: v
         for k, v in exp.values.items()
         if k.startswith("collisions.") and k.partition(".")[2] not in names
@@ -140,7 +141,7 @@ def clearance_figures(measured: dict[str, object]) -> dict[str, object]:
 def clearance_series(measured: dict[str, object]) -> dict[str, list[float] | None]:
     """The distances over time of :func:`clearance` as lists (JSON data, for a log's meta)."""
     return {
-        k: (None if v is None else [float(x) for x in v])  # type: ignore[union-attr]
+        k: (None if v is None else [float(x) for x in np.asarray(v, dtype=float)])
         for k, v in measured.items()
         if k in ("distance_t", "obstacle_distance", "robot_distance")
     }

@@ -119,9 +119,7 @@ def build_team(exp: Experiment) -> tuple[Team, Coordinator, list[State] | None]:
     coordinator: Coordinator
     limits = avoidances(exp, robots)
     if exp.get("coordinator.mode") == "centralised":
-        coordinator = CentralisedCoordinator(
-            team, slowing=slowing, period=period, avoidance=limits
-        )
+        coordinator = CentralisedCoordinator(team, slowing=slowing, period=period, avoidance=limits)
     else:
         coordinator = DecentralisedCoordinator(
             team, consistency=exp.get("coordinator.consistency"), slowing=slowing, period=period,

@@ -26,7 +26,10 @@ def clearance_figure(series: Mapping[str, Any], safety_distance: float, title: s
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 3.6))
     t = np.asarray(series["distance_t"], dtype=float)
-    for key, label in (("obstacle_distance", "robot - obstacle"), ("robot_distance", "robot - robot")):
+    for key, label in (
+        ("obstacle_distance", "robot - obstacle"),
+        ("robot_distance", "robot - robot"),
+    ):
         if series.get(key) is not None:
             ax.plot(t, np.asarray(series[key], dtype=float), label=label)
     ax.axhline(safety_distance, color="0.4", lw=0.8, ls="--", label="safety distance d_s")
