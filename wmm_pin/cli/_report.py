@@ -52,6 +52,7 @@ def label_of(exp, source: str | None = None) -> str:
 def execute(exp, args: argparse.Namespace, label: str) -> int:
     """Run ``exp``, print its summary and write what the flags ask for."""
     from wmm_pin.experiments import TeamResult, run_experiment
+    from wmm_pin.experiments.collisions import scene_of
 
     bar = ProgressBar(label)
     try:
@@ -67,13 +68,28 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
             print(f"wrote {path}", file=out)
     if args.log:
         print(f"wrote {_save_log(result, args.log)}", file=out)
+    shown = exp.kind in ("track", "team") and (args.view or args.html)
+    scene = scene_of(exp) if shown else None
     if isinstance(result, TeamResult):
         team, log = result.team, result.log
-        show(args, team.robots, log.robots, setup=lambda view: draw_payload(view, team, log),
-             file=out)  # fmt: skip
+
+        def setup(view: object) -> None:
+            draw_payload(view, team, log)
+            draw_scene(view, scene)
+
+        show(args, team.robots, log.robots, setup=setup, file=out)
     else:
-        show(args, [result.robot], [result.log], file=out)
+        show(args, [result.robot], [result.log], setup=lambda view: draw_scene(view, scene),
+             file=out)  # fmt: skip
     return 0
+
+
+def draw_scene(view: object, scene: object) -> None:
+    """Add the run's obstacles (a :class:`~wmm_pin.scene.Scene`, or ``None``) to a view."""
+    if scene is not None:
+        from wmm_pin.viz.obstacles import draw_obstacles
+
+        draw_obstacles(view, scene)  # type: ignore[arg-type]
 
 
 def _g(value: float | None, spec: str = ".3g") -> str:
