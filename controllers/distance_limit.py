@@ -187,7 +187,7 @@ class CollisionAvoidance:
         :math:`-w_r \sum_k s_k \dot d_k`, :math:`s_k = (d_i - d_k) / (d_i - d_s)` clipped to
         [0, 1], is added to it: the dampers only stop an approach, and a nonholonomic base
         blocked head-on has no reason to turn away; this term gives it one before it is
-        blocked (the gradient of a repulsive potential, in the inputs).
+        blocked (the gradient of a repulsive potential, in the inputs); only obstacles repel.
 
         Args:
             t: Time, for the error [s].
@@ -221,19 +221,22 @@ class CollisionAvoidance:
         g = self.gains
         lower[:m] = g.lower(distances)
         if gradient is not None and g.repulsion > 0.0:
-            gradient -= self.repulsion(objects, distances) @ rows[:m]
+            gradient -= self.repulsion(contacts, distances) @ rows[:m]
 
-    def repulsion(self, objects: np.ndarray, distances: np.ndarray) -> np.ndarray:
+    def repulsion(self, contacts: Sequence[Contact], distances: np.ndarray) -> np.ndarray:
         """w_r s_k of each pair, s_k = (d_i - d_k) / (d_i - d_s) clipped to [0, 1].
 
+        Only obstacles repel: between robots of a team the formation sets the distances, and a
+        push apart would pull at the grasps (the dampers alone keep robots apart).
+
         Args:
-            objects: The robot's geometry object of each pair, shape (m,).
+            contacts: The pairs.
             distances: Their distances, shape (m,) [m].
         """
         g = self.gains
         share = (g.influence_distance - distances) / (g.influence_distance - g.safety_distance)
         np.clip(share, 0.0, 1.0, out=share)
-        share *= g.repulsion
+        share *= g.repulsion * np.fromiter((c.peer < 0 for c in contacts), float, len(contacts))
         return share
 
     def clearance_use(self) -> float:

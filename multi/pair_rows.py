@@ -79,5 +79,5 @@ def fill_pair_rows(
                 )  # fmt: skip
             distances = np.array([c.distance for c in contacts])
             lower[row : row + m] = limit.gains.lower(distances)
-            gradient -= limit.repulsion(objects, distances) @ rows
+            gradient -= limit.repulsion(contacts, distances) @ rows
         row += limit.rows
