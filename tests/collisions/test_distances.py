@@ -183,3 +183,22 @@ def test_avoidance_gains_name_the_field(values, field):
     with pytest.raises(InvalidParameter) as info:
         AvoidanceGains(**values)
     assert info.value.field == field
+
+
+def test_only_obstacles_repel(mounted_robots):
+    robot = mounted_robots["compact"]
+    limit = CollisionAvoidance(robot)
+    contacts = [
+        limit_contact(peer, d) for peer, d in ((-1, 0.1), (0, 0.1), (-1, 0.4))
+    ]  # an obstacle, a robot, an obstacle beyond d_i
+    share = limit.repulsion(contacts, np.array([c.distance for c in contacts]))
+    gains = limit.gains
+    expected = gains.repulsion * (0.3 - 0.1) / (0.3 - 0.05)
+    np.testing.assert_allclose(share, [expected, 0.0, 0.0])
+
+
+def limit_contact(peer: int, distance: float):
+    from wmm_pin.proximity import Contact
+
+    zero = np.zeros(3)
+    return Contact(distance, 0, peer, 0, zero, zero, np.array([1.0, 0.0, 0.0]))
