@@ -52,6 +52,7 @@ def label_of(exp, source: str | None = None) -> str:
 def execute(exp, args: argparse.Namespace, label: str) -> int:
     """Run ``exp``, print its summary and write what the flags ask for."""
     from wmm_pin.experiments import TeamResult, run_experiment
+    from wmm_pin.experiments.collisions import scene_of
 
     bar = ProgressBar(label)
     try:
@@ -67,13 +68,28 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
             print(f"wrote {path}", file=out)
     if args.log:
         print(f"wrote {_save_log(result, args.log)}", file=out)
+    shown = exp.kind in ("track", "team") and (args.view or args.html)
+    scene = scene_of(exp) if shown else None
     if isinstance(result, TeamResult):
         team, log = result.team, result.log
-        show(args, team.robots, log.robots, setup=lambda view: draw_payload(view, team, log),
-             file=out)  # fmt: skip
+
+        def setup(view: object) -> None:
+            draw_payload(view, team, log)
+            draw_scene(view, scene)
+
+        show(args, team.robots, log.robots, setup=setup, file=out)
     else:
-        show(args, [result.robot], [result.log], file=out)
+        show(args, [result.robot], [result.log], setup=lambda view: draw_scene(view, scene),
+             file=out)  # fmt: skip
     return 0
+
+
+def draw_scene(view: object, scene: object) -> None:
+    """Add the run's obstacles (a :class:`~wmm_pin.scene.Scene`, or ``None``) to a view."""
+    if scene is not None:
+        from wmm_pin.viz.obstacles import draw_obstacles
+
+        draw_obstacles(view, scene)  # type: ignore[arg-type]
 
 
 def _g(value: float | None, spec: str = ".3g") -> str:
@@ -97,8 +113,23 @@ def _track_summary(label: str, f: dict) -> str:
         f"{_g(f['max_joint_velocity_ratio'], '.3f')}, "
         f"wheels {_g(f['max_wheel_speed_ratio'], '.3f')} of {_g(f['max_wheel_speed_rad_s'])} "
         "rad/s; "
-        f"step {_g(f['step_us_median'], '.1f')} us"
+        f"step {_g(f['step_us_median'], '.1f')} us{_clearance(f)}"
     )
+
+
+def _clearance(f: dict) -> str:
+    """``; min distance to obstacles ... m, robots ... m, collisions N`` when measured."""
+    if "collisions" not in f:
+        return ""
+    parts = [
+        f"{what} {_g(f[key], '.3f')} m"
+        for what, key in (
+            ("obstacles", "min_obstacle_distance_m"),
+            ("robots", "min_robot_distance_m"),
+        )
+        if key in f
+    ]
+    return f"; min distance to {', '.join(parts)}; collisions {f['collisions']}"
 
 
 def _team_summary(label: str, f: dict) -> str:
@@ -109,6 +140,7 @@ def _team_summary(label: str, f: dict) -> str:
         f"{_g(f['max_grasp_distance_deviation_m'])} m, internal force "
         f"{_g(f['max_internal_force_n'])} N; time scale >= {_g(f['min_time_scale'], '.3f')}; "
         f"wheel saturation steps {f['saturation_steps']}; {_g(f['wall_s'], '.2f')} s"
+        f"{_clearance(f)}"
     )
 
 
@@ -116,6 +148,17 @@ SUMMARIES = {"scenario": _scenario_summary, "track": _track_summary, "team": _te
 
 
 def _figures(result, folder: str, label: str) -> list[Path]:
+    written = _kind_figures(result, folder, label)
+    series = result.log.meta.get("clearance")
+    if series:
+        from wmm_pin.viz.clearance_figure import write_clearance_figure
+
+        d_s = result.experiment.get("collisions.safety_distance")
+        written += write_clearance_figure(series, d_s, folder, label)
+    return written
+
+
+def _kind_figures(result, folder: str, label: str) -> list[Path]:
     kind = result.experiment.kind
     if kind == "team":
         from multi.figures import write_team_figures
