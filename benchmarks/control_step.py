@@ -110,7 +110,11 @@ def main() -> None:
         print(f"{name:<34}{value * 1e6:>10.2f} us{value / t_bare:>15.1f}x")
     label = f"Scenario 2, {steps} steps at 1 ms"
     print(f"{label:<34}{t_scenario:>10.3f} s {t_scenario / t_bare:>15.0f}x")
-    print(f"targets: closed-loop step <= 20x bare ({20 * t_bare * 1e6:.1f} us), Scenario 2 < 0.5 s")
+    print(
+        f"targets: closed-loop step <= 10x bare ({10 * t_bare * 1e6:.1f} us); "
+        "Scenario 2 < 0.25 s on"
+        " a quiet machine"
+    )
 
 
 if __name__ == "__main__":
