@@ -1,4 +1,4 @@
-"""Viewing options shared by the run commands: ``--view``, ``--port``, ``--html``, ``--fps``.
+"""Viewing options shared by the run commands: ``--view``, ``--html``, ``--camera`` and more.
 
 A run command adds them with :func:`add_view_arguments` and, after its run, calls
 :func:`show` with its robots and logs::
@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--view``, ``--port``, ``--replay-speed``, ``--html`` and ``--fps`` to ``parser``."""
+    """Add ``--view``, ``--port``, ``--replay-speed``, ``--html``, ``--fps``, ``--camera``."""
     group = parser.add_argument_group("viewing")
     group.add_argument(
         "--view",
@@ -50,6 +50,15 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--fps", type=float, default=30.0, help="frame rate of the animation and of --view"
     )
+    group.add_argument(
+        "--camera",
+        nargs="+",
+        metavar="MODE",
+        default=None,
+        help="framing of --html and --view: follow (default: keeps the robots centred as they "
+        "move), overview (the whole run at once) or fixed X Y Z TX TY TZ (camera position and "
+        "target [m])",
+    )
 
 
 def show(
@@ -73,15 +82,18 @@ def show(
     file = file or sys.stdout
     if not args.view and not args.html:
         return
+    from wmm_pin.viz.camera import Camera
     from wmm_pin.viz.meshcat_server import MeshcatServer, check_port
     from wmm_pin.viz.meshcat_view import MeshcatView
+
+    camera = Camera.parse(getattr(args, "camera", None))
 
     if not (args.replay_speed > 0):
         raise InvalidParameter("replay_speed", f"must be positive, got {args.replay_speed}")
     check_port(args.port)
     if args.html:
         start = time.perf_counter()
-        view = MeshcatView(list(robots), list(logs))
+        view = MeshcatView(list(robots), list(logs), camera=camera)
         if setup is not None:
             setup(view)
         path = view.export_html(args.html, args.fps)
@@ -101,7 +113,7 @@ def show(
                 file=file,
                 flush=True,
             )
-            view = MeshcatView(list(robots), list(logs), server=server)
+            view = MeshcatView(list(robots), list(logs), server=server, camera=camera)
             if setup is not None:
                 setup(view)
             view.upload_animation(args.fps, play=False)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -12,6 +13,13 @@ from wmm_pin.log import Log
 from wmm_pin.robot import WMM
 from wmm_pin.viz.drawn_robot import DrawnRobot
 from wmm_pin.viz.meshcat_scene import f32
+
+#: Largest error [m] of a position interpolated between kept keyframes.
+POSITION_TOL = 1e-3
+#: Largest rotation error [rad] of an orientation interpolated between kept keyframes.
+ANGLE_TOL = 5e-3
+#: Largest rotation [rad] between two kept keyframes (slerp takes the short way).
+MAX_KEY_ANGLE = 1.0
 
 
 def sample_index(log: Log, t: float) -> int:
@@ -30,10 +38,10 @@ def frame_times(duration: float, fps: float) -> np.ndarray:
 
 
 def robot_clips(drawn: DrawnRobot, log: Log, times: np.ndarray) -> list[dict]:
-    """One position and one quaternion track (float32) per geometry object of a robot."""
-    n_geom = len(drawn.paths)
-    positions = np.empty((n_geom, len(times), 3))
-    quaternions = np.empty((n_geom, len(times), 4))
+    """One position and one quaternion track (float32, keyframes only where needed) per body."""
+    n_body = len(drawn.paths)
+    positions = np.empty((n_body, len(times), 3))
+    quaternions = np.empty((n_body, len(times), 4))
     for j, t in enumerate(times):
         k = sample_index(log, t)
         placements = drawn.placements(
@@ -49,17 +57,146 @@ def robot_clips(drawn: DrawnRobot, log: Log, times: np.ndarray) -> list[dict]:
     return [clip(path, times, positions[g], quaternions[g]) for g, path in enumerate(drawn.paths)]
 
 
-def object_clips(
-    animated: list[tuple[str, np.ndarray, np.ndarray]], times: np.ndarray
-) -> list[dict]:
-    """Tracks of the moving extra objects: (scene path, their times, ``object_to_world``)."""
+def object_clips(animated: list[Moving], times: np.ndarray) -> list[dict]:
+    """Tracks of the moving extra objects."""
     clips = []
-    for path, obj_times, poses in animated:
-        idx = np.clip(np.searchsorted(obj_times, times, side="right") - 1, 0, len(poses) - 1)
-        sel = poses[idx]
+    for obj in animated:
+        sel = obj.poses[obj.indices(times)]
         quats = np.array([pin.Quaternion(m[:3, :3]).coeffs() for m in sel])
-        clips.append(clip(path, times, sel[:, :3, 3], quats))
+        clips.append(clip(obj.path, times, sel[:, :3, 3], quats))
     return clips
+
+
+def spheres_at(
+    drawn: list[DrawnRobot], logs: list[Log], animated: list[Moving], t: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Spheres bounding every robot and moving object at time ``t`` [s]: centres (K, 3), radii."""
+    centres, radii = [], []
+    for robot, log in zip(drawn, logs, strict=True):
+        k = sample_index(log, t)
+        placements = robot.placements(
+            float(log.x[k]),
+            float(log.y[k]),
+            float(log.phi[k]),
+            readonly(log.q[k]),
+            (float(log.wheel_angles[k, 0]), float(log.wheel_angles[k, 1])),
+        )
+        c, r = robot.spheres(placements)
+        centres.append(c)
+        radii.append(r)
+    for obj in animated:
+        pose = obj.pose_at(t)
+        centres.append(pose[None, :3, 3])
+        radii.append(np.array([obj.radius]))
+    return np.vstack(centres), np.concatenate(radii)
+
+
+@dataclass(frozen=True)
+class Moving:
+    """A moving extra object of a view.
+
+    Attributes:
+        path: Its scene path.
+        times: Shape (N,) [s].
+        poses: ``object_to_world`` at ``times``, shape (N, 4, 4).
+        radius: A sphere about its origin of this radius [m] holds it.
+    """
+
+    path: str
+    times: np.ndarray
+    poses: np.ndarray
+    radius: float
+
+    def indices(self, times: np.ndarray) -> np.ndarray:
+        """Index of the pose shown at each of ``times`` [s] (the last at or before)."""
+        k = np.searchsorted(self.times, np.asarray(times) + 1e-9, side="right") - 1
+        return np.clip(k, 0, len(self.poses) - 1)
+
+    def pose_at(self, t: float) -> np.ndarray:
+        """``object_to_world`` (4, 4) shown at time ``t`` [s]."""
+        return self.poses[self.indices(np.array([t]))[0]]
+
+
+def continuous(quaternions: np.ndarray) -> np.ndarray:
+    """Quaternions (N, 4) with signs flipped so that neighbours are on the same hemisphere."""
+    q = np.array(quaternions, dtype=float)
+    flips = np.cumsum(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0) % 2
+    q[1:][flips == 1] *= -1.0
+    return q
+
+
+def slerp(q0: np.ndarray, q1: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Row-wise spherical interpolation from ``q0`` to ``q1`` (K, 4) at ``s`` (K,), as three.js.
+
+    The short way round: ``q1`` is negated where the two are on opposite hemispheres.
+    """
+    dot = np.einsum("ij,ij->i", q0, q1)
+    q1 = np.where(dot[:, None] < 0, -q1, q1)
+    dot = np.clip(np.abs(dot), -1.0, 1.0)
+    angle = np.arccos(dot)
+    small = angle < 1e-6
+    sin = np.where(small, 1.0, np.sin(angle))
+    w0 = np.where(small, 1 - s, np.sin((1 - s) * angle) / sin)
+    w1 = np.where(small, s, np.sin(s * angle) / sin)
+    return w0[:, None] * q0 + w1[:, None] * q1
+
+
+def keyframes(
+    times: np.ndarray,
+    positions: np.ndarray,
+    quaternions: np.ndarray,
+    *,
+    position_tol: float = POSITION_TOL,
+    angle_tol: float = ANGLE_TOL,
+) -> np.ndarray:
+    """Indices of the samples a track needs: the others are interpolated from them.
+
+    Between two kept samples three.js interpolates positions linearly and quaternions by
+    slerp; a sample is dropped only if that interpolation is within ``position_tol`` [m] and
+    ``angle_tol`` [rad] of it. Spans that fail are halved until every span passes (all spans
+    of one level checked at once); kept samples are never more than :data:`MAX_KEY_ANGLE` of
+    rotation apart.
+
+    Args:
+        times: Shape (N,) [s], increasing.
+        positions: Shape (N, 3) [m].
+        quaternions: Shape (N, 4), (x, y, z, w).
+        position_tol: Largest position error [m].
+        angle_tol: Largest rotation error [rad].
+
+    Returns:
+        Increasing indices, the first and last sample included.
+    """
+    n = len(times)
+    quats = continuous(quaternions)
+    keep = np.zeros(n, dtype=bool)
+    keep[[0, n - 1]] = True
+    starts, ends = np.array([0]), np.array([n - 1])
+    while len(starts):
+        wide = ends - starts >= 2
+        starts, ends = starts[wide], ends[wide]
+        if not len(starts):
+            break
+        lengths = ends - starts - 1
+        owner = np.repeat(np.arange(len(starts)), lengths)
+        inner = np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+        inner += starts[owner] + 1
+        a, b = starts[owner], ends[owner]
+        s = (times[inner] - times[a]) / np.maximum(times[b] - times[a], 1e-12)
+        line = positions[a] + s[:, None] * (positions[b] - positions[a])
+        error = np.linalg.norm(positions[inner] - line, axis=1) / position_tol
+        dots = np.abs(np.einsum("ij,ij->i", slerp(quats[a], quats[b], s), quats[inner]))
+        norms = np.linalg.norm(quats[inner], axis=1)
+        error = np.maximum(error, 2 * np.arccos(np.clip(dots / norms, 0.0, 1.0)) / angle_tol)
+        worst = np.maximum.reduceat(error, np.cumsum(lengths) - lengths)
+        ends_dot = np.abs(np.einsum("ij,ij->i", quats[starts], quats[ends]))
+        span = 2 * np.arccos(np.clip(ends_dot, 0.0, 1.0))
+        fail = (worst > 1.0) | (span > MAX_KEY_ANGLE)
+        middle = (starts[fail] + ends[fail]) // 2
+        keep[middle] = True
+        starts = np.concatenate([starts[fail], middle])
+        ends = np.concatenate([middle, ends[fail]])
+    return np.flatnonzero(keep)
 
 
 def trail_clips(trails: list[list[tuple[str, float]]]) -> list[dict]:
@@ -86,17 +223,39 @@ def clip_body(tracks: list[dict]) -> dict:
 
 
 def clip(path: str, times: np.ndarray, positions: np.ndarray, quaternions: np.ndarray) -> dict:
-    """The clip moving the scene node ``path`` through ``positions`` and ``quaternions``."""
+    """The clip moving the scene node ``path`` through ``positions`` and ``quaternions``.
+
+    Only the samples :func:`keyframes` keeps are stored (one set of times for both tracks).
+    """
+    kept = keyframes(times, positions, quaternions)
+    key_times = f32(times[kept])
     tracks = [
-        {"name": ".position", "type": "vector3", "times": f32(times), "values": f32(positions)},
+        {
+            "name": ".position",
+            "type": "vector3",
+            "times": key_times,
+            "values": f32(positions[kept]),
+        },
         {
             "name": ".quaternion",
             "type": "quaternion",
-            "times": f32(times),
-            "values": f32(quaternions),
+            "times": key_times,
+            "values": f32(continuous(quaternions)[kept]),
         },
     ]
     return {"path": path, "clip": clip_body(tracks)}
+
+
+def position_clip(path: str, times: np.ndarray, positions: np.ndarray) -> dict:
+    """The clip moving the scene node ``path`` through ``positions`` [m], its rotation kept."""
+    kept = keyframes(times, positions, np.tile([0.0, 0.0, 0.0, 1.0], (len(times), 1)))
+    track = {
+        "name": ".position",
+        "type": "vector3",
+        "times": f32(times[kept]),
+        "values": f32(positions[kept]),
+    }
+    return {"path": path, "clip": clip_body([track])}
 
 
 def check_fps(fps: float) -> float:

@@ -2,8 +2,9 @@
 
 Pass ``LiveView(view)`` in ``observers=`` of :func:`wmm_pin.sim.simulate` (or
 :func:`multi.team_sim.simulate_team`): every ``1 / fps`` of simulated time it draws the robots at
-their true state, with their wheels at their real angles and the end-effector trail so far, and
-with ``speed`` set it waits so that the run goes no faster than ``speed`` times real time. The
+their true state, with their wheels at their real angles and the end-effector trail so far, the
+camera framed as the view's :class:`~wmm_pin.viz.camera.Camera` asks (``follow`` keeps the robots
+centred), and with ``speed`` set it waits so that the run goes no faster than ``speed`` times real time. The
 controller and the log are untouched.
 """
 
@@ -85,6 +86,7 @@ class LiveView:
                     mg.PointsGeometry(np.array(trail).T), mg.LineBasicMaterial(color=EE_TRAIL_COLOR)
                 )
                 self.view.set_object(f"wmm/live/{self.view.node_name(index)}/ee_trail", line)
+        self.view.frame_live()
         self.frames += 1
         while self._next <= t + 1e-9:
             self._next += self._period

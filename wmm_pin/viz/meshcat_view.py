@@ -12,8 +12,11 @@ keeps one, so :meth:`MeshcatView.export_html` needs no server; with a
 :class:`~wmm_pin.viz.meshcat_server.MeshcatServer` the same commands are also sent live.
 
 The HTML file (:mod:`wmm_pin.viz.meshcat_scene`) holds the scene and a meshcat animation clip
-(one position and one quaternion track per moving geometry, decimated to ``fps``); it plays on
-opening, meshcat's "Animations" panel replays it, ``file.html#t=4.5`` opens it paused at 4.5 s.
+(one position and one quaternion track per rigid body, float32, keyframes only where the motion
+needs them); it plays on opening, meshcat's "Animations" panel replays it, ``file.html#t=4.5``
+opens it paused at 4.5 s. Heavy meshes are drawn through lighter copies
+(:mod:`wmm_pin.viz.display_mesh`), each stored once in the page. The camera follows the robots
+by default (:mod:`wmm_pin.viz.camera`: ``follow``, ``overview`` or ``fixed``).
 """
 
 from __future__ import annotations
@@ -23,8 +26,6 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-import meshcat
-import meshcat.geometry as mg
 import numpy as np
 import numpy.typing as npt
 
@@ -37,37 +38,54 @@ from wmm_pin.viz.animation import (
     check_logs,
     frame_times,
     object_clips,
+    position_clip,
     readonly,
     robot_clips,
     sample_index,
+    spheres_at,
     trail_clips,
 )
-from wmm_pin.viz.camera import camera_commands, overview_camera
+from wmm_pin.viz.camera import (
+    SHIFTED,
+    VIEW_DIRECTION,
+    Camera,
+    bounding_sphere,
+    camera_commands,
+    distance_for,
+    framing,
+    overview,
+    shift_commands,
+)
 from wmm_pin.viz.drawn_robot import DrawnRobot
 from wmm_pin.viz.meshcat_scene import (
-    SceneRecorder,
     set_property_command,
     set_transform_command,
     write_html,
 )
-from wmm_pin.viz.scene_parts import frame_triad, path_objects, trail_pieces
+from wmm_pin.viz.scene_objects import SceneObjects
+from wmm_pin.viz.scene_parts import path_objects, trail_pieces
 
 __all__ = ["MeshcatView", "export_html"]
 
+#: Rate [1/s] at which the run is sampled to frame the camera.
+FRAMING_FPS = 10.0
 
-class MeshcatView:
+
+class MeshcatView(SceneObjects):
     """A Meshcat scene of one robot or several, with their runs.
 
     Args:
         robots: One robot or a list (a team).
         logs: One :class:`~wmm_pin.log.Log` per robot, or ``None`` (draw the robots only, for
-            :meth:`follow`).
+            a :class:`~wmm_pin.viz.live_view.LiveView`).
         server: Also send the scene to this running server (live view).
         package_dirs: Folders to resolve ``package://`` meshes from.
+        camera: How the view is framed: a :class:`~wmm_pin.viz.camera.Camera` or its words
+            (``"follow"``, the default; ``"overview"``; ``"fixed X Y Z TX TY TZ"``).
 
     Raises:
         InvalidParameter: Not one log per robot, or a log that does not fit its robot
-            (``logs[i]`` named).
+            (``logs[i]`` named), or a bad ``camera``.
         ViewerError: A robot's meshes cannot be found.
     """
 
@@ -78,8 +96,10 @@ class MeshcatView:
         *,
         server: object | None = None,
         package_dirs: Sequence[str | Path] = (),
+        camera: Camera | str | None = None,
     ) -> None:
         """Build the scene; the robots are drawn at their first logged pose."""
+        self.framing = camera if isinstance(camera, Camera) else Camera.parse(camera)
         self.robots = [robots] if isinstance(robots, WMM) else list(robots)
         if not self.robots:
             raise InvalidParameter("robots", "no robot given")
@@ -91,18 +111,16 @@ class MeshcatView:
         else:
             self.logs = [logs] if isinstance(logs, Log) else list(logs)
             check_logs(self.robots, self.logs)
-        self.server = server
-        #: (target, position) of the camera in the world [m], once set.
+        super().__init__(server)
+        #: (target, position) of the camera in the world [m] at time 0, once set.
         self.camera: tuple[np.ndarray, np.ndarray] | None = None
-        self._recorder = SceneRecorder(forward=server)
-        self._vis = meshcat.Visualizer(window=self._recorder)
+        self._follow: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t, targets, d
         self._drawn: list[DrawnRobot] = []
         names: set[str] = set()
         for i, robot in enumerate(self.robots):
             name = robot.name if robot.name not in names else f"{robot.name}_{i}"
             names.add(name)
             self._drawn.append(DrawnRobot(robot, self._vis, f"wmm/robots/{name}", package_dirs))
-        self._animated: list[tuple[str, np.ndarray, np.ndarray]] = []  # path, times, poses
         self._trails: list[list[tuple[str, float]]] = []  # per robot: (path, visible from)
         if self.logs is not None:
             for drawn, log in zip(self._drawn, self.logs, strict=True):
@@ -128,12 +146,46 @@ class MeshcatView:
             pieces.append((f"/meshcat/{path}", visible_from))
         self._trails.append(pieces)
 
+    def _default_times(self) -> np.ndarray | None:
+        return self.logs[0].t if self.logs else None
+
     def _frame_camera(self) -> None:
-        target, position = overview_camera(self.logs or [])
-        self.set_camera(target, position)
+        """Frame the camera as :attr:`framing` asks, with the robots and objects drawn so far."""
+        self._follow = None
+        if self.framing.mode == "fixed":
+            self.set_camera(self.framing.target, self.framing.position)  # type: ignore[arg-type]
+            return
+        logs = self.logs or []
+        times = frame_times(self.duration, FRAMING_FPS) if logs else np.zeros(1)
+        spheres = [self._spheres(float(t)) for t in times]
+        if self.framing.mode == "overview":
+            paths = [np.column_stack([log.x, log.y, np.zeros_like(log.x)]) for log in logs]
+            paths += [log.ee for log in logs]
+            points = np.vstack(paths or [np.zeros((0, 3))])
+            self.set_camera(*overview(spheres, points[np.all(np.isfinite(points), axis=1)]))
+            return
+        targets, distance = framing(spheres)
+        self._follow = (times, targets, distance * VIEW_DIRECTION)
+        self.set_camera(*self.camera_at(0.0))
+
+    def _spheres(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        if self.logs:
+            return spheres_at(self._drawn, self.logs, self._animated, t)
+        centres, radii = zip(*(d.spheres(d.last_placements()) for d in self._drawn), strict=True)
+        return np.vstack(centres), np.concatenate(radii)
+
+    def camera_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(target, position) [m] of the camera at time ``t`` [s] (moving when following)."""
+        if self._follow is None:
+            if self.camera is None:
+                raise ViewerError("the camera is not set yet")
+            return self.camera
+        times, targets, offset = self._follow
+        target = np.array([np.interp(t, times, targets[:, k]) for k in range(3)])
+        return target, target + offset
 
     def set_camera(self, target: npt.ArrayLike, position: npt.ArrayLike) -> None:
-        """Point the camera at ``target`` from ``position`` (world coordinates [m]).
+        """Point the camera at ``target`` from ``position`` (world coordinates [m]); it stays.
 
         meshcat 0.3.2's orbit controls always turn about the page's origin, so the scene (the
         ``/meshcat`` tree with the grid and axes) is shifted by ``-target`` instead.
@@ -142,101 +194,23 @@ class MeshcatView:
         for command in camera_commands(*self.camera):
             self._recorder.send(command)
 
-    def add_box(
-        self,
-        name: str,
-        size: npt.ArrayLike,
-        poses: npt.ArrayLike,
-        *,
-        times: npt.ArrayLike | None = None,
-        color: int = 0xC9A227,
-        opacity: float = 1.0,
-    ) -> None:
-        """Draw a box, fixed or moving (a carried payload).
+    def frame_live(self) -> None:
+        """Frame the robots as last drawn (the live view calls it after each frame).
 
-        Args:
-            name: Node name under ``wmm/objects``.
-            size: Edge lengths (x, y, z) [m].
-            poses: ``box_to_world``, shape (4, 4) for a fixed box or (N, 4, 4) for one pose per
-                time in ``times``.
-            times: Shape (N,) [s]; the first log's ``t`` by default.
-            color: 0xRRGGBB.
-            opacity: In [0, 1].
-
-        Raises:
-            InvalidParameter: A size that is not three positive lengths, or poses that do not
-                match ``times``.
+        ``follow`` centres them, at a distance set by the first frame; ``overview`` frames
+        the first frame once; ``fixed`` was set at construction.
         """
-        size = np.asarray(size, dtype=float).reshape(-1)
-        if size.shape != (3,) or not np.all(np.isfinite(size) & (size > 0)):
-            raise InvalidParameter("size", f"expected three positive lengths, got {size}")
-        material = mg.MeshLambertMaterial(color=color, opacity=opacity, transparent=opacity < 1)
-        self._add_object(name, mg.Box(size.tolist()), material, poses, times)
-
-    def add_frames(
-        self,
-        name: str,
-        poses: npt.ArrayLike,
-        *,
-        times: npt.ArrayLike | None = None,
-        length: float = 0.1,
-    ) -> None:
-        """Draw coordinate frames (x red, y green, z blue), fixed or moving (grasp frames).
-
-        Args:
-            name: Node name under ``wmm/objects``; several frames become ``name/0``, ``name/1``...
-            poses: ``frame_to_world``: (4, 4), (N, 4, 4) over ``times``, or (F, N, 4, 4) for F
-                frames.
-            times: Shape (N,) [s]; the first log's ``t`` by default.
-            length: Axis length [m].
-        """
-        poses = np.asarray(poses, dtype=float)
-        if poses.ndim == 4:
-            for i, frame_poses in enumerate(poses):
-                self.add_frames(f"{name}/{i}", frame_poses, times=times, length=length)
+        if self.framing.mode == "fixed" or (self.framing.mode == "overview" and self.camera):
             return
-        triad = frame_triad(length)
-        self._add_object(name, triad, None, poses, times)
-
-    def _add_object(
-        self,
-        name: str,
-        geometry: mg.Geometry | mg.Object,
-        material: mg.Material | None,
-        poses: npt.ArrayLike,
-        times: npt.ArrayLike | None,
-    ) -> None:
-        poses = np.asarray(poses, dtype=float)
-        path = f"/meshcat/wmm/objects/{name}"
-        if material is None:
-            self._vis[f"wmm/objects/{name}"].set_object(geometry)
-        else:
-            self._vis[f"wmm/objects/{name}"].set_object(geometry, material)
-        if poses.shape == (4, 4):
-            self._recorder.send(set_transform_command(path, poses))
+        if self.framing.mode == "overview":
+            self.set_camera(*overview([self._spheres(0.0)], np.zeros((0, 3))))
             return
-        if times is None:
-            if not self.logs:
-                raise InvalidParameter("times", "needed for moving objects in a view without logs")
-            times = self.logs[0].t
-        times = np.asarray(times, dtype=float).reshape(-1)
-        if poses.ndim != 3 or poses.shape[1:] != (4, 4) or poses.shape[0] != times.shape[0]:
-            raise InvalidParameter(
-                "poses", f"expected (4, 4) or ({times.shape[0]}, 4, 4), got {poses.shape}"
-            )
-        self._recorder.send(set_transform_command(path, poses[0]))
-        self._animated.append((path, times, poses))
-
-    def send(self, command: dict) -> None:
-        """Send one meshcat command to the scene (and the server, if any)."""
-        self._recorder.send(command)
-
-    def set_object(self, path: str, geometry: object, material: object | None = None) -> None:
-        """Set the geometry (and material) of the scene node ``path`` (under ``/meshcat``)."""
-        if material is None:
-            self._vis[path].set_object(geometry)
-        else:
-            self._vis[path].set_object(geometry, material)
+        target, radius = bounding_sphere(*self._spheres(0.0))
+        if self._follow is None:
+            self._follow = (np.zeros(1), target[None], distance_for(radius) * VIEW_DIRECTION)
+            self.set_camera(target, target + self._follow[2])
+        for command in shift_commands(target):
+            self._recorder.send(command)
 
     def robot_commands(
         self, index: int, state: State, wheel_angles: tuple[float, float]
@@ -257,7 +231,7 @@ class MeshcatView:
     # ------------------------------------------------------------------ poses over time
     def _robot_commands(self, t: float) -> list[dict]:
         if not self.logs:
-            raise ViewerError("no log to show: build the view with logs (or use follow())")
+            raise ViewerError("no log to show: build the view with logs (or use LiveView)")
         commands: list[dict] = []
         for drawn, log in zip(self._drawn, self.logs or [], strict=True):
             k = sample_index(log, t)
@@ -269,9 +243,10 @@ class MeshcatView:
                 (float(log.wheel_angles[k, 0]), float(log.wheel_angles[k, 1])),
             )
             commands += drawn.transform_commands(placements)
-        for path, times, poses in self._animated:
-            k = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1))
-            commands.append(set_transform_command(path, poses[k]))
+        for obj in self._animated:
+            commands.append(set_transform_command(obj.path, obj.pose_at(t)))
+        if self._follow is not None:
+            commands += shift_commands(self.camera_at(t)[0])
         return commands
 
     def show(self, t: float, shown: dict[str, bool] | None = None) -> None:
@@ -327,12 +302,15 @@ class MeshcatView:
     def animation_command(self, fps: float = 30.0, *, play: bool = True) -> dict:
         """The meshcat ``set_animation`` command of the logs, decimated to ``fps``.
 
-        One position and one quaternion track (float32) per geometry object, a visibility
-        track per piece of end-effector trail and one pair per moving extra object.
+        One position and one quaternion track (float32, keyframes only where the motion needs
+        them) per rigid body and per moving extra object, a visibility track per piece of
+        end-effector trail, and the camera's shift when it follows. The camera is framed again
+        first, with the objects added since the view was built.
         """
         check_fps(fps)
         if not self.logs:
             raise ViewerError("no log to animate: build the view with logs")
+        self._frame_camera()
         times = frame_times(self.duration, fps)
         animations = [
             clip
@@ -341,6 +319,9 @@ class MeshcatView:
         ]
         animations += object_clips(self._animated, times)
         animations += trail_clips(self._trails)
+        if self._follow is not None:
+            shifts = -np.array([self.camera_at(float(t))[0] for t in times])
+            animations += [position_clip(node, times, shifts) for node in SHIFTED]
         return {
             "type": "set_animation",
             "path": "",
@@ -383,10 +364,12 @@ def export_html(
     *,
     title: str | None = None,
     package_dirs: Sequence[str | Path] = (),
+    camera: Camera | str | None = None,
 ) -> Path:
     """Write one self-contained HTML file that replays the run(s) offline.
 
-    The same as ``MeshcatView(robots, logs, package_dirs=...).export_html(path, fps, title=...)``;
+    The same as ``MeshcatView(robots, logs, package_dirs=..., camera=...).export_html(path, fps,
+    title=...)``;
     build the view yourself to add objects (a payload, grasp frames) first.
 
     Raises:
@@ -395,5 +378,5 @@ def export_html(
         ViewerError: Meshes that cannot be found.
     """
     check_fps(fps)
-    view = MeshcatView(robots, logs, package_dirs=package_dirs)
+    view = MeshcatView(robots, logs, package_dirs=package_dirs, camera=camera)
     return view.export_html(path, fps, title=title)

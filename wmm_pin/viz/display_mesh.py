@@ -1,0 +1,148 @@
+"""Lighter copies of heavy meshes, for display only: vertex clustering to a triangle budget.
+
+A maker's visual mesh often has 10-50 thousand triangles per link (a Panda has 135 thousand);
+a browser drawing three such robots in software stalls. :func:`display_mesh` keeps a mesh under
+:data:`DISPLAY_TRIANGLES` by clustering its vertices on a regular grid (each cell's vertices
+merged into their mean, triangles that collapse dropped), the grid coarsened until the budget
+holds. Kinematics and collision never see these copies: they come from the geometry Pinocchio
+already loaded (the mesh file named by the URDF, read once), mesh scale included.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import meshcat.geometry as mg
+import numpy as np
+import pinocchio as pin
+
+#: Largest number of triangles a mesh is drawn with; heavier meshes are clustered down.
+DISPLAY_TRIANGLES = 2000
+
+_CACHE: dict[tuple, DisplayMesh] = {}
+
+
+class DisplayMesh(mg.Geometry):
+    """A triangle mesh with per-vertex normals (three.js ``BufferGeometry``).
+
+    Args:
+        vertices: Shape (N, 3) [m].
+        faces: Shape (M, 3), indices into ``vertices``.
+        normals: Shape (N, 3), unit vectors.
+    """
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray) -> None:
+        """Keep float32 vertices and normals, uint32 faces."""
+        super().__init__()
+        self.vertices = np.ascontiguousarray(vertices, dtype=np.float32)
+        self.faces = np.ascontiguousarray(faces, dtype=np.uint32)
+        self.normals = np.ascontiguousarray(normals, dtype=np.float32)
+
+    def lower(self, object_data: object) -> dict:
+        """The three.js JSON of the geometry."""
+        return {
+            "uuid": self.uuid,
+            "type": "BufferGeometry",
+            "data": {
+                "attributes": {
+                    "position": mg.pack_numpy_array(self.vertices.T),
+                    "normal": mg.pack_numpy_array(self.normals.T),
+                },
+                "index": mg.pack_numpy_array(self.faces.T),
+            },
+        }
+
+
+def mesh_arrays(geometry: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """(vertices (N, 3) [m], faces (M, 3)) of a coal triangle mesh, or ``None`` for a shape."""
+    if not (hasattr(geometry, "num_tris") and hasattr(geometry, "vertices")):
+        return None
+    vertices = np.asarray(geometry.vertices(), dtype=float).reshape(-1, 3)
+    faces = np.empty((int(geometry.num_tris), 3), dtype=np.int64)
+    for i in range(faces.shape[0]):
+        triangle = geometry.tri_indices(i)
+        faces[i] = (triangle[0], triangle[1], triangle[2])
+    return vertices, faces
+
+
+def cluster(vertices: np.ndarray, faces: np.ndarray, budget: int) -> tuple[np.ndarray, np.ndarray]:
+    """Merge vertices on a grid until at most ``budget`` triangles remain.
+
+    Args:
+        vertices: Shape (N, 3) [m].
+        faces: Shape (M, 3).
+        budget: Largest number of triangles kept (at least 4).
+
+    Returns:
+        (vertices (n, 3), faces (m, 3)) with m <= ``budget`` (unless the coarsest grid,
+        four cells a side, still has more).
+    """
+    lo = vertices.min(axis=0)
+    extent = float(np.max(vertices.max(axis=0) - lo))
+    if extent <= 0 or len(faces) <= budget:
+        return vertices, faces
+    cells = 4.0 * math.sqrt(budget)
+    for _ in range(12):
+        merged, kept = _cluster_once(vertices, faces, lo, extent / cells)
+        if len(kept) <= budget or cells <= 4:
+            return merged, kept
+        cells = max(4.0, cells * 0.95 * math.sqrt(budget / len(kept)))
+    return merged, kept
+
+
+def _cluster_once(
+    vertices: np.ndarray, faces: np.ndarray, lo: np.ndarray, size: float
+) -> tuple[np.ndarray, np.ndarray]:
+    cell = np.floor((vertices - lo) / size).astype(np.int64)
+    side = int(cell.max()) + 1
+    _, index = np.unique((cell[:, 0] * side + cell[:, 1]) * side + cell[:, 2], return_inverse=True)
+    index = index.reshape(-1)
+    count = np.bincount(index)
+    merged = np.column_stack([np.bincount(index, weights=vertices[:, k]) / count for k in range(3)])
+    tri = index[faces]
+    tri = tri[(tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])]
+    ordered = np.sort(tri, axis=1)
+    n = len(merged)
+    _, first = np.unique((ordered[:, 0] * n + ordered[:, 1]) * n + ordered[:, 2], return_index=True)
+    tri = tri[np.sort(first)]
+    used = np.unique(tri)
+    remap = np.full(len(merged), -1, dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    return merged[used], remap[tri]
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted unit normals at the vertices, shape (N, 3) (+z where undefined)."""
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    face_normals = np.cross(b - a, c - a)
+    normals = np.zeros_like(vertices)
+    for k in range(3):
+        np.add.at(normals, faces[:, k], face_normals)
+    norms = np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = np.where(norms > 0, normals / np.where(norms > 0, norms, 1.0), 0.0)
+    normals[norms[:, 0] == 0] = (0.0, 0.0, 1.0)
+    return normals
+
+
+def display_mesh(obj: pin.GeometryObject, budget: int = DISPLAY_TRIANGLES) -> DisplayMesh | None:
+    """A copy of ``obj``'s mesh with at most ``budget`` triangles, or ``None`` if it is lighter.
+
+    The vertices are in the geometry's frame with ``obj.meshScale`` applied (as Pinocchio
+    loads them), so the copy is placed without scaling. Copies are cached by mesh file,
+    scale and budget: a team of identical robots clusters each mesh once.
+    """
+    geometry = obj.geometry
+    if int(getattr(geometry, "num_tris", 0) or 0) <= budget:
+        return None
+    key = (obj.meshPath, tuple(np.round(obj.meshScale, 9)), int(geometry.num_tris), budget)
+    cached = _CACHE.get(key)
+    if cached is not None:
+        return cached
+    arrays = mesh_arrays(geometry)
+    if arrays is None:
+        return None
+    vertices, faces = cluster(*arrays, budget)
+    mesh = DisplayMesh(vertices, faces, vertex_normals(vertices, faces))
+    _CACHE[key] = mesh
+    return mesh
