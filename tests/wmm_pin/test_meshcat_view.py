@@ -20,6 +20,8 @@ from wmm_pin.log import Log
 from wmm_pin.viz.meshcat_view import MeshcatView, export_html
 
 FPS = 30.0
+CHASSIS = "/meshcat/wmm/robots/paper_wmm/root_joint/base_link_0"
+LEFT_WHEEL = "/meshcat/wmm/robots/paper_wmm/left_wheel_joint/left_wheel_0"
 
 
 def decode_html(path: Path) -> list[dict]:
@@ -68,6 +70,47 @@ def tracks_by_path(animation: dict) -> dict[str, dict[str, dict]]:
     return out
 
 
+def static_transforms(commands: list[dict]) -> dict[str, np.ndarray]:
+    """The last ``set_transform`` of each path, as a 4 x 4 matrix."""
+    out = {}
+    for c in commands:
+        if c["type"] == "set_transform":
+            out[c["path"]] = floats(c["matrix"]).reshape(4, 4).T.astype(float)
+    return out
+
+
+def quat_matrix(q) -> np.ndarray:
+    x, y, z, w = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])  # fmt: skip
+
+
+def track_pose(track: dict[str, dict], t: float) -> np.ndarray:
+    """A body's pose at ``t`` as three.js plays its keyframes (linear positions, scipy's slerp)."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    times = floats(track[".position"]["times"]).astype(float)
+    positions = floats(track[".position"]["values"]).reshape(-1, 3)
+    quats = floats(track[".quaternion"]["values"]).reshape(-1, 4)
+    t = float(np.clip(t, times[0], times[-1]))
+    pose = np.eye(4)
+    pose[:3, 3] = [np.interp(t, times, positions[:, k]) for k in range(3)]
+    if len(times) == 1:
+        pose[:3, :3] = quat_matrix(quats[0])
+    else:
+        pose[:3, :3] = Slerp(times, Rotation.from_quat(quats))([t]).as_matrix()[0]
+    return pose
+
+
+def geometry_pose(commands: list[dict], animation: dict, path: str, t: float) -> np.ndarray:
+    """World pose of the geometry node ``path`` at ``t``: its body's track, then its placement."""
+    body = path.rsplit("/", 1)[0]
+    return track_pose(tracks_by_path(animation)[body], t) @ static_transforms(commands)[path]
+
+
 def synthetic_log(robot: WMM, duration: float, dt: float = 0.01, y0: float = 0.0) -> Log:
     """A log of the base driving a circle arc while every arm joint swings (no controller)."""
     t = np.arange(round(duration / dt) + 1) * dt
@@ -107,62 +150,65 @@ def test_export_is_one_offline_file_under_3_mb(s2_html):
     assert "MeshCat.Viewer" in text and "DecompressionStream" in text
 
 
-def test_every_visual_is_embedded_once_and_animated(s2_html, paper_robot):
+def test_every_visual_is_embedded_once_and_one_track_per_body(s2_html, paper_robot):
     commands = decode_html(s2_html[0])
     visuals = [c["path"] for c in commands if c["type"] == "set_object" and "/robots/" in c["path"]]
     assert len(visuals) == len(set(visuals)) == 8  # base (2), arm base, 2 links, tool, 2 wheels
     (animation,) = [c for c in commands if c["type"] == "set_animation"]
     assert commands[-1] is animation
     tracks = tracks_by_path(animation)
-    for path in visuals:
-        assert {".position", ".quaternion"} <= set(tracks[path])
+    bodies = {path.rsplit("/", 1)[0] for path in visuals}
+    assert len(bodies) < len(visuals)  # the chassis and the arm base share the base's track
+    for body in bodies:
+        assert {".position", ".quaternion"} == set(tracks[body])
+    animated = {p for p in tracks if p.startswith("/meshcat/wmm/robots/")}
+    assert animated == bodies  # no geometry has a track of its own
 
 
-def test_animation_is_decimated_to_the_fps(s2_html, scenario2_log):
+def test_keyframes_are_frames_of_the_fps_and_only_those_the_motion_needs(s2_html, scenario2_log):
     (animation,) = [c for c in decode_html(s2_html[0]) if c["type"] == "set_animation"]
-    track = tracks_by_path(animation)["/meshcat/wmm/robots/paper_wmm/visuals/base_link_0"]
-    times = floats(track[".position"]["times"])
+    track = tracks_by_path(animation)["/meshcat/wmm/robots/paper_wmm/root_joint"]
+    times = floats(track[".position"]["times"]).astype(float)
     duration = scenario2_log.t[-1]
-    assert len(times) == math.floor(duration * FPS + 1e-9) + 1 + (duration * FPS % 1 > 1e-6)
-    assert np.allclose(np.diff(times)[:-1], 1 / FPS, atol=1e-5)
+    frames = np.arange(math.floor(duration * FPS + 1e-9) + 1) / FPS
+    frames = np.append(frames, duration) if frames[-1] < duration - 1e-9 else frames
     assert times[0] == 0 and times[-1] == pytest.approx(duration, abs=1e-4)
+    assert np.abs(times[:, None] - frames[None, :]).min(axis=1).max() < 1e-5  # every key a frame
+    assert len(times) < 0.5 * len(frames)
 
 
-def test_chassis_follows_the_logged_base_pose(s2_html, scenario2_log):
-    # The chassis box's origin is 0.12 m ahead of the axle centre and 0.07 m up (paper_wmm.urdf).
+def test_chassis_follows_the_logged_base_pose_between_keyframes(s2_html, scenario2_log):
+    # The chassis box's origin is 0.12 m ahead of the axle centre and 0.07 m up (paper_wmm.urdf);
+    # checked at every frame of the animation, most of them interpolated by the player.
     log = scenario2_log
-    (animation,) = [c for c in decode_html(s2_html[0]) if c["type"] == "set_animation"]
-    track = tracks_by_path(animation)["/meshcat/wmm/robots/paper_wmm/visuals/base_link_0"]
-    times = floats(track[".position"]["times"])
-    positions = floats(track[".position"]["values"]).reshape(-1, 3)
-    k = np.clip(np.searchsorted(log.t, times + 1e-6, side="right") - 1, 0, log.steps)
-    expected = np.column_stack(
-        [log.x[k] + 0.12 * np.cos(log.phi[k]), log.y[k] + 0.12 * np.sin(log.phi[k]),
-         np.full(len(k), 0.07)]
-    )  # fmt: skip
-    assert np.abs(positions - expected).max() < 1e-5
+    commands = decode_html(s2_html[0])
+    animation = commands[-1]
+    worst = 0.0
+    for t in np.arange(0.0, log.t[-1], 1 / FPS):
+        k = int(np.searchsorted(log.t, t + 1e-6, side="right") - 1)
+        pose = geometry_pose(commands, animation, CHASSIS, t)
+        expected = [
+            log.x[k] + 0.12 * np.cos(log.phi[k]),
+            log.y[k] + 0.12 * np.sin(log.phi[k]),
+            0.07,
+        ]
+        worst = max(worst, float(np.linalg.norm(pose[:3, 3] - expected)))
+    assert worst < 1.2e-3  # the keyframe tolerance (1 mm) and float32
 
 
 def test_wheels_turn_by_the_logged_wheel_angles(s2_html, scenario2_log):
     log = scenario2_log
-    (animation,) = [c for c in decode_html(s2_html[0]) if c["type"] == "set_animation"]
-    track = tracks_by_path(animation)["/meshcat/wmm/robots/paper_wmm/visuals/left_wheel_0"]
-    times = floats(track[".quaternion"]["times"])
-    quats = floats(track[".quaternion"]["values"]).reshape(-1, 4)  # x, y, z, w
-    for j in (0, len(times) // 3, len(times) - 1):
-        k = int(np.searchsorted(log.t, times[j] + 1e-6, side="right") - 1)
-        x, y, z, w = quats[j]
-        rot = np.array([
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ])  # fmt: skip
+    commands = decode_html(s2_html[0])
+    animation = commands[-1]
+    for t in (0.0, 4.0, 8.5, log.t[-1]):
+        k = int(np.searchsorted(log.t, t + 1e-6, side="right") - 1)
+        rot = geometry_pose(commands, animation, LEFT_WHEEL, t)[:3, :3]
         phi, theta = log.phi[k], log.wheel_angles[k, 0]
         rz = np.array([[np.cos(phi), -np.sin(phi), 0], [np.sin(phi), np.cos(phi), 0], [0, 0, 1]])
         ry = np.array([[np.cos(theta), 0, np.sin(theta)], [0, 1, 0],
                        [-np.sin(theta), 0, np.cos(theta)]])  # fmt: skip
         rx = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]])  # the cylinder's rpy = (pi/2, 0, 0)
-        assert np.abs(rot - rz @ ry @ rx).max() < 1e-4
+        assert np.abs(rot - rz @ ry @ rx).max() < 1e-2  # 5 mrad keyframe tolerance
     assert abs(log.wheel_angles[-1, 0]) > 10  # it did turn
 
 
@@ -181,13 +227,13 @@ def test_trail_grows_and_paths_are_drawn(s2_html, scenario2_log):
     assert starts[-1] == pytest.approx(scenario2_log.t[-1], abs=1e-3)
 
 
-def test_lower_fps_gives_fewer_frames_and_a_smaller_file(tmp_path, paper_robot, scenario2_log):
+def test_lower_fps_gives_keyframes_on_a_coarser_grid(tmp_path, paper_robot, scenario2_log):
     path = export_html(paper_robot, scenario2_log, tmp_path / "s2_10.html", fps=10)
     (animation,) = [c for c in decode_html(path) if c["type"] == "set_animation"]
-    track = tracks_by_path(animation)["/meshcat/wmm/robots/paper_wmm/visuals/base_link_0"]
-    assert len(floats(track[".position"]["times"])) == pytest.approx(
-        scenario2_log.t[-1] * 10, abs=2
-    )
+    track = tracks_by_path(animation)["/meshcat/wmm/robots/paper_wmm/root_joint"]
+    times = floats(track[".position"]["times"]).astype(float)
+    on_grid = np.abs(times * 10 - np.round(times * 10)) < 1e-3
+    assert on_grid[:-1].all() and len(times) <= scenario2_log.t[-1] * 10 + 2
 
 
 def test_a_team_is_drawn_with_distinct_names(tmp_path, paper_robot):
@@ -283,24 +329,32 @@ def panda_robot():
     return robot
 
 
-def test_panda_on_a_base_for_20_s_is_under_20_mb(tmp_path, panda_robot):
+def test_panda_on_a_base_for_20_s_is_under_3_mb_with_light_meshes(tmp_path, panda_robot):
+    from wmm_pin.viz.display_mesh import DISPLAY_TRIANGLES
+
     log = synthetic_log(panda_robot, 20.0)
-    start = time.perf_counter()
     path = export_html(panda_robot, log, tmp_path / "panda.html")
-    elapsed = time.perf_counter() - start
-    size = path.stat().st_size
-    print(f"panda on base, 20 s: {size / 1e6:.2f} MB in {elapsed:.2f} s")
-    assert size < 20e6
+    assert path.stat().st_size < 3e6
     commands = decode_html(path)
-    meshes = [
-        c
+    meshes = {
+        c["path"].rsplit("/", 1)[-1]: c["object"]
         for c in commands
-        if c["type"] == "set_object" and c["object"]["object"].get("format") == "dae"
-    ]
+        if c["type"] == "set_object" and "/panda_" in c["path"]
+    }
     assert len(meshes) == 11  # link0..7, hand, two fingers
-    # Each mesh file is in the page once: the two fingers share finger.dae.
-    texts = [b for b in decode_html.blobs if isinstance(b, str)]
-    assert len(texts) == len(set(texts)) == 10
+    for name, obj in meshes.items():
+        if name.startswith(("panda_leftfinger", "panda_rightfinger")):  # 624 triangles: as is
+            assert obj["object"]["format"] == "dae"
+            continue
+        (geometry,) = obj["geometries"]
+        triangles = len(geometry["data"]["index"]["array"].data) // 12
+        assert 100 < triangles <= DISPLAY_TRIANGLES
+        assert len(geometry["data"]["attributes"]["normal"]["array"].data) == len(
+            geometry["data"]["attributes"]["position"]["array"].data
+        )
+    # Each mesh is in the page once: the two fingers share finger.dae.
+    assert len(decode_html.blobs) == len({repr(b) for b in decode_html.blobs})
+    assert sum(isinstance(b, str) for b in decode_html.blobs) == 1
 
 
 def test_package_uris_resolve_from_example_robot_data_and_missing_meshes_are_named(tmp_path):
@@ -308,7 +362,7 @@ def test_package_uris_resolve_from_example_robot_data_and_missing_meshes_are_nam
 
     robot = WMM.from_urdf_string(panda_on_base_urdf(resolve=False), "panda_hand_tcp")
     view = MeshcatView(robot, synthetic_log(robot, 0.5))
-    assert sum("/visuals/panda_" in c.decode("latin-1") for c in view.commands()) >= 11
+    assert sum("/panda_link" in c.decode("latin-1") for c in view.commands()) >= 9
     broken = WMM.from_urdf_string(
         panda_on_base_urdf(resolve=False).replace("package://example-robot-data", "package://nope"),
         "panda_hand_tcp",

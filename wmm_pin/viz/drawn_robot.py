@@ -183,12 +183,28 @@ def package_dirs(robot: WMM, extra: Sequence[str | Path]) -> list[str]:
 
 
 def visual_geometry(robot: WMM, extra_dirs: Sequence[str | Path]) -> pin.GeometryModel:
-    """The robot's visual geometry (every link, wheels included), meshes loaded."""
+    """The robot's visual geometry (every link, wheels included), meshes loaded.
+
+    The result is shared between calls for the same robot description: do not modify it.
+    """
     dirs = package_dirs(robot, extra_dirs)
+    model = robot.full_model
+    key = (robot.info.xml, tuple(dirs), tuple(model.names), model.nq)
+    cached = _GEOMETRY.get(key)
+    if cached is not None:  # a team of identical robots loads its meshes once
+        return cached
     try:
-        return pin.buildGeomFromUrdfString(robot.full_model, robot.info.xml, pin.VISUAL, None, dirs)
+        geometry = pin.buildGeomFromUrdfString(model, robot.info.xml, pin.VISUAL, None, dirs)
     except (RuntimeError, ValueError) as exc:
         raise ViewerError(
             f"{robot.source}: cannot load the visual geometry ({exc}); searched {dirs}, pass "
             "package_dirs= for package:// meshes"
         ) from None
+    if len(_GEOMETRY) >= 8:
+        _GEOMETRY.pop(next(iter(_GEOMETRY)))
+    _GEOMETRY[key] = geometry
+    return geometry
+
+
+#: Visual geometry already loaded, by URDF text, mesh folders and model (never mutated).
+_GEOMETRY: dict[tuple, pin.GeometryModel] = {}
