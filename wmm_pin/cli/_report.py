@@ -12,7 +12,7 @@ import argparse
 from pathlib import Path
 
 from wmm_pin.cli._output import ProgressBar, report_stream, write_json
-from wmm_pin.cli._view import add_view_arguments, show
+from wmm_pin.cli._view import add_view_arguments, check_view_arguments, show
 
 #: The paper's figure numbers of each scenario's path, velocity and error figures.
 PAPER_FIGURES = {"1": (6, 7, 8), "2": (9, 10, 11)}
@@ -53,6 +53,7 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
     """Run ``exp``, print its summary and write what the flags ask for."""
     from wmm_pin.experiments import TeamResult, run_experiment
 
+    check_view_arguments(args)  # before the run, not after it
     bar = ProgressBar(label)
     try:
         result = run_experiment(exp, progress=bar)

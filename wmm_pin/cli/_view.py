@@ -61,6 +61,19 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def check_view_arguments(args: argparse.Namespace) -> None:
+    """Reject a bad ``--camera``, ``--port`` or ``--replay-speed`` (:class:`WmmError`)."""
+    if not args.view and not args.html:
+        return
+    from wmm_pin.viz.camera import Camera
+    from wmm_pin.viz.meshcat_server import check_port
+
+    Camera.parse(args.camera)
+    check_port(args.port)
+    if not (args.replay_speed > 0):
+        raise InvalidParameter("replay_speed", f"must be positive, got {args.replay_speed}")
+
+
 def show(
     args: argparse.Namespace,
     robots: Sequence[WMM],
@@ -83,14 +96,11 @@ def show(
     if not args.view and not args.html:
         return
     from wmm_pin.viz.camera import Camera
-    from wmm_pin.viz.meshcat_server import MeshcatServer, check_port
+    from wmm_pin.viz.meshcat_server import MeshcatServer
     from wmm_pin.viz.meshcat_view import MeshcatView
 
-    camera = Camera.parse(getattr(args, "camera", None))
-
-    if not (args.replay_speed > 0):
-        raise InvalidParameter("replay_speed", f"must be positive, got {args.replay_speed}")
-    check_port(args.port)
+    check_view_arguments(args)
+    camera = Camera.parse(args.camera)
     if args.html:
         start = time.perf_counter()
         view = MeshcatView(list(robots), list(logs), camera=camera)
