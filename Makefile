@@ -37,14 +37,22 @@ browser:
 test: lint browser
 	$(BIN)/python -m pytest -q -n 2
 
-# The README's pictures: the paper's figures as the project draws them, and a Meshcat view of
-# Scenario 2 (its HTML animation screenshot in headless Chromium, paused at 6 s).
+# The README's pictures: the paper's figures as the project draws them, and Meshcat views (the
+# HTML animations the commands write, screenshot in headless Chromium at a time of clear motion):
+# Scenario 2, a Panda on the mobile base drawing a circle, three Pandas carrying the plate, and
+# PAL's TIAGo (example-robot-data's URDF) following a line.
 IMG ?= docs/img
-figures: $(VENV)/.test-installed
+SHOT := $(BIN)/python -m wmm_pin.viz.screenshot --width 960 --height 540
+figures: $(VENV)/.test-installed browser
 	$(BIN)/wmm scenario 1 --plots $(IMG)/scenario_1
 	$(BIN)/wmm scenario 2 --plots $(IMG)/scenario_2 --html $(OUT)/scenario_2.html
-	$(BIN)/python -m wmm_pin.viz.screenshot $(OUT)/scenario_2.html $(IMG)/meshcat_scenario_2.png \
-		--time 6 --width 960 --height 540
+	$(SHOT) $(OUT)/scenario_2.html $(IMG)/meshcat_scenario_2.png --time 6
+	$(BIN)/wmm track --arm panda --path circle --html $(OUT)/panda_circle.html
+	$(SHOT) $(OUT)/panda_circle.html $(IMG)/meshcat_panda_circle.png --time 6
+	$(BIN)/wmm team --robots 3 --payload plate --path s-curve --html $(OUT)/team_plate.html
+	$(SHOT) $(OUT)/team_plate.html $(IMG)/meshcat_team_plate.png --time 8
+	$(BIN)/wmm track --robot tiago --path line --html $(OUT)/tiago_line.html
+	$(SHOT) $(OUT)/tiago_line.html $(IMG)/meshcat_tiago_line.png --time 12
 
 clean:
 	rm -rf $(OUT) .pytest_cache build *.egg-info

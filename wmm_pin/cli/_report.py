@@ -71,9 +71,10 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
     if isinstance(result, TeamResult):
         team, log = result.team, result.log
         show(args, team.robots, log.robots, setup=lambda view: draw_payload(view, team, log),
-             file=out)  # fmt: skip
+             file=out, save_log=lambda path: _save_log(result, str(path)))  # fmt: skip
     else:
-        show(args, [result.robot], [result.log], file=out)
+        show(args, [result.robot], [result.log], file=out,
+             save_log=lambda path: _save_log(result, str(path)))  # fmt: skip
     return 0
 
 

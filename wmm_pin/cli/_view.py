@@ -14,6 +14,7 @@ import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from wmm_pin.errors import InvalidParameter
@@ -81,6 +82,7 @@ def show(
     *,
     setup: Callable[[object], None] | None = None,
     file: TextIO | None = None,
+    save_log: Callable[[Path], Path] | None = None,
 ) -> None:
     """Export and/or view the run(s) as the options ask; nothing without ``--view``/``--html``.
 
@@ -91,6 +93,8 @@ def show(
         setup: Called with each :class:`~wmm_pin.viz.meshcat_view.MeshcatView` before it is
             exported or served, to add objects (a payload box, grasp frames).
         file: Where the messages go (standard output by default).
+        save_log: Writes the full-rate log to the path given; with ``--html`` it is called with
+            the page's path ending in ``.npz`` (the page holds only the animation's keyframes).
     """
     file = file or sys.stdout
     if not args.view and not args.html:
@@ -110,6 +114,9 @@ def show(
         elapsed = time.perf_counter() - start
         size = path.stat().st_size
         print(f"wrote {path} ({size / 1e6:.2f} MB in {elapsed:.2f} s)", file=file, flush=True)
+        if save_log is not None:
+            beside = save_log(path.with_suffix(".npz"))
+            print(f"wrote {beside} (the full-rate log beside the page)", file=file, flush=True)
     if not args.view:
         return
     # Ctrl-C and SIGTERM both stop the server, even where SIGINT was ignored (a background job).

@@ -19,6 +19,8 @@ import pinocchio as pin
 
 #: Largest number of triangles a mesh is drawn with; heavier meshes are clustered down.
 DISPLAY_TRIANGLES = 2000
+#: Edges sharper than this [rad] are drawn sharp (their vertices get the faces' normals).
+CREASE_ANGLE = math.radians(50.0)
 
 _CACHE: dict[tuple, DisplayMesh] = {}
 
@@ -125,6 +127,30 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return normals
 
 
+def creased(
+    vertices: np.ndarray, faces: np.ndarray, crease: float = CREASE_ANGLE
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices, faces and normals where edges sharper than ``crease`` [rad] stay sharp.
+
+    A face corner takes its vertex's smooth normal (:func:`vertex_normals`) when that is within
+    ``crease`` of the face's own normal, else the face normal on a vertex of its own.
+    """
+    smooth = vertex_normals(vertices, faces)
+    a, b, c = (vertices[faces[:, k]] for k in range(3))
+    flat = np.cross(b - a, c - a)
+    flat /= np.maximum(np.linalg.norm(flat, axis=1, keepdims=True), 1e-300)
+    sharp = np.einsum("fkj,fj->fk", smooth[faces], flat) < math.cos(crease)
+    corner_ids = len(vertices) + np.arange(faces.size).reshape(faces.shape)
+    keys = np.where(sharp, corner_ids, faces)
+    used, new_faces = np.unique(keys, return_inverse=True)
+    new_faces = new_faces.reshape(faces.shape)
+    is_corner = used >= len(vertices)
+    corner = np.clip(used - len(vertices), 0, faces.size - 1)
+    source = np.where(is_corner, faces.reshape(-1)[corner], used)
+    normals = np.where(is_corner[:, None], np.repeat(flat, 3, axis=0)[corner], smooth[source])
+    return vertices[source], new_faces, normals
+
+
 def display_mesh(obj: pin.GeometryObject, budget: int = DISPLAY_TRIANGLES) -> DisplayMesh | None:
     """A copy of ``obj``'s mesh with at most ``budget`` triangles, or ``None`` if it is lighter.
 
@@ -143,6 +169,6 @@ def display_mesh(obj: pin.GeometryObject, budget: int = DISPLAY_TRIANGLES) -> Di
     if arrays is None:
         return None
     vertices, faces = cluster(*arrays, budget)
-    mesh = DisplayMesh(vertices, faces, vertex_normals(vertices, faces))
+    mesh = DisplayMesh(*creased(vertices, faces))
     _CACHE[key] = mesh
     return mesh

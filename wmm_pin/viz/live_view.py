@@ -4,8 +4,8 @@ Pass ``LiveView(view)`` in ``observers=`` of :func:`wmm_pin.sim.simulate` (or
 :func:`multi.team_sim.simulate_team`): every ``1 / fps`` of simulated time it draws the robots at
 their true state, with their wheels at their real angles and the end-effector trail so far, the
 camera framed as the view's :class:`~wmm_pin.viz.camera.Camera` asks (``follow`` keeps the robots
-centred), and with ``speed`` set it waits so that the run goes no faster than ``speed`` times real time. The
-controller and the log are untouched.
+centred), and with ``speed`` set it waits so that the run goes no faster than ``speed`` times
+real time. The controller and the log are untouched.
 """
 
 from __future__ import annotations

@@ -192,7 +192,8 @@ body {{ margin: 0; }}
 // wmm-pin: the scene is a gzip-compressed stream of records: kind (uint8), length (uint32,
 // little endian), payload. Kind 0 is a msgpack meshcat command, 1 a JSON command whose
 // {{"$blob": i}} values point to blob i, 2 a text blob, 3 a binary blob (its first byte is the
-// msgpack extension code of its typed array). "#t=SECONDS" opens the animation paused there.
+// msgpack extension code of its typed array). "#t=SECONDS" opens the animation paused there;
+// "#t=SECONDS&still" also hides meshcat's controls (for a picture).
 (async function () {{
   const status = document.getElementById("wmm-status");
   const viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
@@ -238,6 +239,9 @@ body {{ margin: 0; }}
     if (seek) {{
       viewer.animator.pause();
       viewer.animator.seek(parseFloat(seek[1]));
+    }}
+    if (/(?:^#|&)still(?:&|$)/.test(window.location.hash)) {{
+      for (const gui of document.querySelectorAll(".dg.main")) gui.style.display = "none";
     }}
     status.textContent = "";
     document.body.dataset.wmmCommands = String(count);

@@ -49,7 +49,7 @@ def find_browser() -> str | None:
     return None
 
 
-def _target(page: str | Path, time: float) -> str:
+def _target(page: str | Path, time: float, still: bool = False) -> str:
     """The address to open: an ``http(s)://`` URL as given, a file paused at ``time``."""
     text = str(page)
     if text.startswith(("http://", "https://")):
@@ -57,7 +57,7 @@ def _target(page: str | Path, time: float) -> str:
     path = Path(page).resolve()
     if not path.is_file():
         raise InvalidParameter("html", f"no such file: {path}")
-    return f"{path.as_uri()}#t={time:.6f}"
+    return f"{path.as_uri()}#t={time:.6f}" + ("&still" if still else "")
 
 
 def _run(
@@ -87,6 +87,7 @@ def screenshot(
     browser: str | None = None,
     budget_ms: int = 5000,
     timeout: float = 60.0,
+    controls: bool = True,
 ) -> Path:
     """Open ``html`` paused at ``time`` and save what the browser draws.
 
@@ -99,6 +100,7 @@ def screenshot(
         browser: Chromium executable (default: :func:`find_browser`).
         budget_ms: Virtual time the page gets to load and render [ms].
         timeout: Wall-clock limit for the browser [s].
+        controls: Show meshcat's controls panel (hidden for the README's pictures).
 
     Returns:
         The path written.
@@ -109,7 +111,7 @@ def screenshot(
     """
     if not time >= 0:
         raise InvalidParameter("time", f"must be >= 0, got {time}")
-    target = _target(html, time)
+    target = _target(html, time, still=not controls)
     png = Path(png).resolve()
     png.parent.mkdir(parents=True, exist_ok=True)
     extra = [
@@ -149,9 +151,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--time", type=float, default=0.0, help="playback time [s]")
     parser.add_argument("--width", type=int, default=800)
     parser.add_argument("--height", type=int, default=600)
+    parser.add_argument("--controls", action="store_true", help="keep meshcat's controls panel")
     args = parser.parse_args(argv)
     try:
-        path = screenshot(args.html, args.png, args.time, size=(args.width, args.height))
+        path = screenshot(
+            args.html, args.png, args.time, size=(args.width, args.height), controls=args.controls
+        )
     except (InvalidParameter, ViewerError) as exc:
         print(f"screenshot: error: {exc}", file=sys.stderr)
         return 2
