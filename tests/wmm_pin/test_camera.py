@@ -193,3 +193,28 @@ def test_keyframes_replay_the_motion_within_the_tolerances():
     assert (slerped.inv() * rotations).magnitude().max() <= ANGLE_TOL + 1e-9
     still = keyframes(times, np.zeros_like(positions), np.tile([0, 0, 0, 1.0], (len(times), 1)))
     assert list(still) == [0, len(times) - 1]
+
+
+def test_the_live_view_follows_the_running_robot(paper_robot):
+    from controllers.sliding_mode import SlidingModeTracker
+    from wmm_pin.scenarios import scenario
+    from wmm_pin.sim import simulate
+    from wmm_pin.trajectory import PostureTrajectory
+    from wmm_pin.viz.live_view import LiveView
+    from wmm_pin.viz.meshcat_view import MeshcatView
+
+    scen = scenario("2")
+    trajectory = PostureTrajectory(paper_robot, scen.start, scen.goal)
+    view = MeshcatView(paper_robot)
+    live = LiveView(view, fps=10, speed=None)
+    log = simulate(paper_robot, SlidingModeTracker(paper_robot), trajectory, duration=4.0,
+                   observers=[live])  # fmt: skip
+    import umsgpack
+
+    shifts = [umsgpack.unpackb(c) for c in view.commands()]
+    shifts = [c for c in shifts if c["type"] == "set_transform" and c["path"] == "/meshcat"]
+    shift = np.frombuffer(shifts[-1]["matrix"].data, dtype="<f4").reshape(4, 4).T
+    centre = -shift[:3, 3]
+    # the last frame drawn is the last sample of the run: the scene is centred on the robot
+    assert np.linalg.norm(centre[:2] - [log.x[-1], log.y[-1]]) < 0.5
+    assert np.linalg.norm(centre[:2] - [log.x[0], log.y[0]]) > 0.5

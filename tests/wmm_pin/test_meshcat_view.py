@@ -393,3 +393,6 @@ def test_wmm_scenario_2_html_writes_the_animation(tmp_path):
     assert f"wrote {target}" in result.stdout
     commands = decode_html(target)
     assert commands[-1]["type"] == "set_animation"
+    beside = Log.load_npz(target.with_suffix(".npz"))  # the full-rate log, not in the page
+    assert f"wrote {target.with_suffix('.npz')}" in result.stdout
+    assert beside.dt == pytest.approx(1e-3) and beside.t[-1] > 12.0
