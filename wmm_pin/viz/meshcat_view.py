@@ -63,7 +63,7 @@ from wmm_pin.viz.meshcat_scene import (
     write_html,
 )
 from wmm_pin.viz.scene_objects import SceneObjects
-from wmm_pin.viz.scene_parts import path_objects, trail_pieces
+from wmm_pin.viz.scene_parts import floor_grid, path_objects, trail_pieces
 
 __all__ = ["MeshcatView", "export_html"]
 
@@ -122,6 +122,11 @@ class MeshcatView(SceneObjects):
             names.add(name)
             self._drawn.append(DrawnRobot(robot, self._vis, f"wmm/robots/{name}", package_dirs))
         self._trails: list[list[tuple[str, float]]] = []  # per robot: (path, visible from)
+        logs_xy = [(log.x, log.y) for log in self.logs or []]
+        xs = np.concatenate([x for x, _ in logs_xy] or [np.zeros(1)])
+        ys = np.concatenate([y for _, y in logs_xy] or [np.zeros(1)])
+        self._vis["wmm/floor"].set_object(floor_grid(xs, ys))
+        self._recorder.send(set_property_command("/Grid", "visible", False))
         if self.logs is not None:
             for drawn, log in zip(self._drawn, self.logs, strict=True):
                 self._draw_paths(drawn, log)

@@ -17,6 +17,10 @@ EE_TRAIL_COLOR = 0xD62828
 BASE_PATH_WIDTH = 0.02
 #: The end-effector trail becomes visible in pieces of this duration [s].
 TRAIL_PIECE = 0.25
+#: Floor grid: spacing [m], margin around the run [m] and colour.
+GRID_SPACING = 0.5
+GRID_MARGIN = 3.0
+GRID_COLOR = 0x9AA5B1
 
 
 def path_objects(log: Log) -> list[tuple[str, mg.Object]]:
@@ -49,6 +53,31 @@ def trail_pieces(log: Log) -> list[tuple[mg.Line, float]]:
         line = mg.Line(mg.PointsGeometry(points.T), mg.LineBasicMaterial(color=EE_TRAIL_COLOR))
         pieces.append((line, float(log.t[stop])))
     return pieces
+
+
+def floor_grid(xs: np.ndarray, ys: np.ndarray) -> mg.LineSegments:
+    """A floor grid of :data:`GRID_SPACING` around the points (``xs``, ``ys``) [m].
+
+    Drawn in pieces one spacing long: headless Chromium's software renderer drops a whole line
+    that has an end behind the camera, which for meshcat's own 20 m grid is every line near a
+    close camera.
+    """
+    finite = np.isfinite(xs) & np.isfinite(ys)
+    xs, ys = (xs[finite], ys[finite]) if finite.any() else (np.zeros(1), np.zeros(1))
+    lo = np.floor((np.array([xs.min(), ys.min()]) - GRID_MARGIN) / GRID_SPACING) * GRID_SPACING
+    hi = np.ceil((np.array([xs.max(), ys.max()]) + GRID_MARGIN) / GRID_SPACING) * GRID_SPACING
+    gx = np.arange(lo[0], hi[0] + 1e-9, GRID_SPACING)
+    gy = np.arange(lo[1], hi[1] + 1e-9, GRID_SPACING)
+    a, b = np.meshgrid(gx[:-1], gy, indexing="ij")  # pieces along x at every y
+    c, d = np.meshgrid(gx, gy[:-1], indexing="ij")  # pieces along y at every x
+    starts = np.vstack([np.column_stack([a.ravel(), b.ravel()]),
+                        np.column_stack([c.ravel(), d.ravel()])])  # fmt: skip
+    steps = np.vstack([np.tile([GRID_SPACING, 0.0], (a.size, 1)),
+                       np.tile([0.0, GRID_SPACING], (c.size, 1))])  # fmt: skip
+    ends = np.empty((2 * len(starts), 3))
+    ends[0::2, :2], ends[1::2, :2] = starts, starts + steps
+    ends[:, 2] = 0.0
+    return mg.LineSegments(mg.PointsGeometry(ends.T), mg.LineBasicMaterial(color=GRID_COLOR))
 
 
 def frame_triad(length: float) -> mg.LineSegments:
