@@ -85,7 +85,7 @@ def screenshot(
     *,
     size: tuple[int, int] = (800, 600),
     browser: str | None = None,
-    budget_ms: int = 5000,
+    budget_ms: int = 20000,
     timeout: float = 60.0,
     controls: bool = True,
 ) -> Path:
@@ -98,7 +98,9 @@ def screenshot(
         time: Playback time [s].
         size: Window (width, height) [px].
         browser: Chromium executable (default: :func:`find_browser`).
-        budget_ms: Virtual time the page gets to load and render [ms].
+        budget_ms: Virtual time the page gets to load and render [ms]. Chromium waits for
+            the page rather than shooting it when the budget runs out first, which a loaded
+            machine makes likely with a few seconds; a long budget costs little.
         timeout: Wall-clock limit for the browser [s].
         controls: Show meshcat's controls panel (hidden for the README's pictures).
 
@@ -130,7 +132,7 @@ def page_dom(
     time: float = 0.0,
     *,
     browser: str | None = None,
-    budget_ms: int = 5000,
+    budget_ms: int = 20000,
     timeout: float = 60.0,
 ) -> str:
     """The page's DOM once it has loaded and run (``--dump-dom``), to check what it built.
