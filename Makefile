@@ -55,4 +55,4 @@ figures: $(VENV)/.test-installed browser
 	$(SHOT) $(OUT)/tiago_line.html $(IMG)/meshcat_tiago_line.png --time 12
 
 clean:
-	rm -rf $(OUT) .pytest_cache build *.egg-info
+	rm -rf $(OUT) .pytest_cache build dist *.egg-info
