@@ -12,7 +12,7 @@ import argparse
 from pathlib import Path
 
 from wmm_pin.cli._output import ProgressBar, report_stream, write_json
-from wmm_pin.cli._view import add_view_arguments, show
+from wmm_pin.cli._view import add_view_arguments, check_view_arguments, show
 
 #: The paper's figure numbers of each scenario's path, velocity and error figures.
 PAPER_FIGURES = {"1": (6, 7, 8), "2": (9, 10, 11)}
@@ -54,6 +54,7 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
     from wmm_pin.experiments import TeamResult, run_experiment
     from wmm_pin.experiments.collisions import scene_of
 
+    check_view_arguments(args)  # before the run, not after it
     bar = ProgressBar(label)
     try:
         result = run_experiment(exp, progress=bar)
@@ -77,10 +78,11 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
             draw_payload(view, team, log)
             draw_scene(view, scene)
 
-        show(args, team.robots, log.robots, setup=setup, file=out)
+        show(args, team.robots, log.robots, setup=setup, file=out,
+             save_log=lambda path: _save_log(result, str(path)))  # fmt: skip
     else:
         show(args, [result.robot], [result.log], setup=lambda view: draw_scene(view, scene),
-             file=out)  # fmt: skip
+             file=out, save_log=lambda path: _save_log(result, str(path)))  # fmt: skip
     return 0
 
 

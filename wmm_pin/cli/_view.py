@@ -1,4 +1,4 @@
-"""Viewing options shared by the run commands: ``--view``, ``--port``, ``--html``, ``--fps``.
+"""Viewing options shared by the run commands: ``--view``, ``--html``, ``--camera`` and more.
 
 A run command adds them with :func:`add_view_arguments` and, after its run, calls
 :func:`show` with its robots and logs::
@@ -14,6 +14,7 @@ import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from wmm_pin.errors import InvalidParameter
@@ -24,7 +25,7 @@ if TYPE_CHECKING:
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--view``, ``--port``, ``--replay-speed``, ``--html`` and ``--fps`` to ``parser``."""
+    """Add ``--view``, ``--port``, ``--replay-speed``, ``--html``, ``--fps``, ``--camera``."""
     group = parser.add_argument_group("viewing")
     group.add_argument(
         "--view",
@@ -50,6 +51,28 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--fps", type=float, default=30.0, help="frame rate of the animation and of --view"
     )
+    group.add_argument(
+        "--camera",
+        nargs="+",
+        metavar="MODE",
+        default=None,
+        help="framing of --html and --view: follow (default: keeps the robots centred as they "
+        "move), overview (the whole run at once) or fixed X Y Z TX TY TZ (camera position and "
+        "target [m])",
+    )
+
+
+def check_view_arguments(args: argparse.Namespace) -> None:
+    """Reject a bad ``--camera``, ``--port`` or ``--replay-speed`` (:class:`WmmError`)."""
+    if not args.view and not args.html:
+        return
+    from wmm_pin.viz.camera import Camera
+    from wmm_pin.viz.meshcat_server import check_port
+
+    Camera.parse(args.camera)
+    check_port(args.port)
+    if not (args.replay_speed > 0):
+        raise InvalidParameter("replay_speed", f"must be positive, got {args.replay_speed}")
 
 
 def show(
@@ -59,6 +82,7 @@ def show(
     *,
     setup: Callable[[object], None] | None = None,
     file: TextIO | None = None,
+    save_log: Callable[[Path], Path] | None = None,
 ) -> None:
     """Export and/or view the run(s) as the options ask; nothing without ``--view``/``--html``.
 
@@ -69,25 +93,30 @@ def show(
         setup: Called with each :class:`~wmm_pin.viz.meshcat_view.MeshcatView` before it is
             exported or served, to add objects (a payload box, grasp frames).
         file: Where the messages go (standard output by default).
+        save_log: Writes the full-rate log to the path given; with ``--html`` it is called with
+            the page's path ending in ``.npz`` (the page holds only the animation's keyframes).
     """
     file = file or sys.stdout
     if not args.view and not args.html:
         return
-    from wmm_pin.viz.meshcat_server import MeshcatServer, check_port
+    from wmm_pin.viz.camera import Camera
+    from wmm_pin.viz.meshcat_server import MeshcatServer
     from wmm_pin.viz.meshcat_view import MeshcatView
 
-    if not (args.replay_speed > 0):
-        raise InvalidParameter("replay_speed", f"must be positive, got {args.replay_speed}")
-    check_port(args.port)
+    check_view_arguments(args)
+    camera = Camera.parse(args.camera)
     if args.html:
         start = time.perf_counter()
-        view = MeshcatView(list(robots), list(logs))
+        view = MeshcatView(list(robots), list(logs), camera=camera)
         if setup is not None:
             setup(view)
         path = view.export_html(args.html, args.fps)
         elapsed = time.perf_counter() - start
         size = path.stat().st_size
         print(f"wrote {path} ({size / 1e6:.2f} MB in {elapsed:.2f} s)", file=file, flush=True)
+        if save_log is not None:
+            beside = save_log(path.with_suffix(".npz"))
+            print(f"wrote {beside} (the full-rate log beside the page)", file=file, flush=True)
     if not args.view:
         return
     # Ctrl-C and SIGTERM both stop the server, even where SIGINT was ignored (a background job).
@@ -101,7 +130,7 @@ def show(
                 file=file,
                 flush=True,
             )
-            view = MeshcatView(list(robots), list(logs), server=server)
+            view = MeshcatView(list(robots), list(logs), server=server, camera=camera)
             if setup is not None:
                 setup(view)
             view.upload_animation(args.fps, play=False)
