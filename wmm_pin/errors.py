@@ -57,6 +57,14 @@ class URDFNotFound(InvalidURDF, FileNotFoundError):
     """The URDF file does not exist."""
 
 
+class MeshRefused(InvalidURDF):
+    """A mesh or texture a URDF names may not be read (see :mod:`wmm_pin.meshes`).
+
+    It lies outside the URDF's folder and the package roots, is no regular file, is too large,
+    or has an unknown format; nothing has opened it.
+    """
+
+
 class NoWheelsFound(InvalidURDF):
     """The base has no pair of wheel joints to drive it."""
 

@@ -1,57 +1,233 @@
-"""Mesh files named by a URDF: where on disk they are."""
+"""Mesh files named by a URDF: where on disk they are, and whether they may be read.
+
+Robot descriptions come from the internet: a URDF (or a ``.dae`` it names) may point at any
+file on disk, and whatever a loader reads can end up in a shared HTML page. Every file read on
+behalf of a URDF (meshes for the viewer, the HTML export, the wheel radius, collision
+geometry, and the textures inside ``.dae`` and ``.obj`` meshes) goes through
+:func:`mesh_file`, the one gate. A file may be read only when, symbolic links resolved, it lies
+under
+
+- the URDF's own folder (for a mounted robot, the arm's and the base's folders), or
+- a package root: the folders given by the caller (``package_dirs=``, ``--package-dir``),
+  those in :data:`PACKAGE_ROOTS` (settable), the entries of ``ROS_PACKAGE_PATH`` and
+  example-robot-data's ``share`` folder;
+
+and when it is a regular file (no device, fifo or folder) of at most :data:`MAX_MESH_BYTES`
+with a known mesh format. ``package://pkg/rest`` is ``root/pkg/rest`` for a folder ``root``
+above (or a package root named ``pkg``), and must stay inside ``root/pkg``. Anything else is
+:class:`~wmm_pin.errors.MeshRefused`, raised before any loader opens the file.
+"""
 
 from __future__ import annotations
 
 import logging
 import os
+import stat
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+from urllib.parse import unquote
+
+from wmm_pin.errors import MeshRefused
 
 logger = logging.getLogger(__name__)
 
+#: Largest mesh or texture file read on behalf of a URDF [bytes].
+MAX_MESH_BYTES = 64 * 1024 * 1024
+#: Mesh formats that may be read (what Pinocchio's viewer and coal load).
+MESH_SUFFIXES = (".stl", ".dae", ".obj", ".ply")
+#: Package roots every lookup may read from, besides the caller's (settable: a plain list).
+PACKAGE_ROOTS: list[str | Path] = []
 
-def mesh_candidates(uri: str, urdf_file: Path | None) -> list[Path]:
-    """Where a mesh ``filename`` of a URDF may be on disk, most likely first.
 
-    ``package://pkg/rest`` is looked up in the ancestors of the URDF's folder (one named ``pkg``,
-    or one holding a ``pkg`` folder), then in ``ROS_PACKAGE_PATH``; ``file://`` and relative
-    paths are taken relative to the URDF's folder.
+def package_roots(extra: Iterable[str | Path] = ()) -> list[Path]:
+    """The package roots, in order.
+
+    ``extra``, :data:`PACKAGE_ROOTS`, ``ROS_PACKAGE_PATH`` and example-robot-data's ``share``
+    folder (when installed).
     """
-    candidates: list[Path] = []
-    folder = urdf_file.parent if urdf_file is not None else None
+    roots = [Path(p) for p in extra] + [Path(p) for p in PACKAGE_ROOTS]
+    roots += [Path(e) for e in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if e]
+    try:
+        import example_robot_data
+
+        robots = Path(example_robot_data.getModelPath("panda_description/urdf/panda.urdf"))
+        roots.append(robots.resolve().parents[1])  # .../share, holding example-robot-data
+    except (ImportError, OSError, ValueError, IndexError):  # example-robot-data is optional
+        pass
+    return roots
+
+
+def mesh_candidates(
+    uri: str, folders: Sequence[Path], roots: Sequence[Path]
+) -> list[tuple[Path, Path]]:
+    """Where a mesh ``filename`` may be on disk, with the folder it must stay in.
+
+    Args:
+        uri: The ``filename`` of a ``<mesh>``.
+        folders: The URDF's folder(s); relative names are taken from the first.
+        roots: The package roots.
+
+    Returns:
+        ``(candidate, confinement)`` pairs, most likely first.
+    """
     if uri.startswith("package://"):
         package, _, rest = uri[len("package://") :].partition("/")
-        roots = list(folder.parents) if folder is not None else []
-        if folder is not None:
-            roots.insert(0, folder)
-        for ancestor in roots:
-            if ancestor.name == package:
-                candidates.append(ancestor / rest)
-            candidates.append(ancestor / package / rest)
-        for entry in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep):
-            if entry:
-                candidates.append(Path(entry) / package / rest)
+        if package in ("", ".", "..") or "\\" in package or not rest:
+            return []
+        out = []
+        for root in [*folders, *roots]:
+            out.append((root / package / rest, root / package))
+            if root.name == package:
+                out.append((root / rest, root))
+        return out
+    local = unquote(uri[len("file://") :]) if uri.startswith("file://") else uri
+    path = Path(local)
+    if path.is_absolute():
+        return [(path, base) for base in [*folders, *roots]]
+    return [(folders[0] / path, folders[0])] if folders else []
+
+
+def mesh_file(
+    uri: str, folders: Sequence[str | Path], package_dirs: Iterable[str | Path] = ()
+) -> Path | None:
+    """The gate: the file a mesh ``filename`` names, once checked that it may be read.
+
+    Args:
+        uri: The ``filename`` of a ``<mesh>`` (``package://``, ``file://``, a path).
+        folders: The URDF's folder(s) (none for a URDF given as text).
+        package_dirs: Package roots given by the caller (see :func:`package_roots`).
+
+    Returns:
+        The resolved absolute path, or ``None`` when no candidate exists.
+
+    Raises:
+        MeshRefused: The file exists outside the allowed folders, is not a regular file, is
+            too large, has an unknown format, or names a texture that is refused.
+    """
+    folder_paths = [Path(f) for f in folders]
+    found = False
+    for candidate, inside in mesh_candidates(uri, folder_paths, package_roots(package_dirs)):
+        try:
+            if not os.path.lexists(candidate):
+                continue
+            found = True
+            resolved = candidate.resolve()
+            if resolved.is_relative_to(inside.resolve()):
+                _check_file(resolved, uri, "mesh")
+                _check_textures(resolved, uri, [*folder_paths, *package_roots(package_dirs)])
+                return resolved
+        except (OSError, ValueError, RuntimeError):  # a name too long, a symbolic link loop
+            found = True
+    if found:
+        raise MeshRefused(
+            f"mesh {_shown(uri)}: lies outside the URDF's folder and the package roots; "
+            "name its package root (package_dirs=, --package-dir)"
+        )
+    return None
+
+
+def _shown(name: str) -> str:
+    return repr(name if len(name) <= 120 else name[:117] + "...")
+
+
+def _check_file(path: Path, uri: str, what: str) -> None:
+    info = path.stat()
+    if not stat.S_ISREG(info.st_mode):
+        raise MeshRefused(f"{what} {_shown(uri)}: is not a regular file")
+    if info.st_size > MAX_MESH_BYTES:
+        raise MeshRefused(
+            f"{what} {_shown(uri)}: {info.st_size} bytes, over the {MAX_MESH_BYTES} byte limit"
+        )
+    if what == "mesh" and path.suffix.lower() not in MESH_SUFFIXES:
+        raise MeshRefused(
+            f"mesh {_shown(uri)}: unknown mesh format; expected one of {', '.join(MESH_SUFFIXES)}"
+        )
+
+
+def _check_textures(mesh: Path, uri: str, allowed: Sequence[Path]) -> None:
+    """Refuse a ``.dae`` or ``.obj`` mesh that names a file outside ``allowed``.
+
+    A ``.dae``'s ``<library_images>`` textures are read and embedded by Pinocchio's viewer,
+    an ``.obj``'s ``mtllib`` files and their texture maps by its mesh loader.
+    """
+    suffix = mesh.suffix.lower()
+    if suffix == ".dae":
+        try:
+            tree = ET.parse(mesh)
+        except ET.ParseError:
+            raise MeshRefused(f"mesh {_shown(uri)}: is not well-formed COLLADA XML") from None
+        names = [
+            (element.text or "").strip()
+            for images in tree.iter()
+            if _local(images.tag) == "library_images"
+            for element in images.iter()
+            if "init_from" in _local(element.tag) or _local(element.tag) == "ref"
+        ]
+    elif suffix == ".obj":
+        names = _obj_references(mesh, allowed, uri)
     else:
-        local = uri[len("file://") :] if uri.startswith("file://") else uri
-        local_path = Path(local)
-        if local_path.is_absolute():
-            candidates.append(local_path)
-        elif folder is not None:
-            candidates.append(folder / local_path)
-    return candidates
+        return
+    for name in names:
+        if name:
+            _check_reference(mesh.parent, name, uri, allowed)
 
 
-def resolve_mesh_uri(uri: str, urdf_file: Path | None) -> str:
+def _obj_references(mesh: Path, allowed: Sequence[Path], uri: str) -> list[str]:
+    names = []
+    for line in mesh.read_bytes().decode("utf-8", "replace").splitlines():
+        if line.startswith("mtllib"):
+            for name in line.split()[1:]:
+                library = _check_reference(mesh.parent, name, uri, allowed)
+                text = library.read_bytes().decode("utf-8", "replace")
+                names += [
+                    entry.split()[-1]
+                    for entry in text.splitlines()
+                    if entry.strip().startswith(("map_", "bump", "disp", "decal", "refl"))
+                    and len(entry.split()) > 1
+                ]
+    return names
+
+
+def _check_reference(folder: Path, name: str, uri: str, allowed: Sequence[Path]) -> Path:
+    """A file a mesh names (texture, material library): inside ``allowed``, regular, small."""
+    local = unquote(name[len("file://") :]) if name.startswith("file://") else name
+    try:
+        path = (folder / local).resolve()
+        inside = any(path.is_relative_to(base.resolve()) for base in allowed)
+        if inside and path.is_file():
+            _check_file(path, uri, "a file named by mesh")
+            return path
+    except (OSError, ValueError, RuntimeError):
+        pass
+    raise MeshRefused(
+        f"mesh {_shown(uri)}: names a texture or material file that is missing or lies "
+        "outside the URDF's folder and the package roots"
+    )
+
+
+def _local(tag: str) -> str:
+    return tag.rpartition("}")[2]
+
+
+def resolve_mesh_uri(
+    uri: str, urdf_file: Path | None, package_dirs: Iterable[str | Path] = ()
+) -> str:
     """An absolute path for a mesh ``filename`` of a URDF, when it can be found on disk.
 
-    The first of :func:`mesh_candidates` that is a file; a file that cannot be found is
-    returned unchanged (kinematics do not need meshes).
+    A file that cannot be found, or that :func:`mesh_file` refuses, is returned unchanged with
+    a warning (kinematics do not need meshes; a loader given it refuses it again).
     """
-    for candidate in mesh_candidates(uri, urdf_file):
-        if candidate.is_file():
-            return str(candidate.resolve())
-    logger.warning("mesh %s not found on disk; left as it is", uri)
-    return uri
+    folders = [urdf_file.resolve().parent] if urdf_file is not None else []
+    try:
+        path = mesh_file(uri, folders, package_dirs)
+    except MeshRefused as exc:
+        logger.warning("%s; left as it is", exc)
+        return uri
+    if path is None:
+        logger.warning("mesh %s not found on disk; left as it is", _shown(uri))
+        return uri
+    return str(path)
 
 
 def resolve_meshes(root: ET.Element, urdf_file: Path | None) -> None:
@@ -67,3 +243,34 @@ def resolved_xml(xml: str, urdf_file: Path | None) -> str:
     root = ET.fromstring(xml)
     resolve_meshes(root, urdf_file)
     return ET.tostring(root, encoding="unicode")
+
+
+def vetted_xml(
+    xml: str, folders: Sequence[str | Path], package_dirs: Iterable[str | Path] = ()
+) -> tuple[str, list[str]]:
+    """``xml`` with every mesh through :func:`mesh_file`, for a loader to read.
+
+    Every ``<mesh filename>`` becomes the absolute path of a checked file; a ``<visual>`` or
+    ``<collision>`` whose mesh cannot be found is removed (its name is returned), so that a
+    loader searching on its own never opens anything.
+
+    Returns:
+        The XML, and the file names of the meshes not found.
+
+    Raises:
+        MeshRefused: A mesh or a texture it names may not be read.
+    """
+    root = ET.fromstring(xml)
+    missing = []
+    dirs = list(package_dirs)
+    for parent in root.iter():
+        for shape in [c for c in parent if c.tag in ("visual", "collision")]:
+            for mesh in shape.iter("mesh"):
+                uri = mesh.get("filename") or ""
+                path = mesh_file(uri, folders, dirs)
+                if path is None:
+                    missing.append(uri)
+                    parent.remove(shape)
+                    break
+                mesh.set("filename", str(path))
+    return ET.tostring(root, encoding="unicode"), missing

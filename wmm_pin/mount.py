@@ -20,7 +20,7 @@ import logging
 import os
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -311,6 +311,8 @@ def mount_arm(
     if ee_frame is None:
         ee_frame = detect_ee_frame(source.path.read_text(encoding="utf-8"))
     info = parse_urdf_string(combined.xml, source=f"{base_file.name} + {source.path.name}")
+    folders = tuple(str(p.resolve().parent) for p in (source.path, base_file))
+    info = replace(info, mesh_folders=folders)
     if ee_frame is not None:
         ee_frame = renamed.get(ee_frame, ee_frame)
         if ee_frame not in combined.arm_names:

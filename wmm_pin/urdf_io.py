@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 
 from wmm_pin.errors import InvalidURDF, URDFNotFound
+from wmm_pin.urdf_limits import check_inertial, check_links, check_size, check_tree
 
 MOVABLE_TYPES = frozenset({"revolute", "continuous", "prismatic"})
 JOINT_TYPES = MOVABLE_TYPES | {"fixed", "floating", "planar"}
@@ -89,6 +91,8 @@ class URDFInfo:
         joints: Joints by name, in document order.
         root: The root link (the one that is no joint's child).
         geometry: The shapes of each link that has any, collision ones first.
+        mesh_folders: The folders its meshes may be read from besides the package roots (the
+            URDF's own folder; a mounted robot's arm and base folders), see :mod:`wmm_pin.meshes`.
     """
 
     name: str
@@ -98,13 +102,22 @@ class URDFInfo:
     joints: dict[str, JointInfo]
     root: str
     geometry: dict[str, tuple[Geometry, ...]]
+    mesh_folders: tuple[str, ...] = field(default=(), compare=False)
+
+    @cached_property
+    def _parent_joints(self) -> dict[str, JointInfo]:
+        return {joint.child: joint for joint in self.joints.values()}
+
+    @cached_property
+    def _children(self) -> dict[str, list[JointInfo]]:
+        children: dict[str, list[JointInfo]] = {}
+        for joint in self.joints.values():
+            children.setdefault(joint.parent, []).append(joint)
+        return children
 
     def parent_joint(self, link: str) -> JointInfo | None:
         """The joint whose child is ``link`` (``None`` for the root)."""
-        for joint in self.joints.values():
-            if joint.child == link:
-                return joint
-        return None
+        return self._parent_joints.get(link)
 
     def chain(self, link: str) -> list[JointInfo]:
         """Joints from the root down to ``link``, root side first."""
@@ -122,7 +135,7 @@ class URDFInfo:
 
     def children(self, link: str) -> list[JointInfo]:
         """The joints whose parent is ``link``, in document order."""
-        return [j for j in self.joints.values() if j.parent == link]
+        return list(self._children.get(link, ()))
 
     def subtree(self, link: str) -> list[str]:
         """``link`` and every link below it, depth first."""
@@ -151,10 +164,12 @@ def read_urdf(path: str | Path) -> URDFInfo:
     if not path.is_file():
         raise URDFNotFound(f"URDF file not found: {path}")
     try:
+        check_size(path.stat().st_size, str(path))
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidURDF(f"{path}: cannot read the file ({exc})") from None
-    return parse_urdf_string(text, source=str(path))
+        raise InvalidURDF(f"{path}: cannot read the file ({type(exc).__name__})") from None
+    info = parse_urdf_string(text, source=str(path))
+    return replace(info, mesh_folders=(str(path.resolve().parent),))
 
 
 def parse_urdf_string(xml: str, source: str = "<string>") -> URDFInfo:
@@ -172,6 +187,7 @@ def parse_urdf_string(xml: str, source: str = "<string>") -> URDFInfo:
             roots, a non-finite or malformed number, or inconsistent limits. The message names the
             element and the field.
     """
+    check_size(len(xml), source)
     try:
         root_el = ET.fromstring(xml)
     except ET.ParseError as exc:
@@ -194,6 +210,7 @@ def parse_urdf_string(xml: str, source: str = "<string>") -> URDFInfo:
         joints[joint.name] = joint
 
     root = _tree_root(links, joints, source)
+    check_tree(root, joints, source)
     return URDFInfo(
         name=name,
         xml=xml,
@@ -211,13 +228,17 @@ def _parse_links(
     """Every link name, in order, and the shapes of the links that have any."""
     links: list[str] = []
     geometry: dict[str, tuple[Geometry, ...]] = {}
-    for el in root_el.findall("link"):
+    elements, seen = root_el.findall("link"), set()
+    check_links(len(elements) + len(root_el.findall("joint")) - 1, source)
+    for el in elements:
         link = el.get("name")
         if not link:
             raise InvalidURDF(f"{source}: a <link> has no name")
-        if link in links:
+        if link in seen:
             raise InvalidURDF(f"{source}: link {link!r} is defined twice")
         links.append(link)
+        seen.add(link)
+        check_inertial(el, f"{source}: link {link!r}")
         shapes = _link_geometry(el, f"{source}: link {link!r}")
         if shapes:
             geometry[link] = shapes

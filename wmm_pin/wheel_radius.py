@@ -6,8 +6,8 @@ For each wheel, the first of these that gives a value:
    axis or a sphere (its radius plus its centre's distance from the axis);
 2. a mesh of the wheel link, collision before visual, when the file can be read: its extent
    about the wheel axis (the largest distance of a vertex from the axis), loaded with coal
-   (Pinocchio's own mesh loader). Only files in the URDF's folder or in the package a
-   ``package://`` name points to are opened (:func:`readable_mesh`);
+   (Pinocchio's own mesh loader). Only files :func:`wmm_pin.meshes.mesh_file` lets through
+   are opened (the URDF's folder and the package roots);
 3. the axle height above the lowest contact: the lowest point of the primitive collision
    shapes of the links that are neither wheels nor arm (casters, the chassis), else the root
    link's origin, taken to lie on the ground (REP 105's ``base_footprint``).
@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Sequence
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from wmm_pin.errors import InvalidParameter, WheelRadiusUnknown, pass_option
-from wmm_pin.meshes import mesh_candidates
+from wmm_pin.errors import InvalidParameter, MeshRefused, WheelRadiusUnknown, pass_option
+from wmm_pin.meshes import mesh_file
 from wmm_pin.urdf_io import Geometry, URDFInfo
 from wmm_pin.wheels import Wheel
 
@@ -35,10 +35,6 @@ logger = logging.getLogger(__name__)
 
 #: Largest relative spread (max - min) / max of radii that are averaged rather than refused.
 RADIUS_SPREAD = 0.02
-#: Largest mesh file read for a wheel radius [bytes].
-MAX_MESH_BYTES = 64 * 1024 * 1024
-#: Mesh formats read for a wheel radius.
-MESH_SUFFIXES = (".stl", ".dae", ".obj", ".ply")
 #: A link placement in the root link frame: (rotation (3, 3), translation (3,)).
 Placement = tuple[np.ndarray, np.ndarray]
 
@@ -175,7 +171,7 @@ def _primitive_extent(shape: Geometry, axis: np.ndarray) -> float | None:
 
 
 def _mesh_extent(info: URDFInfo, shape: Geometry, axis: np.ndarray) -> float | None:
-    path = readable_mesh(shape.filename, info.source)
+    path = readable_mesh(shape.filename, info)
     if path is None:
         return None
     try:
@@ -192,31 +188,15 @@ def _mesh_extent(info: URDFInfo, shape: Geometry, axis: np.ndarray) -> float | N
     return float(_distance_from_axis(points, axis).max())
 
 
-def readable_mesh(uri: str, source: str) -> Path | None:
-    """The mesh file ``uri`` names, if it lies where a wheel radius may be read from.
+def readable_mesh(uri: str, info: URDFInfo) -> Path | None:
+    """The mesh file ``uri`` names, if :func:`wmm_pin.meshes.mesh_file` lets it be read.
 
-    A ``package://pkg/...`` file must lie in the ``pkg`` folder it was found in (an ancestor of
-    the URDF's folder, a folder beside one, or under a ``ROS_PACKAGE_PATH`` entry); any other
-    file in the URDF's folder. It must have a known mesh format and at most
-    :data:`MAX_MESH_BYTES`.
+    A refused file is not opened (a warning says why) and gives no radius.
     """
-    urdf = Path(source)
-    if not uri or not urdf.is_file():
+    if not uri or not info.mesh_folders:
         return None
-    urdf = urdf.resolve()
-    depth = 0
-    if uri.startswith("package://"):
-        rest = uri[len("package://") :].partition("/")[2]
-        depth = len(PurePosixPath(rest).parts)
-    for candidate in mesh_candidates(uri, urdf):
-        root = candidate.parents[depth - 1] if depth else urdf.parent
-        try:
-            if not candidate.is_file() or candidate.suffix.lower() not in MESH_SUFFIXES:
-                continue
-            resolved = candidate.resolve()
-            inside = resolved.is_relative_to(root.resolve())
-            if inside and resolved.stat().st_size <= MAX_MESH_BYTES:
-                return resolved
-        except (OSError, ValueError):  # a name too long for the file system, say
-            continue
-    return None
+    try:
+        return mesh_file(uri, info.mesh_folders)
+    except MeshRefused as exc:
+        logger.warning("%s: not read for a wheel radius: %s", info.source, exc)
+        return None

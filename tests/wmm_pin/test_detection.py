@@ -71,11 +71,15 @@ def mesh(filename: str, scale: str = "1 1 1", rpy: str = "0 0 0") -> str:
 
 
 @pytest.fixture
-def package(tmp_path) -> Path:
-    """A ROS-style package folder ``mypkg`` with a 5 cm wheel mesh (and a stray one outside)."""
+def package(tmp_path, monkeypatch) -> Path:
+    """A ROS-style package folder ``mypkg`` with a 5 cm wheel mesh (and a stray one outside),
+    named as a package root (meshes outside the URDF's folder are read only from those)."""
+    from wmm_pin import meshes
+
     write_cylinder_stl(tmp_path / "mypkg/meshes/wheel.stl", 0.05, 0.03)
     write_cylinder_stl(tmp_path / "mypkg/meshes/wheel_x.stl", 0.05, 0.03, axis="x")
     write_cylinder_stl(tmp_path / "outside/wheel.stl", 0.05, 0.03)
+    monkeypatch.setattr(meshes, "PACKAGE_ROOTS", [tmp_path / "mypkg"])
     return tmp_path / "mypkg"
 
 
@@ -111,6 +115,7 @@ def test_wheel_radius_is_the_mesh_extent_about_the_axis(package, shape, radius):
         "package://mypkg/../outside/wheel.stl",  # escapes the package folder
         "package://mypkg/meshes/missing.stl",
         "../meshes/wheel.stl",  # relative, outside the URDF's folder
+        "package://outside/wheel.stl",  # a folder beside the package, not a package root
     ],
 )
 def test_meshes_outside_the_package_are_not_read(package, filename):

@@ -68,11 +68,48 @@ def test_server_listens_on_the_given_port_and_stops():
 def test_a_taken_port_and_a_bad_port_are_clear_errors():
     port = free_port()
     with MeshcatServer(port=port):
-        with pytest.raises(ViewerError, match=f"port {port}: Address already in use"):
+        with pytest.raises(ViewerError, match=f"web port {port} on 127.0.0.1: Address already in"):
             MeshcatServer(port=port)
     for bad in (0, 70000, "7000", True):
         with pytest.raises(InvalidParameter, match="^port"):
             MeshcatServer(port=bad)
+
+
+def listeners(port: int) -> list[str]:
+    """Local addresses (hex, as in /proc/net/tcp*) of the sockets listening on ``port``."""
+    found = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        if not Path(table).is_file():
+            continue
+        for line in Path(table).read_text().splitlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            address, _, hex_port = local.partition(":")
+            if state == "0A" and int(hex_port, 16) == port:
+                found.append(address)
+    return found
+
+
+def test_both_ports_listen_on_the_loopback_interface_only():
+    """meshcat's bridge listened on 0.0.0.0 and [::] although it printed 127.0.0.1."""
+    with MeshcatServer() as server:
+        web = int(server.web_url.split(":")[2].split("/")[0])
+        zmq_port = int(server.zmq_url.rsplit(":", 1)[1])
+        assert listeners(web) == ["0100007F"] and listeners(zmq_port) == ["0100007F"]
+
+
+def test_web_port_6000_is_free_for_the_web_server():
+    """The ZeroMQ port was the first free one from 6000: --port 6000 said 'Address in use'."""
+    if listening(6000):
+        pytest.skip("port 6000 is taken on this machine")
+    with MeshcatServer(port=6000) as server:
+        assert server.web_url == "http://127.0.0.1:6000/static/"
+        assert not server.zmq_url.endswith(":6000") and server.browsers() == 0
+
+
+def test_a_bad_host_is_a_named_error():
+    for bad in ("", "a b", None, 7):
+        with pytest.raises(InvalidParameter, match="^host"):
+            MeshcatServer(host=bad)  # type: ignore[arg-type]
 
 
 def test_live_view_sends_the_scene_and_replays(paper_robot, scenario2_log):

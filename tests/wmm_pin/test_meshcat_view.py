@@ -313,7 +313,7 @@ def test_package_uris_resolve_from_example_robot_data_and_missing_meshes_are_nam
         panda_on_base_urdf(resolve=False).replace("package://example-robot-data", "package://nope"),
         "panda_hand_tcp",
     )
-    with pytest.raises(ViewerError, match="cannot load the visual geometry"):
+    with pytest.raises(ViewerError, match="20 mesh file.s. not found .the first: 'package://nope"):
         MeshcatView(broken)
     with pytest.raises(ViewerError, match="no log to show"):
         MeshcatView(robot).show(0.0)

@@ -24,7 +24,11 @@ if TYPE_CHECKING:
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--view``, ``--port``, ``--replay-speed``, ``--html`` and ``--fps`` to ``parser``."""
+    """Add the viewing options to ``parser``.
+
+    ``--view``, ``--port``, ``--host``, ``--package-dir``, ``--replay-speed``, ``--html`` and
+    ``--fps``.
+    """
     group = parser.add_argument_group("viewing")
     group.add_argument(
         "--view",
@@ -34,6 +38,20 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument(
         "--port", type=int, default=None, help="Meshcat web port (default: first free from 7000)"
+    )
+    group.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="interface the Meshcat server listens on (default 127.0.0.1: this machine only). "
+        "WARNING: another address, such as 0.0.0.0, shows the scene to anyone on the network",
+    )
+    group.add_argument(
+        "--package-dir",
+        metavar="DIR",
+        action="append",
+        default=[],
+        help="a package root meshes and textures may be read from, besides the URDF's folder "
+        "(repeatable; package://pkg/... is DIR/pkg/...)",
     )
     group.add_argument(
         "--replay-speed",
@@ -73,15 +91,17 @@ def show(
     file = file or sys.stdout
     if not args.view and not args.html:
         return
+    from wmm_pin.viz.animation import check_fps
     from wmm_pin.viz.meshcat_server import MeshcatServer, check_port
     from wmm_pin.viz.meshcat_view import MeshcatView
 
     if not (args.replay_speed > 0):
         raise InvalidParameter("replay_speed", f"must be positive, got {args.replay_speed}")
     check_port(args.port)
+    check_fps(args.fps)
     if args.html:
         start = time.perf_counter()
-        view = MeshcatView(list(robots), list(logs))
+        view = MeshcatView(list(robots), list(logs), package_dirs=args.package_dir)
         if setup is not None:
             setup(view)
         path = view.export_html(args.html, args.fps)
@@ -94,14 +114,16 @@ def show(
     previous = signal.signal(signal.SIGTERM, _interrupt), signal.getsignal(signal.SIGINT)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        with MeshcatServer(port=args.port) as server:
+        with MeshcatServer(port=args.port, host=args.host) as server:
             print(f"Meshcat: {server.web_url}", file=file, flush=True)
             print(
                 "open it in a browser to replay the run; Ctrl-C stops the server",
                 file=file,
                 flush=True,
             )
-            view = MeshcatView(list(robots), list(logs), server=server)
+            view = MeshcatView(
+                list(robots), list(logs), server=server, package_dirs=args.package_dir
+            )
             if setup is not None:
                 setup(view)
             view.upload_animation(args.fps, play=False)

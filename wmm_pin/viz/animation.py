@@ -20,9 +20,26 @@ def sample_index(log: Log, t: float) -> int:
     return min(max(k, 0), log.t.shape[0] - 1)
 
 
+#: Highest frame rate of an animation or a live view [1/s].
+MAX_FPS = 240.0
+#: Most frames in one animation.
+MAX_FRAMES = 200_000
+
+
 def frame_times(duration: float, fps: float) -> np.ndarray:
-    """Times of an animation of ``duration`` [s] at ``fps``, the end included [s]."""
-    count = int(math.floor(duration * fps + 1e-9)) + 1
+    """Times of an animation of ``duration`` [s] at ``fps``, the end included [s].
+
+    Raises:
+        InvalidParameter: More than :data:`MAX_FRAMES` frames (field ``fps``).
+    """
+    frames = duration * fps
+    if not frames <= MAX_FRAMES:
+        raise InvalidParameter(
+            "fps",
+            f"{fps:g} frames per second over {duration:g} s make more than {MAX_FRAMES} frames; "
+            "lower the frame rate",
+        )
+    count = int(math.floor(frames + 1e-9)) + 1
     times = np.arange(count) / fps
     if times[-1] < duration - 1e-9:
         times = np.append(times, duration)
@@ -100,13 +117,13 @@ def clip(path: str, times: np.ndarray, positions: np.ndarray, quaternions: np.nd
 
 
 def check_fps(fps: float) -> float:
-    """``fps`` as a positive float, or :class:`InvalidParameter` naming ``fps``."""
+    """``fps`` as a float in (0, :data:`MAX_FPS`], or :class:`InvalidParameter` naming ``fps``."""
     try:
         value = float(fps)
     except (TypeError, ValueError):
         raise InvalidParameter("fps", f"expected a number, got {fps!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise InvalidParameter("fps", f"must be positive, got {fps}")
+    if not (math.isfinite(value) and 0 < value <= MAX_FPS):
+        raise InvalidParameter("fps", f"must be in (0, {MAX_FPS}], got {fps}")
     return value
 
 

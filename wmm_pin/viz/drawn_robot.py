@@ -11,6 +11,7 @@ import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 
 from wmm_pin.errors import ViewerError
+from wmm_pin.meshes import vetted_xml
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
 from wmm_pin.viz.meshcat_scene import set_transform_command
@@ -74,33 +75,25 @@ class DrawnRobot:
         return commands
 
 
-def package_dirs(robot: WMM, extra: Sequence[str | Path]) -> list[str]:
-    """Folders ``package://`` meshes are looked for in.
+def visual_geometry(robot: WMM, package_dirs: Sequence[str | Path]) -> pin.GeometryModel:
+    """The robot's visual geometry (every link, wheels included), meshes loaded.
 
-    ``extra``, the URDF's folder and three of its parents, and example-robot-data's ``share``
-    folder (for ``package://example-robot-data/...``).
+    Every mesh goes through :func:`wmm_pin.meshes.mesh_file` first (the URDF's folder and the
+    package roots only, textures of ``.dae`` files included); Pinocchio is handed absolute
+    paths of checked files and no folder to search.
+
+    Raises:
+        MeshRefused: A mesh, or a texture it names, may not be read.
+        ViewerError: A mesh cannot be found or loaded.
     """
-    dirs = [str(Path(d)) for d in extra]
-    source = Path(str(robot.source))
-    if source.is_file():
-        dirs += [str(p) for p in list(source.resolve().parents)[:4]]
-    try:
-        import example_robot_data
-
-        robots = Path(example_robot_data.getModelPath("panda_description/urdf/panda.urdf"))
-        dirs += [str(robots.resolve().parents[1]), str(robots.resolve())]
-    except (ImportError, OSError, ValueError, IndexError):  # example-robot-data is optional
-        pass
-    return dirs
-
-
-def visual_geometry(robot: WMM, extra_dirs: Sequence[str | Path]) -> pin.GeometryModel:
-    """The robot's visual geometry (every link, wheels included), meshes loaded."""
-    dirs = package_dirs(robot, extra_dirs)
-    try:
-        return pin.buildGeomFromUrdfString(robot.full_model, robot.info.xml, pin.VISUAL, None, dirs)
-    except (RuntimeError, ValueError) as exc:
+    xml, missing = vetted_xml(robot.info.xml, robot.info.mesh_folders, package_dirs)
+    if missing:
         raise ViewerError(
-            f"{robot.source}: cannot load the visual geometry ({exc}); searched {dirs}, pass "
-            "package_dirs= for package:// meshes"
-        ) from None
+            f"{robot.source}: {len(missing)} mesh file(s) not found (the first: "
+            f"{missing[0][:120]!r}) in the URDF's folder or the package roots; pass "
+            "package_dirs= (--package-dir) for package:// meshes"
+        )
+    try:
+        return pin.buildGeomFromUrdfString(robot.full_model, xml, pin.VISUAL, None, [])
+    except (RuntimeError, ValueError) as exc:
+        raise ViewerError(f"{robot.source}: cannot load the visual geometry ({exc})") from None

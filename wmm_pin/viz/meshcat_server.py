@@ -1,11 +1,14 @@
 """A Meshcat server in a child process, with a settable port and a clean shutdown.
 
 meshcat 0.3.2 starts its server with ``meshcat.Visualizer(zmq_url=None)``: the web port is the
-first free one from 7000 up (the ZeroMQ port the first free one from 6000 up), it cannot be
+first free one from 7000 up, listening on every interface although the URL says 127.0.0.1, the
+ZeroMQ port the first free one from 6000 up (so a web port of 6000 clashes), neither can be
 chosen, and the child process is only killed by an ``atexit`` hook, so a ``SIGTERM`` or a
 crash of the parent leaves it running. :class:`MeshcatServer` runs meshcat's own
 ``ZMQWebSocketBridge`` in a child process it owns instead (``python -m
-wmm_pin.viz.meshcat_server``): the web port can be given, the child stops when
+wmm_pin.viz.meshcat_server``): both ports listen on the loopback interface only (unless a
+host is given), the ZeroMQ port is one the system picks free, the web port can be given, the
+child stops when
 :meth:`MeshcatServer.close` is called (a context manager calls it, Ctrl-C included) and, as a
 last resort, the child stops by itself within half a second once its parent has gone.
 """
@@ -29,6 +32,8 @@ from wmm_pin.errors import InvalidParameter, ViewerError
 
 logger = logging.getLogger(__name__)
 
+#: Loopback interfaces (anything else is logged as a warning).
+LOOPBACK = ("127.0.0.1", "::1", "localhost")
 #: How long the server may take to start and print its URLs [s].
 START_TIMEOUT = 20.0
 #: How long a command may wait for the server's reply before the server is taken as lost [ms].
@@ -71,13 +76,20 @@ class MeshcatServer:
 
         Args:
             port: Web port; ``None`` takes the first free one from 7000 up (meshcat's rule).
-            host: Interface to listen on.
+                The ZeroMQ port is always a free one the system picks.
+            host: The one interface both ports listen on: the loopback one by default, so that
+                only this machine sees the scene. Anything else (``"0.0.0.0"``) shows it to
+                every machine that can reach this one.
 
         Raises:
             InvalidParameter: ``port`` is not an integer in [1, 65535].
             ViewerError: The server did not start (the port is taken, meshcat is broken...).
         """
         port = check_port(port)
+        if not isinstance(host, str) or not host or any(c.isspace() for c in host):
+            raise InvalidParameter("host", f"expected an interface address, got {host!r}")
+        if host not in LOOPBACK:
+            logger.warning("the meshcat server listens on %s: anyone who can reach it sees", host)
         self._stderr = tempfile.TemporaryFile()
         args = [sys.executable, "-u", "-m", "wmm_pin.viz.meshcat_server", "--host", host]
         args += ["--parent", str(os.getpid())]
@@ -244,7 +256,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
     class Bridge(ZMQWebSocketBridge):
-        """meshcat's bridge, with a ``browsers`` query answered at once."""
+        """meshcat's bridge, its ports on ``--host`` only, answering ``browsers`` at once.
+
+        The ZeroMQ port is a free one the system picks.
+        """
+
+        def make_app(self) -> object:
+            return _BoundApp(super().make_app(), self.host)
+
+        def setup_zmq(self, url: str) -> tuple:
+            socket, stream, _ = super().setup_zmq(url)
+            return socket, stream, socket.getsockopt_string(zmq.LAST_ENDPOINT)
 
         def handle_zmq(self, frames: list) -> None:
             if frames[0] == b"browsers":
@@ -252,10 +274,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             else:
                 super().handle_zmq(frames)
 
+    host = f"[{args.host}]" if ":" in args.host else args.host
+    if ":" in args.host:
+        ZMQWebSocketBridge.context.setsockopt(zmq.IPV6, 1)
     try:
-        bridge = Bridge(zmq_url=args.zmq_url, host=args.host, port=args.port)
+        bridge = Bridge(zmq_url=args.zmq_url or f"tcp://{host}:*", host=args.host, port=args.port)
+    except zmq.ZMQError as exc:
+        print(f"error=the ZeroMQ port on {args.host}: {exc}", flush=True)
+        return 1
     except OSError as exc:
-        print(f"error=port {args.port}: {exc.strerror or exc}", flush=True)
+        print(f"error=web port {args.port} on {args.host}: {exc.strerror or exc}", flush=True)
         return 1
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
@@ -275,6 +303,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         tornado.ioloop.PeriodicCallback(check_parent, 500).start()
     loop.start()
     return 0
+
+
+class _BoundApp:
+    """A tornado application whose ``listen`` binds one address (tornado's binds them all)."""
+
+    def __init__(self, app: object, host: str) -> None:
+        self._app, self._host = app, host
+
+    def listen(self, port: int, **kwargs: object) -> object:
+        return self._app.listen(port, address=self._host, **kwargs)  # type: ignore[attr-defined]
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._app, name)
 
 
 if __name__ == "__main__":

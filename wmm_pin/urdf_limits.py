@@ -1,0 +1,95 @@
+"""Limits on the size of a URDF, checked before Pinocchio builds anything.
+
+Pinocchio's URDF parser recurses once per link of a chain (a chain of a few thousand links
+overflows the C++ stack and kills the interpreter), and a model's memory grows with the square
+of its joint count. A wheeled mobile manipulator has a few dozen links; these limits leave a
+wide margin above the largest real robot and refuse anything that would crash or exhaust memory.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping
+from typing import Protocol
+
+from wmm_pin.errors import InvalidURDF
+
+#: Largest URDF text [characters].
+MAX_URDF_CHARS = 16 * 1024 * 1024
+#: Most links (and so joints, one fewer) in a URDF.
+MAX_LINKS = 1000
+#: Deepest chain of joints from the root link to a leaf.
+MAX_DEPTH = 200
+#: Most movable (revolute, continuous, prismatic) joints.
+MAX_MOVABLE = 64
+
+
+class _Joint(Protocol):
+    @property
+    def parent(self) -> str: ...
+
+    @property
+    def child(self) -> str: ...
+
+    @property
+    def movable(self) -> bool: ...
+
+
+def check_size(chars: int, source: str) -> None:
+    """Refuse a URDF text of more than :data:`MAX_URDF_CHARS`."""
+    if chars > MAX_URDF_CHARS:
+        raise InvalidURDF(
+            f"{source}: {chars} characters, over the limit of {MAX_URDF_CHARS} for a URDF"
+        )
+
+
+def check_links(count: int, source: str) -> None:
+    """Refuse more than :data:`MAX_LINKS` links."""
+    if count > MAX_LINKS:
+        raise InvalidURDF(f"{source}: {count} links, over the limit of {MAX_LINKS}")
+
+
+def check_tree(root: str, joints: Mapping[str, _Joint], source: str) -> None:
+    """Refuse a tree deeper than :data:`MAX_DEPTH` or with too many movable joints.
+
+    At most :data:`MAX_MOVABLE` movable joints.
+    """
+    movable = sum(1 for joint in joints.values() if joint.movable)
+    if movable > MAX_MOVABLE:
+        raise InvalidURDF(f"{source}: {movable} movable joints, over the limit of {MAX_MOVABLE}")
+    children: dict[str, list[str]] = {}
+    for joint in joints.values():
+        children.setdefault(joint.parent, []).append(joint.child)
+    stack, deepest = [(root, 0)], 0
+    while stack:
+        link, depth = stack.pop()
+        deepest = max(deepest, depth)
+        if deepest > MAX_DEPTH:
+            raise InvalidURDF(
+                f"{source}: a chain of more than {MAX_DEPTH} joints from the root link, over "
+                "the limit"
+            )
+        stack.extend((child, depth + 1) for child in children.get(link, ()))
+
+
+def check_inertial(link_el: ET.Element, where: str) -> None:
+    """Refuse a malformed or non-finite mass or inertia.
+
+    Pinocchio's parser would print C++ noise and load it.
+    """
+    inertial = link_el.find("inertial")
+    if inertial is None:
+        return
+    values = [(el, "value") for el in inertial.findall("mass")]
+    values += [(el, a) for el in inertial.findall("inertia") for a in sorted(el.attrib)]
+    for el, attr in values:
+        text = el.get(attr)
+        if text is None:
+            continue
+        try:
+            number = float(text)
+        except ValueError:
+            raise InvalidURDF(f"{where} inertial {el.tag} {attr}: not a number") from None
+        if not math.isfinite(number):
+            raise InvalidURDF(f"{where} inertial {el.tag} {attr}: not finite")
