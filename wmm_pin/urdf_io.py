@@ -229,7 +229,7 @@ def _parse_links(
     links: list[str] = []
     geometry: dict[str, tuple[Geometry, ...]] = {}
     elements, seen = root_el.findall("link"), set()
-    check_links(len(elements) + len(root_el.findall("joint")) - 1, source)
+    check_links(max(len(elements), len(root_el.findall("joint")) + 1), source)
     for el in elements:
         link = el.get("name")
         if not link:

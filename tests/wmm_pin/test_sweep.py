@@ -348,3 +348,98 @@ def test_interrupted_sweep_stops_cleanly_and_resumes(tmp_path):
     assert result.returncode == 0, result.stderr
     ids = [r["id"] for r in lines(tmp_path)]
     assert len(ids) == len(set(ids)) == 24
+
+
+# ----------------------------------------------------------------------------- hostile hands
+def children_of(pid: int) -> list[int]:
+    """Processes whose parent is ``pid`` (from /proc)."""
+    found = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as handle:
+                    fields = handle.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid and fields[0] != "Z":
+                found.append(int(entry))
+    return found
+
+
+def gone(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as handle:
+            return handle.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except OSError:
+        return True
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="needs Linux /proc")
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGKILL])
+def test_pool_workers_die_with_the_sweep(tmp_path, signum):
+    """Workers stayed alive for 33 s (SIGTERM) and 78 s (SIGKILL) after their sweep died."""
+    args = [sys.executable, "-m", "wmm_pin.cli", "sweep", *SWEEP_FLAGS, "--samples", "8",
+            "--duration", "30", "--workers", "2", "--out", str(tmp_path)]  # fmt: skip
+    process = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    workers: list[int] = []
+    try:
+        deadline = time.monotonic() + 60
+        while len(workers) < 2 and time.monotonic() < deadline:
+            workers = children_of(process.pid)
+            time.sleep(0.1)
+        assert len(workers) >= 2, "the pool did not start"
+        time.sleep(0.5)  # the workers are running runs
+        process.send_signal(signum)  # the sweep only, not its process group
+        process.wait(timeout=30)
+        deadline = time.monotonic() + 5
+        while not all(gone(w) for w in workers) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert all(gone(w) for w in workers), "a worker outlived its sweep"
+    finally:
+        for pid in [process.pid, *workers]:
+            if not gone(pid):
+                os.kill(pid, signal.SIGKILL)
+
+
+def test_a_second_sweep_on_a_busy_folder_is_refused(tmp_path):
+    """Two sweeps on one folder both ran every run (12 records for 6 ids)."""
+    import threading
+
+    started, release = threading.Event(), threading.Event()
+
+    def slow_run(experiment):
+        started.set()
+        release.wait(10)
+        return fake_run(experiment)
+
+    sweep = fake_sweep(samples=2, gains=(4.0,))
+    with cf.ThreadPoolExecutor(1) as pool:
+        first = threading.Thread(target=run_sweep, args=(sweep, slow_run, tmp_path),
+                                 kwargs={"executor": pool})  # fmt: skip
+        first.start()
+        assert started.wait(10)
+        try:
+            with pytest.raises(InvalidParameter, match="^out: .* is in use by another sweep"):
+                run_sweep(sweep, fake_run, tmp_path, executor=pool)
+        finally:
+            release.set()
+            first.join(10)
+    assert len(lines(tmp_path)) == 2  # each run once
+    assert run_sweep(sweep, fake_run, tmp_path, executor=cf.ThreadPoolExecutor(1)).skipped == 2
+
+
+def test_more_workers_than_runs_or_cores_allow(tmp_path, monkeypatch):
+    """``--workers 100`` on a one-run sweep started 100 processes."""
+    sizes = []
+
+    class Recording(cf.ProcessPoolExecutor):
+        def __init__(self, max_workers=None, **kwargs):
+            sizes.append(max_workers)
+            super().__init__(max_workers, **kwargs)
+
+    monkeypatch.setattr(cf, "ProcessPoolExecutor", Recording)
+    cores = os.cpu_count() or 1
+    with pytest.raises(InvalidParameter, match=f"^workers: {4 * cores + 1} is more than 4 per"):
+        run_sweep(fake_sweep(samples=1, gains=(4.0,)), fake_run, tmp_path, workers=4 * cores + 1)
+    outcome = run_sweep(fake_sweep(samples=1, gains=(4.0,)), fake_run, tmp_path, workers=4)
+    assert outcome.ran == 1 and sizes == [1]  # one run: one process, not four

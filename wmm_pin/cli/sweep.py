@@ -9,6 +9,7 @@ A sweep file (``wmm sweep SWEEP.toml``) is read by :mod:`wmm_pin.experiments.swe
 from __future__ import annotations
 
 import argparse
+import signal
 from pathlib import Path
 
 from wmm_pin.cli._output import ProgressBar, report_stream, write_json
@@ -116,6 +117,8 @@ def run_sweep_command(args: argparse.Namespace) -> int:
             raise InvalidParameter("--workers", "the Dask cluster has its own workers")
         executor, client = executor_for(args.scheduler, args.connect_timeout)
     bar = ProgressBar(f"sweep {Path(args.out).name}", delay=0.0)
+    if client is not None:  # SIGTERM: close the client, which cancels the runs not yet done
+        signal.signal(signal.SIGTERM, _interrupt)
     try:
         outcome = run_sweep(
             sweep,
@@ -135,6 +138,10 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         f"({outcome.failed} failed) -> {outcome.results}"
     )
     return 0
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
 
 
 def report_command(args: argparse.Namespace) -> int:

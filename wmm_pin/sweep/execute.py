@@ -27,11 +27,14 @@ from typing import Any
 
 from wmm_pin.errors import InvalidParameter, SweepInterrupted
 from wmm_pin.sweep.build import Sweep, SweepRun
+from wmm_pin.sweep.lock import die_with_parent, hold_lock
 from wmm_pin.sweep.results import RESULTS_FILE, SWEEP_FILE, read_results
 
 logger = logging.getLogger(__name__)
 
 RunFunction = Callable[[dict], dict]
+#: Most worker processes of the local pool per CPU core.
+MAX_WORKERS_PER_CORE = 4
 
 
 def execute_run(run_fn: RunFunction, run: SweepRun) -> dict[str, Any]:
@@ -107,10 +110,13 @@ def run_sweep(
         sweep: The sweep.
         run_fn: Maps an experiment's tables to its metrics (a dict of JSON data); it must be
             picklable (a module-level function) for a process pool or a cluster.
-        folder: The output folder (created); it holds ``sweep.json`` and ``results.jsonl``.
+        folder: The output folder (created); it holds ``sweep.json`` and ``results.jsonl``,
+            and a lock file while a sweep runs on it (see :mod:`wmm_pin.sweep.lock`).
         executor: Where runs go; a local :class:`~concurrent.futures.ProcessPoolExecutor` of
-            ``workers`` processes (shut down at the end) when ``None``.
-        workers: Processes of the local pool (the CPU count by default).
+            ``workers`` processes (shut down at the end; each dies with this process, whatever
+            kills it) when ``None``.
+        workers: Processes of the local pool (the CPU count by default; never more than the
+            runs to do, at most :data:`MAX_WORKERS_PER_CORE` per core).
         max_in_flight: Runs submitted ahead of the results (twice the workers for the local
             pool, 256 for another executor), so that an interrupt stops soon.
         progress: Called as ``progress(done, total)`` after every run, ``done`` counting the
@@ -121,10 +127,24 @@ def run_sweep(
         The counts of runs skipped, run and failed.
 
     Raises:
-        InvalidParameter: ``folder`` holds the results of a different sweep, or ``workers`` is
-            not a positive integer.
+        InvalidParameter: ``folder`` holds the results of a different sweep or another sweep is
+            running on it (field ``out``), or ``workers`` is not an integer from 1 to 4 per core.
     """
     folder = Path(folder)
+    with hold_lock(folder):
+        return _run(sweep, run_fn, folder, executor, workers, max_in_flight, progress, retry_failed)
+
+
+def _run(
+    sweep: Sweep,
+    run_fn: RunFunction,
+    folder: Path,
+    executor: cf.Executor | None,
+    workers: int | None,
+    max_in_flight: int | None,
+    progress: Callable[[int, int], None] | None,
+    retry_failed: bool,
+) -> SweepOutcome:
     _claim(folder, sweep)
     finished = {
         r["id"]
@@ -138,8 +158,10 @@ def run_sweep(
         logger.info("%s: %d of %d runs already done", folder, skipped, total)
     own = executor is None
     if executor is None:
-        count = _workers(workers)
-        executor = cf.ProcessPoolExecutor(max_workers=count)
+        count = min(_workers(workers), max(1, len(todo)))
+        executor = cf.ProcessPoolExecutor(
+            max_workers=count, initializer=die_with_parent, initargs=(os.getpid(),)
+        )
         window = max_in_flight or 2 * count
     else:
         window = max_in_flight or 256
@@ -172,10 +194,17 @@ def _claim(folder: Path, sweep: Sweep) -> None:
 
 
 def _workers(workers: object) -> int:
+    cores = os.cpu_count() or 1
     if workers is None:
-        return os.cpu_count() or 1
+        return cores
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InvalidParameter("workers", f"expected an integer >= 1, got {workers!r}")
+    if workers > MAX_WORKERS_PER_CORE * cores:
+        raise InvalidParameter(
+            "workers",
+            f"{workers} is more than {MAX_WORKERS_PER_CORE} per core ({cores} cores here); "
+            f"give at most {MAX_WORKERS_PER_CORE * cores}",
+        )
     return workers
 
 
