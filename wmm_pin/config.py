@@ -7,6 +7,9 @@ from pathlib import Path
 
 from wmm_pin.errors import InvalidParameter
 
+#: Largest experiment, sweep or config file [bytes].
+MAX_TOML_BYTES = 1024 * 1024
+
 
 def read_toml(
     path: str | Path, field: str, error: type[InvalidParameter] = InvalidParameter
@@ -19,12 +22,22 @@ def read_toml(
         error: The :class:`~wmm_pin.errors.InvalidParameter` subclass to raise.
 
     Raises:
-        InvalidParameter: (or ``error``) The file is missing, unreadable, or not valid TOML.
+        InvalidParameter: (or ``error``) The file is missing, unreadable, too large, not UTF-8,
+            nested too deeply, or not valid TOML. A UTF-8 byte order mark is skipped.
     """
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
+        if path.stat().st_size > MAX_TOML_BYTES:
+            raise error(field, f"{path}: larger than {MAX_TOML_BYTES} bytes")
+        text = path.read_bytes().decode("utf-8").removeprefix("\ufeff")  # a BOM is no error
+        return tomllib.loads(text)
     except FileNotFoundError:
         raise error(field, f"file not found: {path}") from None
-    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+    except UnicodeDecodeError:
+        raise error(field, f"{path}: not UTF-8 text") from None
+    except RecursionError:
+        raise error(field, f"{path}: arrays or tables nested too deeply") from None
+    except OSError as exc:
+        raise error(field, f"{path}: cannot read ({exc.strerror or type(exc).__name__})") from None
+    except tomllib.TOMLDecodeError as exc:  # its message gives a line and column, no text
         raise error(field, f"{path}: not valid TOML ({exc})") from None

@@ -30,6 +30,11 @@ from wmm_pin.errors import InvalidParameter
 from wmm_pin.geometry import require_positive
 from wmm_pin.reference import EEReference
 
+#: Largest waypoint coordinate [m] (1000 km: anything beyond is a mistake, and overflows).
+MAX_COORDINATE = 1e6
+#: Largest waypoint file [bytes].
+MAX_WAYPOINT_BYTES = 16 * 1024 * 1024
+
 
 class Path3(Protocol):
     """A curve in space parametrised by arc length (``length`` may be a property).
@@ -176,8 +181,8 @@ class SplinePath:
             raise InvalidParameter("waypoints", "expected a (k, 3) array of numbers") from None
         if points.ndim != 2 or points.shape[1] != 3 or points.shape[0] < 2:
             raise InvalidParameter("waypoints", f"expected shape (k >= 2, 3), got {points.shape}")
-        if not np.all(np.isfinite(points)):
-            raise InvalidParameter("waypoints", "must be finite")
+        if not np.all(np.abs(points) <= MAX_COORDINATE):
+            raise InvalidParameter("waypoints", f"must be finite and within {MAX_COORDINATE:g} m")
         chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
         if np.any(chords < 1e-9):
             raise InvalidParameter("waypoints", "two consecutive waypoints are equal")
@@ -234,24 +239,37 @@ def read_waypoints(path: str | Path) -> np.ndarray:
     if not file.is_file():
         raise InvalidParameter("waypoints", f"file not found: {file}")
     rows: list[list[float]] = []
-    with file.open(newline="", encoding="utf-8") as handle:
-        for number, row in enumerate(csv.reader(handle), start=1):
-            cells = [c.strip() for c in row if c.strip()]
-            if not cells or cells[0].startswith("#"):
-                continue
-            try:
-                values = [float(c) for c in cells]
-            except ValueError:
-                if not rows and number == 1:
-                    continue  # header
-                raise InvalidParameter(
-                    "waypoints", f"{file}:{number}: not numbers: {row!r}"
-                ) from None
-            if len(values) != 3:
-                raise InvalidParameter(
-                    "waypoints", f"{file}:{number}: expected x,y,z, got {len(values)} values"
-                )
-            rows.append(values)
+    try:
+        if file.stat().st_size > MAX_WAYPOINT_BYTES:
+            raise InvalidParameter(
+                "waypoints", f"{file}: larger than {MAX_WAYPOINT_BYTES} bytes, not a waypoint file"
+            )
+        text = file.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise InvalidParameter("waypoints", f"{file}: not UTF-8 text") from None
+    except OSError as exc:
+        raise InvalidParameter("waypoints", f"{file}: cannot read ({exc.strerror})") from None
+    try:
+        table = list(csv.reader(text.splitlines()))
+    except csv.Error:  # a NUL byte, a field over the csv module's limit
+        raise InvalidParameter("waypoints", f"{file}: not a CSV text file") from None
+    for number, row in enumerate(table, start=1):
+        cells = [c.strip() for c in row if c.strip()]
+        if not cells or cells[0].startswith("#"):
+            continue
+        try:
+            values = [float(c) for c in cells]
+        except ValueError:
+            if not rows and number == 1:
+                continue  # header
+            raise InvalidParameter(
+                "waypoints", f"{file}:{number}: expected x,y,z numbers (the row is not shown)"
+            ) from None
+        if len(values) != 3:
+            raise InvalidParameter(
+                "waypoints", f"{file}:{number}: expected x,y,z, got {len(values)} values"
+            )
+        rows.append(values)
     return np.array(rows, dtype=float).reshape(-1, 3)
 
 

@@ -231,6 +231,8 @@ class KinematicPlant:
         if self._joint_disturbance is not None:
             rates = rates + np.array(self._joint_disturbance.sample(t, dt))
         q_next = q + rates * dt
+        if not math.isfinite(ds + dphi):
+            raise InvalidState("command", f"the base moves a non-finite step ({ds}, {dphi})")
         x, y = arc_step(state.x, state.y, state.phi, ds, dphi)
         phi = state.phi + dphi
         if not math.isfinite(x + y + phi + sum(q_next.tolist())):

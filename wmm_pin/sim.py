@@ -109,8 +109,10 @@ def chosen_plant(
 
 
 def step_count(duration: float, dt: float, max_steps: int) -> int:
-    """Steps of ``dt`` in ``duration`` (at least 1), or a named error past ``max_steps``."""
+    """Steps of ``dt`` in ``duration``; a named error past ``max_steps`` or if dt > duration."""
     ratio = duration / dt
+    if ratio < 1.0 - 1e-9:
+        raise InvalidParameter("dt", f"{dt:g} s is longer than the run ({duration:g} s)")
     if not ratio <= max_steps:
         raise InvalidParameter(
             "duration",
@@ -222,6 +224,8 @@ def _loop(
             tick = clock()
             command = controller.command(t, measured, refs[k])
             control_s.append(clock() - tick)
+            if type(command) is not Command:
+                _check_command(command)
             if has_diagnostics:
                 diagnostics = controller.diagnostics
         if k < steps:
@@ -234,6 +238,14 @@ def _loop(
             observer(StepRecord(k, t, state, measured, refs[k], command, angles))
         if progress is not None and (k % stride == 0 or k == steps):
             progress(k, steps)
+
+
+def _check_command(command: object) -> None:
+    """Refuse what a controller returned instead of a :class:`Command`."""
+    if not isinstance(command, Command):
+        raise InvalidParameter(
+            "command", f"the controller returned a {type(command).__name__}, not a Command"
+        )
 
 
 def _finish(

@@ -15,13 +15,26 @@ from wmm_pin.geometry import require_finite
 
 def _frozen_vector(values: npt.ArrayLike, name: str) -> np.ndarray:
     try:
-        array = np.array(values, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise InvalidState(name, f"expected a vector of numbers, got {values!r}") from None
+        given = np.asarray(values)
+        if given.ndim > 1 or np.iscomplexobj(given) or given.dtype.kind not in "biuf":
+            raise TypeError
+        array = np.array(given, dtype=float).reshape(-1)
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidState(
+            name, f"expected a one-dimensional vector of real numbers, got {_kind(values)}"
+        ) from None
     if not np.all(np.isfinite(array)):
         raise InvalidState(name, f"must be finite, got {array}")
     array.flags.writeable = False
     return array
+
+
+def _kind(values: object) -> str:
+    shape = getattr(values, "shape", None)
+    dtype = getattr(values, "dtype", None)
+    if shape is not None:
+        return f"an array of shape {shape} and type {dtype}"
+    return f"a {type(values).__name__}"
 
 
 @dataclass(frozen=True)

@@ -228,14 +228,17 @@ class PostureTrajectory:
             phi = heading + self._heading_offset
             w = kappa * sd
             w_dot = dkappa * sd * sd + kappa * sdd
-        tau = np.clip(t / self.duration, 0.0, 1.0) if self.duration > 0 else np.ones_like(t)
         delta = self._q1 - self._q0
+        if self.duration > 0:
+            tau = np.clip(t / self.duration, 0.0, 1.0)
+            rate = 30.0 * tau**2 * (1.0 - tau) ** 2 / self.duration
+            acc = (60.0 * tau - 180.0 * tau**2 + 120.0 * tau**3) / self.duration**2
+            inside = (t >= 0.0) & (t <= self.duration)
+            rate = np.where(inside, rate, 0.0)
+            acc = np.where(inside, acc, 0.0)
+        else:  # start == goal: the reference rests there (no 0 / 0)
+            tau, rate, acc = np.ones_like(t), np.zeros_like(t), np.zeros_like(t)
         shape = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
-        rate = 30.0 * tau**2 * (1.0 - tau) ** 2 / max(self.duration, 1e-300)
-        acc = (60.0 * tau - 180.0 * tau**2 + 120.0 * tau**3) / max(self.duration, 1e-300) ** 2
-        inside = (t >= 0.0) & (t <= self.duration)
-        rate = np.where(inside, rate, 0.0)
-        acc = np.where(inside, acc, 0.0)
         return {
             "t": t,
             "x": x,

@@ -39,6 +39,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except WmmError as exc:
         print(f"wmm: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a last resort: the commands check their paths before they run
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"wmm: error: {where}{exc.strerror or type(exc).__name__}", file=sys.stderr)
+        return 2
+    except RecursionError:
+        print("wmm: error: an input is nested too deeply", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("wmm: interrupted", file=sys.stderr)
         return 130

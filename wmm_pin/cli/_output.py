@@ -9,7 +9,64 @@ import sys
 import time
 from pathlib import Path
 
+from wmm_pin.errors import InvalidParameter
+
 STDOUT_NAMES = ("-", "/dev/stdout")
+#: Longest name of one file or folder most file systems take [characters].
+NAME_MAX = 255
+
+
+def check_output(field: str, target: str | None, *, folder: bool = False) -> None:
+    """Refuse, before a run, an output path that cannot be written.
+
+    Args:
+        field: The flag (``"--json"``).
+        target: The path given (``None``: the flag was not given; ``-`` is standard output).
+        folder: The output is a folder (``--plots``), else a file.
+
+    Raises:
+        InvalidParameter: An empty name, a name too long, a folder where a file is expected
+            (or a file where a folder is), a device or other special file, or a place where
+            nothing can be created.
+    """
+    if target is None or (target in STDOUT_NAMES and not folder):
+        return
+    if not target.strip():
+        raise InvalidParameter(field, "is an empty path")
+    path = Path(target)
+    if any(len(part.encode()) > NAME_MAX for part in path.parts):
+        raise InvalidParameter(field, f"has a name longer than {NAME_MAX} characters")
+    if path.exists() or path.is_symlink():
+        if folder and not path.is_dir():
+            raise InvalidParameter(field, f"{path} exists and is not a folder")
+        if not folder and not path.is_file():
+            kind = "a folder" if path.is_dir() else "not a regular file"
+            raise InvalidParameter(field, f"{path} is {kind}")
+        if not os.access(path, os.W_OK):
+            raise InvalidParameter(field, f"{path} cannot be written")
+        return
+    _check_creatable(field, path, folder)
+
+
+def _check_creatable(field: str, path: Path, folder: bool) -> None:
+    ancestor = path.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
+        raise InvalidParameter(field, f"cannot create {path}: {ancestor} is no writable folder")
+    if ancestor == path.parent and not folder:  # try it: /proc refuses new files
+        try:
+            with path.open("x"):
+                pass
+        except OSError as exc:
+            raise InvalidParameter(field, f"cannot create {path}: {exc.strerror}") from None
+        path.unlink()
+
+
+def write_failed(field: str, exc: OSError) -> InvalidParameter:
+    """The named error of an output that failed while it was written (a full disk)."""
+    where = f" {exc.filename}" if exc.filename else ""
+    return InvalidParameter(field, f"cannot write{where}: {exc.strerror or type(exc).__name__}")
 
 
 def clean_json(value):
@@ -31,8 +88,11 @@ def write_json(data: dict, target: str) -> None:
         sys.stdout.flush()
         return
     path = Path(target)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text + "\n")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text + "\n")
+    except OSError as exc:
+        raise write_failed("--json", exc) from None
 
 
 def report_stream(json_target: str | None):

@@ -9,10 +9,18 @@ ask for.
 from __future__ import annotations
 
 import argparse
+from math import isfinite
 from pathlib import Path
 
-from wmm_pin.cli._output import ProgressBar, report_stream, write_json
-from wmm_pin.cli._view import add_view_arguments, show
+from wmm_pin.cli._output import (
+    ProgressBar,
+    check_output,
+    report_stream,
+    write_failed,
+    write_json,
+)
+from wmm_pin.cli._view import add_view_arguments, check_view_arguments, show
+from wmm_pin.errors import InvalidParameter, SimulationError
 
 #: The paper's figure numbers of each scenario's path, velocity and error figures.
 PAPER_FIGURES = {"1": (6, 7, 8), "2": (9, 10, 11)}
@@ -53,6 +61,7 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
     """Run ``exp``, print its summary and write what the flags ask for."""
     from wmm_pin.experiments import TeamResult, run_experiment
 
+    check_outputs(args)
     bar = ProgressBar(label)
     try:
         result = run_experiment(exp, progress=bar)
@@ -60,13 +69,17 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
         bar.close()
     out = report_stream(args.json)
     print(SUMMARIES[exp.kind](label, result.metrics), file=out)
+    check_finite(result)
     if args.json:
         write_json(result.metrics, args.json)
-    if args.plots:
-        for path in _figures(result, args.plots, label):
-            print(f"wrote {path}", file=out)
-    if args.log:
-        print(f"wrote {_save_log(result, args.log)}", file=out)
+    for flag, target, write in (("--plots", args.plots, _figures), ("--log", args.log, _save_log)):
+        if target:
+            try:
+                paths = write(result, target, label)
+            except OSError as exc:
+                raise write_failed(flag, exc) from None
+            for path in paths:
+                print(f"wrote {path}", file=out)
     if isinstance(result, TeamResult):
         team, log = result.team, result.log
         show(args, team.robots, log.robots, setup=lambda view: draw_payload(view, team, log),
@@ -131,12 +144,48 @@ def _figures(result, folder: str, label: str) -> list[Path]:
     return write_figures(result.robot, result.log, folder, numbers, label)
 
 
-def _save_log(result, target: str) -> Path:
+def _save_log(result, target: str, label: str) -> list[Path]:
     path = Path(target)
     if path.suffix == ".csv" and result.experiment.kind != "team":
         result.log.save_csv(path)
-        return path
-    return result.log.save_npz(path)
+        return [path]
+    return [result.log.save_npz(path)]
+
+
+def log_target(target: str) -> str:
+    """Where ``--log`` writes: the name given, ``.npz`` added unless it ends in .npz or .csv."""
+    return target if Path(target).suffix in (".npz", ".csv") else target + ".npz"
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Refuse, before the run, every output flag whose path cannot be written."""
+    check_output("--json", args.json)
+    check_output("--plots", args.plots, folder=True)
+    check_output("--log", None if args.log is None else log_target(args.log))
+    if args.log is not None and not args.log.strip():
+        raise InvalidParameter("--log", "is an empty path")
+    check_output("--html", getattr(args, "html", None))
+    check_view_arguments(args)
+
+
+#: Figures that are infinite by definition in some runs: the ratio of w's total variation to
+#: that of a reference that never turns.
+MAY_BE_INFINITE = frozenset({"tv_w_over_tv_wd"})
+
+
+def check_finite(result) -> None:
+    """Refuse a run whose figures are not finite (an input too large, a diverging run)."""
+    bad = sorted(
+        k
+        for k, v in result.metrics.items()
+        if isinstance(v, float) and not isfinite(v) and not (k in MAY_BE_INFINITE and v > 0)
+    )
+    if bad:
+        raise SimulationError(
+            f"the run's figures are not finite ({', '.join(bad)}); nothing was written: an "
+            "input is too large or the run diverged",
+            result.log,
+        )
 
 
 def draw_payload(view, team, log) -> None:

@@ -10,10 +10,12 @@ A run command adds them with :func:`add_view_arguments` and, after its run, call
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from wmm_pin.errors import InvalidParameter
@@ -70,6 +72,20 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def check_view_arguments(args: argparse.Namespace) -> None:
+    """Refuse bad viewing options before anything runs (``--fps``, ``--port``, ...)."""
+    from wmm_pin.viz.animation import check_fps
+    from wmm_pin.viz.meshcat_server import check_port
+
+    if not (math.isfinite(args.replay_speed) and args.replay_speed > 0):
+        raise InvalidParameter("replay_speed", f"must be positive, got {args.replay_speed}")
+    check_port(args.port)
+    check_fps(args.fps)
+    for folder in args.package_dir:
+        if not Path(folder).is_dir():
+            raise InvalidParameter("--package-dir", f"{folder} is not a folder")
+
+
 def show(
     args: argparse.Namespace,
     robots: Sequence[WMM],
@@ -91,14 +107,10 @@ def show(
     file = file or sys.stdout
     if not args.view and not args.html:
         return
-    from wmm_pin.viz.animation import check_fps
-    from wmm_pin.viz.meshcat_server import MeshcatServer, check_port
+    from wmm_pin.viz.meshcat_server import MeshcatServer
     from wmm_pin.viz.meshcat_view import MeshcatView
 
-    if not (args.replay_speed > 0):
-        raise InvalidParameter("replay_speed", f"must be positive, got {args.replay_speed}")
-    check_port(args.port)
-    check_fps(args.fps)
+    check_view_arguments(args)
     if args.html:
         start = time.perf_counter()
         view = MeshcatView(list(robots), list(logs), package_dirs=args.package_dir)

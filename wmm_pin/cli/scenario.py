@@ -34,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--odometry", action="store_true", help="feed the controller odometry (--ticks per rev)"
     )
-    parser.add_argument("--ticks", type=int, default=DEFAULT_TICKS, help="with --odometry")
+    parser.add_argument("--ticks", type=int, default=None, help="with --odometry")
     add_robot_flags(parser, exclude=("ee_frame",))  # the paper's robot: its ee_link
     add_sim_flags(parser)
     parser.set_defaults(func=run_scenario)
@@ -42,14 +42,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run_scenario(args: argparse.Namespace) -> int:
     """Build the experiment from the flags and run it."""
+    from wmm_pin.errors import InvalidParameter
     from wmm_pin.experiments import experiment_from_dict
 
     values, labels = flag_values(args, FLAGS)
     robot, robot_labels = robot_values(args)
     values.update(robot)
     labels.update(robot_labels)
+    if args.ticks is not None and not args.odometry:
+        raise InvalidParameter("--ticks", "needs --odometry (or give --odometry-ticks alone)")
     if args.odometry and "sim.odometry_ticks" not in values:
-        values["sim.odometry_ticks"] = args.ticks
+        values["sim.odometry_ticks"] = DEFAULT_TICKS if args.ticks is None else args.ticks
         labels["sim.odometry_ticks"] = "--ticks"
     exp = experiment_from_dict({"scenario": {"name": args.number}}, "scenario")
     return execute(exp.updated(values, labels), args, f"Scenario {args.number}")

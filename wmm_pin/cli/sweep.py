@@ -9,6 +9,7 @@ A sweep file (``wmm sweep SWEEP.toml``) is read by :mod:`wmm_pin.experiments.swe
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 from pathlib import Path
 
@@ -112,6 +113,10 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise InvalidParameter("--workers", f"must be at least 1, got {args.workers}")
     executor = client = None
+    if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0):
+        raise InvalidParameter(
+            "--connect-timeout", f"must be a positive number of seconds, got {args.connect_timeout}"
+        )
     if args.scheduler:
         if args.workers is not None:
             raise InvalidParameter("--workers", "the Dask cluster has its own workers")

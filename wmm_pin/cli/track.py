@@ -65,6 +65,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def experiment_from_args(args: argparse.Namespace):
     """The experiment of ``--config`` (or the defaults) with the flags given applied."""
+    from wmm_pin.errors import InvalidParameter
     from wmm_pin.experiments import experiment_from_dict, load_experiment
 
     if args.config:
@@ -75,6 +76,8 @@ def experiment_from_args(args: argparse.Namespace):
     robot, robot_labels = robot_values(args)
     values.update(robot)
     labels.update(robot_labels)
+    if args.robot is not None and args.arm is not None:
+        raise InvalidParameter("--robot", "give --robot (a whole robot) or --arm, not both")
     if args.robot is not None:
         values.update({"robot.urdf": args.robot, "robot.arm": None})
         labels["robot.urdf"] = "--robot"

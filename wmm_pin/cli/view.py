@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from wmm_pin.cli._robot_flags import add_robot_flags, from_urdf_options
-from wmm_pin.cli._view import add_view_arguments, show
+from wmm_pin.cli._view import add_view_arguments, check_view_arguments, show
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -32,9 +32,12 @@ def run(args: argparse.Namespace) -> int:
     """Load the log and its robot, then view and/or export."""
     from pathlib import Path
 
+    from wmm_pin.cli._output import check_output
     from wmm_pin.errors import InvalidParameter
     from wmm_pin.log import Log
 
+    check_output("--html", args.html)
+    check_view_arguments(args)
     path = Path(args.log)
     if not path.is_file():
         raise InvalidParameter("log", f"no such file: {path}")

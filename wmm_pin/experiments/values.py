@@ -18,6 +18,10 @@ import numpy as np
 
 from wmm_pin.errors import InvalidParameter
 
+#: Largest magnitude of a finite number in an experiment: beyond it every quantity (lengths in
+#: m, gains, stiffnesses in N/m, periods in s) is a mistake, and sums of squares overflow.
+MAX_MAGNITUDE = 1e9
+
 
 class ValueType(Protocol):
     """What one key accepts."""
@@ -79,6 +83,10 @@ class Number:
         number = float(value)  # type: ignore[arg-type]
         if math.isnan(number) or (math.isinf(number) and not self.allow_inf):
             raise InvalidParameter(field, f"must be finite, got {number}")
+        if math.isfinite(number) and abs(number) > MAX_MAGNITUDE:
+            raise InvalidParameter(
+                field, f"must be within {MAX_MAGNITUDE:g} in magnitude, got {number:.6g}"
+            )
         if self.low is not None and (number < self.low or (self.low_open and number == self.low)):
             raise InvalidParameter(field, f"must be {self._bounds()}, got {number:.6g}")
         if self.high is not None and (

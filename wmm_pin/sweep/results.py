@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import statistics
 from collections.abc import Iterable
 from pathlib import Path
@@ -47,11 +48,39 @@ def read_results(folder: str | Path, *, repair: bool = False) -> list[dict]:
         except json.JSONDecodeError:
             logger.warning("%s:%d: not a JSON line, skipped", path, number)
             continue
-        if isinstance(record, dict) and isinstance(record.get("id"), str):
+        if is_record(record):
             records.append(record)
         else:
             logger.warning("%s:%d: not a run record, skipped", path, number)
     return records
+
+
+def _number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def is_record(record: object) -> bool:
+    """Whether ``record`` has the shape :func:`~wmm_pin.sweep.execute.execute_run` writes.
+
+    An ``id`` string, a ``status`` of ``"ok"`` or ``"failed"``, an integer ``index`` when
+    given, ``metrics`` a table (or ``None``) whose convergence times are numbers or ``None``,
+    ``experiment`` and ``params`` tables when given.
+    """
+    if not isinstance(record, dict) or not isinstance(record.get("id"), str):
+        return False
+    if record.get("status") not in ("ok", "failed"):
+        return False
+    index = record.get("index", 0)
+    if isinstance(index, bool) or not isinstance(index, int):
+        return False
+    if any(not isinstance(record.get(k, {}), dict) for k in ("experiment", "params")):
+        return False
+    metrics = record.get("metrics")
+    if metrics is None:
+        return record["status"] == "failed"
+    if not isinstance(metrics, dict):
+        return False
+    return all(metrics.get(k) is None or _number(metrics[k]) for k in CONVERGENCE_KEYS.values())
 
 
 def _fraction(count: int, total: int) -> float | None:
@@ -90,12 +119,14 @@ def summarize(records: Iterable[dict]) -> dict:
 
 def disturbance_amplitude(record: dict) -> float:
     """The run's disturbance amplitude: ``sim.disturbance`` a_v, or a_w when a_v is 0 [m/s]."""
-    values = record.get("experiment", {}).get("sim", {}).get("disturbance", [0.0, 0.0])
+    sim = record.get("experiment", {}).get("sim", {})
+    values = sim.get("disturbance", [0.0, 0.0]) if isinstance(sim, dict) else None
     try:
-        a_v, a_w = float(values[0]), float(values[1])
-    except (TypeError, ValueError, IndexError):
+        a_v, a_w = float(values[0]), float(values[1])  # type: ignore[index]
+    except (TypeError, ValueError, IndexError, KeyError):
         return 0.0
-    return a_v if a_v > 0 else a_w
+    amplitude = a_v if a_v > 0 else a_w
+    return amplitude if math.isfinite(amplitude) else 0.0
 
 
 def _by_disturbance(runs: list[dict], bins: int = 8) -> list[dict]:

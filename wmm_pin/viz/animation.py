@@ -143,6 +143,9 @@ def check_logs(robots: list[WMM], logs: list[Log]) -> None:
                 f"has {log.q.shape[1] if log.q.ndim == 2 else '?'} arm joint columns, robot "
                 f"{robot.name!r} has {robot.n_arm}",
             )
+        poses = (log.t, log.x, log.y, log.phi, log.q)
+        if not all(np.all(np.isfinite(np.asarray(a, dtype=float))) for a in poses):
+            raise InvalidParameter(field, "has non-finite times, poses or joint positions")
         name = log.meta.get("robot")
         if name is not None and name != robot.name:
             raise InvalidParameter(field, f"is a run of {name!r}, not of {robot.name!r}")
