@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import csv
 import json
+import struct
 import zipfile
+import zlib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -247,6 +249,10 @@ class Log:
         return path
 
 
+#: Largest uncompressed content of an ``.npz`` read (a small file can unpack to gigabytes).
+MAX_NPZ_BYTES = 1 << 30
+
+
 def read_npz(path: str | Path, field: str = "log") -> dict[str, np.ndarray]:
     """Every array of an ``.npz`` file, without pickles.
 
@@ -257,7 +263,12 @@ def read_npz(path: str | Path, field: str = "log") -> dict[str, np.ndarray]:
     if not path.is_file():
         raise InvalidParameter(field, f"file not found: {path}")
     try:
+        with zipfile.ZipFile(path) as archive:
+            size = sum(info.file_size for info in archive.infolist())
+        if size > MAX_NPZ_BYTES:
+            raise InvalidParameter(field, f"{path} holds {size} bytes, over {MAX_NPZ_BYTES}")
         with np.load(path, allow_pickle=False) as data:
             return {name: data[name] for name in data.files}
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error,
+            NotImplementedError, struct.error):  # fmt: skip
         raise InvalidParameter(field, f"{path} is not a readable .npz log") from None

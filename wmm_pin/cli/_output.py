@@ -36,6 +36,8 @@ def check_output(field: str, target: str | None, *, folder: bool = False) -> Non
     path = Path(target)
     if any(len(part.encode()) > NAME_MAX for part in path.parts):
         raise InvalidParameter(field, f"has a name longer than {NAME_MAX} characters")
+    if path.resolve().is_relative_to("/proc") or path.resolve().is_relative_to("/sys"):
+        raise InvalidParameter(field, f"{path} is in a system folder (/proc, /sys)")
     if path.exists() or path.is_symlink():
         if folder and not path.is_dir():
             raise InvalidParameter(field, f"{path} exists and is not a folder")

@@ -67,9 +67,9 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
         result = run_experiment(exp, progress=bar)
     finally:
         bar.close()
+    check_finite(result)
     out = report_stream(args.json)
     print(SUMMARIES[exp.kind](label, result.metrics), file=out)
-    check_finite(result)
     if args.json:
         write_json(result.metrics, args.json)
     for flag, target, write in (("--plots", args.plots, _figures), ("--log", args.log, _save_log)):
