@@ -120,7 +120,8 @@ VALUES = [*HOSTILE_NUMBERS, "1e-300", "1e300", "-1e300", "1e9"]
 #: Values each flag takes in a normal run (half the draws).
 GOOD = {"--dt": "0.002", "--duration": "0.02", "--slip": "0.05", "--disturbance": "0.01",
         "--initial-error": "0.1", "--control-period": "0.004", "--fps": "10",
-        "--replay-speed": "2", "--port": "7100", "--ticks": "512", "--encoder-noise": "0.001"}  # fmt: skip
+        "--replay-speed": "2", "--port": "7100", "--ticks": "512",
+        "--encoder-noise": "0.001"}  # fmt: skip
 
 
 @st.composite

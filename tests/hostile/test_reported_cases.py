@@ -41,11 +41,12 @@ def one_error(err: str, start: str) -> None:
 def chain_urdf(links: int, kind: str = "fixed", star: bool = False) -> str:
     text = urdf_path("paper_wmm").read_text()
     limit = '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>'
+    limit = limit if kind != "fixed" else ""
     parts = []
     for i in range(links):
         parent = "ee_link" if star or i == 0 else f"x{i - 1}"
         parts.append(f'<link name="x{i}"/><joint name="xj{i}" type="{kind}"><parent link='
-                     f'"{parent}"/><child link="x{i}"/>{limit if kind != "fixed" else ""}</joint>')  # fmt: skip
+                     f'"{parent}"/><child link="x{i}"/>{limit}</joint>')  # fmt: skip
     return text.replace("</robot>", "".join(parts) + "</robot>")
 
 
