@@ -63,12 +63,12 @@ class MeshcatView:
         logs: One :class:`~wmm_pin.log.Log` per robot, or ``None`` (draw the robots only, for
             :meth:`follow`).
         server: Also send the scene to this running server (live view).
-        package_dirs: Folders to resolve ``package://`` meshes from.
+        package_dirs: Package roots: meshes are read from these and the URDF's folder only.
 
     Raises:
         InvalidParameter: Not one log per robot, or a log that does not fit its robot
             (``logs[i]`` named).
-        ViewerError: A robot's meshes cannot be found.
+        ViewerError: A robot's meshes cannot be found. ``MeshRefused``: one may not be read.
     """
 
     def __init__(
