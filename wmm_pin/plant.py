@@ -232,7 +232,7 @@ class KinematicPlant:
             rates = rates + np.array(self._joint_disturbance.sample(t, dt))
         q_next = q + rates * dt
         if not math.isfinite(ds + dphi):
-            raise InvalidState("command", f"the base moves a non-finite step ({ds}, {dphi})")
+            raise InvalidState("command", f"is non-finite or drove the state so: {command}")
         x, y = arc_step(state.x, state.y, state.phi, ds, dphi)
         phi = state.phi + dphi
         if not math.isfinite(x + y + phi + sum(q_next.tolist())):

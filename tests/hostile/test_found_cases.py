@@ -51,8 +51,10 @@ def test_experiment_values_of_the_wrong_kind(tables, field):
 
 
 def test_huge_half_track_is_an_infeasible_trajectory():
-    exp = experiment_from_dict({"robot": {"half_track": 1e308}, "sim": SHORT})
-    with pytest.raises(InfeasibleTrajectory, match="cruise speed"):
+    with pytest.raises(InvalidParameter, match="^robot.half_track: must be within 1e"):
+        experiment_from_dict({"robot": {"half_track": 1e308}, "sim": SHORT})  # issue 11
+    exp = experiment_from_dict({"robot": {"half_track": 1e9}, "sim": SHORT})
+    with pytest.raises(InfeasibleTrajectory):
         run_experiment(exp)
 
 

@@ -299,7 +299,7 @@ def test_a_base_step_that_overflows_is_a_named_error(paper_robot):
 
     plant = KinematicPlant(paper_robot, SimOptions(saturate_wheels=False))
     plant.reset(paper_robot.neutral_state())
-    with pytest.raises(WmmError, match="^command: the base moves a non-finite step"):
+    with pytest.raises(WmmError, match="^command: is non-finite or drove the state so"):
         plant.step(Command(1e308, 1e308, np.zeros(2)), 1e10)
 
 
