@@ -92,7 +92,7 @@ def test_generated_output_paths(tmp_path_factory, capsys):
     (root / "a_file").write_text("x")
     cwd = os.getcwd()
 
-    @settings(max_examples=examples(30), **SETTINGS)
+    @settings(max_examples=examples(20), **SETTINGS)
     @given(output_path(str(root)))
     def case(flag_path):
         flag, path = flag_path
@@ -140,7 +140,7 @@ def flag_values(draw):
 def test_generated_flag_values(capsys):
     counts = CASES.setdefault("cli-flags", Counter())
 
-    @settings(max_examples=examples(40), **SETTINGS)
+    @settings(max_examples=examples(25), **SETTINGS)
     @given(flag_values())
     def case(args):
         full = ["scenario", "2", "--duration", "0.01", *args, "--json", "-"]

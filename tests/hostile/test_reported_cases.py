@@ -152,7 +152,7 @@ def test_wmm_view_of_a_log_with_nan_poses_writes_nothing(tmp_path, capsys, paper
     "text",
     [
         "root:x:0:0:root:/root:/bin/bash\ndaemon:*:20228:0:99999:7:::\n",
-        "SECRET_KEY=hunter2-do-not-print\nOTHER=1\n",
+        "# a .env file\nSECRET_KEY=hunter2-do-not-print\nOTHER=1\n",
         "x,y,z\n0,0,0\n1,2,SECRET_hunter2\n",
     ],
 )
