@@ -21,12 +21,16 @@ def examples(count: int) -> int:
     return max(1, round(count * SCALE))
 
 
+class Hang(BaseException):
+    """A case ran past its time (a ``BaseException``: no ``except`` of the code takes it)."""
+
+
 @contextmanager
 def no_hang(seconds: float = HANG_SECONDS):
     """Fail a case that runs longer than ``seconds`` (SIGALRM; the main thread only)."""
 
-    def expire(signum, frame):
-        raise TimeoutError(f"a hostile case ran for more than {seconds} s")
+    def expire(signum, frame):  # not an OSError: the command line's last resort must not eat it
+        raise Hang(f"a hostile case ran for more than {seconds} s")
 
     previous = signal.signal(signal.SIGALRM, expire)
     signal.setitimer(signal.ITIMER_REAL, seconds)

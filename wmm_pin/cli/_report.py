@@ -145,7 +145,7 @@ def _figures(result, folder: str, label: str) -> list[Path]:
 
 
 def _save_log(result, target: str, label: str) -> list[Path]:
-    path = Path(target)
+    path = Path(log_target(target))
     if path.suffix == ".csv" and result.experiment.kind != "team":
         result.log.save_csv(path)
         return [path]
