@@ -26,7 +26,6 @@ import logging
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import coal
@@ -35,7 +34,7 @@ import pinocchio as pin
 
 from wmm_pin.errors import InvalidURDF
 from wmm_pin.kinematics import arm_reach
-from wmm_pin.meshes import resolve_mesh_uri
+from wmm_pin.meshes import vetted_xml
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
 
@@ -46,32 +45,28 @@ FALLBACK_HEIGHT = 0.3
 
 
 def collision_xml(robot: WMM) -> str:
-    """The robot's URDF text with every collision mesh resolved, and the rest dropped.
+    """The robot's URDF text with every collision mesh vetted, and the visual elements dropped.
 
-    Each ``<collision>`` mesh goes through :func:`wmm_pin.meshes.resolve_mesh_uri` (the
-    project's one resolver); a collision element whose mesh it does not find on disk is
-    removed (logged), so Pinocchio is never asked to look a file up itself. Visual elements
-    are dropped (not needed).
+    Each ``<collision>`` mesh goes through :func:`wmm_pin.meshes.vetted_xml` (the project's one
+    gate: the URDF's folders and the package roots only, refused files a ``MeshRefused``); a
+    collision element whose mesh is not found is removed (logged), so Pinocchio is never asked
+    to look a file up itself.
+
+    Raises:
+        MeshRefused: A collision mesh may not be read.
     """
     root = ET.fromstring(robot.info.xml)
-    source = Path(str(robot.source))
-    urdf_file = source if source.is_file() else None
     for link in root.iter("link"):
         for visual in link.findall("visual"):
             link.remove(visual)
-        for element in link.findall("collision"):
-            for mesh in element.iter("mesh"):
-                uri = mesh.get("filename") or ""
-                resolved = resolve_mesh_uri(uri, urdf_file) if uri else ""
-                if not resolved or not Path(resolved).is_absolute():
-                    logger.warning(
-                        "%s: a collision mesh of link %s was not found; that element is left out",
-                        robot.name, link.get("name"),
-                    )  # fmt: skip
-                    link.remove(element)
-                    break
-                mesh.set("filename", resolved)
-    return ET.tostring(root, encoding="unicode")
+    xml, missing = vetted_xml(ET.tostring(root, encoding="unicode"), robot.info.mesh_folders)
+    if missing:
+        logger.warning(
+            "%s: %d collision mesh(es) not found; those elements are left out",
+            robot.name,
+            len(missing),
+        )
+    return xml
 
 
 def _convex(shape: coal.CollisionGeometry) -> coal.CollisionGeometry:

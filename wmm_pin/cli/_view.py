@@ -10,6 +10,7 @@ A run command adds them with :func:`add_view_arguments` and, after its run, call
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import time
@@ -25,7 +26,11 @@ if TYPE_CHECKING:
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add ``--view``, ``--port``, ``--replay-speed``, ``--html``, ``--fps``, ``--camera``."""
+    """Add the viewing options to ``parser``.
+
+    ``--view``, ``--port``, ``--host``, ``--package-dir``, ``--replay-speed``, ``--html``,
+    ``--fps`` and ``--camera``.
+    """
     group = parser.add_argument_group("viewing")
     group.add_argument(
         "--view",
@@ -35,6 +40,20 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
     )
     group.add_argument(
         "--port", type=int, default=None, help="Meshcat web port (default: first free from 7000)"
+    )
+    group.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="interface the Meshcat server listens on (default 127.0.0.1: this machine only). "
+        "WARNING: another address, such as 0.0.0.0, shows the scene to anyone on the network",
+    )
+    group.add_argument(
+        "--package-dir",
+        metavar="DIR",
+        action="append",
+        default=[],
+        help="a package root meshes and textures may be read from, besides the URDF's folder "
+        "(repeatable; package://pkg/... is DIR/pkg/...)",
     )
     group.add_argument(
         "--replay-speed",
@@ -63,16 +82,19 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def check_view_arguments(args: argparse.Namespace) -> None:
-    """Reject a bad ``--camera``, ``--port`` or ``--replay-speed`` (:class:`WmmError`)."""
-    if not args.view and not args.html:
-        return
+    """Refuse bad viewing options before anything runs (``--fps``, ``--port``, ``--camera``...)."""
+    from wmm_pin.viz.animation import check_fps
     from wmm_pin.viz.camera import Camera
     from wmm_pin.viz.meshcat_server import check_port
 
     Camera.parse(args.camera)
-    check_port(args.port)
-    if not (args.replay_speed > 0):
+    if not (math.isfinite(args.replay_speed) and args.replay_speed > 0):
         raise InvalidParameter("replay_speed", f"must be positive, got {args.replay_speed}")
+    check_port(args.port)
+    check_fps(args.fps)
+    for folder in args.package_dir:
+        if not Path(folder).is_dir():
+            raise InvalidParameter("--package-dir", f"{folder} is not a folder")
 
 
 def show(
@@ -107,7 +129,7 @@ def show(
     camera = Camera.parse(args.camera)
     if args.html:
         start = time.perf_counter()
-        view = MeshcatView(list(robots), list(logs), camera=camera)
+        view = MeshcatView(list(robots), list(logs), camera=camera, package_dirs=args.package_dir)
         if setup is not None:
             setup(view)
         path = view.export_html(args.html, args.fps)
@@ -123,14 +145,20 @@ def show(
     previous = signal.signal(signal.SIGTERM, _interrupt), signal.getsignal(signal.SIGINT)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        with MeshcatServer(port=args.port) as server:
+        with MeshcatServer(port=args.port, host=args.host) as server:
             print(f"Meshcat: {server.web_url}", file=file, flush=True)
             print(
                 "open it in a browser to replay the run; Ctrl-C stops the server",
                 file=file,
                 flush=True,
             )
-            view = MeshcatView(list(robots), list(logs), server=server, camera=camera)
+            view = MeshcatView(
+                list(robots),
+                list(logs),
+                server=server,
+                camera=camera,
+                package_dirs=args.package_dir,
+            )
             if setup is not None:
                 setup(view)
             view.upload_animation(args.fps, play=False)

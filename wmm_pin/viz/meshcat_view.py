@@ -79,14 +79,14 @@ class MeshcatView(SceneObjects):
         logs: One :class:`~wmm_pin.log.Log` per robot, or ``None`` (draw the robots only, for
             a :class:`~wmm_pin.viz.live_view.LiveView`).
         server: Also send the scene to this running server (live view).
-        package_dirs: Folders to resolve ``package://`` meshes from.
+        package_dirs: Package roots: meshes are read from these and the URDF's folder only.
         camera: How the view is framed: a :class:`~wmm_pin.viz.camera.Camera` or its words
             (``"follow"``, the default; ``"overview"``; ``"fixed X Y Z TX TY TZ"``).
 
     Raises:
         InvalidParameter: Not one log per robot, or a log that does not fit its robot
             (``logs[i]`` named), or a bad ``camera``.
-        ViewerError: A robot's meshes cannot be found.
+        ViewerError: A robot's meshes cannot be found. ``MeshRefused``: one may not be read.
     """
 
     def __init__(
