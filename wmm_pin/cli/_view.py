@@ -23,6 +23,7 @@ from wmm_pin.errors import InvalidParameter
 if TYPE_CHECKING:
     from wmm_pin.log import Log
     from wmm_pin.robot import WMM
+    from wmm_pin.viz.camera import Camera
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> None:
@@ -122,7 +123,6 @@ def show(
     if not args.view and not args.html:
         return
     from wmm_pin.viz.camera import Camera
-    from wmm_pin.viz.meshcat_server import MeshcatServer
     from wmm_pin.viz.meshcat_view import MeshcatView
 
     check_view_arguments(args)
@@ -139,8 +139,22 @@ def show(
         if save_log is not None:
             beside = save_log(path.with_suffix(".npz"))
             print(f"wrote {beside} (the full-rate log beside the page)", file=file, flush=True)
-    if not args.view:
-        return
+    if args.view:
+        _serve(args, robots, logs, camera, setup, file)
+
+
+def _serve(
+    args: argparse.Namespace,
+    robots: Sequence[WMM],
+    logs: Sequence[Log],
+    camera: Camera,
+    setup: Callable[[object], None] | None,
+    file: TextIO,
+) -> None:
+    """Serve the run(s) on a local Meshcat server and replay on each browser until Ctrl-C."""
+    from wmm_pin.viz.meshcat_server import MeshcatServer
+    from wmm_pin.viz.meshcat_view import MeshcatView
+
     # Ctrl-C and SIGTERM both stop the server, even where SIGINT was ignored (a background job).
     previous = signal.signal(signal.SIGTERM, _interrupt), signal.getsignal(signal.SIGINT)
     signal.signal(signal.SIGINT, signal.default_int_handler)
