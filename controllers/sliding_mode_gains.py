@@ -6,6 +6,7 @@ each choice and ``examples/heading_term_ablation.py`` shows what the paper's own
 
 from __future__ import annotations
 
+import math
 from collections.abc import Collection
 from dataclasses import dataclass, fields
 
@@ -16,6 +17,25 @@ from wmm_pin.geometry import require_finite, require_positive
 HEADING_TERMS = ("consistent", "paper")
 #: How the two base reaching laws are solved for (v', w).
 SOLVES = ("joint", "rows")
+#: The paper's base law with the gains of issue 13's independent implementation (gamma_x =
+#: gamma_y = 2, p = 1, q = 0.2, Phi = 0.002, the linear lateral term, no command limits but
+#: |v'| <= 2 m/s^2, reversing at most 0.05 m/s); the heading term, gamma_0 and the damping are
+#: left to the caller (the ablation's grid).
+PAPER_LAW = {
+    "lateral_band": math.inf,
+    "gamma_x": 2.0,
+    "gamma_y": 2.0,
+    "p_x": 1.0,
+    "p_y": 1.0,
+    "q_x": 0.2,
+    "q_y": 0.2,
+    "boundary": 0.002,
+    "accel_max": 2.0,
+    "yaw_accel_max": math.inf,
+    "wheel_accel_max": math.inf,
+    "speed_max": math.inf,
+    "reverse_max": 0.05,
+}
 #: How far above the reference's own peaks the command limits reach, at least.
 HEADROOM = 1.5
 _CHOICES = {"heading_term": HEADING_TERMS, "solve": SOLVES}

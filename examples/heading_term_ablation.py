@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from controllers.sliding_mode import SlidingModeGains, SlidingModeTracker
+from controllers.sliding_mode_gains import PAPER_LAW
 from wmm_pin import WMM
 from wmm_pin.errors import SimulationError
 from wmm_pin.metrics import metrics
@@ -38,22 +39,6 @@ from wmm_pin.scenarios import SCENARIOS, displaced_start
 from wmm_pin.sim import simulate
 from wmm_pin.trajectory import PostureTrajectory
 
-#: The paper's law with the independent implementation's gains (the grid sets the rest).
-PAPER_LAW = {
-    "lateral_band": math.inf,
-    "gamma_x": 2.0,
-    "gamma_y": 2.0,
-    "p_x": 1.0,
-    "p_y": 1.0,
-    "q_x": 0.2,
-    "q_y": 0.2,
-    "boundary": 0.002,
-    "accel_max": 2.0,
-    "yaw_accel_max": math.inf,
-    "wheel_accel_max": math.inf,
-    "speed_max": math.inf,
-    "reverse_max": 0.05,
-}
 HEADINGS = {"paper": "sgn(y_e)", "consistent": "1"}
 GAMMA_0 = (0.1, 0.3, 0.5, 1.2)
 THRESHOLDS = (0.05, 0.1, 0.4)

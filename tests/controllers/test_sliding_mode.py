@@ -22,6 +22,7 @@ from controllers.sliding_mode import (
     damped_solve,
     rows_solve,
 )
+from controllers.sliding_mode_gains import PAPER_LAW as INDEPENDENT_PAPER_LAW
 from wmm_pin import WMM, InvalidParameter, State
 from wmm_pin.errors import WrongReference
 from wmm_pin.metrics import metrics
@@ -33,22 +34,7 @@ from wmm_pin.trajectory import PostureTrajectory
 TABLE_2 = SCENARIOS["2"].initial_error
 #: The paper's law with the gains of issue 13's independent implementation, the tracker's
 #: command limits lifted (the print has none): heading term sgn(y_e), linear lateral term.
-PAPER_LAW = {
-    "heading_term": "paper",
-    "lateral_band": math.inf,
-    "gamma_x": 2.0,
-    "gamma_y": 2.0,
-    "p_x": 1.0,
-    "p_y": 1.0,
-    "q_x": 0.2,
-    "q_y": 0.2,
-    "boundary": 0.002,
-    "accel_max": 2.0,
-    "yaw_accel_max": math.inf,
-    "wheel_accel_max": math.inf,
-    "speed_max": math.inf,
-    "reverse_max": 0.05,
-}
+PAPER_LAW = {"heading_term": "paper", **INDEPENDENT_PAPER_LAW}
 
 
 @pytest.fixture(scope="module")
