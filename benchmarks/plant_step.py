@@ -15,11 +15,10 @@ The engine runs single-threaded (this project's machines have 2 cores, shared). 
 from __future__ import annotations
 
 import argparse
-import statistics
-import time
 
 import mujoco
 import numpy as np
+from control_step import per_call  # the sibling benchmark's timer (run as a script)
 
 from controllers.sliding_mode import SlidingModeTracker
 from wmm_pin import WMM, Command
@@ -28,17 +27,6 @@ from wmm_pin.plant import KinematicPlant
 from wmm_pin.scenarios import SCENARIOS, displaced_start
 from wmm_pin.sim import simulate
 from wmm_pin.trajectory import PostureTrajectory
-
-
-def per_call(fn, number: int, repeat: int) -> float:
-    """Median over ``repeat`` batches of the time of one call [s]."""
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        for _ in range(number):
-            fn()
-        samples.append((time.perf_counter() - start) / number)
-    return statistics.median(samples)
 
 
 def step_costs(robot: WMM, dt: float, repeat: int) -> tuple[float, float, float]:
