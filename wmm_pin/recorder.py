@@ -3,7 +3,8 @@
 One robot's run and every robot of a team are recorded the same way: the loop calls
 :meth:`Recorder.add` once per sample with what the plant did, and :meth:`Recorder.finish` turns
 the lists into arrays (appending to lists is cheaper in the loop than writing numpy rows) and
-computes the end-effector positions by forward kinematics, outside the loop.
+computes the end-effector positions by forward kinematics, outside the loop, for all samples at
+once (:mod:`wmm_pin.batch_kinematics`).
 """
 
 from __future__ import annotations
@@ -11,8 +12,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import pinocchio as pin
 
+from wmm_pin.batch_kinematics import FramePositions
 from wmm_pin.log import Log
 from wmm_pin.plant import Applied
 from wmm_pin.robot import WMM
@@ -150,11 +151,5 @@ def configurations(
 def ee_positions(
     robot: WMM, x: np.ndarray, y: np.ndarray, phi: np.ndarray, q: np.ndarray
 ) -> np.ndarray:
-    """World end-effector positions of many states, shape (N, 3) [m]."""
-    model, data, frame = robot.model, robot.data, robot.ee_frame_id
-    configs = configurations(robot, x, y, phi, q)
-    out = np.empty((configs.shape[0], 3))
-    for k, config in enumerate(configs):
-        pin.forwardKinematics(model, data, config)
-        out[k] = pin.updateFramePlacement(model, data, frame).translation
-    return out
+    """World end-effector positions of many states, shape (N, 3) [m] (array maths, no loop)."""
+    return FramePositions(robot.model, robot.ee_frame_id)(configurations(robot, x, y, phi, q))
