@@ -29,7 +29,7 @@ from wmm_pin.geometry import arc_step
 from wmm_pin.robot import WMM
 from wmm_pin.sensing import Sensors
 from wmm_pin.sim_options import SimOptions
-from wmm_pin.state import Command, State
+from wmm_pin.state import Command, State, frozen_floats
 
 
 class Applied(NamedTuple):
@@ -156,6 +156,9 @@ class KinematicPlant:
         self.seed = 0
         self.t = 0.0
         self.state = robot.neutral_state()
+        self._arm_shape = (robot.n_arm,)
+        self._q: list[float] = self.state.q.tolist()  # the joints as floats (the hot loop's)
+        self._frozen = frozen_floats(robot.n_arm)
         self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
         self.wheel_angles = (0.0, 0.0)
         self._disturbance: perturbations.Signal | None = None
@@ -190,6 +193,7 @@ class KinematicPlant:
             )
         self.t = 0.0
         self.state = state
+        self._q = state.q.tolist()
         self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
         self.wheel_angles = (0.0, 0.0)
         self.sensors.reset(state, streams[3])
@@ -203,10 +207,10 @@ class KinematicPlant:
         """
         v, w, qdot = command.v, command.w, command.qdot
         state = self.state
-        q = state.q
-        if qdot.shape != q.shape:
+        if qdot.shape != self._arm_shape:
             raise InvalidState(
-                "command.qdot", f"has {qdot.shape[0]} entries, the robot has {q.shape[0]} joints"
+                "command.qdot",
+                f"has {qdot.shape[0]} entries, the robot has {self._arm_shape[0]} joints",
             )
         base, t, options = self.base, self.t, self.options
         left, right = base.wheel_speeds(v, w)
@@ -225,24 +229,26 @@ class KinematicPlant:
             dist_v, dist_w = self._disturbance.sample(t, dt)
             ds += dist_v * dt
             dphi += dist_w * dt
-        rates = qdot
-        if options.joint_rate_limit is not None:
-            rates = np.clip(rates, -options.joint_rate_limit, options.joint_rate_limit)
+        rates = qdot.tolist()
+        limit = options.joint_rate_limit
+        if limit is not None:
+            rates = [limit if r > limit else (-limit if r < -limit else r) for r in rates]
         if self._joint_disturbance is not None:
-            rates = rates + np.array(self._joint_disturbance.sample(t, dt))
-        q_next = q + rates * dt
+            extra = self._joint_disturbance.sample(t, dt)
+            rates = [r + e for r, e in zip(rates, extra, strict=True)]
+        q_next = [qi + ri * dt for qi, ri in zip(self._q, rates, strict=True)]
         if not math.isfinite(ds + dphi):
             raise InvalidState("command", f"is non-finite or drove the state so: {command}")
         x, y = arc_step(state.x, state.y, state.phi, ds, dphi)
         phi = state.phi + dphi
-        if not math.isfinite(x + y + phi + sum(q_next.tolist())):
+        if not math.isfinite(x + y + phi + sum(q_next)):
             raise InvalidState("command", f"is non-finite or drove the state so: {command}")
-        q_next.flags.writeable = False
         angle_left, angle_right = self.wheel_angles
         self.wheel_angles = (angle_left + left * dt, angle_right + right * dt)
-        self.applied = Applied(v, w, left, right, saturated)
+        self.applied = tuple.__new__(Applied, (v, w, left, right, saturated))
         self.t = t + dt
-        self.state = State.trusted(x, y, phi, q_next)
+        self._q = q_next
+        self.state = State.trusted(x, y, phi, self._frozen(*q_next))
         if self._sensed:
             self.sensors.sense(self.t, self.state, self.wheel_angles)
         return self.state

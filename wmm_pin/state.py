@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import struct
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -37,6 +39,22 @@ def _kind(values: object) -> str:
     return f"a {type(values).__name__}"
 
 
+def frozen_floats(size: int) -> Callable[..., np.ndarray]:
+    """A function of ``size`` floats that returns them as a new read-only float array.
+
+    For hot loops: packing the floats into bytes and viewing them costs about half of
+    ``np.array(values)`` followed by ``flags.writeable = False`` (the view of immutable bytes is
+    read-only by construction).
+    """
+    pack = struct.Struct(f"={size}d").pack
+    view = np.frombuffer
+
+    def frozen(*values: float) -> np.ndarray:
+        return view(pack(*values))
+
+    return frozen
+
+
 @dataclass(frozen=True)
 class State:
     """The configuration of a WMM: base pose and arm joint positions.
@@ -66,7 +84,8 @@ class State:
         ``q`` must be a read-only float array of the robot's arm size; nothing is copied.
         """
         state = object.__new__(cls)
-        state.__dict__.update(x=x, y=y, phi=phi, q=q)
+        fields = state.__dict__
+        fields["x"], fields["y"], fields["phi"], fields["q"] = x, y, phi, q
         return state
 
     @property
@@ -116,7 +135,8 @@ class Command:
         ``qdot`` must be a read-only float array that nobody mutates afterwards.
         """
         command = object.__new__(cls)
-        command.__dict__.update(v=v, w=w, qdot=qdot)
+        fields = command.__dict__
+        fields["v"], fields["w"], fields["qdot"] = v, w, qdot
         return command
 
     def wheel_speeds(self, base: DiffDriveBase) -> tuple[float, float]:
