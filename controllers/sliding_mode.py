@@ -68,11 +68,12 @@ import math
 import numpy as np
 
 from controllers.sliding_mode_gains import HEADING_TERMS, SOLVES, SlidingModeGains
+from controllers.sliding_mode_solve import damped_inverse, damped_solve, rows_solve
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.geometry import wrap_angle
+from wmm_pin.geometry import TWO_PI, wrap_angle
 from wmm_pin.reference import PostureReference, Reference, require_posture
 from wmm_pin.robot import WMM
-from wmm_pin.state import Command, State
+from wmm_pin.state import Command, State, frozen_floats
 
 __all__ = [
     "HEADING_TERMS",
@@ -85,94 +86,8 @@ __all__ = [
 ]
 
 
-def _sat(z: float) -> float:
-    return 1.0 if z > 1.0 else (-1.0 if z < -1.0 else z)
-
-
 def _clamp(z: float, low: float, high: float) -> float:
     return low if z < low else (high if z > high else z)
-
-
-def damped_inverse(d: float, threshold: float, damping: float) -> float:
-    """1 / d, damped when |d| < ``threshold``: d / (d^2 + lambda^2).
-
-    lambda^2 = damping^2 (1 - (d / threshold)^2) grows smoothly from 0 at |d| = threshold, so
-    the result is continuous in d and bounded by 1 / (2 damping) for small |d|.
-    """
-    if abs(d) >= threshold:
-        return 1.0 / d
-    lam2 = damping * damping * (1.0 - (d / threshold) ** 2)
-    return d / (d * d + lam2)
-
-
-def damped_solve(
-    m11: float,
-    m12: float,
-    m21: float,
-    m22: float,
-    a1: float,
-    a2: float,
-    threshold: float,
-    damping: float,
-) -> tuple[float, float]:
-    """Selective damped least-squares solution of the 2 x 2 system M u = A.
-
-    With M = sum_i sigma_i U_i V_i^T, u = sum_i sigma_i / (sigma_i^2 + lambda_i^2) (U_i . A) V_i
-    and lambda_i^2 = damping^2 (1 - (sigma_i / threshold)^2)_+: only a direction whose singular
-    value is below ``threshold`` is damped, and elsewhere the solve is exact.
-    """
-    # eigen-decomposition of M^T M (symmetric 2 x 2) gives sigma_i^2 and V_i
-    p = m11 * m11 + m21 * m21
-    r = m12 * m12 + m22 * m22
-    off = m11 * m12 + m21 * m22
-    half_tr = 0.5 * (p + r)
-    disc = math.sqrt(max(0.25 * (p - r) ** 2 + off * off, 0.0))
-    big, small = half_tr + disc, max(half_tr - disc, 0.0)
-    threshold2 = threshold * threshold
-    if small >= threshold2:
-        det = m11 * m22 - m12 * m21
-        return (m22 * a1 - m12 * a2) / det, (m11 * a2 - m21 * a1) / det
-    # eigenvector of the small eigenvalue, and its orthogonal
-    if abs(off) > 1e-300:
-        vx, vy = off, small - p
-    elif p <= r:
-        vx, vy = 1.0, 0.0
-    else:
-        vx, vy = 0.0, 1.0
-    norm = math.hypot(vx, vy)
-    vx, vy = vx / norm, vy / norm
-    u1 = u2 = 0.0
-    lam_max2 = damping * damping
-    for sigma2, ex, ey in ((small, vx, vy), (big, -vy, vx)):
-        lam2 = lam_max2 * (1.0 - sigma2 / threshold2) if sigma2 < threshold2 else 0.0
-        if sigma2 + lam2 <= 0.0:
-            continue
-        # (M V_i) . A / (sigma_i^2 + lambda_i^2)
-        coeff = ((m11 * ex + m12 * ey) * a1 + (m21 * ex + m22 * ey) * a2) / (sigma2 + lam2)
-        u1 += coeff * ex
-        u2 += coeff * ey
-    return u1, u2
-
-
-def rows_solve(
-    m11: float,
-    m12: float,
-    m21: float,
-    m22: float,
-    a1: float,
-    a2: float,
-    dw_now: float,
-    threshold: float,
-    damping: float,
-) -> tuple[float, float]:
-    """The paper's eq. (14) as printed: row 1 of M u = A for u1, then row 2 for u2.
-
-    Row 1 needs u2 (the yaw rate error) before row 2 gives it: an algebraic loop, closed here
-    with ``dw_now``, the yaw-rate error the base has now. Each division is damped as in
-    :func:`damped_inverse`. When ``dw_now`` is the joint solution, so is the result.
-    """
-    u1 = (a1 - m12 * dw_now) * damped_inverse(m11, threshold, damping)
-    return u1, (a2 - m21 * u1) * damped_inverse(m22, threshold, damping)
 
 
 class SlidingModeTracker:
@@ -198,28 +113,44 @@ class SlidingModeTracker:
                 "period", f"must be a positive number of seconds, got {period!r}"
             )
         self.robot = robot
-        self.gains = gains = gains or SlidingModeGains()
         self.period = float(period)
+        self.gains = gains = gains or SlidingModeGains()
         n = robot.n_arm
         self.diagnostic_names = ("s1", "s2", *(f"s_theta_{i + 1}" for i in range(n)))
         self.diagnostics: tuple[float, ...] = (0.0,) * (2 + n)
         self._n_arm = n
-        self._no_joints = np.zeros(0)
-        self._no_joints.flags.writeable = False
+        self._frozen = frozen_floats(n)
         limits = robot.qdot_max.tolist(), robot.q_lower.tolist(), robot.q_upper.tolist()
         self._joint_limits = tuple(zip(*limits, strict=True))  # (rate, lower, upper) per joint
-        self._joint_gains = (gains.gamma_theta, gains.p_theta, gains.q_theta, gains.boundary_theta)
-        base = robot.base
-        self._half_track = base.half_track
-        self._rim_accel = base.wheel_radius * gains.wheel_accel_max  # |v'| + b |w'| at most
-        self._paper_sigma = gains.heading_term == "paper"
-        self._rows = gains.solve == "rows"
         self.v = 0.0
         self.w = 0.0
         self._dv = 0.0  # integrated feedback part of v: v = v_d + _dv
         self._qdot = [0.0] * n  # joint rates at the start of the next period
         self._dq = [0.0] * n  # integrated feedback part of the joint rates
         self.saturated = False
+
+    @property
+    def gains(self) -> SlidingModeGains:
+        """The gains and command limits."""
+        return self._gains
+
+    @gains.setter
+    def gains(self, gains: SlidingModeGains) -> None:
+        if not isinstance(gains, SlidingModeGains):
+            raise InvalidParameter("gains", f"expected SlidingModeGains, got {gains!r}")
+        self._gains = g = gains
+        # the gains as one tuple of floats, unpacked in one go by the hot loop
+        self._law = (
+            g.gamma_x, g.gamma_y, g.gamma_0, g.sign_width, g.lateral_band, g.p_x, g.q_x,
+            g.boundary, g.p_y, g.q_y, g.authority, g.damping, g.accel_max, g.reverse_max,
+            g.speed_max, g.heading_term == "paper", g.solve == "rows",
+        )  # fmt: skip
+        base = self.robot.base
+        self._limits = (
+            g.yaw_accel_max, base.half_track, base.wheel_radius * g.wheel_accel_max,
+            g.reverse_max, g.speed_max,
+        )  # fmt: skip
+        self._joint_gains = (g.gamma_theta, g.p_theta, g.q_theta, g.boundary_theta)
 
     def reset(self, state: State, reference: Reference, v: float = 0.0, w: float = 0.0) -> None:
         """Start from ``state`` moving at forward speed ``v`` and yaw rate ``w``, arm at rest.
@@ -255,79 +186,99 @@ class SlidingModeTracker:
         Raises:
             WrongReference: ``reference`` is not a :class:`~wmm_pin.reference.PostureReference`.
         """
-        g = self.gains
         ref = reference
         if type(ref) is not PostureReference:
             ref = require_posture(reference, "SlidingModeTracker")
-        x_e, y_e, phi_e = self.base_errors(state, ref)
-        v = ref.v + self._dv  # the speed now
-        v_d, w_d, vd_dot, wd_dot = ref.v, ref.w, ref.v_dot, ref.w_dot
+        (gamma_x, gamma_y, gamma_0, sign_width, band, p_x, q_x, boundary, p_y, q_y, authority,
+         damping, accel_max, reverse_max, speed_max, paper_sigma, rows) = self._law  # fmt: skip
+        _, x_d, y_d, phi_d, v_d, vd_dot, w_d, wd_dot, _, _, _ = ref
+        # the errors in the desired frame (base_errors, inlined)
+        cd, sd = math.cos(phi_d), math.sin(phi_d)
+        dx, dy = state.x - x_d, state.y - y_d
+        x_e, y_e = cd * dx + sd * dy, cd * dy - sd * dx
+        phi_e = (state.phi - phi_d + math.pi) % TWO_PI - math.pi
+        v = v_d + self._dv  # the speed now
         c, s = math.cos(phi_e), math.sin(phi_e)
         xe_dot = v * c - v_d + w_d * y_e
         ye_dot = v * s - w_d * x_e
-        k0 = g.gamma_0 * _sat(y_e / g.sign_width) if self._paper_sigma else g.gamma_0
-        band = g.lateral_band
+        if paper_sigma:
+            z = y_e / sign_width
+            k0 = gamma_0 * (1.0 if z > 1.0 else (-1.0 if z < -1.0 else z))
+        else:
+            k0 = gamma_0
         if band == math.inf:
-            lateral, gy_dot = y_e, g.gamma_y
+            lateral, gy_dot = y_e, gamma_y
         else:
             # gamma_y Y tanh(y_e / Y): gamma_y y_e near the path, bounded far from it; its time
             # derivative is gy_dot * ye_dot, continuous
             th = math.tanh(y_e / band)
-            lateral, gy_dot = band * th, g.gamma_y * (1.0 - th * th)
-        s1 = xe_dot + g.gamma_x * x_e
-        s2 = ye_dot + g.gamma_y * lateral + k0 * phi_e
+            lateral, gy_dot = band * th, gamma_y * (1.0 - th * th)
+        s1 = xe_dot + gamma_x * x_e
+        s2 = ye_dot + gamma_y * lateral + k0 * phi_e
+        z1, z2 = s1 / boundary, s2 / boundary
         a1 = (
-            -g.p_x * s1
-            - g.q_x * _sat(s1 / g.boundary)
-            - g.gamma_x * xe_dot
+            -p_x * s1
+            - q_x * (1.0 if z1 > 1.0 else (-1.0 if z1 < -1.0 else z1))
+            - gamma_x * xe_dot
             - wd_dot * y_e
             - w_d * ye_dot
             + vd_dot
         )
         a2 = (
-            -g.p_y * s2
-            - g.q_y * _sat(s2 / g.boundary)
+            -p_y * s2
+            - q_y * (1.0 if z2 > 1.0 else (-1.0 if z2 < -1.0 else z2))
             - gy_dot * ye_dot
             + wd_dot * x_e
             + w_d * xe_dot
         )
         m22 = v * c + k0
-        if self._rows:
-            v_dot, dw = rows_solve(c, -v * s, s, m22, a1, a2, self.w - w_d, g.authority, g.damping)
+        if rows:
+            v_dot, dw = rows_solve(c, -v * s, s, m22, a1, a2, self.w - w_d, authority, damping)
         else:
-            v_dot, dw = damped_solve(c, -v * s, s, m22, a1, a2, g.authority, g.damping)
+            v_dot, dw = damped_solve(c, -v * s, s, m22, a1, a2, authority, damping)
         h = self.period
-        low = max(-g.accel_max, (-g.reverse_max - v) / h)
-        high = min(g.accel_max, (g.speed_max - v) / h)
+        low = (-reverse_max - v) / h
+        if low < -accel_max:
+            low = -accel_max
+        high = (speed_max - v) / h
+        if high > accel_max:
+            high = accel_max
         if not low <= v_dot <= high:
             # saturation-aware: the lateral row with the v' that will be applied
             v_dot = _clamp(v_dot, low, high)
-            dw = (a2 - s * v_dot) * damped_inverse(m22, g.authority, g.damping)
-        v_new, w_new = self._advance(ref, v, v_dot, dw)
+            dw = (a2 - s * v_dot) * damped_inverse(m22, authority, damping)
+        v_new, w_new = self._advance(v_d, vd_dot, w_d, wd_dot, v, v_dot, dw)
         if self._n_arm:
-            qdot, sliding = self._joint_rates(state.q, ref)
-            self.diagnostics = (s1, s2, *sliding)
+            qdot, self.diagnostics = self._joint_rates(state.q, ref, s1, s2)
         else:
-            qdot = self._no_joints
+            qdot = self._frozen()
             self.diagnostics = (s1, s2)
         return Command.trusted(v_new, w_new, qdot)
 
     def _advance(
-        self, ref: PostureReference, v: float, v_dot: float, dw: float
+        self,
+        v_d: float,
+        vd_dot: float,
+        w_d: float,
+        wd_dot: float,
+        v: float,
+        v_dot: float,
+        dw: float,
     ) -> tuple[float, float]:
         """Integrate (v', w') over the period within the limits; the midpoint speeds to send."""
-        g, h = self.gains, self.period
+        yaw_accel_max, half_track, rim_accel, reverse_max, speed_max = self._limits
+        h = self.period
         # the yaw rate moves towards the law's w_d + dw (reached at the end of the period)
-        w_dot = (ref.w + h * ref.w_dot + dw - self.w) / h
-        w_dot = _clamp(w_dot, -g.yaw_accel_max, g.yaw_accel_max)
-        need = abs(v_dot) + self._half_track * abs(w_dot)
-        if need > self._rim_accel:  # a wheel would accelerate too fast: scale both down
-            scale = self._rim_accel / need
+        w_dot = (w_d + h * wd_dot + dw - self.w) / h
+        w_dot = _clamp(w_dot, -yaw_accel_max, yaw_accel_max)
+        need = abs(v_dot) + half_track * abs(w_dot)
+        if need > rim_accel:  # a wheel would accelerate too fast: scale both down
+            scale = rim_accel / need
             v_dot *= scale
             w_dot *= scale
-        feedback = v_dot - ref.v_dot
+        feedback = v_dot - vd_dot
         # held over [t, t + h], the mean of the continuous command is its value at t + h / 2
-        v_new = _clamp(v + 0.5 * h * v_dot, -g.reverse_max, g.speed_max)
+        v_new = _clamp(v + 0.5 * h * v_dot, -reverse_max, speed_max)
         w_new = self.w + 0.5 * h * w_dot
         self._dv += feedback * h
         self.w += h * w_dot
@@ -336,17 +287,20 @@ class SlidingModeTracker:
         if self.saturated:
             # anti-windup: the speeds reached are the ones sent
             v_new, w_new = v_new / ratio, w_new / ratio
-            self._dv = v_new - (ref.v + h * ref.v_dot)
+            self._dv = v_new - (v_d + h * vd_dot)
             self.w = w_new
-        self.v = ref.v + h * ref.v_dot + self._dv
+        self.v = v_d + h * vd_dot + self._dv
         return v_new, w_new
 
-    def _joint_rates(self, q: np.ndarray, ref: PostureReference) -> tuple[np.ndarray, list[float]]:
+    def _joint_rates(
+        self, q: np.ndarray, ref: PostureReference, s1: float, s2: float
+    ) -> tuple[np.ndarray, tuple[float, ...]]:
+        """The joint rates to send and the diagnostics (s1, s2, s_theta...)."""
         # Plain floats: for a handful of joints this is several times faster than numpy.
         h = self.period
         gt, pt, qt, width = self._joint_gains
         half_h = 0.5 * h
-        sent, speeds, integrals, sliding = [], [], [], []
+        sent, speeds, integrals, sliding = [], [], [], [s1, s2]
         for qi, qref, qdi, qddi, now, dq, (vmax, lower, upper) in zip(
             q.tolist(),
             ref.q.tolist(),
@@ -388,6 +342,4 @@ class SlidingModeTracker:
             speeds.append(speed)
             integrals.append(dq)
         self._qdot, self._dq = speeds, integrals
-        rates = np.array(sent)
-        rates.flags.writeable = False
-        return rates, sliding
+        return self._frozen(*sent), tuple(sliding)
