@@ -46,6 +46,39 @@ class PostureReference(NamedTuple):
     qddot: np.ndarray
 
 
+#: The array columns of :class:`PostureSamples`, in :class:`PostureReference` field order.
+POSTURE_FIELDS = PostureReference._fields
+
+
+class PostureSamples(list[PostureReference]):
+    """Posture references at many times that also keep their columns as arrays.
+
+    A list of :class:`PostureReference` (what a simulator's loop indexes) built from arrays keyed
+    by :data:`POSTURE_FIELDS` (``t ... w_dot`` of shape (N,), ``q, qdot, qddot`` of shape
+    (N, n_arm)), which :attr:`arrays` keeps, so a log is written from them without reading the
+    references back one by one. The arm rows of each reference are read-only views of them.
+    """
+
+    def __init__(self, arrays: dict[str, np.ndarray]) -> None:
+        """References of the arrays' rows."""
+        for name in ("q", "qdot", "qddot"):
+            arrays[name].flags.writeable = False
+        columns = [arrays[name].tolist() for name in POSTURE_FIELDS[:8]]
+        new = tuple.__new__
+        super().__init__(
+            new(PostureReference, (*scalars, q, qdot, qddot))
+            for scalars, q, qdot, qddot in zip(
+                zip(*columns, strict=True),
+                arrays["q"],
+                arrays["qdot"],
+                arrays["qddot"],
+                strict=True,
+            )
+        )
+        #: The columns, keyed by :data:`POSTURE_FIELDS`.
+        self.arrays = arrays
+
+
 class EEReference(NamedTuple):
     """The desired end-effector motion at time ``t`` (world frame).
 

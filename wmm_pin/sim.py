@@ -23,7 +23,14 @@ from wmm_pin.geometry import require_positive
 from wmm_pin.log import Log
 from wmm_pin.plant import KinematicPlant, Plant, unapplied
 from wmm_pin.recorder import Recorder
-from wmm_pin.reference import Controller, EEReference, PostureReference, Reference, Trajectory
+from wmm_pin.reference import (
+    Controller,
+    EEReference,
+    PostureReference,
+    PostureSamples,
+    Reference,
+    Trajectory,
+)
 from wmm_pin.robot import WMM
 from wmm_pin.sim_options import MAX_STEPS, SimOptions, whole_steps
 from wmm_pin.state import Command, State
@@ -263,7 +270,9 @@ def _finish(
     first = refs[0] if refs else None
     posture = None
     ee_d = None
-    if isinstance(first, PostureReference):
+    if isinstance(refs, PostureSamples):
+        posture = {f"{k}_d": refs.arrays[k][:n] for k in ("x", "y", "phi", "v", "w", "q")}
+    elif isinstance(first, PostureReference):
         posture = _posture_arrays([r for r in refs[:n] if isinstance(r, PostureReference)])
     elif first is not None:
         positions = [r.position for r in refs[:n] if isinstance(r, EEReference)]

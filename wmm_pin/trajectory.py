@@ -24,7 +24,7 @@ from wmm_pin.errors import InfeasibleTrajectory, InvalidParameter
 from wmm_pin.geometry import require_finite, require_positive
 from wmm_pin.kinematics import base_pose_for
 from wmm_pin.path_shapes import PATH_SHAPES, plan_path
-from wmm_pin.reference import PostureReference
+from wmm_pin.reference import PostureReference, PostureSamples
 from wmm_pin.robot import WMM
 from wmm_pin.speed_profile import SpeedProfile
 
@@ -207,18 +207,9 @@ class PostureTrajectory:
         """The reference at time ``t`` [s]."""
         return self.sample([t])[0]
 
-    def sample(self, times: Sequence[float] | np.ndarray) -> list[PostureReference]:
-        """References at many times, computed together."""
-        a = self.sample_arrays(times)
-        for name in ("q", "qdot", "qddot"):
-            a[name].flags.writeable = False
-        columns = [a[k].tolist() for k in ("t", "x", "y", "phi", "v", "v_dot", "w", "w_dot")]
-        return [
-            PostureReference(t, x, y, phi, v, v_dot, w, w_dot, q, qdot, qddot)
-            for (t, x, y, phi, v, v_dot, w, w_dot), q, qdot, qddot in zip(
-                zip(*columns, strict=True), a["q"], a["qdot"], a["qddot"], strict=True
-            )
-        ]
+    def sample(self, times: Sequence[float] | np.ndarray) -> PostureSamples:
+        """References at many times, computed together (their arrays kept beside them)."""
+        return PostureSamples(self.sample_arrays(times))
 
     def sample_arrays(self, times: Sequence[float] | np.ndarray) -> dict[str, np.ndarray]:
         """The base and joint references at many times, as arrays (no end-effector fields).
