@@ -28,7 +28,7 @@ def per_sample(model: pin.Model, frame: int, configs: np.ndarray) -> np.ndarray:
 
 
 def random_configs(model: pin.Model, count: int, seed: int) -> np.ndarray:
-    rng = np.random.default_rng(seed)
+    pin.seed(seed)
     low = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -3.0)
     high = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, 3.0)
     low, high = np.maximum(low, -10.0), np.minimum(high, 10.0)

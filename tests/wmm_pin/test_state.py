@@ -79,3 +79,16 @@ def test_base_validation(kwargs, field):
     with pytest.raises(InvalidParameter) as info:
         DiffDriveBase(**kwargs)
     assert info.value.field == field
+
+
+@pytest.mark.parametrize("size", [0, 1, 7])
+def test_frozen_floats_gives_new_read_only_float_arrays(size):
+    from wmm_pin.state import frozen_floats
+
+    frozen = frozen_floats(size)
+    values = [0.1 * k - 0.3 for k in range(size)]
+    first, second = frozen(*values), frozen(*values)
+    assert first.dtype == np.float64 and first.shape == (size,)
+    assert first.tolist() == values and first is not second
+    with pytest.raises(ValueError):
+        first[...] = 1.0

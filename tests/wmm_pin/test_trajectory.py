@@ -12,6 +12,7 @@ from wmm_pin import WMM, InfeasibleTrajectory, InvalidParameter
 from wmm_pin.kinematics import base_pose_for, ee_position
 from wmm_pin.path_shapes import PATH_SHAPES, plan_path
 from wmm_pin.quintic_path import QuinticPath
+from wmm_pin.reference import PostureReference, PostureSamples
 from wmm_pin.scenarios import SCENARIOS
 from wmm_pin.speed_profile import SpeedProfile
 from wmm_pin.trajectory import MotionLimits, Posture, PostureTrajectory
@@ -228,3 +229,17 @@ def test_limits_validation(field):
     with pytest.raises(InvalidParameter) as info:
         MotionLimits(**{field: -1.0})
     assert info.value.field == field
+
+
+def test_sampled_references_and_their_kept_arrays_agree(planned):
+    """Each reference of ``sample`` is the row of its arrays, read-only, and ``at`` agrees."""
+    traj = planned[0]
+    times = np.linspace(-0.5, traj.duration + 0.5, 41)
+    samples = traj.sample(times)
+    assert isinstance(samples, PostureSamples) and len(samples) == len(times)
+    for k, ref in enumerate(samples):
+        alone = traj.at(times[k])
+        for name, value, single in zip(PostureReference._fields, ref, alone, strict=True):
+            np.testing.assert_array_equal(value, samples.arrays[name][k])
+            np.testing.assert_allclose(value, single, rtol=0, atol=1e-12)
+        assert not ref.q.flags.writeable and not ref.qddot.flags.writeable
