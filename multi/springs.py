@@ -138,17 +138,20 @@ class GraspSprings:
         return out
 
 
-def grasp_distance_deviation(points: np.ndarray, offsets: np.ndarray) -> float:
+def grasp_distance_deviation(points: npt.ArrayLike, offsets: npt.ArrayLike) -> float:
     """Largest | |p_i - p_j| - |r_i - r_j| | over pairs of grasps [m] (0 for one grasp).
 
     Args:
         points: End-effector positions, shape (n, 3) [m].
         offsets: The grasps' positions in the object, shape (n, 3) [m].
     """
-    n = points.shape[0]
-    if n < 2:
-        return 0.0
-    i, j = np.triu_indices(n, 1)
-    actual = np.linalg.norm(points[i] - points[j], axis=-1)
-    nominal = np.linalg.norm(offsets[i] - offsets[j], axis=-1)
-    return float(np.abs(actual - nominal).max())
+    ends, grasps = np.asarray(points, dtype=float).tolist(), np.asarray(offsets).tolist()
+    dist, n = math.dist, len(ends)
+    return max(
+        (
+            abs(dist(ends[i], ends[j]) - dist(grasps[i], grasps[j]))
+            for i in range(n)
+            for j in range(i + 1, n)
+        ),
+        default=0.0,
+    )

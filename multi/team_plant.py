@@ -14,8 +14,6 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple, Protocol, runtime_checkable
 
-import numpy as np
-
 from multi.errors import InvalidTeam
 from multi.springs import grasp_distance_deviation
 from multi.team import Team
@@ -194,7 +192,7 @@ class KinematicTeamPlant:
             pose,
             forces,
             springs.stretch(forces, pose),
-            grasp_distance_deviation(np.array(points), team.offsets),
+            grasp_distance_deviation(points, team.offsets),
             forces,
             forces,
         )

@@ -310,8 +310,7 @@ class TimingLaw:
 
     def at(self, t: float) -> tuple[float, float, float]:
         """(s [m], s' [m/s], s'' [m/s^2]) at time ``t`` [s], clamped to [0, T]."""
-        s, sd, sdd = self.evaluate(np.array([float(t)]))
-        return float(s[0]), float(sd[0]), float(sdd[0])
+        return self._profile.at(t)  # type: ignore[attr-defined]
 
     def evaluate(self, times: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s, s', s'' at many times, each shape (k,)."""

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -28,6 +29,10 @@ _SIGMA_PEAK_CURV = float(  # max |sigma''| = max |420 x^2 (1 - x)^2 (1 - 2x)|
         420.0 * (g := np.linspace(0.0, 1.0, 200001)) ** 2 * (1.0 - g) ** 2 * (1.0 - 2.0 * g)
     ).max()
 )
+
+
+#: A float or an array of floats (the polynomials below take either).
+_X = TypeVar("_X", float, np.ndarray)
 
 
 @dataclass(frozen=True)
@@ -103,14 +108,32 @@ class SpeedProfile:
         a[down] = -V * _sigma_rate(x) / Ta
         return s, v, a
 
+    def at(self, time: float) -> tuple[float, float, float]:
+        """:meth:`evaluate` at one time, in floats (for loops that ask one time per step)."""
+        t = min(max(float(time), 0.0), self.duration)
+        if self.length == 0.0:
+            return 0.0, 0.0, 0.0
+        V, Ta, T = self.cruise, self.ramp, self.duration
+        if t > T - Ta:  # (checked first, as evaluate writes it last)
+            x = (T - t) / Ta
+            return (
+                self.length - V * Ta * _sigma_integral(x),
+                V * _sigma(x),
+                -V * _sigma_rate(x) / Ta,
+            )
+        if t < Ta:
+            x = t / Ta
+            return V * Ta * _sigma_integral(x), V * _sigma(x), V * _sigma_rate(x) / Ta
+        return V * Ta / 2.0 + V * (t - Ta), V, 0.0
 
-def _sigma(x: np.ndarray) -> np.ndarray:
+
+def _sigma(x: _X) -> _X:
     return x**4 * (35.0 - 84.0 * x + 70.0 * x**2 - 20.0 * x**3)
 
 
-def _sigma_rate(x: np.ndarray) -> np.ndarray:
+def _sigma_rate(x: _X) -> _X:
     return 140.0 * x**3 * (1.0 - x) ** 3
 
 
-def _sigma_integral(x: np.ndarray) -> np.ndarray:
+def _sigma_integral(x: _X) -> _X:
     return x**5 * (7.0 - 14.0 * x + 10.0 * x**2 - 2.5 * x**3)

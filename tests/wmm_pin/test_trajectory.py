@@ -243,3 +243,12 @@ def test_sampled_references_and_their_kept_arrays_agree(planned):
             np.testing.assert_array_equal(value, samples.arrays[name][k])
             np.testing.assert_allclose(value, single, rtol=0, atol=1e-12)
         assert not ref.q.flags.writeable and not ref.qddot.flags.writeable
+
+
+@pytest.mark.parametrize("length", [0.0, 0.05, 2.0])
+def test_speed_profile_at_one_time_is_evaluate_at_that_time(length):
+    profile = SpeedProfile.fit(length, 0.5, 0.4, 2.0)
+    times = np.linspace(-0.3, profile.duration + 0.3, 97)
+    s, v, a = profile.evaluate(times)
+    for k, t in enumerate(times.tolist()):
+        assert profile.at(t) == pytest.approx((s[k], v[k], a[k]), rel=1e-12, abs=1e-15)
