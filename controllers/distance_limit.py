@@ -32,7 +32,7 @@ import numpy as np
 
 from wmm_pin.collision_model import CollisionModel
 from wmm_pin.errors import CollisionError, InvalidParameter
-from wmm_pin.proximity import Contact, Obstacles, near_contacts
+from wmm_pin.proximity import Contact, Contacts, Obstacles, near_contacts
 from wmm_pin.robot import WMM
 from wmm_pin.scene import Scene
 from wmm_pin.state import State
@@ -80,10 +80,13 @@ class AvoidanceGains:
             raise InvalidParameter("max_pairs", "must be a whole number in [1, 256]")
         object.__setattr__(self, "max_pairs", int(self.max_pairs))
 
-    def lower(self, distance: np.ndarray) -> np.ndarray:
-        """The damper's lower bound on d' for each distance [m/s]."""
+    def lower(self, distance: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """The damper's lower bound on d' for each distance [m/s] (into ``out`` if given)."""
         d_s, d_i = self.safety_distance, self.influence_distance
-        return -self.damping * (distance - d_s) / (d_i - d_s)
+        slope = -self.damping / (d_i - d_s)
+        bound = np.multiply(distance, slope, out=out)
+        bound -= slope * d_s
+        return bound
 
 
 def support_columns(robot: WMM) -> np.ndarray:
@@ -97,11 +100,21 @@ def support_columns(robot: WMM) -> np.ndarray:
     return mask.take(robot.nonholonomic_columns, axis=1)
 
 
+#: The Levi-Civita symbol: ``einsum("ijk,mj,mk->mi", _LEVI_CIVITA, p, n)`` is p x n, row by row.
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
+_LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
+
+
 def point_rows(
     model: CollisionModel, masks: np.ndarray, objects: np.ndarray, points: np.ndarray,
-    normals: np.ndarray,
+    normals: np.ndarray, out: np.ndarray | None = None, scale: float = 1.0,
 ) -> np.ndarray:  # fmt: skip
-    """n_k^T J(p_k) for points p_k on objects k of ``model`` (placed), shape (m, n_inputs).
+    """The rows s n_k^T J(p_k) for points p_k on objects k of ``model`` (placed), (m, n_inputs).
+
+    One product for every pair: the wrenches (n_k, p_k x n_k), shape (m, 6), times the
+    world-frame joint Jacobians at the origin (their nonholonomic columns), each row then
+    masked to the columns that move its object's joint.
 
     Args:
         model: The robot's geometry, placed at the state of interest.
@@ -109,14 +122,17 @@ def point_rows(
         objects: Geometry object of each point, shape (m,).
         points: World points, shape (m, 3) [m].
         normals: World directions, shape (m, 3).
+        out: Where to write the rows, shape (m, n_inputs) (a new array when ``None``).
+        scale: s, the factor of every row (-1: the rate of the distance to a still shape).
     """
     robot = model.robot
+    m = points.shape[0]
+    wrench = np.empty((m, 6))
+    np.multiply(normals, scale, out=wrench[:, :3])
+    np.einsum("ijk,mj,mk->mi", _LEVI_CIVITA, points, wrench[:, :3], out=wrench[:, 3:])
     jac = robot.data.J.take(robot.nonholonomic_columns, axis=1)  # world frame, at the origin
-    px, py, pz = points.T
-    nx, ny, nz = normals.T
-    moments = np.column_stack((py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx))
-    rows = normals @ jac[:3] + moments @ jac[3:]
-    rows *= masks[model.joints[objects]]
+    rows = np.matmul(wrench, jac, out=out)
+    rows *= masks.take(model.joints.take(objects), axis=0)
     return rows
 
 
@@ -147,30 +163,36 @@ class CollisionAvoidance:
         self.gains = gains or AvoidanceGains()
         self.enabled = bool(enabled)
         self.peers: Sequence[CollisionModel] = ()
-        self.contacts: list[Contact] = []
+        #: The pairs of the last :meth:`fill` (or :meth:`contacts_at`), closest first; a block
+        #: written in place, so it holds the last step's pairs only.
+        self.contacts = Contacts(self.gains.max_pairs)
         self.masks = support_columns(robot)
         #: Whether the last :meth:`fill` changed the rows (a solver's matrix needs updating).
         self.changed = True
+        #: Rows the last fill wrote (more than the block at first: the first fill sets it all).
+        self._filled = self.gains.max_pairs + 1
 
     @property
     def rows(self) -> int:
         """Rows this limit adds to a QP (0 when disabled)."""
         return self.gains.max_pairs if self.enabled else 0
 
-    def contacts_at(
-        self, state: State, peers: Sequence[CollisionModel] | None = None
-    ) -> list[Contact]:
-        """The closest pairs within d_i at ``state`` (peers placed already).
+    def contacts_at(self, state: State, peers: Sequence[CollisionModel] | None = None) -> Contacts:
+        """The closest pairs within d_i at ``state`` (peers placed already), in :attr:`contacts`.
 
         Nothing is placed when the robot's envelope (:meth:`CollisionModel.envelope`) is
         farther than d_i from every obstacle's and every peer's.
         """
         group = self.peers if peers is None else peers
-        g = self.gains
+        g, found = self.gains, self.contacts
         if not self.model.near(state, self.obstacles, group, g.influence_distance):
-            return []
+            found.count = 0
+            found.robots = False
+            return found
         self.model.update(state)
-        return near_contacts(self.model, self.obstacles, group, g.influence_distance, g.max_pairs)
+        return near_contacts(
+            self.model, self.obstacles, group, g.influence_distance, g.max_pairs, out=found
+        )
 
     def fill(
         self,
@@ -201,29 +223,34 @@ class CollisionAvoidance:
             CollisionError: A pair already overlaps (negative distance).
         """
         contacts = self.contacts_at(state)
-        self.changed = bool(contacts or self.contacts)
-        self.contacts = contacts
+        m = contacts.count
+        filled, self._filled = self._filled, m
+        self.changed = bool(m or filled)
         if not self.changed:
             return  # the rows are zero and unbounded already
-        rows[:] = 0.0
-        lower[:] = -INFINITY
-        upper[:] = INFINITY
-        if not contacts:
+        if filled > m:  # rows the last fill wrote and this one does not
+            rows[m:filled] = 0.0
+            lower[m:filled] = -INFINITY
+            if filled > self.gains.max_pairs:  # the first fill: the whole block
+                upper[:] = INFINITY
+        if not m:
             return
         self.check(t, contacts)
-        m = len(contacts)
-        objects = np.fromiter((c.own for c in contacts), np.intp, m)
-        points = np.array([c.point_own for c in contacts])
-        normals = np.array([c.normal for c in contacts])
-        distances = np.fromiter((c.distance for c in contacts), float, m)
         # d' = n^T (J_b u_b - J_a u_a): the robot's own rate enters with a minus sign
-        np.negative(point_rows(self.model, self.masks, objects, points, normals), out=rows[:m])
+        block = rows[:m]
+        point_rows(
+            self.model, self.masks, contacts.own, contacts.points_own, contacts.normals,
+            out=block, scale=-1.0,
+        )  # fmt: skip
+        distances = contacts.distances
         g = self.gains
-        lower[:m] = g.lower(distances)
+        g.lower(distances, out=lower[:m])
         if gradient is not None and g.repulsion > 0.0:
-            gradient -= self.repulsion(contacts, distances) @ rows[:m]
+            gradient -= self.repulsion(contacts, distances) @ block
 
-    def repulsion(self, contacts: Sequence[Contact], distances: np.ndarray) -> np.ndarray:
+    def repulsion(
+        self, contacts: Contacts | Sequence[Contact], distances: np.ndarray
+    ) -> np.ndarray:
         """w_r s_k of each pair, s_k = (d_i - d_k) / (d_i - d_s) clipped to [0, 1].
 
         Only obstacles repel: between robots of a team the formation sets the distances, and a
@@ -234,32 +261,44 @@ class CollisionAvoidance:
             distances: Their distances, shape (m,) [m].
         """
         g = self.gains
-        share = (g.influence_distance - distances) / (g.influence_distance - g.safety_distance)
-        np.clip(share, 0.0, 1.0, out=share)
-        share *= g.repulsion * np.fromiter((c.peer < 0 for c in contacts), float, len(contacts))
+        span = g.influence_distance - g.safety_distance
+        share = np.multiply(distances, -g.repulsion / span)
+        share += g.repulsion * g.influence_distance / span
+        np.minimum(share, g.repulsion, out=share)
+        np.maximum(share, 0.0, out=share)
+        if isinstance(contacts, Contacts):
+            if contacts.robots:
+                share[contacts.peer >= 0] = 0.0
+        else:
+            share[np.fromiter((c.peer >= 0 for c in contacts), bool, len(contacts))] = 0.0
         return share
 
     def clearance_use(self) -> float:
         """(d_i - d) / (d_i - d_s) of the closest pair of the last :meth:`fill`, in [0, 1]."""
-        if not self.contacts:
+        if not self.contacts.count:
             return 0.0
         g = self.gains
-        use = (g.influence_distance - self.contacts[0].distance) / (
+        use = (g.influence_distance - float(self.contacts.distances[0])) / (
             g.influence_distance - g.safety_distance
         )
         return min(1.0, max(0.0, use))
 
-    def check(self, t: float, contacts: Sequence[Contact]) -> None:
-        """Raise :class:`CollisionError` for the first overlapping pair of ``contacts``."""
-        for c in contacts:
-            if c.distance < 0.0:
-                raise CollisionError(self.pair_name(c), t, c.distance)
+    def check(
+        self, t: float, contacts: Contacts, peers: Sequence[CollisionModel] | None = None
+    ) -> None:
+        """Raise :class:`CollisionError` for the first overlapping pair of ``contacts``.
 
-    def pair_name(self, contact: Contact) -> str:
-        """``robot/link object - obstacle or robot/object`` for messages."""
+        ``peers``: the robots the pairs' ``peer`` indices refer to (:attr:`peers` if ``None``).
+        """
+        if contacts.count and contacts.distances[0] < 0.0:  # closest first
+            c = contacts[0]
+            raise CollisionError(self.pair_name(c, peers), t, c.distance)
+
+    def pair_name(self, contact: Contact, peers: Sequence[CollisionModel] | None = None) -> str:
+        """``robot/link object - obstacle or robot/object`` for messages (peers as in check)."""
         own = f"{self.model.robot.name}/{self.model.names[contact.own]}"
         if contact.peer < 0:
             assert self.obstacles is not None
             return f"{own} - {self.obstacles.scene.obstacles[contact.other].label}"
-        peer = self.peers[contact.peer]
+        peer = (self.peers if peers is None else peers)[contact.peer]
         return f"{own} - {peer.robot.name}/{peer.names[contact.other]}"

@@ -56,28 +56,26 @@ def fill_pair_rows(
     lower[:] = -INFINITY
     row = 0
     for i, limit in enumerate(limits):
-        contacts = limit.contacts_at(states[i], peers=models[i + 1 :])
-        limit.contacts = contacts
+        peers = models[i + 1 :]
+        contacts = limit.contacts_at(states[i], peers=peers)
         m = len(contacts)
         if m:
-            limit.check(t, contacts)
+            limit.check(t, contacts, peers)
             rows = block[row : row + m]
-            objects = np.array([c.own for c in contacts], dtype=np.intp)
-            points = np.array([c.point_own for c in contacts])
-            normals = np.array([c.normal for c in contacts])
-            rows[:, starts[i] : starts[i + 1]] = -point_rows(
-                limit.model, limit.masks, objects, points, normals
-            )
-            peers = np.array([c.peer for c in contacts])
-            for p in np.unique(peers[peers >= 0]).tolist():
+            normals = contacts.normals
+            point_rows(
+                limit.model, limit.masks, contacts.own, contacts.points_own, normals,
+                out=rows[:, starts[i] : starts[i + 1]], scale=-1.0,
+            )  # fmt: skip
+            groups = contacts.peer
+            for p in np.unique(groups[groups >= 0]).tolist():  # one product per other robot
                 j = i + 1 + p
-                mine = np.flatnonzero(peers == p)
+                mine = np.flatnonzero(groups == p)
                 rows[mine, starts[j] : starts[j + 1]] = point_rows(
-                    models[j], limits[j].masks,
-                    np.array([contacts[k].other for k in mine], dtype=np.intp),
-                    np.array([contacts[k].point_other for k in mine]), normals[mine],
+                    models[j], limits[j].masks, contacts.other[mine],
+                    contacts.points_other[mine], normals[mine],
                 )  # fmt: skip
-            distances = np.array([c.distance for c in contacts])
+            distances = contacts.distances
             lower[row : row + m] = limit.gains.lower(distances)
             gradient -= limit.repulsion(contacts, distances) @ rows
         row += limit.rows

@@ -145,11 +145,22 @@ class CollisionModel:
             radii[k] = float(obj.geometry.aabb_radius)
         self._local_centres = local
         self.radii = radii
-        self.centres = np.zeros_like(local)
+        #: (centres, 1) of the bounding spheres, shape (k, 4): :attr:`centres` is a view of it.
+        self.homogeneous_centres = np.ones((len(objects), 4))
+        self.centres = self.homogeneous_centres[:, :3]
         joint_list, slot = np.unique(self.joints, return_inverse=True)
         self._joint_list = [int(j) for j in joint_list]
-        self._joint_slot = slot.reshape(-1)
-        self._poses = np.zeros((len(joint_list), 4, 4))
+        # every joint's pose times every local (centre, 1) is one product, (4 joints, k): the
+        # entries (4 slot_k + i, k) are the world centres
+        count = len(objects)
+        self._local_homogeneous = np.ones((4, count))
+        self._local_homogeneous[:3] = local.T
+        rows = 4 * slot.reshape(-1, 1) + np.arange(4)
+        self._pick = rows * count + np.arange(count).reshape(-1, 1)
+        #: Each object's ``object_to_world`` (Pinocchio's own placements, updated in place).
+        self.poses: list[pin.SE3] = [self.geometry_data.oMg[k] for k in range(len(objects))]
+        self._data: pin.Data | None = None
+        self._joint_poses: list[pin.SE3] = []
         self.state: State | None = None
         self._envelope_radius = self._radius_about_mount(robot)
 
@@ -188,14 +199,17 @@ class CollisionModel:
         """
         centre, radius = self.envelope(state)
         if obstacles is not None and len(obstacles):
-            gaps = np.linalg.norm(obstacles.centres - centre, axis=1) - obstacles.radii - radius
-            if float(gaps.min()) < reach:
+            diff = obstacles.centres - centre
+            gaps = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+            gaps -= obstacles.radii
+            if float(gaps.min()) < reach + radius:
                 return True
         for peer in peers:
             if peer.state is None:
                 return True
             other, r = peer.envelope(peer.state)
-            if float(np.linalg.norm(other - centre)) - r - radius < reach:
+            gap = math.dist(other.tolist(), centre.tolist())
+            if gap - r - radius < reach:
                 return True
         return False
 
@@ -208,8 +222,8 @@ class CollisionModel:
 
         ``pin.computeJointJacobians`` runs the forward kinematics and every joint's Jacobian
         at once; ``pin.updateGeometryPlacements`` then places each object from the joint
-        placements, and the bounding spheres follow. Nothing is done again for the same state
-        object.
+        placements (:attr:`poses` are Pinocchio's own, updated in place), and the bounding
+        spheres follow in one product. Nothing is done again for the same state object.
         """
         if state is self.state:
             return
@@ -217,17 +231,17 @@ class CollisionModel:
         model, data = robot.model, robot.data
         pin.computeJointJacobians(model, data, robot.scratch_configuration(state))
         pin.updateGeometryPlacements(model, data, self.geometry, self.geometry_data)
-        placements, poses = data.oMi, self._poses
-        for k, joint in enumerate(self._joint_list):
-            poses[k] = placements[joint].homogeneous
-        pose = poses[self._joint_slot]
-        np.einsum("kij,kj->ki", pose[:, :3, :3], self._local_centres, out=self.centres)
-        self.centres += pose[:, :3, 3]
+        if data is not self._data:  # references into the robot's data, taken once
+            self._data = data
+            self._joint_poses = [data.oMi[j] for j in self._joint_list]
+        poses = np.array([placement.homogeneous for placement in self._joint_poses])
+        world = poses.reshape(-1, 4) @ self._local_homogeneous
+        world.take(self._pick, out=self.homogeneous_centres)
         self.state = state
 
     def placement(self, index: int) -> pin.SE3:
         """``object_to_world`` of geometry object ``index`` after :meth:`update`."""
-        return self.geometry_data.oMg[int(index)]
+        return self.poses[int(index)]
 
     def point_row(self, index: int, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """n^T J_p: the rate of ``normal . p`` per input, for ``point`` on object ``index``.

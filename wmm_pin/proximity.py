@@ -4,13 +4,14 @@
 robot, closest first (what a velocity damper needs); :func:`closest_distances` the smallest
 robot-obstacle and robot-robot distances of a team at one instant (what is measured). Both
 compute exact distances (``coal.distance``, signed: negative when shapes overlap) only for pairs
-whose bounding spheres are close enough to matter.
+whose bounding spheres are close enough to matter; :class:`Contacts` holds pairs as arrays.
 """
 
 from __future__ import annotations
 
+import heapq
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import NamedTuple
 
 import coal
@@ -72,14 +73,151 @@ class Obstacles:
             [0.5 * math.hypot(*o.size) if o.shape == "box" else math.hypot(*o.size[:1],
              0.5 * o.size[1]) for o in scene.obstacles], dtype=float,
         )  # fmt: skip
+        # for lower_bounds: the world -> obstacle maps side by side ((c, 1) times it gives every
+        # obstacle's local coordinates of c at once), half extents, which are cylinders
+        m = len(self.shapes)
+        rotations = np.array([np.asarray(p.rotation) for p in self.placements]).reshape(m, 3, 3)
+        to_local = np.zeros((4, 3, m))  # [world axis j, local axis i, obstacle]
+        to_local[:3] = rotations.transpose(1, 2, 0)  # R_k[j, i] = (R_k^T)[i, j]
+        to_local[3] = -np.einsum("kji,kj->ik", rotations, self.centres)
+        self._to_local = to_local.reshape(4, 3 * m)  # local axes first: x of all, y, z
+        half = np.zeros((m, 3))
+        round_ = np.zeros(m)
+        for k, o in enumerate(scene.obstacles):
+            if o.shape == "box":
+                half[k] = 0.5 * np.asarray(o.size, dtype=float)
+            else:  # the radial distance in the first column, the second never counts
+                half[k] = (o.size[0], 1e30, 0.5 * o.size[1])
+                round_[k] = 1.0
+        self._half = half.T.copy()  # (3, m)
+        self._round = round_
+        self._any_round = bool(round_.any())
 
     def __len__(self) -> int:
         """How many obstacles."""
         return len(self.shapes)
 
+    def lower_bounds(self, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        r"""Lower bounds of the signed distances of shapes in spheres to each obstacle, (k, m).
+
+        The obstacle's own distance function at each sphere's centre, less its radius: with
+        q = |R^T (c - o)| - h (a cylinder's first entry its radial distance less its radius),
+        sdf(c) = \|max(q, 0)\| outside, exact for boxes and upright cylinders. It is
+        1-Lipschitz and the obstacle convex, so no shape inside the sphere is closer than
+        sdf(c) - r: far tighter than the obstacle's bounding sphere for tall pillars and long
+        walls. Where that bound is negative (the sphere reaches into the obstacle) the
+        bounding spheres' gap is taken instead: coal's penetration depth of overlapping shapes
+        is not always the least one, and the spheres' gap bounds it as before.
+
+        Args:
+            centres: Sphere centres, shape (k, 3) [m], or (k, 4) with ones in the last column.
+            radii: Their radii, shape (k,) [m].
+        """
+        k, m = centres.shape[0], len(self.shapes)
+        if centres.shape[1] == 4:
+            local = centres @ self._to_local
+        else:
+            local = centres @ self._to_local[:3]
+            local += self._to_local[3]
+        local = local.reshape(k, 3, m)
+        np.abs(local, out=local)
+        if self._any_round:  # cylinders: the radial distance in the first column
+            np.hypot(local[:, 0], local[:, 1] * self._round, out=local[:, 0])
+        local -= self._half
+        np.maximum(local, 0.0, out=local)
+        local *= local
+        bounds = local[:, 0] + local[:, 1]
+        bounds += local[:, 2]
+        np.sqrt(bounds, out=bounds)
+        bounds -= radii[:, None]
+        if float(bounds.min()) <= 0.0:  # reaching in: coal's depth is not always the least one
+            spheres = _gaps(centres[:, :3], radii, self.centres, self.radii)
+            np.copyto(bounds, spheres, where=bounds <= 0.0)
+        return bounds
+
+
+class Contacts:
+    """The pairs of one robot, closest first, as arrays (no object per pair).
+
+    A block of ``capacity`` pairs of which the first :attr:`count` are filled; the properties
+    are views of the filled part. Indexing gives one pair as a :class:`Contact` (a copy).
+    """
+
+    def __init__(self, capacity: int) -> None:
+        """Allocate room for ``capacity`` pairs."""
+        self.capacity = int(capacity)
+        self.count = 0
+        #: Whether a pair is with another robot (else every pair is with an obstacle).
+        self.robots = False
+        self._distances = np.zeros(self.capacity)
+        self._index = np.zeros((3, self.capacity), dtype=np.intp)  # own, peer, other
+        #: per pair: witness point on the robot, on the other shape, normal
+        self._witness = np.zeros((self.capacity, 3, 3))
+        self._witness[:, 1] = np.nan  # read for pairs with robots only
+        self._others_read = False
+
+    @property
+    def distances(self) -> np.ndarray:
+        """Signed distances [m], shape (count,)."""
+        return self._distances[: self.count]
+
+    @property
+    def own(self) -> np.ndarray:
+        """The robot's geometry object of each pair, shape (count,)."""
+        return self._index[0, : self.count]
+
+    @property
+    def peer(self) -> np.ndarray:
+        """-1 for an obstacle, else the other robot's index in the peers, shape (count,)."""
+        return self._index[1, : self.count]
+
+    @property
+    def other(self) -> np.ndarray:
+        """The obstacle, or the other robot's geometry object, shape (count,)."""
+        return self._index[2, : self.count]
+
+    @property
+    def points_own(self) -> np.ndarray:
+        """Witness points on the robot, shape (count, 3) [m]."""
+        return self._witness[: self.count, 0]
+
+    @property
+    def points_other(self) -> np.ndarray:
+        """Witness points on the other shapes, shape (count, 3) [m].
+
+        Read only when a pair is with another robot (:attr:`robots`), else NaN: no row needs
+        a point on a still obstacle.
+        """
+        return self._witness[: self.count, 1]
+
+    @property
+    def normals(self) -> np.ndarray:
+        """Unit directions from the robot's shape to the other, shape (count, 3)."""
+        return self._witness[: self.count, 2]
+
+    def __len__(self) -> int:
+        """How many pairs."""
+        return self.count
+
+    def __getitem__(self, k: int) -> Contact:
+        """Pair ``k`` (negative counts from the end) as a :class:`Contact`."""
+        if not -self.count <= k < self.count:
+            raise IndexError(f"pair {k} of {self.count}")
+        k %= self.count
+        own, peer, other = self._index[:, k].tolist()
+        point_own, point_other, normal = self._witness[k].copy()
+        return Contact(float(self._distances[k]), own, peer, other, point_own, point_other, normal)
+
+    def __iter__(self) -> Iterator[Contact]:
+        """The pairs as :class:`Contact` objects, closest first."""
+        return (self[k] for k in range(self.count))
+
 
 _REQUEST = coal.DistanceRequest()
 _RESULT = coal.DistanceResult()
+#: One result per candidate pair of a :func:`near_contacts` call (grown when needed), so that
+#: only the pairs kept have their witness points read.
+_RESULTS: list[coal.DistanceResult] = []
 
 
 def _distance(
@@ -118,7 +256,49 @@ def _gaps(
 ) -> np.ndarray:
     """Lower bounds of the distances between every pair of bounding spheres, (k_a, k_b)."""
     diff = centres_a[:, None, :] - centres_b[None, :, :]
-    return np.sqrt(np.einsum("ijk,ijk->ij", diff, diff)) - radii_a[:, None] - radii_b[None, :]
+    gaps = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+    gaps -= radii_a[:, None]
+    gaps -= radii_b[None, :]
+    return gaps
+
+
+def _candidates(
+    model: CollisionModel,
+    obstacles: Obstacles | None,
+    peers: Sequence[CollisionModel],
+    reach: float,
+) -> tuple[list[float], list[int], list[int]]:
+    """Broad phase: every pair whose lower bound is below ``reach``, by lower bound.
+
+    Obstacles: :meth:`Obstacles.lower_bounds`; other robots: their bounding spheres.
+
+    Returns:
+        Lower bounds [m], the groups (-1 obstacles, else the peer) and the pairs (the robot's
+        object times the group's size plus the other shape), in increasing bound (ties in a
+        fixed order).
+    """
+    if obstacles is not None and len(obstacles) and not peers:  # one block: no copies
+        flat = obstacles.lower_bounds(model.homogeneous_centres, model.radii).reshape(-1)
+        order = np.argsort(flat, kind="stable")
+        bound = flat[order]
+        count = int(np.searchsorted(bound, reach))
+        return bound[:count].tolist(), [-1] * count, order[:count].tolist()
+    blocks = []
+    if obstacles is not None and len(obstacles):
+        bounds = obstacles.lower_bounds(model.homogeneous_centres, model.radii)
+        blocks.append((-1, bounds.reshape(-1)))
+    for p, peer in enumerate(peers):
+        blocks.append((p, _gaps(model.centres, model.radii, peer.centres, peer.radii).reshape(-1)))
+    if not blocks:
+        return [], [], []
+    indices = [np.flatnonzero(flat < reach) for _, flat in blocks]
+    bound = np.concatenate([flat[index] for (_, flat), index in zip(blocks, indices, strict=True)])
+    groups = np.concatenate(
+        [np.full(index.shape, g) for (g, _), index in zip(blocks, indices, strict=True)]
+    )
+    pairs = np.concatenate(indices)
+    order = np.argsort(bound, kind="stable")
+    return bound[order].tolist(), groups[order].tolist(), pairs[order].tolist()
 
 
 def near_contacts(
@@ -127,14 +307,17 @@ def near_contacts(
     peers: Sequence[CollisionModel],
     reach: float,
     limit: int,
-) -> list[Contact]:
+    out: Contacts | None = None,
+) -> Contacts:
     """The robot's pairs closer than ``reach``, closest first, at most ``limit`` of them.
 
     One pair per (shape of the robot, other shape). (Keeping only the closest shape of each
     rigid body is not enough: while one shape of the base is closest, another may be the one
-    turning towards the obstacle.) Candidates are visited by their bounding spheres' lower
-    bound, and none is computed once ``limit`` pairs closer than its bound are found. Every
-    model must have been placed (:meth:`CollisionModel.update`).
+    turning towards the obstacle.) The broad phase is numpy over the bounding spheres; the
+    candidates are visited by their lower bound, one coal call each (its own preallocated
+    result), and none is computed once ``limit`` pairs closer than its bound are found. Only
+    the pairs kept have their witness points read, into arrays. Every model must have been
+    placed (:meth:`CollisionModel.update`).
 
     Args:
         model: The robot's geometry.
@@ -142,47 +325,71 @@ def near_contacts(
         peers: Other robots' geometry.
         reach: Distance beyond which pairs are left out [m].
         limit: Most pairs returned.
+        out: Where to write them (its capacity at least ``limit``); a new block when ``None``.
     """
-    bounds, owns, groups, others = [], [], [], []
-    if obstacles is not None and len(obstacles):
-        gaps = _gaps(model.centres, model.radii, obstacles.centres, obstacles.radii)
-        own, other = np.nonzero(gaps < reach)
-        bounds.append(gaps[own, other])
-        owns.append(own)
-        groups.append(np.full(own.shape, -1))
-        others.append(other)
-    for p, peer in enumerate(peers):
-        gaps = _gaps(model.centres, model.radii, peer.centres, peer.radii)
-        own, other = np.nonzero(gaps < reach)
-        bounds.append(gaps[own, other])
-        owns.append(own)
-        groups.append(np.full(own.shape, p))
-        others.append(other)
+    found = out if out is not None else Contacts(limit)
+    found.count = 0
+    found.robots = False
+    bounds, groups, pairs = _candidates(model, obstacles, peers, reach)
     if not bounds:
-        return []
-    bound = np.concatenate(bounds)
-    order = np.argsort(bound, kind="stable")
-    rows = zip(
-        bound[order].tolist(),
-        np.concatenate(owns)[order].tolist(),
-        np.concatenate(groups)[order].tolist(),
-        np.concatenate(others)[order].tolist(),
-        strict=True,
-    )
-    found: list[Contact] = []
-    for lower, own, p, other in rows:
-        if len(found) >= limit and lower >= found[limit - 1].distance:
+        return found
+    while len(_RESULTS) < len(bounds):
+        _RESULTS.append(coal.DistanceResult())
+    shapes, poses = model.shapes, model.poses
+    columns = [len(obstacles) if obstacles is not None else 0] + [len(p) for p in peers]
+    worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
+    kept: list[tuple[float, int]] = []  # (distance, candidate) of the pairs within reach
+    distance, request, results = coal.distance, _REQUEST, _RESULTS
+    for k, (lower, p, pair) in enumerate(zip(bounds, groups, pairs, strict=True)):
+        if len(worst) >= limit and lower >= -worst[0]:
             break  # no pair left can be among the closest ``limit``
+        own, other = divmod(pair, columns[p + 1])
         if p < 0:
             assert obstacles is not None
             shape, pose = obstacles.shapes[other], obstacles.placements[other]
         else:
-            shape, pose = peers[p].shapes[other], peers[p].placement(other)
-        d = _distance(model.shapes[own], model.placement(own), shape, pose)
+            shape, pose = peers[p].shapes[other], peers[p].poses[other]
+        result = results[k]
+        result.clear()  # coal keeps the smallest distance seen in a result: start afresh
+        d = distance(shapes[own], poses[own], shape, pose, request, result)
         if d < reach:
-            found.append(Contact(d, own, p, other, *_witness()))
-            found.sort(key=lambda c: c.distance)
-    return found[:limit]
+            kept.append((d, k))
+            if len(worst) < limit:
+                heapq.heappush(worst, -d)
+            elif d < -worst[0]:
+                heapq.heapreplace(worst, -d)
+    if not kept:
+        return found
+    kept.sort(key=_first)  # stable: ties stay in the order visited
+    del kept[limit:]
+    m = found.count = len(kept)
+    owns: list[int] = []
+    group: list[int] = []
+    others: list[int] = []
+    witness: list[np.ndarray] = []
+    for _, k in kept:  # witness points and normals of the kept pairs only
+        p = groups[k]
+        own, other = divmod(pairs[k], columns[p + 1])
+        owns.append(own)
+        group.append(p)
+        others.append(other)
+        result = results[k]
+        witness += (result.getNearestPoint1(), result.normal)
+    found._index[:, :m] = (owns, group, others)
+    found._distances[:m] = [d for d, _ in kept]
+    found._witness[:m, ::2] = np.reshape(witness, (m, 2, 3))
+    found.robots = max(group) >= 0
+    if found.robots:  # the other robot's witness point enters its rows
+        found._witness[:m, 1] = [results[k].getNearestPoint2() for _, k in kept]
+        found._others_read = True
+    elif found._others_read:
+        found._witness[:, 1] = np.nan
+        found._others_read = False
+    return found
+
+
+def _first(pair: tuple[float, int]) -> float:
+    return pair[0]
 
 
 def _smallest(gaps: np.ndarray, exact: Callable[..., float], best: float) -> float:
@@ -216,11 +423,11 @@ def closest_distances(
     to_obstacle = below[0]
     if obstacles is not None and len(obstacles):
         for model in models:
-            gaps = _gaps(model.centres, model.radii, obstacles.centres, obstacles.radii)
+            gaps = obstacles.lower_bounds(model.centres, model.radii)
 
             def exact(own: int, other: int, model: CollisionModel = model) -> float:
                 return _distance(
-                    model.shapes[own], model.placement(own),
+                    model.shapes[own], model.poses[own],
                     obstacles.shapes[other], obstacles.placements[other],
                 )  # fmt: skip
 
@@ -233,9 +440,7 @@ def closest_distances(
             def between(
                 own: int, other: int, a: CollisionModel = a, b: CollisionModel = b
             ) -> float:
-                return _distance(
-                    a.shapes[own], a.placement(own), b.shapes[other], b.placement(other)
-                )
+                return _distance(a.shapes[own], a.poses[own], b.shapes[other], b.poses[other])
 
             to_robot = _smallest(gaps, between, to_robot)
     return to_obstacle, to_robot
