@@ -10,7 +10,8 @@ ring round the base, so only the base's shapes are within the influence distance
 
 Each case replays the same states and references of a real run of a 0.3 m line (0.1 m/s), so
 the warm starts are those of a run, and prints the median step and its ratio to "none", all in
-one run. Target (issue 15): 4 active pairs at most 2 times the step without geometry.
+one run (the cases take turns batch by batch). Target (issue 15): 4 active pairs at most 2
+times the step without geometry.
 
 Usage: ``python benchmarks/collision_step.py [--repeat N]``.
 """
@@ -63,19 +64,22 @@ def main() -> None:
     cases = [("none", None, None)] + [
         (f"{n} pairs", posts(n), AvoidanceGains(max_pairs=n or 8)) for n in (0, 4, 16)
     ]
-    medians: dict[str, float] = {}
+    trackers = {}
     for name, scene, gains in cases:
         avoidance = None if scene is None else CollisionAvoidance(robot, scene, gains)
-        tracker = TaskSpaceTracker(robot, avoidance=avoidance)
-        samples, active = [], 0
-        for _ in range(args.repeat):
+        trackers[name] = TaskSpaceTracker(robot, avoidance=avoidance)
+    samples: dict[str, list[float]] = {name: [] for name in trackers}
+    for _ in range(args.repeat):  # the cases take turns, so a change of load hits them alike
+        for name, tracker in trackers.items():
             tracker.reset(states[0], refs[0])
             begin = time.perf_counter()
             for k, (state, ref) in enumerate(zip(states, refs, strict=True)):
                 tracker.command(k * DT, state, ref)
-            samples.append((time.perf_counter() - begin) / len(states))
-            active = len(avoidance.contacts) if avoidance is not None else 0
-        medians[name] = statistics.median(samples)
+            samples[name].append((time.perf_counter() - begin) / len(states))
+    medians: dict[str, float] = {}
+    for name, tracker in trackers.items():
+        medians[name] = statistics.median(samples[name])
+        active = len(tracker.avoidance.contacts) if tracker.avoidance is not None else 0
         print(f"{name:>9}: {medians[name] * 1e6:8.1f} us per step, {active} pairs in the QP")
     base = medians["none"]
     for name in medians:

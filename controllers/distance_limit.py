@@ -108,28 +108,27 @@ _LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
 
 def point_rows(
     model: CollisionModel, masks: np.ndarray, objects: np.ndarray, points: np.ndarray,
-    normals: np.ndarray, out: np.ndarray | None = None, scale: float = 1.0,
+    normals: np.ndarray, out: np.ndarray | None = None,
 ) -> np.ndarray:  # fmt: skip
-    """The rows s n_k^T J(p_k) for points p_k on objects k of ``model`` (placed), (m, n_inputs).
+    """n_k^T J(p_k) for points p_k on objects k of ``model`` (placed), shape (m, n_inputs).
 
     One product for every pair: the wrenches (n_k, p_k x n_k), shape (m, 6), times the
     world-frame joint Jacobians at the origin (their nonholonomic columns), each row then
-    masked to the columns that move its object's joint.
+    multiplied by its object's joint's mask.
 
     Args:
         model: The robot's geometry, placed at the state of interest.
-        masks: :func:`support_columns` of its robot.
+        masks: :func:`support_columns` of its robot (negated, -masks: the rows negated, the
+            rate of the distance to a still shape).
         objects: Geometry object of each point, shape (m,).
         points: World points, shape (m, 3) [m].
         normals: World directions, shape (m, 3).
         out: Where to write the rows, shape (m, n_inputs) (a new array when ``None``).
-        scale: s, the factor of every row (-1: the rate of the distance to a still shape).
     """
     robot = model.robot
-    m = points.shape[0]
-    wrench = np.empty((m, 6))
-    np.multiply(normals, scale, out=wrench[:, :3])
-    np.einsum("ijk,mj,mk->mi", _LEVI_CIVITA, points, wrench[:, :3], out=wrench[:, 3:])
+    wrench = np.empty((points.shape[0], 6))
+    wrench[:, :3] = normals
+    np.einsum("ijk,mj,mk->mi", _LEVI_CIVITA, points, normals, out=wrench[:, 3:])
     jac = robot.data.J.take(robot.nonholonomic_columns, axis=1)  # world frame, at the origin
     rows = np.matmul(wrench, jac, out=out)
     rows *= masks.take(model.joints.take(objects), axis=0)
@@ -167,6 +166,8 @@ class CollisionAvoidance:
         #: written in place, so it holds the last step's pairs only.
         self.contacts = Contacts(self.gains.max_pairs)
         self.masks = support_columns(robot)
+        #: -masks: the robot's own rows enter the distance's rate with a minus sign.
+        self.negated_masks = -self.masks
         #: Whether the last :meth:`fill` changed the rows (a solver's matrix needs updating).
         self.changed = True
         #: Rows the last fill wrote (more than the block at first: the first fill sets it all).
@@ -181,11 +182,14 @@ class CollisionAvoidance:
         """The closest pairs within d_i at ``state`` (peers placed already), in :attr:`contacts`.
 
         Nothing is placed when the robot's envelope (:meth:`CollisionModel.envelope`) is
-        farther than d_i from every obstacle's and every peer's.
+        farther than d_i from every obstacle's and every peer's (a gate only: no pair of
+        such a robot is within d_i, so it is not looked at while the last call found pairs).
         """
         group = self.peers if peers is None else peers
         g, found = self.gains, self.contacts
-        if not self.model.near(state, self.obstacles, group, g.influence_distance):
+        if not found.count and not self.model.near(
+            state, self.obstacles, group, g.influence_distance
+        ):
             found.count = 0
             found.robots = False
             return found
@@ -239,8 +243,8 @@ class CollisionAvoidance:
         # d' = n^T (J_b u_b - J_a u_a): the robot's own rate enters with a minus sign
         block = rows[:m]
         point_rows(
-            self.model, self.masks, contacts.own, contacts.points_own, contacts.normals,
-            out=block, scale=-1.0,
+            self.model, self.negated_masks, contacts.own, contacts.points_own, contacts.normals,
+            out=block,
         )  # fmt: skip
         distances = contacts.distances
         g = self.gains

@@ -64,8 +64,8 @@ def fill_pair_rows(
             rows = block[row : row + m]
             normals = contacts.normals
             point_rows(
-                limit.model, limit.masks, contacts.own, contacts.points_own, normals,
-                out=rows[:, starts[i] : starts[i + 1]], scale=-1.0,
+                limit.model, limit.negated_masks, contacts.own, contacts.points_own, normals,
+                out=rows[:, starts[i] : starts[i + 1]],
             )  # fmt: skip
             groups = contacts.peer
             for p in np.unique(groups[groups >= 0]).tolist():  # one product per other robot

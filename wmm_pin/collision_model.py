@@ -163,6 +163,8 @@ class CollisionModel:
         self._joint_poses: list[pin.SE3] = []
         self.state: State | None = None
         self._envelope_radius = self._radius_about_mount(robot)
+        # (obstacles, reach, x, y, margin) of the last envelope found far from every obstacle
+        self._far: tuple[Any, float, float, float, float] | None = None
 
     def _radius_about_mount(self, robot: WMM) -> float:
         """A radius about the mount point M holding every shape in every configuration [m].
@@ -184,32 +186,46 @@ class CollisionModel:
 
     def envelope(self, state: State) -> tuple[np.ndarray, float]:
         """A sphere holding the whole robot at ``state``: centre at M (no Pinocchio), radius."""
+        return np.array(self._mount_point(state)), self._envelope_radius
+
+    def _mount_point(self, state: State) -> tuple[float, float, float]:
         mx, my, mz = self.robot.mount_in_base
         c, s = math.cos(state.phi), math.sin(state.phi)
-        centre = np.array([state.x + c * mx - s * my, state.y + s * mx + c * my, mz])
-        return centre, self._envelope_radius
+        return (state.x + c * mx - s * my, state.y + s * mx + c * my, mz)
 
     def near(
         self, state: State, obstacles: Any, peers: Sequence[CollisionModel], reach: float
     ) -> bool:
         """Whether the envelope at ``state`` is within ``reach`` of an obstacle's or a peer's.
 
-        ``obstacles`` has ``centres`` (m, 3) and ``radii`` (m,), or is ``None``; a peer's
-        envelope is taken at its last placed state (a peer never placed counts as near).
+        ``obstacles`` has ``centres`` (m, 3) and ``radii`` (m,), or is ``None`` (static: once
+        the envelope is found a margin beyond ``reach`` of all of them, it stays beyond
+        ``reach`` while its centre, at a constant height, moves less than that margin, and
+        they are not looked at again till then); a peer's envelope is taken at its last
+        placed state (a peer never placed counts as near).
         """
-        centre, radius = self.envelope(state)
+        centre, radius = self._mount_point(state), self._envelope_radius
         if obstacles is not None and len(obstacles):
-            diff = obstacles.centres - centre
-            gaps = np.sqrt(np.einsum("ij,ij->i", diff, diff))
-            gaps -= obstacles.radii
-            if float(gaps.min()) < reach + radius:
-                return True
+            far = self._far
+            if not (
+                far is not None
+                and far[0] is obstacles
+                and far[1] == reach
+                and math.hypot(centre[0] - far[2], centre[1] - far[3]) < far[4]
+            ):
+                diff = obstacles.centres - centre
+                gaps = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+                gaps -= obstacles.radii
+                margin = float(gaps.min()) - (reach + radius)
+                if margin < 0.0:
+                    self._far = None
+                    return True
+                self._far = (obstacles, reach, centre[0], centre[1], margin)
         for peer in peers:
             if peer.state is None:
                 return True
-            other, r = peer.envelope(peer.state)
-            gap = math.dist(other.tolist(), centre.tolist())
-            if gap - r - radius < reach:
+            gap = math.dist(peer._mount_point(peer.state), centre)
+            if gap - peer._envelope_radius - radius < reach:
                 return True
         return False
 

@@ -377,7 +377,7 @@ def near_contacts(
         witness += (result.getNearestPoint1(), result.normal)
     found._index[:, :m] = (owns, group, others)
     found._distances[:m] = [d for d, _ in kept]
-    found._witness[:m, ::2] = np.reshape(witness, (m, 2, 3))
+    found._witness[:m, ::2] = np.array(witness).reshape(m, 2, 3)
     found.robots = max(group) >= 0
     if found.robots:  # the other robot's witness point enters its rows
         found._witness[:m, 1] = [results[k].getNearestPoint2() for _, k in kept]

@@ -202,3 +202,65 @@ def limit_contact(peer: int, distance: float):
 
     zero = np.zeros(3)
     return Contact(distance, 0, peer, 0, zero, zero, np.array([1.0, 0.0, 0.0]))
+
+
+def test_obstacle_bounds_are_the_distances_of_spheres():
+    # each obstacle's own distance function, less the radius: exact for a sphere outside the
+    # obstacle, never above coal's distance (the broad phase may not drop a pair it needs)
+    import coal
+
+    obstacles = Obstacles(
+        Scene(
+            (
+                Obstacle("box", (0.4, 0.6, 1.0), (1.0, 0.5, 0.5), yaw=0.7),
+                Obstacle("cylinder", (0.2, 1.2), (-0.5, 0.3, 0.6)),
+            )
+        )
+    )
+    rng = np.random.default_rng(5)
+    centres, radii = rng.uniform(-2.0, 2.0, (200, 3)), rng.uniform(0.01, 0.4, 200)
+    bounds = obstacles.lower_bounds(centres, radii)
+    for k in range(200):
+        for j in range(2):
+            exact = shape_distance(
+                coal.Sphere(radii[k]), pin.SE3(np.eye(3), centres[k]), obstacles.shapes[j],
+                obstacles.placements[j],
+            )[0]  # fmt: skip
+            if exact > 0.0:
+                assert bounds[k, j] == pytest.approx(exact, abs=1e-6)
+            else:  # reaching in: the bounding spheres' gap, as before
+                assert bounds[k, j] <= 1e-9
+
+
+@pytest.mark.parametrize("limit", [1, 4, 12])
+def test_near_contacts_are_the_closest_pairs_of_all(limit, mounted_robots):
+    # against every pair computed with coal, no broad phase
+    robot, state, box = robot_and_box("panda", mounted_robots)
+    scene = Scene((box, Obstacle("cylinder", (0.1, 1.0), (-0.3, -0.6, 0.5))))
+    model, obstacles = CollisionModel(robot), Obstacles(scene)
+    model.update(state)
+    every = sorted(
+        (
+            shape_distance(
+                model.shapes[own], model.placement(own), obstacles.shapes[other],
+                obstacles.placements[other],
+            )[0],
+            own,
+            other,
+        )
+        for own in range(len(model))
+        for other in range(len(obstacles))
+    )  # fmt: skip
+    expected = [pair for pair in every if pair[0] < 0.8][:limit]
+    found = near_contacts(model, obstacles, [], 0.8, limit)
+    assert len(found) == len(expected) >= 1
+    np.testing.assert_allclose(found.distances, [d for d, _, _ in expected], atol=1e-9)
+    for c in found:  # unit normals along the witness points' gap, points on their shapes
+        np.testing.assert_allclose(np.linalg.norm(c.normal), 1.0, atol=1e-9)
+        d, point_own, _, normal = shape_distance(
+            model.shapes[c.own], model.placement(c.own), obstacles.shapes[c.other],
+            obstacles.placements[c.other],
+        )  # fmt: skip
+        assert c.distance == pytest.approx(d, abs=1e-12)
+        np.testing.assert_allclose(c.point_own, point_own, atol=1e-9)
+        np.testing.assert_allclose(c.normal, normal, atol=1e-9)
