@@ -111,3 +111,34 @@ def test_centralised_pair_rows_match_finite_differences():
             rate = (np.array(moved[0]) - np.array(moved[1])) / (2.0 * h)
             np.testing.assert_allclose(block[:, starts[i] + k], rate, atol=1e-6)
     assert math.isfinite(float(coordinator._lower[first]))
+
+
+def test_centralised_overlap_names_the_robots_of_the_pair(mounted_robots):
+    # robot 1 overlaps robot 2 (its pairs count its peers from robot 2 on); robot 0, of
+    # another kind, stands apart: the error names robot 2's shape, never robot 0's
+    from multi.pair_rows import fill_pair_rows
+    from wmm_pin.errors import CollisionError
+
+    robots = [
+        mounted_robots["panda"],
+        WMM.mount(urdf_path("compact_arm")),
+        mounted_robots["compact"],
+    ]
+    states = [
+        robots[0].ready_state().replace(x=-3.0, y=0.0, phi=0.0),
+        robots[1].ready_state().replace(x=0.0, y=0.0, phi=0.0),
+        robots[2].ready_state().replace(x=0.5, y=0.0, phi=0.0),  # chassis 0.56 m long: overlap
+    ]
+    limits = [CollisionAvoidance(r) for r in robots]
+    for i, limit in enumerate(limits):  # as the experiments set them
+        limit.peers = [other.model for j, other in enumerate(limits) if j != i]
+    n = [r.n_inputs for r in robots]
+    starts = np.concatenate([[0], np.cumsum(n)]).tolist()
+    rows = sum(limit.rows for limit in limits)
+    with pytest.raises(CollisionError) as info:
+        fill_pair_rows(
+            limits, 0.5, states, starts, np.zeros((rows, starts[-1])), np.zeros(rows),
+            np.zeros(starts[-1]),
+        )  # fmt: skip
+    assert info.value.pair.startswith(f"{robots[1].name}/")
+    assert f"- {robots[2].name}/" in info.value.pair and robots[0].name not in info.value.pair
