@@ -145,13 +145,26 @@ class CollisionModel:
             radii[k] = float(obj.geometry.aabb_radius)
         self._local_centres = local
         self.radii = radii
-        self.centres = np.zeros_like(local)
+        #: (centres, 1) of the bounding spheres, shape (k, 4): :attr:`centres` is a view of it.
+        self.homogeneous_centres = np.ones((len(objects), 4))
+        self.centres = self.homogeneous_centres[:, :3]
         joint_list, slot = np.unique(self.joints, return_inverse=True)
         self._joint_list = [int(j) for j in joint_list]
-        self._joint_slot = slot.reshape(-1)
-        self._poses = np.zeros((len(joint_list), 4, 4))
+        # every joint's pose times every local (centre, 1) is one product, (4 joints, k): the
+        # entries (4 slot_k + i, k) are the world centres
+        count = len(objects)
+        self._local_homogeneous = np.ones((4, count))
+        self._local_homogeneous[:3] = local.T
+        rows = 4 * slot.reshape(-1, 1) + np.arange(4)
+        self._pick = rows * count + np.arange(count).reshape(-1, 1)
+        #: Each object's ``object_to_world`` (Pinocchio's own placements, updated in place).
+        self.poses: list[pin.SE3] = [self.geometry_data.oMg[k] for k in range(len(objects))]
+        self._data: pin.Data | None = None
+        self._joint_poses: list[pin.SE3] = []
         self.state: State | None = None
         self._envelope_radius = self._radius_about_mount(robot)
+        # (obstacles, reach, x, y, margin) of the last envelope found far from every obstacle
+        self._far: tuple[Any, float, float, float, float] | None = None
 
     def _radius_about_mount(self, robot: WMM) -> float:
         """A radius about the mount point M holding every shape in every configuration [m].
@@ -173,29 +186,46 @@ class CollisionModel:
 
     def envelope(self, state: State) -> tuple[np.ndarray, float]:
         """A sphere holding the whole robot at ``state``: centre at M (no Pinocchio), radius."""
+        return np.array(self._mount_point(state)), self._envelope_radius
+
+    def _mount_point(self, state: State) -> tuple[float, float, float]:
         mx, my, mz = self.robot.mount_in_base
         c, s = math.cos(state.phi), math.sin(state.phi)
-        centre = np.array([state.x + c * mx - s * my, state.y + s * mx + c * my, mz])
-        return centre, self._envelope_radius
+        return (state.x + c * mx - s * my, state.y + s * mx + c * my, mz)
 
     def near(
         self, state: State, obstacles: Any, peers: Sequence[CollisionModel], reach: float
     ) -> bool:
         """Whether the envelope at ``state`` is within ``reach`` of an obstacle's or a peer's.
 
-        ``obstacles`` has ``centres`` (m, 3) and ``radii`` (m,), or is ``None``; a peer's
-        envelope is taken at its last placed state (a peer never placed counts as near).
+        ``obstacles`` has ``centres`` (m, 3) and ``radii`` (m,), or is ``None`` (static: once
+        the envelope is found a margin beyond ``reach`` of all of them, it stays beyond
+        ``reach`` while its centre, at a constant height, moves less than that margin, and
+        they are not looked at again till then); a peer's envelope is taken at its last
+        placed state (a peer never placed counts as near).
         """
-        centre, radius = self.envelope(state)
+        centre, radius = self._mount_point(state), self._envelope_radius
         if obstacles is not None and len(obstacles):
-            gaps = np.linalg.norm(obstacles.centres - centre, axis=1) - obstacles.radii - radius
-            if float(gaps.min()) < reach:
-                return True
+            far = self._far
+            if not (
+                far is not None
+                and far[0] is obstacles
+                and far[1] == reach
+                and math.hypot(centre[0] - far[2], centre[1] - far[3]) < far[4]
+            ):
+                diff = obstacles.centres - centre
+                gaps = np.sqrt(np.einsum("ij,ij->i", diff, diff))
+                gaps -= obstacles.radii
+                margin = float(gaps.min()) - (reach + radius)
+                if margin < 0.0:
+                    self._far = None
+                    return True
+                self._far = (obstacles, reach, centre[0], centre[1], margin)
         for peer in peers:
             if peer.state is None:
                 return True
-            other, r = peer.envelope(peer.state)
-            if float(np.linalg.norm(other - centre)) - r - radius < reach:
+            gap = math.dist(peer._mount_point(peer.state), centre)
+            if gap - peer._envelope_radius - radius < reach:
                 return True
         return False
 
@@ -208,8 +238,8 @@ class CollisionModel:
 
         ``pin.computeJointJacobians`` runs the forward kinematics and every joint's Jacobian
         at once; ``pin.updateGeometryPlacements`` then places each object from the joint
-        placements, and the bounding spheres follow. Nothing is done again for the same state
-        object.
+        placements (:attr:`poses` are Pinocchio's own, updated in place), and the bounding
+        spheres follow in one product. Nothing is done again for the same state object.
         """
         if state is self.state:
             return
@@ -217,17 +247,17 @@ class CollisionModel:
         model, data = robot.model, robot.data
         pin.computeJointJacobians(model, data, robot.scratch_configuration(state))
         pin.updateGeometryPlacements(model, data, self.geometry, self.geometry_data)
-        placements, poses = data.oMi, self._poses
-        for k, joint in enumerate(self._joint_list):
-            poses[k] = placements[joint].homogeneous
-        pose = poses[self._joint_slot]
-        np.einsum("kij,kj->ki", pose[:, :3, :3], self._local_centres, out=self.centres)
-        self.centres += pose[:, :3, 3]
+        if data is not self._data:  # references into the robot's data, taken once
+            self._data = data
+            self._joint_poses = [data.oMi[j] for j in self._joint_list]
+        poses = np.array([placement.homogeneous for placement in self._joint_poses])
+        world = poses.reshape(-1, 4) @ self._local_homogeneous
+        world.take(self._pick, out=self.homogeneous_centres)
         self.state = state
 
     def placement(self, index: int) -> pin.SE3:
         """``object_to_world`` of geometry object ``index`` after :meth:`update`."""
-        return self.geometry_data.oMg[int(index)]
+        return self.poses[int(index)]
 
     def point_row(self, index: int, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """n^T J_p: the rate of ``normal . p`` per input, for ``point`` on object ``index``.
