@@ -206,14 +206,20 @@ class CentralisedCoordinator(ObjectLoop):
         mask[3 * n : 3 * n + nz] = np.eye(nz, dtype=bool)
         self._A = a
         self._pair_start = rows - pair_rows
-        self._mask_t = mask.T.copy()
-        cols, rows_nz = np.nonzero(self._mask_t)
+        cols, rows_nz = np.nonzero(mask.T)  # column by column: the order of csc values
         indptr = np.concatenate([[0], np.cumsum(np.bincount(cols, minlength=nz))])
         self._A_pattern = (rows_nz, indptr, rows)
+        # where each csc value sits in A (row-major), and the buffer the step gathers them into
+        self._A_take = rows_nz * nz + cols
+        self._A_x = np.empty(self._A_take.shape[0])
+
+    def _A_values(self) -> np.ndarray:
+        """A's values in the fixed csc order, gathered into a preallocated buffer."""
+        return np.take(self._A.reshape(-1), self._A_take, out=self._A_x)
 
     def _csc(self) -> sparse.csc_matrix:
         rows_nz, indptr, rows = self._A_pattern
-        return sparse.csc_matrix((self._A.T[self._mask_t], rows_nz, indptr), shape=(rows, self._nz))
+        return sparse.csc_matrix((self._A_values().copy(), rows_nz, indptr), shape=(rows, self._nz))
 
     def reset(self, states: Sequence[State]) -> None:
         """Restart the timing law; set up the osqp solver once, at the start posture."""
@@ -303,7 +309,7 @@ class CentralisedCoordinator(ObjectLoop):
             raise InvalidTeam("coordinator", "call reset() before step()")
         z = self._solver.solve(
             self.problem,
-            A_x=self._A.T[self._mask_t],
+            A_x=self._A_values(),
             q=self._q,
             lower=self._lower,
             upper=self._upper,
