@@ -100,10 +100,16 @@ def support_columns(robot: WMM) -> np.ndarray:
     return mask.take(robot.nonholonomic_columns, axis=1)
 
 
-#: The Levi-Civita symbol: ``einsum("ijk,mj,mk->mi", _LEVI_CIVITA, p, n)`` is p x n, row by row.
+#: The Levi-Civita symbol, eps[i, j, k]: (p x n)_i = eps[i, j, k] p_j n_k.
 _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
 _LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
+#: (n, p_0 n, p_1 n, p_2 n) (12 entries per point, p_j n the outer product's rows) times
+#: ``_WRENCH_MAP @ J`` is n^T J_v + (p x n)^T J_w: the angular block's row 3 + 3 j + k is
+#: eps[:, j, k], so the products p_j n_k sum to (p x n)^T J_w.
+_WRENCH_MAP = np.zeros((12, 6))
+_WRENCH_MAP[:3, :3] = np.eye(3)
+_WRENCH_MAP[3:, 3:] = _LEVI_CIVITA.transpose(1, 2, 0).reshape(9, 3)
 
 
 def point_rows(
@@ -112,9 +118,10 @@ def point_rows(
 ) -> np.ndarray:  # fmt: skip
     """n_k^T J(p_k) for points p_k on objects k of ``model`` (placed), shape (m, n_inputs).
 
-    One product for every pair: the wrenches (n_k, p_k x n_k), shape (m, 6), times the
-    world-frame joint Jacobians at the origin (their nonholonomic columns), each row then
-    multiplied by its object's joint's mask.
+    One product for every pair: each pair's (n_k, p_k n_k^T), 12 entries, times the world-frame
+    joint Jacobians at the origin (their nonholonomic columns) mapped by ``_WRENCH_MAP`` (the
+    cross product p_k x n_k folded into the Jacobian), each row then multiplied by its
+    object's joint's mask.
 
     Args:
         model: The robot's geometry, placed at the state of interest.
@@ -126,11 +133,12 @@ def point_rows(
         out: Where to write the rows, shape (m, n_inputs) (a new array when ``None``).
     """
     robot = model.robot
-    wrench = np.empty((points.shape[0], 6))
-    wrench[:, :3] = normals
-    np.einsum("ijk,mj,mk->mi", _LEVI_CIVITA, points, normals, out=wrench[:, 3:])
-    jac = robot.data.J.take(robot.nonholonomic_columns, axis=1)  # world frame, at the origin
-    rows = np.matmul(wrench, jac, out=out)
+    m = points.shape[0]
+    terms = np.empty((m, 4, 3))
+    terms[:, 0] = normals
+    np.multiply(points[:, :, None], normals[:, None, :], out=terms[:, 1:])
+    jac = np.matmul(_WRENCH_MAP, robot.data.J).take(robot.nonholonomic_columns, axis=1)
+    rows = np.matmul(terms.reshape(m, 12), jac, out=out)
     rows *= masks.take(model.joints.take(objects), axis=0)
     return rows
 
