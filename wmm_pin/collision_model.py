@@ -165,6 +165,9 @@ class CollisionModel:
         self._envelope_radius = self._radius_about_mount(robot)
         # (obstacles, reach, x, y, margin) of the last envelope found far from every obstacle
         self._far: tuple[Any, float, float, float, float] | None = None
+        #: The obstacle pairs of the last full broad phase, for the steps that follow it
+        #: (kept and read by :mod:`wmm_pin.proximity`).
+        self.broad_phase: Any = None
 
     def _radius_about_mount(self, robot: WMM) -> float:
         """A radius about the mount point M holding every shape in every configuration [m].

@@ -9,6 +9,7 @@ whose bounding spheres are close enough to matter; :class:`Contacts` holds pairs
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import math
 from collections.abc import Callable, Iterator, Sequence
@@ -68,6 +69,8 @@ class Obstacles:
         self.scene = scene
         self.shapes = [obstacle_shape(o) for o in scene.obstacles]
         self.placements = [pin.SE3(o.placement) for o in scene.obstacles]
+        #: The placements as coal transforms (what ``coal.distance`` takes, made once).
+        self.transforms = [coal.Transform3s(p.rotation, p.translation) for p in self.placements]
         self.centres = np.array([o.position for o in scene.obstacles], dtype=float).reshape(-1, 3)
         self.radii = np.array(
             [0.5 * math.hypot(*o.size) if o.shape == "box" else math.hypot(*o.size[:1],
@@ -113,6 +116,18 @@ class Obstacles:
             centres: Sphere centres, shape (k, 3) [m], or (k, 4) with ones in the last column.
             radii: Their radii, shape (k,) [m].
         """
+        bounds = self.centre_bounds(centres, radii)
+        if float(bounds.min()) <= 0.0:  # reaching in: coal's depth is not always the least one
+            self.reaching_in(bounds, centres, radii)
+        return bounds
+
+    def reaching_in(self, bounds: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> None:
+        """Where a bound of :meth:`centre_bounds` is not positive, the spheres' gap instead."""
+        spheres = _gaps(centres[:, :3], radii, self.centres, self.radii)
+        np.copyto(bounds, spheres, where=bounds <= 0.0)
+
+    def centre_bounds(self, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """sdf(c) - r of :meth:`lower_bounds`, before the spheres reaching in are replaced."""
         k, m = centres.shape[0], len(self.shapes)
         if centres.shape[1] == 4:
             local = centres @ self._to_local
@@ -130,9 +145,6 @@ class Obstacles:
         bounds += local[:, 2]
         np.sqrt(bounds, out=bounds)
         bounds -= radii[:, None]
-        if float(bounds.min()) <= 0.0:  # reaching in: coal's depth is not always the least one
-            spheres = _gaps(centres[:, :3], radii, self.centres, self.radii)
-            np.copyto(bounds, spheres, where=bounds <= 0.0)
         return bounds
 
 
@@ -262,6 +274,81 @@ def _gaps(
     return gaps
 
 
+def _within(bounds: np.ndarray, reach: float) -> tuple[list[float], list[int]]:
+    """The bounds below ``reach`` in increasing order (ties by index) and their flat indices."""
+    flat = bounds.reshape(-1)
+    (within,) = (flat < reach).nonzero()  # ascending: a stable sort keeps ties in order
+    bound = flat.take(within)
+    order = bound.argsort(kind="stable")
+    return bound.take(order).tolist(), within.take(order).tolist()
+
+
+#: How far [m] the robot's bounding spheres may move before the obstacle pairs of the last
+#: full broad phase are looked for again (:class:`_BroadPhase`).
+COHERENCE_MARGIN = 0.02
+
+
+class _BroadPhase:
+    """The obstacle pairs of one full broad phase, valid while the spheres move little.
+
+    Every bound b of :meth:`Obstacles.lower_bounds` is sdf(c) - r (or, where that is not
+    positive, the spheres' gap), 1-Lipschitz in the sphere's centre c. So while no centre has
+    moved more than delta from where it was, no pair's bound is less than it was less delta:
+    the pairs whose bound was below ``reach + margin`` (kept, in increasing bound) are the only
+    candidates while delta <= margin, and b - delta bounds each. That needs every kept bound
+    above delta (then each sdf(c) - r stays positive, so no spheres' gap replaces it):
+    otherwise the broad phase runs again, as it does every step while a sphere reaches in.
+    """
+
+    def __init__(
+        self, obstacles: Obstacles, reach: float, centres: np.ndarray, bounds: list[float],
+        pairs: list[int],
+    ) -> None:  # fmt: skip
+        self.obstacles = obstacles
+        self.reach = reach
+        self.centres = centres.copy()
+        self.bounds = np.array(bounds)
+        self.least = bounds[0] if bounds else math.inf
+        self.pairs = pairs
+        self._moved = np.empty_like(self.centres)
+
+    def shifted(self, centres: np.ndarray) -> list[float] | None:
+        """The kept bounds less the spheres' largest move, or ``None`` when no longer valid."""
+        moved = np.subtract(centres, self.centres, out=self._moved)
+        np.abs(moved, out=moved)
+        delta = _SQRT3 * float(moved.max())  # |d| <= sqrt(3) max |d_i|
+        if delta > COHERENCE_MARGIN or delta >= self.least:
+            return None
+        return (self.bounds - delta).tolist()
+
+
+_SQRT3 = math.sqrt(3.0)
+
+
+def _obstacle_candidates(
+    model: CollisionModel, obstacles: Obstacles, reach: float
+) -> tuple[list[float], list[int], list[int]]:
+    """:func:`_candidates` with obstacles only: from the last broad phase while it holds."""
+    centres = model.centres
+    kept = model.broad_phase
+    if kept is not None and kept.obstacles is obstacles and kept.reach == reach:
+        bounds = kept.shifted(centres)
+        if bounds is not None:
+            count = bisect.bisect_left(bounds, reach)
+            return bounds[:count], [-1] * count, kept.pairs[:count]
+    homogeneous, radii = model.homogeneous_centres, model.radii
+    wider = reach + COHERENCE_MARGIN
+    found = obstacles.centre_bounds(homogeneous, radii)
+    smallest, pairs = _within(found, wider)
+    # lower_bounds' test on the least bound (every bound <= 0 is below a positive reach)
+    if wider <= 0.0 or (smallest and smallest[0] <= 0.0):
+        obstacles.reaching_in(found, homogeneous, radii)
+        smallest, pairs = _within(found, wider)
+    model.broad_phase = _BroadPhase(obstacles, reach, centres, smallest, pairs)
+    count = bisect.bisect_left(smallest, reach)
+    return smallest[:count], [-1] * count, pairs[:count]
+
+
 def _candidates(
     model: CollisionModel,
     obstacles: Obstacles | None,
@@ -270,19 +357,16 @@ def _candidates(
 ) -> tuple[list[float], list[int], list[int]]:
     """Broad phase: every pair whose lower bound is below ``reach``, by lower bound.
 
-    Obstacles: :meth:`Obstacles.lower_bounds`; other robots: their bounding spheres.
+    Obstacles: :meth:`Obstacles.lower_bounds` (obstacles only: :func:`_obstacle_candidates`);
+    other robots: their bounding spheres.
 
     Returns:
         Lower bounds [m], the groups (-1 obstacles, else the peer) and the pairs (the robot's
         object times the group's size plus the other shape), in increasing bound (ties in a
         fixed order).
     """
-    if obstacles is not None and len(obstacles) and not peers:  # one block: no copies
-        flat = obstacles.lower_bounds(model.homogeneous_centres, model.radii).reshape(-1)
-        order = np.argsort(flat, kind="stable")
-        bound = flat[order]
-        count = int(np.searchsorted(bound, reach))
-        return bound[:count].tolist(), [-1] * count, order[:count].tolist()
+    if obstacles is not None and len(obstacles) and not peers:
+        return _obstacle_candidates(model, obstacles, reach)
     blocks = []
     if obstacles is not None and len(obstacles):
         bounds = obstacles.lower_bounds(model.homogeneous_centres, model.radii)
@@ -313,11 +397,13 @@ def near_contacts(
 
     One pair per (shape of the robot, other shape). (Keeping only the closest shape of each
     rigid body is not enough: while one shape of the base is closest, another may be the one
-    turning towards the obstacle.) The broad phase is numpy over the bounding spheres; the
-    candidates are visited by their lower bound, one coal call each (its own preallocated
-    result), and none is computed once ``limit`` pairs closer than its bound are found. Only
-    the pairs kept have their witness points read, into arrays. Every model must have been
-    placed (:meth:`CollisionModel.update`).
+    turning towards the obstacle.) The broad phase is numpy over the bounding spheres (with
+    obstacles only, the pairs of the last one are reused while the spheres have moved less
+    than :data:`COHERENCE_MARGIN`, see :class:`_BroadPhase`); the candidates are visited by
+    their lower bound, one coal call each (its own preallocated result), and none is computed
+    once ``limit`` pairs closer than its bound are found. Only the pairs kept have their
+    witness points read, into arrays. Every model must have been placed
+    (:meth:`CollisionModel.update`).
 
     Args:
         model: The robot's geometry.
@@ -335,25 +421,25 @@ def near_contacts(
         return found
     while len(_RESULTS) < len(bounds):
         _RESULTS.append(coal.DistanceResult())
-    shapes, poses = model.shapes, model.poses
-    columns = [len(obstacles) if obstacles is not None else 0] + [len(p) for p in peers]
+    own_shapes, own_poses = model.shapes, model.poses
+    # per group (obstacles first, then each peer): its shapes, their poses, its size
+    targets = [
+        (obstacles.shapes, obstacles.transforms, len(obstacles)) if obstacles else ((), (), 0)
+    ]
+    targets += [(peer.shapes, peer.poses, len(peer)) for peer in peers]
     worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
-    kept: list[tuple[float, int]] = []  # (distance, candidate) of the pairs within reach
+    kept: list[tuple[float, int, int, int, int]] = []  # (distance, candidate, group, own, other)
     distance, request, results = coal.distance, _REQUEST, _RESULTS
     for k, (lower, p, pair) in enumerate(zip(bounds, groups, pairs, strict=True)):
         if len(worst) >= limit and lower >= -worst[0]:
             break  # no pair left can be among the closest ``limit``
-        own, other = divmod(pair, columns[p + 1])
-        if p < 0:
-            assert obstacles is not None
-            shape, pose = obstacles.shapes[other], obstacles.placements[other]
-        else:
-            shape, pose = peers[p].shapes[other], peers[p].poses[other]
+        shapes, poses, size = targets[p + 1]
+        own, other = divmod(pair, size)
         result = results[k]
         result.clear()  # coal keeps the smallest distance seen in a result: start afresh
-        d = distance(shapes[own], poses[own], shape, pose, request, result)
+        d = distance(own_shapes[own], own_poses[own], shapes[other], poses[other], request, result)
         if d < reach:
-            kept.append((d, k))
+            kept.append((d, k, p, own, other))
             if len(worst) < limit:
                 heapq.heappush(worst, -d)
             elif d < -worst[0]:
@@ -363,24 +449,17 @@ def near_contacts(
     kept.sort(key=_first)  # stable: ties stay in the order visited
     del kept[limit:]
     m = found.count = len(kept)
-    owns: list[int] = []
-    group: list[int] = []
-    others: list[int] = []
+    distances, ks, group, owns, others = zip(*kept, strict=True)
+    found._distances[:m] = distances
+    found._index[:, :m] = (owns, group, others)
     witness: list[np.ndarray] = []
-    for _, k in kept:  # witness points and normals of the kept pairs only
-        p = groups[k]
-        own, other = divmod(pairs[k], columns[p + 1])
-        owns.append(own)
-        group.append(p)
-        others.append(other)
+    for k in ks:  # witness points and normals of the kept pairs only
         result = results[k]
         witness += (result.getNearestPoint1(), result.normal)
-    found._index[:, :m] = (owns, group, others)
-    found._distances[:m] = [d for d, _ in kept]
     found._witness[:m, ::2] = np.array(witness).reshape(m, 2, 3)
     found.robots = max(group) >= 0
     if found.robots:  # the other robot's witness point enters its rows
-        found._witness[:m, 1] = [results[k].getNearestPoint2() for _, k in kept]
+        found._witness[:m, 1] = [results[k].getNearestPoint2() for k in ks]
         found._others_read = True
     elif found._others_read:
         found._witness[:, 1] = np.nan
@@ -388,7 +467,7 @@ def near_contacts(
     return found
 
 
-def _first(pair: tuple[float, int]) -> float:
+def _first(pair: tuple[float, int, int, int, int]) -> float:
     return pair[0]
 
 

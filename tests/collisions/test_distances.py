@@ -264,3 +264,38 @@ def test_near_contacts_are_the_closest_pairs_of_all(limit, mounted_robots):
         assert c.distance == pytest.approx(d, abs=1e-12)
         np.testing.assert_allclose(c.point_own, point_own, atol=1e-9)
         np.testing.assert_allclose(c.normal, normal, atol=1e-9)
+
+
+def test_near_contacts_while_the_last_broad_phase_is_reused(mounted_robots):
+    # small steps (the obstacle pairs of the last broad phase reused, their bounds less the
+    # spheres' move) and jumps (found again) give the closest pairs of every pair with coal
+    from wmm_pin.proximity import COHERENCE_MARGIN
+
+    robot, start, box = robot_and_box("panda", mounted_robots)
+    start = start.replace(x=-0.1, y=0.0)  # clear of the box, the 4th pair near 0.25 m
+    scene = Scene((box, Obstacle("cylinder", (0.1, 1.0), (-0.3, -0.6, 0.5))))
+    model, obstacles = CollisionModel(robot), Obstacles(scene)
+    rng = np.random.default_rng(11)
+    reused, state = 0, start
+    for k in range(60):
+        origin, scale = (start, 0.05) if k % 15 == 0 else (state, 0.02 * COHERENCE_MARGIN)
+        state = origin.replace(
+            x=origin.x + rng.normal(0.0, scale), y=origin.y + rng.normal(0.0, scale),
+            phi=origin.phi + rng.normal(0.0, scale),
+            q=origin.q + rng.normal(0.0, scale, robot.n_arm),
+        )  # fmt: skip
+        before = model.broad_phase
+        model.update(state)
+        found = near_contacts(model, obstacles, [], 0.25, 4)
+        reused += before is not None and model.broad_phase is before
+        every = sorted(
+            shape_distance(
+                model.shapes[own], model.placement(own), obstacles.shapes[other],
+                obstacles.placements[other],
+            )[0]
+            for own in range(len(model))
+            for other in range(len(obstacles))
+        )  # fmt: skip
+        expected = [d for d in every if d < 0.25][:4]
+        np.testing.assert_allclose(found.distances, expected, atol=1e-9)
+    assert 10 <= reused < 60  # both paths were taken
