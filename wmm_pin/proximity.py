@@ -316,13 +316,10 @@ class _BroadPhase:
         """The kept bounds less the spheres' largest move, or ``None`` when no longer valid."""
         moved = np.subtract(centres, self.centres, out=self._moved)
         np.abs(moved, out=moved)
-        delta = _SQRT3 * float(moved.max())  # |d| <= sqrt(3) max |d_i|
+        delta = math.hypot(*moved.max(axis=0).tolist())  # no centre moved more
         if delta > COHERENCE_MARGIN or delta >= self.least:
             return None
         return (self.bounds - delta).tolist()
-
-
-_SQRT3 = math.sqrt(3.0)
 
 
 def _obstacle_candidates(
