@@ -4,7 +4,8 @@
 robot, closest first (what a velocity damper needs); :func:`closest_distances` the smallest
 robot-obstacle and robot-robot distances of a team at one instant (what is measured). Both
 compute exact distances (``coal.distance``, signed: negative when shapes overlap) only for pairs
-whose bounding spheres are close enough to matter; :class:`Contacts` holds pairs as arrays.
+whose bounding spheres are close enough to matter (:mod:`wmm_pin.obstacle_shapes` bounds them);
+:class:`~wmm_pin.contacts.Contacts` holds pairs as arrays.
 """
 
 from __future__ import annotations
@@ -12,217 +13,26 @@ from __future__ import annotations
 import bisect
 import heapq
 import math
-from collections.abc import Callable, Iterator, Sequence
-from typing import NamedTuple
+from collections.abc import Callable, Sequence
 
 import coal
 import numpy as np
 import pinocchio as pin
 
 from wmm_pin.collision_model import CollisionModel
-from wmm_pin.scene import Obstacle, Scene
+from wmm_pin.contacts import Contact, Contacts
+from wmm_pin.obstacle_shapes import Obstacles, obstacle_shape, sphere_gaps
 
-
-class Contact(NamedTuple):
-    """One pair of shapes and their distance.
-
-    Attributes:
-        distance: Signed distance [m] (negative when they overlap).
-        own: The robot's geometry object.
-        peer: -1 for an obstacle, else the other robot (its index in the peers given).
-        other: The obstacle's index, or the other robot's geometry object.
-        point_own: Witness point on the robot, shape (3,) [m].
-        point_other: Witness point on the other shape, shape (3,) [m].
-        normal: Unit direction from the robot's shape to the other, shape (3,).
-    """
-
-    distance: float
-    own: int
-    peer: int
-    other: int
-    point_own: np.ndarray
-    point_other: np.ndarray
-    normal: np.ndarray
-
-
-def obstacle_shape(obstacle: Obstacle) -> coal.CollisionGeometry:
-    """The coal shape of an obstacle (a cylinder's axis is its z axis)."""
-    if obstacle.shape == "box":
-        return coal.Box(*obstacle.size)
-    radius, height = obstacle.size
-    return coal.Cylinder(radius, height)
-
-
-class Obstacles:
-    """A scene's obstacles as coal shapes, with their placements and bounding spheres.
-
-    Attributes:
-        scene: The scene.
-        shapes: One coal shape per obstacle.
-        placements: ``obstacle_to_world`` of each, a ``pin.SE3``.
-        centres: Bounding-sphere centres, shape (m, 3) [m].
-        radii: Bounding-sphere radii, shape (m,) [m].
-    """
-
-    def __init__(self, scene: Scene) -> None:
-        """Make the shapes."""
-        self.scene = scene
-        self.shapes = [obstacle_shape(o) for o in scene.obstacles]
-        self.placements = [pin.SE3(o.placement) for o in scene.obstacles]
-        #: The placements as coal transforms (what ``coal.distance`` takes, made once).
-        self.transforms = [coal.Transform3s(p.rotation, p.translation) for p in self.placements]
-        self.centres = np.array([o.position for o in scene.obstacles], dtype=float).reshape(-1, 3)
-        self.radii = np.array(
-            [0.5 * math.hypot(*o.size) if o.shape == "box" else math.hypot(*o.size[:1],
-             0.5 * o.size[1]) for o in scene.obstacles], dtype=float,
-        )  # fmt: skip
-        # for lower_bounds: the world -> obstacle maps side by side ((c, 1) times it gives every
-        # obstacle's local coordinates of c at once), half extents, which are cylinders
-        m = len(self.shapes)
-        rotations = np.array([np.asarray(p.rotation) for p in self.placements]).reshape(m, 3, 3)
-        to_local = np.zeros((4, 3, m))  # [world axis j, local axis i, obstacle]
-        to_local[:3] = rotations.transpose(1, 2, 0)  # R_k[j, i] = (R_k^T)[i, j]
-        to_local[3] = -np.einsum("kji,kj->ik", rotations, self.centres)
-        self._to_local = to_local.reshape(4, 3 * m)  # local axes first: x of all, y, z
-        half = np.zeros((m, 3))
-        round_ = np.zeros(m)
-        for k, o in enumerate(scene.obstacles):
-            if o.shape == "box":
-                half[k] = 0.5 * np.asarray(o.size, dtype=float)
-            else:  # the radial distance in the first column, the second never counts
-                half[k] = (o.size[0], 1e30, 0.5 * o.size[1])
-                round_[k] = 1.0
-        self._half = half.T.copy()  # (3, m)
-        self._round = round_
-        self._any_round = bool(round_.any())
-
-    def __len__(self) -> int:
-        """How many obstacles."""
-        return len(self.shapes)
-
-    def lower_bounds(self, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
-        r"""Lower bounds of the signed distances of shapes in spheres to each obstacle, (k, m).
-
-        The obstacle's own distance function at each sphere's centre, less its radius: with
-        q = |R^T (c - o)| - h (a cylinder's first entry its radial distance less its radius),
-        sdf(c) = \|max(q, 0)\| outside, exact for boxes and upright cylinders. It is
-        1-Lipschitz and the obstacle convex, so no shape inside the sphere is closer than
-        sdf(c) - r: far tighter than the obstacle's bounding sphere for tall pillars and long
-        walls. Where that bound is negative (the sphere reaches into the obstacle) the
-        bounding spheres' gap is taken instead: coal's penetration depth of overlapping shapes
-        is not always the least one, and the spheres' gap bounds it as before.
-
-        Args:
-            centres: Sphere centres, shape (k, 3) [m], or (k, 4) with ones in the last column.
-            radii: Their radii, shape (k,) [m].
-        """
-        bounds = self.centre_bounds(centres, radii)
-        if float(bounds.min()) <= 0.0:  # reaching in: coal's depth is not always the least one
-            self.reaching_in(bounds, centres, radii)
-        return bounds
-
-    def reaching_in(self, bounds: np.ndarray, centres: np.ndarray, radii: np.ndarray) -> None:
-        """Where a bound of :meth:`centre_bounds` is not positive, the spheres' gap instead."""
-        spheres = _gaps(centres[:, :3], radii, self.centres, self.radii)
-        np.copyto(bounds, spheres, where=bounds <= 0.0)
-
-    def centre_bounds(self, centres: np.ndarray, radii: np.ndarray) -> np.ndarray:
-        """sdf(c) - r of :meth:`lower_bounds`, before the spheres reaching in are replaced."""
-        k, m = centres.shape[0], len(self.shapes)
-        if centres.shape[1] == 4:
-            local = centres @ self._to_local
-        else:
-            local = centres @ self._to_local[:3]
-            local += self._to_local[3]
-        local = local.reshape(k, 3, m)
-        np.abs(local, out=local)
-        if self._any_round:  # cylinders: the radial distance in the first column
-            np.hypot(local[:, 0], local[:, 1] * self._round, out=local[:, 0])
-        local -= self._half
-        np.maximum(local, 0.0, out=local)
-        local *= local
-        bounds = local[:, 0] + local[:, 1]
-        bounds += local[:, 2]
-        np.sqrt(bounds, out=bounds)
-        bounds -= radii[:, None]
-        return bounds
-
-
-class Contacts:
-    """The pairs of one robot, closest first, as arrays (no object per pair).
-
-    A block of ``capacity`` pairs of which the first :attr:`count` are filled; the properties
-    are views of the filled part. Indexing gives one pair as a :class:`Contact` (a copy).
-    """
-
-    def __init__(self, capacity: int) -> None:
-        """Allocate room for ``capacity`` pairs."""
-        self.capacity = int(capacity)
-        self.count = 0
-        #: Whether a pair is with another robot (else every pair is with an obstacle).
-        self.robots = False
-        self._distances = np.zeros(self.capacity)
-        self._index = np.zeros((3, self.capacity), dtype=np.intp)  # own, peer, other
-        #: per pair: witness point on the robot, on the other shape, normal
-        self._witness = np.zeros((self.capacity, 3, 3))
-        self._witness[:, 1] = np.nan  # read for pairs with robots only
-        self._others_read = False
-
-    @property
-    def distances(self) -> np.ndarray:
-        """Signed distances [m], shape (count,)."""
-        return self._distances[: self.count]
-
-    @property
-    def own(self) -> np.ndarray:
-        """The robot's geometry object of each pair, shape (count,)."""
-        return self._index[0, : self.count]
-
-    @property
-    def peer(self) -> np.ndarray:
-        """-1 for an obstacle, else the other robot's index in the peers, shape (count,)."""
-        return self._index[1, : self.count]
-
-    @property
-    def other(self) -> np.ndarray:
-        """The obstacle, or the other robot's geometry object, shape (count,)."""
-        return self._index[2, : self.count]
-
-    @property
-    def points_own(self) -> np.ndarray:
-        """Witness points on the robot, shape (count, 3) [m]."""
-        return self._witness[: self.count, 0]
-
-    @property
-    def points_other(self) -> np.ndarray:
-        """Witness points on the other shapes, shape (count, 3) [m].
-
-        Read only when a pair is with another robot (:attr:`robots`), else NaN: no row needs
-        a point on a still obstacle.
-        """
-        return self._witness[: self.count, 1]
-
-    @property
-    def normals(self) -> np.ndarray:
-        """Unit directions from the robot's shape to the other, shape (count, 3)."""
-        return self._witness[: self.count, 2]
-
-    def __len__(self) -> int:
-        """How many pairs."""
-        return self.count
-
-    def __getitem__(self, k: int) -> Contact:
-        """Pair ``k`` (negative counts from the end) as a :class:`Contact`."""
-        if not -self.count <= k < self.count:
-            raise IndexError(f"pair {k} of {self.count}")
-        k %= self.count
-        own, peer, other = self._index[:, k].tolist()
-        point_own, point_other, normal = self._witness[k].copy()
-        return Contact(float(self._distances[k]), own, peer, other, point_own, point_other, normal)
-
-    def __iter__(self) -> Iterator[Contact]:
-        """The pairs as :class:`Contact` objects, closest first."""
-        return (self[k] for k in range(self.count))
+__all__ = [
+    "COHERENCE_MARGIN",
+    "Contact",
+    "Contacts",
+    "Obstacles",
+    "closest_distances",
+    "near_contacts",
+    "obstacle_shape",
+    "shape_distance",
+]
 
 
 _REQUEST = coal.DistanceRequest()
@@ -261,17 +71,6 @@ def shape_distance(
     """Signed distance, witness points on a and b and the unit normal from a to b (world)."""
     distance = _distance(shape_a, pose_a, shape_b, pose_b)
     return (distance, *_witness())
-
-
-def _gaps(
-    centres_a: np.ndarray, radii_a: np.ndarray, centres_b: np.ndarray, radii_b: np.ndarray
-) -> np.ndarray:
-    """Lower bounds of the distances between every pair of bounding spheres, (k_a, k_b)."""
-    diff = centres_a[:, None, :] - centres_b[None, :, :]
-    gaps = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
-    gaps -= radii_a[:, None]
-    gaps -= radii_b[None, :]
-    return gaps
 
 
 def _within(bounds: np.ndarray, reach: float) -> tuple[list[float], list[int]]:
@@ -369,7 +168,9 @@ def _candidates(
         bounds = obstacles.lower_bounds(model.homogeneous_centres, model.radii)
         blocks.append((-1, bounds.reshape(-1)))
     for p, peer in enumerate(peers):
-        blocks.append((p, _gaps(model.centres, model.radii, peer.centres, peer.radii).reshape(-1)))
+        blocks.append(
+            (p, sphere_gaps(model.centres, model.radii, peer.centres, peer.radii).reshape(-1))
+        )
     if not blocks:
         return [], [], []
     indices = [np.flatnonzero(flat < reach) for _, flat in blocks]
@@ -511,7 +312,7 @@ def closest_distances(
     to_robot = below[1]
     for i, a in enumerate(models):
         for b in models[i + 1 :]:
-            gaps = _gaps(a.centres, a.radii, b.centres, b.radii)
+            gaps = sphere_gaps(a.centres, a.radii, b.centres, b.radii)
 
             def between(
                 own: int, other: int, a: CollisionModel = a, b: CollisionModel = b

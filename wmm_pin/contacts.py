@@ -1,0 +1,111 @@
+"""Pairs of shapes and their distances: one :class:`Contact`, and :class:`Contacts`, many as arrays.
+
+What :func:`wmm_pin.proximity.near_contacts` finds and a velocity damper reads (its distances,
+witness points and normals); the block is allocated once and refilled each control step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import NamedTuple
+
+import numpy as np
+
+
+class Contact(NamedTuple):
+    """One pair of shapes and their distance.
+
+    Attributes:
+        distance: Signed distance [m] (negative when they overlap).
+        own: The robot's geometry object.
+        peer: -1 for an obstacle, else the other robot (its index in the peers given).
+        other: The obstacle's index, or the other robot's geometry object.
+        point_own: Witness point on the robot, shape (3,) [m].
+        point_other: Witness point on the other shape, shape (3,) [m].
+        normal: Unit direction from the robot's shape to the other, shape (3,).
+    """
+
+    distance: float
+    own: int
+    peer: int
+    other: int
+    point_own: np.ndarray
+    point_other: np.ndarray
+    normal: np.ndarray
+
+
+class Contacts:
+    """The pairs of one robot, closest first, as arrays (no object per pair).
+
+    A block of ``capacity`` pairs of which the first :attr:`count` are filled; the properties
+    are views of the filled part. Indexing gives one pair as a :class:`Contact` (a copy).
+    """
+
+    def __init__(self, capacity: int) -> None:
+        """Allocate room for ``capacity`` pairs."""
+        self.capacity = int(capacity)
+        self.count = 0
+        #: Whether a pair is with another robot (else every pair is with an obstacle).
+        self.robots = False
+        self._distances = np.zeros(self.capacity)
+        self._index = np.zeros((3, self.capacity), dtype=np.intp)  # own, peer, other
+        #: per pair: witness point on the robot, on the other shape, normal
+        self._witness = np.zeros((self.capacity, 3, 3))
+        self._witness[:, 1] = np.nan  # read for pairs with robots only
+        self._others_read = False
+
+    @property
+    def distances(self) -> np.ndarray:
+        """Signed distances [m], shape (count,)."""
+        return self._distances[: self.count]
+
+    @property
+    def own(self) -> np.ndarray:
+        """The robot's geometry object of each pair, shape (count,)."""
+        return self._index[0, : self.count]
+
+    @property
+    def peer(self) -> np.ndarray:
+        """-1 for an obstacle, else the other robot's index in the peers, shape (count,)."""
+        return self._index[1, : self.count]
+
+    @property
+    def other(self) -> np.ndarray:
+        """The obstacle, or the other robot's geometry object, shape (count,)."""
+        return self._index[2, : self.count]
+
+    @property
+    def points_own(self) -> np.ndarray:
+        """Witness points on the robot, shape (count, 3) [m]."""
+        return self._witness[: self.count, 0]
+
+    @property
+    def points_other(self) -> np.ndarray:
+        """Witness points on the other shapes, shape (count, 3) [m].
+
+        Read only when a pair is with another robot (:attr:`robots`), else NaN: no row needs
+        a point on a still obstacle.
+        """
+        return self._witness[: self.count, 1]
+
+    @property
+    def normals(self) -> np.ndarray:
+        """Unit directions from the robot's shape to the other, shape (count, 3)."""
+        return self._witness[: self.count, 2]
+
+    def __len__(self) -> int:
+        """How many pairs."""
+        return self.count
+
+    def __getitem__(self, k: int) -> Contact:
+        """Pair ``k`` (negative counts from the end) as a :class:`Contact`."""
+        if not -self.count <= k < self.count:
+            raise IndexError(f"pair {k} of {self.count}")
+        k %= self.count
+        own, peer, other = self._index[:, k].tolist()
+        point_own, point_other, normal = self._witness[k].copy()
+        return Contact(float(self._distances[k]), own, peer, other, point_own, point_other, normal)
+
+    def __iter__(self) -> Iterator[Contact]:
+        """The pairs as :class:`Contact` objects, closest first."""
+        return (self[k] for k in range(self.count))
