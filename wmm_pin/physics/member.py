@@ -96,13 +96,28 @@ class WorldRobot:
         self._negative_band = -self._band
         self._lower = np.concatenate([[-np.inf, -np.inf], robot.q_lower])
         self._upper = np.concatenate([[np.inf, np.inf], robot.q_upper])
-        self._joints = np.zeros(2 + robot.n_arm)  # measured wheel (joint) angles and arm joints
-        self._target = np.zeros(2 + robot.n_arm)  # the servos' integrated targets
-        self._rates = np.zeros(2 + robot.n_arm)
-        #: The servos' (position, velocity, feed-forward) setpoints, laid out as MuJoCo's ctrl.
-        self._ctrl = np.zeros((2 + robot.n_arm, 3))
+        count = 2 + robot.n_arm
+        self._joints = np.zeros(count)  # measured wheel (joint) angles and arm joints
+        self._target = np.zeros(count)  # the servos' integrated targets
+        self._lag = np.zeros(count)
+        self._work = np.zeros(count)
+        # the servos' setpoints are views of MuJoCo's ctrl: written in place, never copied
+        controls = world.controls(index)
+        self._controls = controls
+        self._setpoints = controls[:, 0]  # position setpoints
+        self._rates = controls[:, 1]  # velocity setpoints: the commanded rates
+        self._arm_rates = controls[2:, 1]
+        self._feed = controls[2:, 2]  # the arm's feed-forward (gravity) torques
+        self._wheel_setpoints, self._wheel_rates = controls[:2, 0], controls[:2, 1]
+        self._wheel_joints = (0.0, 0.0)  # the wheel joints' angles now [rad]
+        ids = world.robots[index]
+        self._qpos, self._qvel = world.data.qpos, world.data.qvel
+        self._read_at = ids.positions
+        self._wheel_v = (int(ids.wheel_v[0]), int(ids.wheel_v[1]))
+        self._arm_shape = (robot.n_arm,)
         self._wheel_zero = [0.0, 0.0]
         self._substep = world.timestep
+        self._spans(self._substep)
         self.seed = 0
         self.t = 0.0
         self.state = robot.neutral_state()
@@ -117,14 +132,14 @@ class WorldRobot:
         self.state = state
         q = np.array(state.q, dtype=float)
         self.world.place_robot(self.index, state.pose, q)
-        self._joints[:2] = 0.0
-        self._joints[2:] = q
+        self._joints = np.concatenate([[0.0, 0.0], q])
+        self._wheel_joints = (0.0, 0.0)
         self._target[:] = self._joints
-        ctrl = self._ctrl
-        ctrl[:, 0] = self._target
-        ctrl[:, 1] = 0.0
-        ctrl[2:, 2] = self._gravity_torques(q)
-        self.world.set_controls(self.index, ctrl)
+        controls = self._controls
+        controls[:, 0] = self._target
+        controls[:, 1] = 0.0
+        controls[:2, 2] = 0.0
+        controls[2:, 2] = self._gravity_torques(q)
 
     def start(self, seed: int, rng: np.random.Generator) -> None:
         """Take the settled robot as the state at t = 0, wheels at 0; sensors from ``rng``."""
@@ -144,10 +159,10 @@ class WorldRobot:
             InvalidState: A command of the wrong size.
         """
         qdot = command.qdot
-        q = self.state.q
-        if qdot.shape != q.shape:
+        if qdot.shape != self._arm_shape:
             raise InvalidState(
-                "command.qdot", f"has {qdot.shape[0]} entries, the robot has {q.shape[0]} joints"
+                "command.qdot",
+                f"has {qdot.shape[0]} entries, the robot has {self._arm_shape[0]} joints",
             )
         v, w, base = command.v, command.w, self.base
         left, right = base.wheel_speeds(v, w)
@@ -161,19 +176,38 @@ class WorldRobot:
         # position setpoint is the ramp's mean at the ends of the physics steps (the discrete
         # integrator takes a servo's position and velocity terms at the end of each step), and
         # the ramp's end stays within the servo's saturation band of the measured position
-        # (anti wind-up) and within the joint limits
-        rates, target, joints, band = self._rates, self._target, self._joints, self._band
+        # (anti wind-up) and within the joint limits; every array below is written in place
+        # (positional ``out``), the setpoints straight into MuJoCo's ctrl
+        rates, target, joints, lag, work = (
+            self._rates, self._target, self._joints, self._lag, self._work
+        )  # fmt: skip
         rates[0] = self._signs[0] * left
         rates[1] = self._signs[1] * right
         limit = self.options.joint_rate_limit
-        rates[2:] = qdot if limit is None else np.minimum(np.maximum(qdot, -limit), limit)
-        ctrl = self._ctrl
-        ctrl[:, 0] = target + rates * (0.5 * (dt + self._substep))
-        ctrl[:, 1] = rates
-        ctrl[2:, 2] = self._gravity_torques(q)
-        lag = np.minimum(np.maximum(target - joints, self._negative_band), band)  # at most band
-        np.minimum(np.maximum(joints + lag + rates * dt, self._lower), self._upper, out=target)
-        self.world.set_controls(self.index, ctrl)
+        if limit is None:
+            self._arm_rates[...] = qdot
+        else:
+            np.minimum(np.maximum(qdot, -limit), limit, out=self._arm_rates)
+        if dt != self._dt:
+            self._spans(dt)
+        np.multiply(rates, self._half_span, work)
+        np.add(target, work, self._setpoints)
+        if self._gravity:
+            self._feed[...] = self._gravity_torques(self.state.q)
+        np.subtract(target, joints, lag)  # the lag, at most the band
+        np.maximum(lag, self._negative_band, out=lag)
+        np.minimum(lag, self._band, out=lag)
+        np.add(joints, lag, target)
+        np.multiply(rates, self._span, work)
+        np.add(target, work, target)
+        np.maximum(target, self._lower, out=target)
+        np.minimum(target, self._upper, out=target)
+
+    def _spans(self, dt: float) -> None:
+        """The control step ``dt`` [s] and the ramp's mean offset, as vectors (cheap products)."""
+        self._dt = dt
+        self._span = np.full(self._target.shape, dt)
+        self._half_span = np.full(self._target.shape, 0.5 * (dt + self._substep))
 
     def update(self, dt: float) -> State:
         """Read the state after the world took its steps over ``dt`` [s]; feed the sensors.
@@ -197,14 +231,15 @@ class WorldRobot:
         kp (setpoint - angle) + kv (rate setpoint - rate) with the angles and rates at the end,
         clamped to the torque limit (MuJoCo's ``actuator_force`` holds the terms at its start).
         """
-        parts, ctrl = self.parts, self._ctrl
-        rates = self.world.wheel_rates(self.index).tolist()
-        largest = 0.0
-        for i in (0, 1):
-            term = parts.wheel_kp * (ctrl[i, 0] - self._joints[i])
-            term += parts.wheel_kv * (ctrl[i, 1] - rates[i])
-            largest = max(largest, min(abs(float(term)), parts.wheel_effort[i]))
-        return largest
+        parts, qvel = self.parts, self._qvel
+        kp, kv, (left_limit, right_limit) = parts.wheel_kp, parts.wheel_kv, parts.wheel_effort
+        left_angle, right_angle = self._wheel_joints
+        left_setpoint, right_setpoint = self._wheel_setpoints.tolist()
+        left_rate, right_rate = self._wheel_rates.tolist()
+        left_v, right_v = self._wheel_v
+        left = kp * (left_setpoint - left_angle) + kv * (left_rate - qvel.item(left_v))
+        right = kp * (right_setpoint - right_angle) + kv * (right_rate - qvel.item(right_v))
+        return max(min(abs(left), left_limit), min(abs(right), right_limit))
 
     def measure(self) -> State:
         """The sensors' reading (see :class:`~wmm_pin.sensing.Sensors`); the truth without any."""
@@ -231,21 +266,20 @@ class WorldRobot:
         return {"options": self.options.describe(), **self.parts.describe()}
 
     def _read(self) -> State:
-        """The state and the wheel angles from the world's positions."""
-        x, y, qw, qx, qy, qz, left, right, *arm = self.world.positions(self.index)
+        """The state and the wheel angles from the world's positions (one gather of qpos)."""
+        values = self._qpos[self._read_at]  # a fresh array: x, y, quaternion, wheels, arm
+        x, y, qw, qx, qy, qz, left, right, *arm = values.tolist()
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         previous = self.state.phi
         phi = previous + math.remainder(yaw - previous, 2.0 * math.pi)  # unwrapped
-        q = np.array(arm, dtype=float)
         if not math.isfinite(x + y + phi + left + right + sum(arm)):
             raise PhysicsModelError("the physics simulation became non-finite")
-        q.flags.writeable = False
-        joints = self._joints
-        joints[0], joints[1] = left, right
-        joints[2:] = q
+        values.setflags(write=False)  # the state's q and the joints are views of it
+        self._joints = values[6:]
+        self._wheel_joints = (left, right)
         zero, signs = self._wheel_zero, self._signs
         self.wheel_angles = ((left - zero[0]) * signs[0], (right - zero[1]) * signs[1])
-        return State.trusted(x, y, phi, q)
+        return State.trusted(x, y, phi, values[8:])
 
     def _gravity_torques(self, q: np.ndarray) -> np.ndarray:
         """The arm joints' gravity torques at ``q`` (zero when compensation is off)."""

@@ -174,15 +174,15 @@ class World:
         mujoco.mj_kinematics(self.model, self.data)
 
     # ------------------------------------------------------------------ commanding
-    def set_controls(self, index: int, ctrl: np.ndarray) -> None:
-        """Set every servo setpoint of robot ``index``.
+    def controls(self, index: int) -> np.ndarray:
+        """Robot ``index``'s servo setpoints: a view of MuJoCo's ``ctrl``, shape (2 + n_arm, 3).
 
-        Args:
-            index: The robot.
-            ctrl: (position, velocity, feed-forward) setpoint rows of its left wheel, right
-                wheel and arm joints, shape (2 + n_arm, 3).
+        Rows: its left wheel, right wheel and arm joints; columns: (position, velocity,
+        feed-forward) setpoints. Writing to the view sets the servos (MuJoCo's arrays stay in
+        place for the life of the world, a reset included).
         """
-        self.data.ctrl[self.robots[index].ctrl] = ctrl.reshape(-1)
+        ctrl = self.data.ctrl[self.robots[index].ctrl]
+        return ctrl.reshape(-1, 3)
 
     def positions(self, index: int) -> list[float]:
         """Robot ``index``'s x, y [m], base quaternion, wheel angles and arm positions."""
