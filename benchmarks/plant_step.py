@@ -3,10 +3,12 @@
 Prints medians of:
 
 - one ``step`` of the kinematic plant and of the MuJoCo plant (the paper's robot at 1 ms, and
-  the Panda on the mobile base at 10 ms: ten physics steps), and of MuJoCo's bare ``mj_step``
-  on the same model, so the plant's own Python overhead shows;
+  the Panda on the mobile base at 10 ms: ten physics steps), MuJoCo's own ``mj_step`` inside
+  those plant steps (MuJoCo's step timer, the physics steps as the plant takes them), and the
+  plant's own Python overhead: the plant step less its ``mj_step``; bare ``mj_step`` calls in a
+  tight loop, with nothing between them, are listed too (they run warmer than in a plant);
 - Scenario 2 on each plant: wall time against simulated time (the times faster than real time),
-  and the MuJoCo run against the kinematic one.
+  the MuJoCo run against the kinematic one, and how much of the MuJoCo run is ``mj_step``.
 
 The engine runs single-threaded (this project's machines have 2 cores, shared). Usage:
 ``python benchmarks/plant_step.py [--repeat N]`` (needs the ``physics`` extra).
@@ -15,6 +17,8 @@ The engine runs single-threaded (this project's machines have 2 cores, shared). 
 from __future__ import annotations
 
 import argparse
+import math
+import statistics
 
 import mujoco
 import numpy as np
@@ -29,8 +33,15 @@ from wmm_pin.sim import simulate
 from wmm_pin.trajectory import PostureTrajectory
 
 
-def step_costs(robot: WMM, dt: float, repeat: int) -> tuple[float, float, float]:
-    """Median step of the kinematic plant, the MuJoCo plant and bare ``mj_step`` x steps [s]."""
+def mj_step_timer(data: mujoco.MjData) -> mujoco.MjTimerStat:
+    """MuJoCo's timer of ``mj_step`` (seconds in ``duration``, calls in ``number``), zeroed."""
+    timer = data.timer[mujoco.mjtTimer.mjTIMER_STEP]
+    timer.duration, timer.number = 0.0, 0
+    return timer
+
+
+def step_costs(robot: WMM, dt: float, repeat: int) -> dict[str, float]:
+    """Median step of the kinematic and the MuJoCo plant, and MuJoCo's own share [s]."""
     state = robot.ready_state()
     command = Command(0.2, 0.1, np.full(robot.n_arm, 0.05))
     kinematic, physical = KinematicPlant(robot), MujocoPlant(robot)
@@ -39,11 +50,17 @@ def step_costs(robot: WMM, dt: float, repeat: int) -> tuple[float, float, float]
     number = max(200, round(2.0 / dt))
     model, data = physical.world.model, physical.world.data
     steps = round(dt / physical.physics.timestep)
-    return (
-        per_call(lambda: kinematic.step(command, dt), number, repeat),
-        per_call(lambda: physical.step(command, dt), number, repeat),
-        per_call(lambda: mujoco.mj_step(model, data, steps), number, repeat),
-    )
+    kinematic_step = per_call(lambda: kinematic.step(command, dt), number, repeat)
+    timer = mj_step_timer(data)
+    plant_step = per_call(lambda: physical.step(command, dt), number, repeat)
+    inside = timer.duration / timer.number * steps if timer.number else math.nan
+    return {
+        "kinematic": kinematic_step,
+        "mujoco": plant_step,
+        "mj_step": inside,
+        "overhead": plant_step - inside,
+        "bare": per_call(lambda: mujoco.mj_step(model, data, steps), number, repeat),
+    }
 
 
 def main() -> None:
@@ -51,16 +68,22 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5, help="batches per measurement")
     args = parser.parse_args()
 
-    print(f"{'plant step':<40}{'kinematic':>12}{'MuJoCo':>12}{'mj_step':>12}{'ratio':>8}")
+    columns = ("kinematic", "MuJoCo", "mj_step", "overhead", "bare", "ratio")
+    print(f"{'plant step':<38}" + "".join(f"{name:>11}" for name in columns))
     for label, robot, dt in (
         ("paper robot, dt = 1 ms", WMM.paper(), 1e-3),
         ("Panda on the mobile base, dt = 10 ms", WMM.mount("panda"), 1e-2),
     ):
-        kin, phys, bare = step_costs(robot, dt, args.repeat)
-        print(
-            f"{label:<40}{kin * 1e6:>9.1f} us{phys * 1e6:>9.1f} us{bare * 1e6:>9.1f} us"
-            f"{phys / kin:>7.1f}x"
+        costs = step_costs(robot, dt, args.repeat)
+        times = "".join(
+            f"{costs[key] * 1e6:>8.1f} us"
+            for key in ("kinematic", "mujoco", "mj_step", "overhead", "bare")
         )
+        print(f"{label:<38}{times}{costs['mujoco'] / costs['kinematic']:>10.1f}x")
+    print(
+        "  (mj_step: MuJoCo's own time inside the plant's steps; overhead: the plant's Python,"
+        " the step less its mj_step; bare: mj_step alone in a tight loop)"
+    )
 
     robot = WMM.paper()
     scen = SCENARIOS["2"]
@@ -69,8 +92,12 @@ def main() -> None:
     plant = MujocoPlant(robot)
     simulated = trajectory.duration + 2.0
 
+    engine: list[float] = []  # each MuJoCo run's time in mj_step (settling included)
+
     def run(plant=None):
         simulate(robot, SlidingModeTracker(robot), trajectory, plant=plant, initial_state=start)
+        if plant is not None:  # the reset at the run's start zeroed MuJoCo's timers
+            engine.append(plant.world.data.timer[mujoco.mjtTimer.mjTIMER_STEP].duration)
 
     kinematic = per_call(run, 1, args.repeat)
     physical = per_call(lambda: run(plant), 1, args.repeat)
@@ -80,6 +107,7 @@ def main() -> None:
     )
     print(
         f"  MuJoCo plant    {physical:6.3f} s: {simulated / physical:6.1f}x faster than real time"
+        f" (mj_step {statistics.median(engine):.3f} s of it)"
     )
     print(
         f"  MuJoCo / kinematic: {physical / kinematic:.2f}x (target: >= 10x faster than real time)"

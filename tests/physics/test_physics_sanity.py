@@ -132,3 +132,32 @@ def test_on_a_slippery_floor_a_hard_start_parts_odometry_from_truth(robots):
         gaps[friction, accel] = math.hypot(odometry.x - truth.x, odometry.y - truth.y)
     assert gaps[1.0, 0.3] < 2e-3  # a gentle start on a grippy floor: the wheels roll
     assert gaps[0.05, math.inf] > 0.05  # a hard start there: the wheels spin
+
+
+@pytest.mark.parametrize("name", ["paper", "mobile"])
+def test_the_servos_mujoco_runs_get_the_commanded_rates_and_a_state_never_changes(robots, name):
+    """The plant writes its setpoints into MuJoCo's ctrl in place; read them back by name."""
+    robot = robots[name]
+    r, b = robot.base.wheel_radius, robot.base.half_track
+    plant = MujocoPlant(robot, options=SimOptions(joint_rate_limit=0.04))
+    plant.reset(robot.ready_state())
+    model, data = plant.world.model, plant.world.data
+    rates = np.linspace(-0.1, 0.1, robot.n_arm)
+    first = plant.step(Command(0.2, 0.5, rates), 1e-3)
+    kept = first.q.copy()
+    for _ in range(20):
+        plant.step(Command(0.2, 0.5, rates), 1e-3)
+    # eq. 15, each wheel turned by its joint's sign, then the clipped joint rates
+    wheels = [(0.2 - b * 0.5) / r, (0.2 + b * 0.5) / r]
+    expected = [w.sign * speed for w, speed in zip(robot.wheels, wheels, strict=True)]
+    expected += np.clip(rates, -0.04, 0.04).tolist()
+    joints = [w.joint for w in robot.wheels] + list(robot.arm_joints)
+    for joint, rate in zip(joints, expected, strict=True):
+        first_input = model.actuator_ctrladr[model.actuator(f"r0/{joint}_servo").id]
+        # a servo's inputs: position, velocity, feed-forward setpoints
+        assert data.ctrl[first_input + 1] == pytest.approx(rate, rel=1e-12)
+    assert not first.q.flags.writeable
+    np.testing.assert_array_equal(first.q, kept)  # later steps leave an earlier state alone
+    np.testing.assert_array_equal(
+        plant.state.q, data.qpos[[model.joint(f"r0/{n}").qposadr[0] for n in robot.arm_joints]]
+    )
