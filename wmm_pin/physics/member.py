@@ -100,7 +100,8 @@ class WorldRobot:
         self._joints = np.zeros(count)  # measured wheel (joint) angles and arm joints
         self._target = np.zeros(count)  # the servos' integrated targets
         self._lag = np.zeros(count)
-        self._work = np.zeros(count)
+        self._ramps = np.zeros((2, count))  # the ramps' offsets at their mean and their end
+        self._ramp_mean, self._ramp_end = self._ramps[0], self._ramps[1]
         # the servos' setpoints are views of MuJoCo's ctrl: written in place, never copied
         controls = world.controls(index)
         self._controls = controls
@@ -176,11 +177,9 @@ class WorldRobot:
         # position setpoint is the ramp's mean at the ends of the physics steps (the discrete
         # integrator takes a servo's position and velocity terms at the end of each step), and
         # the ramp's end stays within the servo's saturation band of the measured position
-        # (anti wind-up) and within the joint limits; every array below is written in place
-        # (positional ``out``), the setpoints straight into MuJoCo's ctrl
-        rates, target, joints, lag, work = (
-            self._rates, self._target, self._joints, self._lag, self._work
-        )  # fmt: skip
+        # (anti wind-up) and within the joint limits; every array below is written in place,
+        # the setpoints straight into MuJoCo's ctrl
+        rates, target, joints, lag = self._rates, self._target, self._joints, self._lag
         rates[0] = self._signs[0] * left
         rates[1] = self._signs[1] * right
         limit = self.options.joint_rate_limit
@@ -190,24 +189,23 @@ class WorldRobot:
             np.minimum(np.maximum(qdot, -limit), limit, out=self._arm_rates)
         if dt != self._dt:
             self._spans(dt)
-        np.multiply(rates, self._half_span, work)
-        np.add(target, work, self._setpoints)
+        np.multiply(rates, self._spans_of_dt, self._ramps)  # rates x (mean offset, dt)
+        np.add(target, self._ramp_mean, self._setpoints)
         if self._gravity:
             self._feed[...] = self._gravity_torques(self.state.q)
         np.subtract(target, joints, lag)  # the lag, at most the band
         np.maximum(lag, self._negative_band, out=lag)
         np.minimum(lag, self._band, out=lag)
         np.add(joints, lag, target)
-        np.multiply(rates, self._span, work)
-        np.add(target, work, target)
+        np.add(target, self._ramp_end, target)
         np.maximum(target, self._lower, out=target)
         np.minimum(target, self._upper, out=target)
 
     def _spans(self, dt: float) -> None:
-        """The control step ``dt`` [s] and the ramp's mean offset, as vectors (cheap products)."""
+        """The ramp's mean offset and the control step ``dt`` [s], rows of one (2, n) array."""
         self._dt = dt
-        self._span = np.full(self._target.shape, dt)
-        self._half_span = np.full(self._target.shape, 0.5 * (dt + self._substep))
+        mean = 0.5 * (dt + self._substep)
+        self._spans_of_dt = np.repeat([[mean], [dt]], self._target.shape[0], axis=1)
 
     def update(self, dt: float) -> State:
         """Read the state after the world took its steps over ``dt`` [s]; feed the sensors.
