@@ -115,6 +115,13 @@ def test_a_held_object_weighs_on_its_grasps_as_m_g():
     internal = np.array(state.forces)
     np.testing.assert_allclose(internal.sum(axis=0), 0.0, atol=1e-9)  # internal: zero sum
     assert abs(state.pose[2] - height) < 0.05  # held up (open loop: the arms give a little)
+    # a grasp let go (its equality off) carries nothing; the other's rows are still its own
+    world = plant.world
+    world.data.eq_active[world.model.equality("grasp0").id] = 0
+    world.forward()
+    loose = world.grasp_forces()
+    np.testing.assert_array_equal(loose[0], 0.0)
+    assert np.linalg.norm(loose[1]) > 0.1 * GRAVITY
 
 
 def test_on_a_slippery_floor_a_hard_start_parts_odometry_from_truth(robots):

@@ -26,6 +26,9 @@ from wmm_pin.physics.options import PhysicsOptions
 
 logger = logging.getLogger(__name__)
 
+#: MuJoCo's type of an equality constraint row, as a plain int (for comparing arrays fast).
+_EQUALITY = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+
 
 @dataclass(frozen=True)
 class ObjectSpec:
@@ -126,6 +129,10 @@ class World:
             count = len(carried.grasps)
             self._grasp_ids = [model.equality(f"grasp{k}").id for k in range(count)]
             self._grasp_sites = [model.site(f"grasp{k}_site").id for k in range(count)]
+            #: The grasp index of each equality (-1: not a grasp).
+            self._grasp_slots = np.full(model.neq, -1, dtype=int)
+            self._grasp_slots[self._grasp_ids] = np.arange(count)
+            self._all_held = np.repeat(np.arange(count), 3)  # the slots of every grasp's rows
 
     # ------------------------------------------------------------------ placing
     def reset(self) -> None:
@@ -241,11 +248,14 @@ class World:
         site (the object's); they are gathered from MuJoCo's constraint rows.
         """
         d = self.data
-        rows = np.nonzero(d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)[0]
+        rows = np.flatnonzero(d.efc_type == _EQUALITY)  # an int: an enum compares element-wise
+        slots = self._grasp_slots[d.efc_id[rows]]  # the grasp of each row, -1 for none
+        held = self._all_held
+        if slots.shape == held.shape and (slots == held).all():  # each grasp's x, y, z rows
+            return d.efc_force[rows].reshape(-1, 3)
         forces = np.zeros((len(self._grasp_ids), 3))
-        ids = d.efc_id[rows]
-        for k, equality in enumerate(self._grasp_ids):
-            mine = rows[ids == equality]
+        for k in range(forces.shape[0]):  # some grasp is not active: the rows of the others
+            mine = rows[slots == k]
             if mine.size == 3:
                 forces[k] = d.efc_force[mine]
         return forces
