@@ -109,7 +109,7 @@ class WorldRobot:
         self._rates = controls[:, 1]  # velocity setpoints: the commanded rates
         self._arm_rates = controls[2:, 1]
         self._feed = controls[2:, 2]  # the arm's feed-forward (gravity) torques
-        self._wheel_setpoints, self._wheel_rates = controls[:2, 0], controls[:2, 1]
+        self._wheel_controls = controls[:2, :2]  # the wheels' (position, velocity) setpoints
         self._wheel_joints = (0.0, 0.0)  # the wheel joints' angles now [rad]
         ids = world.robots[index]
         self._qpos, self._qvel = world.data.qpos, world.data.qvel
@@ -232,8 +232,7 @@ class WorldRobot:
         parts, qvel = self.parts, self._qvel
         kp, kv, (left_limit, right_limit) = parts.wheel_kp, parts.wheel_kv, parts.wheel_effort
         left_angle, right_angle = self._wheel_joints
-        left_setpoint, right_setpoint = self._wheel_setpoints.tolist()
-        left_rate, right_rate = self._wheel_rates.tolist()
+        (left_setpoint, left_rate), (right_setpoint, right_rate) = self._wheel_controls.tolist()
         left_v, right_v = self._wheel_v
         left = kp * (left_setpoint - left_angle) + kv * (left_rate - qvel.item(left_v))
         right = kp * (right_setpoint - right_angle) + kv * (right_rate - qvel.item(right_v))
