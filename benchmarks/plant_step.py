@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import time
 
 import mujoco
 import numpy as np
@@ -33,15 +34,12 @@ from wmm_pin.sim import simulate
 from wmm_pin.trajectory import PostureTrajectory
 
 
-def mj_step_timer(data: mujoco.MjData) -> mujoco.MjTimerStat:
-    """MuJoCo's timer of ``mj_step`` (seconds in ``duration``, calls in ``number``), zeroed."""
-    timer = data.timer[mujoco.mjtTimer.mjTIMER_STEP]
-    timer.duration, timer.number = 0.0, 0
-    return timer
-
-
 def step_costs(robot: WMM, dt: float, repeat: int) -> dict[str, float]:
-    """Median step of the kinematic and the MuJoCo plant, and MuJoCo's own share [s]."""
+    """Median step of the kinematic and the MuJoCo plant, and MuJoCo's own share [s].
+
+    The MuJoCo plant's batches are timed whole and by MuJoCo's step timer at once, so the
+    overhead (the step less its ``mj_step``) is a median over the same batches.
+    """
     state = robot.ready_state()
     command = Command(0.2, 0.1, np.full(robot.n_arm, 0.05))
     kinematic, physical = KinematicPlant(robot), MujocoPlant(robot)
@@ -51,14 +49,20 @@ def step_costs(robot: WMM, dt: float, repeat: int) -> dict[str, float]:
     model, data = physical.world.model, physical.world.data
     steps = round(dt / physical.physics.timestep)
     kinematic_step = per_call(lambda: kinematic.step(command, dt), number, repeat)
-    timer = mj_step_timer(data)
-    plant_step = per_call(lambda: physical.step(command, dt), number, repeat)
-    inside = timer.duration / timer.number * steps if timer.number else math.nan
+    timer = data.timer[mujoco.mjtTimer.mjTIMER_STEP]
+    walls, engine = [], []  # per batch: the plant step, and the mj_step inside it [s]
+    for _ in range(repeat):
+        timer.duration, timer.number = 0.0, 0
+        start = time.perf_counter()
+        for _ in range(number):
+            physical.step(command, dt)
+        walls.append((time.perf_counter() - start) / number)
+        engine.append(timer.duration / number if timer.number else math.nan)
     return {
         "kinematic": kinematic_step,
-        "mujoco": plant_step,
-        "mj_step": inside,
-        "overhead": plant_step - inside,
+        "mujoco": statistics.median(walls),
+        "mj_step": statistics.median(engine),
+        "overhead": statistics.median(w - e for w, e in zip(walls, engine, strict=True)),
         "bare": per_call(lambda: mujoco.mj_step(model, data, steps), number, repeat),
     }
 
