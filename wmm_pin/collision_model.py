@@ -261,21 +261,3 @@ class CollisionModel:
     def placement(self, index: int) -> pin.SE3:
         """``object_to_world`` of geometry object ``index`` after :meth:`update`."""
         return self.poses[int(index)]
-
-    def point_row(self, index: int, point: np.ndarray, normal: np.ndarray) -> np.ndarray:
-        """n^T J_p: the rate of ``normal . p`` per input, for ``point`` on object ``index``.
-
-        Args:
-            index: Geometry object (its parent joint carries the point).
-            point: World point, shape (3,) [m].
-            normal: World direction, shape (3,).
-
-        Returns:
-            Shape (n_inputs,): columns (v, w, qdot_arm) (see the module docstring).
-        """
-        robot = self.robot
-        joint = int(self.joints[index])
-        jac = pin.getJointJacobian(robot.model, robot.data, joint, pin.LOCAL_WORLD_ALIGNED)
-        lever = point - robot.data.oMi[joint].translation
-        row = normal @ jac[:3] + np.cross(lever, normal) @ jac[3:]
-        return row.take(robot.nonholonomic_columns)

@@ -191,10 +191,6 @@ class World:
         ctrl = self.data.ctrl[self.robots[index].ctrl]
         return ctrl.reshape(-1, 3)
 
-    def positions(self, index: int) -> list[float]:
-        """Robot ``index``'s x, y [m], base quaternion, wheel angles and arm positions."""
-        return self.data.qpos[self.robots[index].positions].tolist()
-
     def advance(self, steps: int) -> None:
         """Take ``steps`` physics steps."""
         mujoco.mj_step(self.model, self.data, steps)
@@ -220,10 +216,6 @@ class World:
     def wheel_angles(self, index: int) -> np.ndarray:
         """Robot ``index``'s (left, right) wheel joint angles (a copy) [rad]."""
         return self.data.qpos[self.robots[index].wheel_q]
-
-    def wheel_rates(self, index: int) -> np.ndarray:
-        """Robot ``index``'s (left, right) wheel joint rates [rad/s]."""
-        return self.data.qvel[self.robots[index].wheel_v]
 
     def ee_position(self, index: int) -> np.ndarray:
         """World position of robot ``index``'s end-effector site (a copy) [m]."""
