@@ -93,21 +93,18 @@ class WorldRobot:
         effort = np.array([*parts.wheel_effort, *parts.arm_effort])
         with np.errstate(divide="ignore", invalid="ignore"):
             self._band = np.where(kp > 0, effort / kp, np.inf)
-        self._negative_band = -self._band
-        self._lower = np.concatenate([[-np.inf, -np.inf], robot.q_lower])
-        self._upper = np.concatenate([[np.inf, np.inf], robot.q_upper])
+        lower = [-math.inf, -math.inf, *robot.q_lower.tolist()]
+        upper = [math.inf, math.inf, *robot.q_upper.tolist()]
+        #: (band, lower, upper) of each servo
+        self._servo_limits = tuple(zip(self._band.tolist(), lower, upper, strict=True))
         count = 2 + robot.n_arm
-        self._joints = np.zeros(count)  # measured wheel (joint) angles and arm joints
-        self._target = np.zeros(count)  # the servos' integrated targets
-        self._lag = np.zeros(count)
-        self._ramps = np.zeros((2, count))  # the ramps' offsets at their mean and their end
-        self._ramp_mean, self._ramp_end = self._ramps[0], self._ramps[1]
+        self._joint_values = [0.0] * count  # measured wheel (joint) angles and arm joints
+        self._targets = [0.0] * count  # the servos' integrated targets
         # the servos' setpoints are views of MuJoCo's ctrl: written in place, never copied
         controls = world.controls(index)
         self._controls = controls
         self._setpoints = controls[:, 0]  # position setpoints
         self._rates = controls[:, 1]  # velocity setpoints: the commanded rates
-        self._arm_rates = controls[2:, 1]
         self._feed = controls[2:, 2]  # the arm's feed-forward (gravity) torques
         self._wheel_controls = controls[:2, :2]  # the wheels' (position, velocity) setpoints
         self._wheel_joints = (0.0, 0.0)  # the wheel joints' angles now [rad]
@@ -133,11 +130,11 @@ class WorldRobot:
         self.state = state
         q = np.array(state.q, dtype=float)
         self.world.place_robot(self.index, state.pose, q)
-        self._joints = np.concatenate([[0.0, 0.0], q])
+        self._joint_values = [0.0, 0.0, *q.tolist()]
         self._wheel_joints = (0.0, 0.0)
-        self._target[:] = self._joints
+        self._targets = list(self._joint_values)
         controls = self._controls
-        controls[:, 0] = self._target
+        controls[:, 0] = self._targets
         controls[:, 1] = 0.0
         controls[:2, 2] = 0.0
         controls[2:, 2] = self._gravity_torques(q)
@@ -150,7 +147,7 @@ class WorldRobot:
         self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
         self.peak_wheel_torque = 0.0
         self.state = self._read()
-        self._target[:] = self._joints
+        self._targets = list(self._joint_values)
         self.sensors.reset(self.state, rng)
 
     def command(self, command: Command, dt: float) -> None:
@@ -172,40 +169,47 @@ class WorldRobot:
             v, w = base.saturate(v, w)
             left, right = base.wheel_speeds(v, w)
             saturated = True
-        self.applied = Applied(v, w, left, right, saturated)
+        self.applied = tuple.__new__(Applied, (v, w, left, right, saturated))
         # each servo tracks a ramp, target + rate t, integrated from the commanded rate: its
         # position setpoint is the ramp's mean at the ends of the physics steps (the discrete
         # integrator takes a servo's position and velocity terms at the end of each step), and
         # the ramp's end stays within the servo's saturation band of the measured position
-        # (anti wind-up) and within the joint limits; every array below is written in place,
-        # the setpoints straight into MuJoCo's ctrl
-        rates, target, joints, lag = self._rates, self._target, self._joints, self._lag
-        rates[0] = self._signs[0] * left
-        rates[1] = self._signs[1] * right
-        limit = self.options.joint_rate_limit
-        if limit is None:
-            self._arm_rates[...] = qdot
-        else:
-            np.minimum(np.maximum(qdot, -limit), limit, out=self._arm_rates)
+        # (anti wind-up) and within the joint limits. Floats: a handful of servos costs less
+        # so than in numpy; the setpoints are then written into MuJoCo's ctrl in one go each.
         if dt != self._dt:
             self._spans(dt)
-        np.multiply(rates, self._spans_of_dt, self._ramps)  # rates x (mean offset, dt)
-        np.add(target, self._ramp_mean, self._setpoints)
+        mean = self._mean
+        arm = qdot.tolist()
+        limit = self.options.joint_rate_limit
+        if limit is not None:
+            arm = [limit if r > limit else (-limit if r < -limit else r) for r in arm]
+        rates = [self._signs[0] * left, self._signs[1] * right, *arm]
+        setpoints, targets = [], []
+        for rate, target, joint, (band, low, high) in zip(
+            rates, self._targets, self._joint_values, self._servo_limits, strict=True
+        ):
+            setpoints.append(target + rate * mean)
+            lag = target - joint  # the lag, at most the band
+            if lag < -band:
+                lag = -band
+            if lag > band:
+                lag = band
+            target = joint + lag + rate * dt
+            if target < low:
+                target = low
+            if target > high:
+                target = high
+            targets.append(target)
+        self._targets = targets
+        self._setpoints[:] = setpoints
+        self._rates[:] = rates
         if self._gravity:
             self._feed[...] = self._gravity_torques(self.state.q)
-        np.subtract(target, joints, lag)  # the lag, at most the band
-        np.maximum(lag, self._negative_band, out=lag)
-        np.minimum(lag, self._band, out=lag)
-        np.add(joints, lag, target)
-        np.add(target, self._ramp_end, target)
-        np.maximum(target, self._lower, out=target)
-        np.minimum(target, self._upper, out=target)
 
     def _spans(self, dt: float) -> None:
-        """The ramp's mean offset and the control step ``dt`` [s], rows of one (2, n) array."""
+        """The control step ``dt`` [s] and the ramp's mean offset over it."""
         self._dt = dt
-        mean = 0.5 * (dt + self._substep)
-        self._spans_of_dt = np.repeat([[mean], [dt]], self._target.shape[0], axis=1)
+        self._mean = 0.5 * (dt + self._substep)
 
     def update(self, dt: float) -> State:
         """Read the state after the world took its steps over ``dt`` [s]; feed the sensors.
@@ -265,14 +269,14 @@ class WorldRobot:
     def _read(self) -> State:
         """The state and the wheel angles from the world's positions (one gather of qpos)."""
         values = self._qpos[self._read_at]  # a fresh array: x, y, quaternion, wheels, arm
-        x, y, qw, qx, qy, qz, left, right, *arm = values.tolist()
+        x, y, qw, qx, qy, qz, left, right, *arm = floats = values.tolist()
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         previous = self.state.phi
         phi = previous + math.remainder(yaw - previous, 2.0 * math.pi)  # unwrapped
         if not math.isfinite(x + y + phi + left + right + sum(arm)):
             raise PhysicsModelError("the physics simulation became non-finite")
-        values.setflags(write=False)  # the state's q and the joints are views of it
-        self._joints = values[6:]
+        values.setflags(write=False)  # the state's q is a view of it
+        self._joint_values = floats[6:]
         self._wheel_joints = (left, right)
         zero, signs = self._wheel_zero, self._signs
         self.wheel_angles = ((left - zero[0]) * signs[0], (right - zero[1]) * signs[1])
