@@ -7,16 +7,19 @@ OUT ?= out
 
 .PHONY: demo test lint browser figures clean
 
+# The venv installs with uv (bootstrapped by pip): the same packages as pip in seconds, not minutes.
+UV := $(BIN)/python -m uv pip install --quiet --python $(BIN)/python
+
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet uv
 
 $(VENV)/.demo-installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[viz]"
+	$(UV) -e ".[viz]"
 	touch $@
 
 $(VENV)/.test-installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test,viz,physics]"
+	$(UV) -e ".[test,viz,physics]"
 	touch $@
 
 demo: $(VENV)/.demo-installed
