@@ -16,6 +16,7 @@ would refer to renamed joints); ``<mimic>`` references follow the renames.
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import os
 import xml.etree.ElementTree as ET
@@ -30,7 +31,7 @@ import pinocchio as pin
 from wmm_pin.arms import detect_ee_frame, resolve_arm
 from wmm_pin.errors import FrameNotFound, InvalidParameter, InvalidURDF, URDFNotFound
 from wmm_pin.meshes import resolve_meshes
-from wmm_pin.urdf_io import parse_urdf_string
+from wmm_pin.urdf_io import URDFInfo, parse_urdf_string
 
 if TYPE_CHECKING:
     from wmm_pin.robot import WMM
@@ -57,6 +58,7 @@ class Combined:
         renamed_links: The renamed links only.
         renamed_joints: The renamed joints only.
         mount_frame: The base frame the arm hangs from.
+        info: The combined description, validated (what ``parse_urdf_string(xml)`` returns).
     """
 
     xml: str
@@ -65,6 +67,7 @@ class Combined:
     renamed_links: dict[str, str]
     renamed_joints: dict[str, str]
     mount_frame: str
+    info: URDFInfo
 
 
 def placement(mount: object) -> pin.SE3:
@@ -100,8 +103,26 @@ def _read(path: Path) -> tuple[str, ET.Element]:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise InvalidURDF(f"{path}: cannot read the file ({exc})") from None
-    parse_urdf_string(text, source=str(path))  # named errors for a malformed description
+    _validate(text, str(path))  # named errors for a malformed description
     return text, ET.fromstring(text)
+
+
+#: Digests (and sources) of the descriptions validated so far, a bounded set.
+_VALIDATED: set[tuple[bytes, str]] = set()
+
+
+def _validate(text: str, source: str) -> None:
+    """Validate a description once per text: mounting the same files again skips the check.
+
+    Only a digest of each text is kept, so a large description is not held in memory.
+    """
+    key = (hashlib.blake2b(text.encode(), digest_size=16).digest(), source)
+    if key in _VALIDATED:
+        return
+    parse_urdf_string(text, source=source)
+    if len(_VALIDATED) >= 64:
+        _VALIDATED.clear()
+    _VALIDATED.add(key)
 
 
 def _names(root: ET.Element, tag: str) -> list[str]:
@@ -172,7 +193,7 @@ def combine(
         combined.append(el)
     ET.indent(combined)
     xml = ET.tostring(combined, encoding="unicode")
-    parse_urdf_string(xml, source=f"{base_file.name} + {arm_file.name}")
+    info = parse_urdf_string(xml, source=f"{base_file.name} + {arm_file.name}")
     arm_names = frozenset(arm_info.links) | frozenset(arm_info.joints)
     return Combined(
         xml=xml,
@@ -181,6 +202,7 @@ def combine(
         renamed_links=maps["link"],
         renamed_joints=maps["joint"],
         mount_frame=parent_link,
+        info=info,
     )
 
 
@@ -310,7 +332,7 @@ def mount_arm(
         ee_frame = source.known.ee_frame
     if ee_frame is None:
         ee_frame = detect_ee_frame(source.path.read_text(encoding="utf-8"))
-    info = parse_urdf_string(combined.xml, source=f"{base_file.name} + {source.path.name}")
+    info = combined.info
     folders = tuple(str(p.resolve().parent) for p in (source.path, base_file))
     info = replace(info, mesh_folders=folders)
     if ee_frame is not None:
