@@ -70,7 +70,7 @@ import numpy as np
 from controllers.sliding_mode_gains import HEADING_TERMS, SOLVES, SlidingModeGains
 from controllers.sliding_mode_solve import damped_inverse, damped_solve, rows_solve
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.geometry import TWO_PI, wrap_angle
+from wmm_pin.geometry import wrap_angle
 from wmm_pin.reference import PostureReference, Reference, require_posture
 from wmm_pin.robot import WMM
 from wmm_pin.state import Command, State, frozen_floats
@@ -191,12 +191,8 @@ class SlidingModeTracker:
             ref = require_posture(reference, "SlidingModeTracker")
         (gamma_x, gamma_y, gamma_0, sign_width, band, p_x, q_x, boundary, p_y, q_y, authority,
          damping, accel_max, reverse_max, speed_max, paper_sigma, rows) = self._law  # fmt: skip
-        _, x_d, y_d, phi_d, v_d, vd_dot, w_d, wd_dot, _, _, _ = ref
-        # the errors in the desired frame (base_errors, inlined)
-        cd, sd = math.cos(phi_d), math.sin(phi_d)
-        dx, dy = state.x - x_d, state.y - y_d
-        x_e, y_e = cd * dx + sd * dy, cd * dy - sd * dx
-        phi_e = (state.phi - phi_d + math.pi) % TWO_PI - math.pi
+        v_d, vd_dot, w_d, wd_dot = ref.v, ref.v_dot, ref.w, ref.w_dot
+        x_e, y_e, phi_e = self.base_errors(state, ref)
         v = v_d + self._dv  # the speed now
         c, s = math.cos(phi_e), math.sin(phi_e)
         xe_dot = v * c - v_d + w_d * y_e

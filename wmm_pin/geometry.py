@@ -56,6 +56,11 @@ def arc_step(x: float, y: float, phi: float, ds: float, dphi: float) -> tuple[fl
     return x + c * bx - s * by, y + s * bx + c * by
 
 
+def clamp_each(values: list[float], bound: float) -> list[float]:
+    """Each of ``values`` clamped to [-bound, bound] (floats, for the plants' hot steps)."""
+    return [bound if v > bound else (-bound if v < -bound else v) for v in values]
+
+
 def lateral_velocities(x: np.ndarray, y: np.ndarray, phi: np.ndarray, dt: float) -> np.ndarray:
     """Body-frame lateral velocity [m/s] of the constant twist between consecutive samples.
 

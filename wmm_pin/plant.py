@@ -25,7 +25,7 @@ import numpy as np
 from wmm_pin import perturbations
 from wmm_pin.base import DiffDriveBase
 from wmm_pin.errors import InvalidParameter, InvalidState
-from wmm_pin.geometry import arc_step
+from wmm_pin.geometry import arc_step, clamp_each
 from wmm_pin.robot import WMM
 from wmm_pin.sensing import Sensors
 from wmm_pin.sim_options import SimOptions
@@ -232,7 +232,7 @@ class KinematicPlant:
         rates = qdot.tolist()
         limit = options.joint_rate_limit
         if limit is not None:
-            rates = [limit if r > limit else (-limit if r < -limit else r) for r in rates]
+            rates = clamp_each(rates, limit)
         if self._joint_disturbance is not None:
             extra = self._joint_disturbance.sample(t, dt)
             rates = [r + e for r, e in zip(rates, extra, strict=True)]

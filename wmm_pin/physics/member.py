@@ -31,6 +31,7 @@ import pinocchio as pin
 
 from wmm_pin.base import DiffDriveBase
 from wmm_pin.errors import InvalidState, PhysicsModelError
+from wmm_pin.geometry import clamp_each
 from wmm_pin.physics.options import check_options
 from wmm_pin.plant import Applied
 from wmm_pin.robot import WMM
@@ -92,11 +93,11 @@ class WorldRobot:
         kp = np.array([parts.wheel_kp, parts.wheel_kp, *parts.arm_kp])
         effort = np.array([*parts.wheel_effort, *parts.arm_effort])
         with np.errstate(divide="ignore", invalid="ignore"):
-            self._band = np.where(kp > 0, effort / kp, np.inf)
+            band = np.where(kp > 0, effort / kp, np.inf)  # each servo's saturation band
         lower = [-math.inf, -math.inf, *robot.q_lower.tolist()]
         upper = [math.inf, math.inf, *robot.q_upper.tolist()]
         #: (band, lower, upper) of each servo
-        self._servo_limits = tuple(zip(self._band.tolist(), lower, upper, strict=True))
+        self._servo_limits = tuple(zip(band.tolist(), lower, upper, strict=True))
         count = 2 + robot.n_arm
         self._joint_values = [0.0] * count  # measured wheel (joint) angles and arm joints
         self._targets = [0.0] * count  # the servos' integrated targets
@@ -182,7 +183,7 @@ class WorldRobot:
         arm = qdot.tolist()
         limit = self.options.joint_rate_limit
         if limit is not None:
-            arm = [limit if r > limit else (-limit if r < -limit else r) for r in arm]
+            arm = clamp_each(arm, limit)
         rates = [self._signs[0] * left, self._signs[1] * right, *arm]
         setpoints, targets = [], []
         for rate, target, joint, (band, low, high) in zip(
