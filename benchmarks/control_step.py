@@ -65,7 +65,12 @@ def main() -> None:
     start = displaced_start(traj.at(0.0), scen.initial_error)
 
     class Presampled:
-        """The trajectory with its references computed once, so only the loop is timed."""
+        """The trajectory with its references computed once, so only the loop is timed.
+
+        ``sample`` hands back the whole run's :class:`~wmm_pin.reference.PostureSamples`, as
+        the trajectory's own ``sample`` returns them (a shorter run reads its first rows): a
+        plain list would send the log down the slow path that reads the references one by one.
+        """
 
         duration = traj.duration
         refs = traj.sample([k * 1e-3 for k in range(round((traj.duration + 2.0) / 1e-3) + 1)])
@@ -74,7 +79,8 @@ def main() -> None:
             return self.refs[round(t / 1e-3)]
 
         def sample(self, times):
-            return self.refs[: len(times)]
+            assert len(times) <= len(self.refs)
+            return self.refs
 
     presampled = Presampled()
 
