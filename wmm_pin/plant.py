@@ -164,6 +164,9 @@ class KinematicPlant:
         self._disturbance: perturbations.Signal | None = None
         self._joint_disturbance: perturbations.Signal | None = None
         self._slip: perturbations.Signal | None = None
+        self._perturbed = False  # any of the three, or a joint-rate limit (set at reset)
+        #: The wheel speed beyond which the plant scales (v, w) down (inf: it does not).
+        self._saturate_at = limit if options.saturate_wheels else math.inf
 
     def reset(self, state: State, rng: np.random.Generator | None = None) -> None:
         """Place the robot at ``state`` at rest, wheels at 0; draw every random signal anew.
@@ -191,6 +194,12 @@ class KinematicPlant:
             self._slip = perturbations.slip_factors(
                 options.slip, options.slip_spread, period, streams[2]
             )
+        self._perturbed = (
+            self._disturbance is not None
+            or self._joint_disturbance is not None
+            or self._slip is not None
+            or options.joint_rate_limit is not None
+        )
         self.t = 0.0
         self.state = state
         self._q = state.q.tolist()
@@ -212,13 +221,42 @@ class KinematicPlant:
                 "command.qdot",
                 f"has {qdot.shape[0]} entries, the robot has {self._arm_shape[0]} joints",
             )
-        base, t, options = self.base, self.t, self.options
+        base = self.base
         left, right = base.wheel_speeds(v, w)
         saturated = False
-        if options.saturate_wheels and max(abs(left), abs(right)) > base.max_wheel_speed:
+        top = self._saturate_at
+        if not (-top <= left <= top and -top <= right <= top):  # (inf when not saturating)
             v, w = base.saturate(v, w)
             left, right = base.wheel_speeds(v, w)
             saturated = True
+        rates = qdot.tolist()
+        if self._perturbed:
+            ds, dphi, rates = self._perturb(v, w, left, right, rates, dt)
+        else:
+            ds, dphi = v * dt, w * dt
+        # the sizes match (checked above): no strict zip in the hot step
+        q_next = [qi + ri * dt for qi, ri in zip(self._q, rates, strict=False)]
+        if not math.isfinite(ds + dphi):
+            raise InvalidState("command", f"is non-finite or drove the state so: {command}")
+        x, y = arc_step(state.x, state.y, state.phi, ds, dphi)
+        phi = state.phi + dphi
+        if not math.isfinite(x + y + phi + sum(q_next)):
+            raise InvalidState("command", f"is non-finite or drove the state so: {command}")
+        angle_left, angle_right = self.wheel_angles
+        self.wheel_angles = (angle_left + left * dt, angle_right + right * dt)
+        self.applied = tuple.__new__(Applied, (v, w, left, right, saturated))
+        self.t += dt
+        self._q = q_next
+        self.state = State.trusted(x, y, phi, self._frozen(*q_next))
+        if self._sensed:
+            self.sensors.sense(self.t, self.state, self.wheel_angles)
+        return self.state
+
+    def _perturb(
+        self, v: float, w: float, left: float, right: float, rates: list[float], dt: float
+    ) -> tuple[float, float, list[float]]:
+        """Slip, disturbances and the joint-rate limit over one step: (ds, dphi, joint rates)."""
+        base, t = self.base, self.t
         if self._slip is not None:
             keep_left, keep_right = self._slip.sample(t, dt)
             ds, dphi = base.body_velocity(left * keep_left, right * keep_right)
@@ -229,29 +267,13 @@ class KinematicPlant:
             dist_v, dist_w = self._disturbance.sample(t, dt)
             ds += dist_v * dt
             dphi += dist_w * dt
-        rates = qdot.tolist()
-        limit = options.joint_rate_limit
+        limit = self.options.joint_rate_limit
         if limit is not None:
             rates = clamp_each(rates, limit)
         if self._joint_disturbance is not None:
             extra = self._joint_disturbance.sample(t, dt)
             rates = [r + e for r, e in zip(rates, extra, strict=True)]
-        q_next = [qi + ri * dt for qi, ri in zip(self._q, rates, strict=True)]
-        if not math.isfinite(ds + dphi):
-            raise InvalidState("command", f"is non-finite or drove the state so: {command}")
-        x, y = arc_step(state.x, state.y, state.phi, ds, dphi)
-        phi = state.phi + dphi
-        if not math.isfinite(x + y + phi + sum(q_next)):
-            raise InvalidState("command", f"is non-finite or drove the state so: {command}")
-        angle_left, angle_right = self.wheel_angles
-        self.wheel_angles = (angle_left + left * dt, angle_right + right * dt)
-        self.applied = tuple.__new__(Applied, (v, w, left, right, saturated))
-        self.t = t + dt
-        self._q = q_next
-        self.state = State.trusted(x, y, phi, self._frozen(*q_next))
-        if self._sensed:
-            self.sensors.sense(self.t, self.state, self.wheel_angles)
-        return self.state
+        return ds, dphi, rates
 
     def measure(self) -> State:
         """The sensors' reading (see :class:`~wmm_pin.sensing.Sensors`); the truth without any."""
