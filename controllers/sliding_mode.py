@@ -119,6 +119,7 @@ class SlidingModeTracker:
         self.diagnostic_names = ("s1", "s2", *(f"s_theta_{i + 1}" for i in range(n)))
         self.diagnostics: tuple[float, ...] = (0.0,) * (2 + n)
         self._n_arm = n
+        self._arm_shape = (n,)
         self._frozen = frozen_floats(n)
         limits = robot.qdot_max.tolist(), robot.q_lower.tolist(), robot.q_upper.tolist()
         self._joint_limits = tuple(zip(*limits, strict=True))  # (rate, lower, upper) per joint
@@ -297,6 +298,14 @@ class SlidingModeTracker:
         gt, pt, qt, width = self._joint_gains
         half_h = 0.5 * h
         sent, speeds, integrals, sliding = [], [], [], [s1, s2]
+        shape = self._arm_shape
+        if not (ref.q.shape == shape and ref.qdot.shape == shape and ref.qddot.shape == shape):
+            raise InvalidParameter(
+                "reference.q", f"the reference's arm rows must have {shape[0]} entries each"
+            )
+        if q.shape != shape:
+            raise InvalidParameter("state.q", f"has {q.shape[0]} entries, the arm {shape[0]}")
+        # every size checked: a plain zip, cheaper than a strict one
         for qi, qref, qdi, qddi, now, dq, (vmax, lower, upper) in zip(
             q.tolist(),
             ref.q.tolist(),
@@ -305,7 +314,7 @@ class SlidingModeTracker:
             self._qdot,
             self._dq,
             self._joint_limits,
-            strict=True,
+            strict=False,
         ):
             e = qi - qref
             e_dot = now - qdi

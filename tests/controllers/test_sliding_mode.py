@@ -336,3 +336,17 @@ def test_an_end_effector_reference_is_refused_by_name(paper_robot, trajectories)
     for call in (tracker.reset, lambda s, r: tracker.command(0.0, s, r)):
         with pytest.raises(WrongReference, match="SlidingModeTracker tracks a PostureReference"):
             call(state, ee)
+
+
+def test_arm_rows_of_the_wrong_size_are_refused_by_name(paper_robot, trajectories):
+    ref = trajectories["1"].at(0.5)
+    state = State(ref.x, ref.y, ref.phi, ref.q)
+    tracker = SlidingModeTracker(paper_robot)
+    tracker.reset(state, ref)
+    short = ref._replace(qdot=ref.qdot[:1])
+    with pytest.raises(InvalidParameter, match="reference.q"):
+        tracker.command(0.5, state, short)
+    longer = State(ref.x, ref.y, ref.phi, np.append(ref.q, 0.0))
+    with pytest.raises(InvalidParameter, match="state.q"):
+        tracker.command(0.5, longer, ref)
+    tracker.command(0.5, state, ref)  # the right sizes still pass
