@@ -38,16 +38,20 @@ def damped_solve(
     and lambda_i^2 = damping^2 (1 - (sigma_i / threshold)^2)_+: only a direction whose singular
     value is below ``threshold`` is damped, and elsewhere the solve is exact.
     """
-    # eigen-decomposition of M^T M (symmetric 2 x 2) gives sigma_i^2 and V_i
+    det = m11 * m22 - m12 * m21
     p = m11 * m11 + m21 * m21
     r = m12 * m12 + m22 * m22
+    # sigma_min = |det| / sigma_max >= |det| / |M|_F: when that bound clears the threshold, no
+    # direction is damped and the exact solve is the answer (no eigenvalues needed)
+    if det * det > threshold * threshold * (p + r):
+        return (m22 * a1 - m12 * a2) / det, (m11 * a2 - m21 * a1) / det
+    # eigen-decomposition of M^T M (symmetric 2 x 2) gives sigma_i^2 and V_i
     off = m11 * m12 + m21 * m22
     half_tr = 0.5 * (p + r)
     disc = math.sqrt(max(0.25 * (p - r) ** 2 + off * off, 0.0))
     big, small = half_tr + disc, max(half_tr - disc, 0.0)
     threshold2 = threshold * threshold
     if small >= threshold2:
-        det = m11 * m22 - m12 * m21
         return (m22 * a1 - m12 * a2) / det, (m11 * a2 - m21 * a1) / det
     # eigenvector of the small eigenvalue, and its orthogonal
     if abs(off) > 1e-300:

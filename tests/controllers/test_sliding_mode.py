@@ -234,6 +234,22 @@ def test_base_solve_is_exact_when_well_conditioned():
             np.testing.assert_allclose(rows, expected, rtol=1e-9, atol=1e-12)
 
 
+def test_base_solve_is_the_selective_damped_least_squares_of_numpys_svd():
+    """Either side of the threshold (the cheap well-conditioned test and the eigen path)."""
+    rng = np.random.default_rng(11)
+    threshold, damping = 0.3, 0.2
+    for scale in (1e-3, 0.1, 0.3, 1.0, 3.0):
+        for _ in range(200):
+            m = rng.uniform(-1, 1, (2, 2)) * scale
+            m[1] += rng.uniform(-0.3, 0.3) * m[0]  # some nearly singular ones
+            a = rng.uniform(-1, 1, 2)
+            u, sigma, vt = np.linalg.svd(m)
+            lam2 = damping**2 * np.clip(1.0 - (sigma / threshold) ** 2, 0.0, None)
+            expected = vt.T @ (sigma / (sigma**2 + lam2) * (u.T @ a))
+            got = damped_solve(*m.ravel(), *a, threshold, damping)
+            np.testing.assert_allclose(got, expected, rtol=1e-8, atol=1e-10)
+
+
 def test_base_solve_stays_bounded_through_the_singularity():
     """At det M = 0 the damped solve returns a bounded command, continuous in M."""
     damping = 0.1
