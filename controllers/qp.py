@@ -8,6 +8,7 @@ stored, zeros included), so each step only hands osqp new values.
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -28,31 +29,41 @@ SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURAT
 def exact_solution(
     P: np.ndarray,  # noqa: N803 - the QP's usual name
     q: np.ndarray,
-    A: np.ndarray,  # noqa: N803
     lower: np.ndarray,
     upper: np.ndarray,
+    pairs: Sequence[tuple[float, float]] = (),
+    rows: np.ndarray | None = None,
 ) -> np.ndarray | None:
-    """The minimiser of 1/2 x^T P x + q^T x when it meets ``lower <= A x <= upper``, else None.
+    """The minimiser of 1/2 x^T P x + q^T x when it meets every constraint, else None.
 
     For a positive definite P the minimiser without constraints solves P x = -q (a Cholesky
-    solve); when it meets every row it is the constrained problem's solution too, so an
-    iterative solver is only needed when a row binds. A's first n rows must be the identity
-    (bounds on x, checked without a product); the rows after them are multiplied out.
+    solve); when it meets every constraint it is the constrained problem's solution too, so an
+    iterative solver is only needed when one binds. The constraints, with ``lower`` and
+    ``upper`` in this order: the bounds of x (its n first entries), one row c_0 x_0 + c_1 x_1
+    for each (c_0, c_1) of ``pairs`` (checked in floats), then ``rows @ x``.
+
+    Args:
+        P: Cost Hessian, shape (n, n), symmetric.
+        q: Cost gradient, shape (n,).
+        lower: Lower bounds, shape (n + len(pairs) + m,).
+        upper: Upper bounds, the same shape.
+        pairs: Rows of A that only involve x_0 and x_1 (a base's wheel speeds).
+        rows: The m rows after them, shape (m, n), or ``None`` for none.
 
     Returns:
-        x, shape (n,), or ``None`` when P is not positive definite or a row binds.
+        x, shape (n,) (a new array), or ``None`` when P is not positive definite or a row binds.
     """
     _, x, info = dposv(P, q, lower=0)
     if info != 0:
         return None
     np.negative(x, out=x)
-    n = x.shape[0]
-    low, high = lower.tolist(), upper.tolist()
-    for value, lo, hi in zip(x.tolist(), low, high, strict=False):  # the identity rows
-        if value < lo or value > hi:
-            return None
-    for value, lo, hi in zip((A[n:] @ x).tolist(), low[n:], high[n:], strict=True):
-        if value < lo or value > hi:
+    values = x.tolist()
+    x_0, x_1 = values[0], values[1]
+    values += [c_0 * x_0 + c_1 * x_1 for c_0, c_1 in pairs]
+    if rows is not None:
+        values += (rows @ x).tolist()
+    for value, lo, hi in zip(values, lower.tolist(), upper.tolist(), strict=True):
+        if not lo <= value <= hi:
             return None
     return x
 

@@ -49,7 +49,7 @@ import numpy.typing as npt
 from controllers.distance_limit import CollisionAvoidance
 from controllers.qp import OSQP_INFINITY, FixedPatternQP, dense_csc, exact_solution
 from controllers.task_space_gains import TaskSpaceGains
-from controllers.task_space_qp import OSQP_SETTINGS, TaskSpaceQP
+from controllers.task_space_qp import OSQP_SETTINGS, JointBounds, TaskSpaceQP
 from controllers.task_surface import TaskSurface
 from wmm_pin.errors import InvalidParameter, UnreachableTarget
 from wmm_pin.kinematics import arm_reach, ee_frame_state, mount_position
@@ -123,6 +123,7 @@ class TaskSpaceTracker:
         if not (math.isfinite(period) and period > 0):
             raise InvalidParameter("period", f"must be positive, got {period}")
         self.period = float(period)
+        self._dt_max = 10.0 * self.period  # longest time step a command is integrated over
         if self.gains.limit_gain * self.period > 1.0:
             raise InvalidParameter(
                 "limit_gain",
@@ -142,12 +143,6 @@ class TaskSpaceTracker:
         n = self._n
         base = robot.base
         g = self.gains
-        self._lo_q = robot.q_lower + g.limit_margin
-        self._hi_q = robot.q_upper - g.limit_margin
-        vmax = np.where(np.isfinite(robot.qdot_max), robot.qdot_max, OSQP_INFINITY)
-        self._qdot_max = vmax
-        limited = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
-        self._limited = limited
         self._mid = robot.q_mid
         self._wheel_max = base.max_wheel_speed if math.isfinite(base.max_wheel_speed) else None
 
@@ -173,30 +168,32 @@ class TaskSpaceTracker:
         self._P_diagonal = self._P.reshape(-1)[:: n + 1]
         self._P_x = np.zeros(self._triu_flat.shape[0])
         self._q = np.zeros(n)
-        self._arm_gradient = self._q[2:]
-        self._arm_scratch = np.zeros(robot.n_arm)
+        #: The posture and centring pulls' gradient, (0, 0, arm part): q = this - J^T W x_c.
+        self._pulls = np.zeros(n)
         self._lower = np.full(n + 2 + pairs, -OSQP_INFINITY)
         self._upper = np.full(n + 2 + pairs, OSQP_INFINITY)
         self._pair_rows = (a_dense[n + 2 :], self._lower[n + 2 :], self._upper[n + 2 :])
-        self._arm_lower, self._arm_upper = self._lower[2:n], self._upper[2:n]
+        #: The arm's rows of l and u (the acceleration limits write them too).
+        self._joint_bounds = JointBounds(
+            robot, g, self._lower[2:n], self._upper[2:n], skip=self._accel_max is None
+        )
         if self._wheel_max is not None:
             self._lower[n : n + 2] = -self._wheel_max
             self._upper[n : n + 2] = self._wheel_max
-        self._weights = np.ones(6)
-        self._weights[3:] = g.rotation_weight
-        self._reg = np.full(n, g.damping)
-        self._reg[2:] += g.posture_weight + g.centring_weight * limited
-        self._posture_pull = g.posture_weight * g.posture_gain
-        self._centring_pull = g.centring_weight * g.posture_gain * limited
-        self._k_lo = np.where(limited, g.limit_gain * self._lo_q, -OSQP_INFINITY)
-        self._k_hi = np.where(limited, g.limit_gain * self._hi_q, OSQP_INFINITY)
-        self._neg_qdot_max = -vmax
+        #: The wheel rows' coefficients of (v, w) and the distance rows, for the exact solve.
+        self._wheel_rows = tuple(map(tuple, a_dense[n : n + 2, :2].tolist()))
+        self._distance_rows = a_dense[n + 2 :] if pairs else None
+        self._cost_terms(robot)
         self._u = np.zeros(n)
         #: Whether the last solve was the exact one (no bound binding), not osqp's.
         self.solved_exactly = False
         self._last_exact = False
         self._t_prev: float | None = None
         self.problem: TaskSpaceQP | None = None
+        xc, sliding, err = self.surface.task_velocity, self.surface.sliding, self.surface.error
+        self._problem = TaskSpaceQP(
+            self._P, self._q, self._A, self._lower, self._upper, xc, sliding, err
+        )
         self.diagnostics: tuple[float, ...] = (0.0,) * len(self.diagnostic_names)
         self._posture = np.zeros(robot.n_arm)
         # continuous joints: posture differences are angles, taken the short way round
@@ -216,6 +213,21 @@ class TaskSpaceTracker:
             self._settings,
         )
 
+    def _cost_terms(self, robot: WMM) -> None:
+        """The cost's constant terms: weights, damping, the posture and centring pulls."""
+        g, n = self.gains, self._n
+        limited = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
+        self._weights = np.ones(6)
+        self._weights[3:] = g.rotation_weight
+        self._rotation_weighted = g.rotation_weight > 0.0
+        self._reg = np.full(n, g.damping)
+        self._reg[2:] += g.posture_weight + g.centring_weight * limited
+        self._posture_pull = g.posture_weight * g.posture_gain
+        self._centring_pull = g.centring_weight * g.posture_gain * limited
+        # without continuous joints, the pulls' arm gradient is _pull_gain q - _pull_offset
+        self._pull_gain = self._posture_pull + self._centring_pull
+        self._pull_offset = np.zeros(robot.n_arm)
+
     # ------------------------------------------------------------------ protocol
     def reset(self, state: State, reference: Reference) -> None:
         """Start from ``state`` at rest (the osqp solver set up in ``__init__`` is kept).
@@ -230,7 +242,8 @@ class TaskSpaceTracker:
         self._posture = (
             self._posture_given.copy() if self._posture_given is not None else state.q.copy()
         )
-        self._u[:] = 0.0
+        self._pull_offset = self._posture_pull * self._posture + self._centring_pull * self._mid
+        self._u = np.zeros(self._n)
         self.surface.reset()
         self._t_prev = None
         self._solver.warm_start(x=np.zeros(self._n), y=np.zeros(self._lower.shape[0]))
@@ -247,16 +260,15 @@ class TaskSpaceTracker:
             self.reset(state, reference)
         if type(reference) is not EEReference:
             reference = require_ee(reference, "TaskSpaceTracker")
-        problem = self.build_qp(t, state, reference)
-        u = self.solve(problem)
-        self._u[:] = u
-        self.surface.commit()
+        u = self.solve(self.build_qp(t, state, reference))
+        u.setflags(write=False)  # a new array each step: nobody mutates it later
+        self._u = u
+        surface = self.surface
+        surface.commit()
         self._t_prev = float(t)
-        s_x, s_y, s_z = self.surface.sliding_position
-        self.diagnostics = (s_x, s_y, s_z, self.surface.error_norm)  # a new tuple for the log
-        qdot = u[2:]
-        qdot.flags.writeable = False  # u is this step's own array: nobody mutates it later
-        return Command.trusted(float(u[0]), float(u[1]), qdot)
+        s_x, s_y, s_z = surface.sliding_position
+        self.diagnostics = (s_x, s_y, s_z, surface.error_norm)  # a new tuple for the log
+        return Command.trusted(float(u[0]), float(u[1]), u[2:])
 
     # ------------------------------------------------------------------ build, then solve
     def build_qp(self, t: float, state: State, reference: EEReference) -> TaskSpaceQP:
@@ -273,71 +285,56 @@ class TaskSpaceTracker:
         Returns:
             The problem, also kept as :attr:`problem`.
         """
-        g = self.gains
         position, rotation, jac = ee_frame_state(self.robot, state)
-        dt = self.period if self._t_prev is None else t - self._t_prev
-        dt = min(max(dt, 0.0), 10.0 * self.period)
-        rotate = g.rotation_weight > 0.0 and reference.rotation is not None
-        rows = 6 if rotate else 3
-
-        surface = self.surface
-        surface.update(
-            position, rotation, jac, self._u, reference, dt, rotate, self._t_prev is None
-        )
-        xc, sliding, err = surface.task_velocity, surface.sliding, surface.error
-        hessian, gradient = self._cost(jac[:rows], state.q, rotate)
-        lower, upper = self._bounds(state.q, dt)
+        t_prev = self._t_prev
+        dt = self.period if t_prev is None else t - t_prev
+        dt = 0.0 if dt < 0.0 else (self._dt_max if dt > self._dt_max else dt)
+        rotate = self._rotation_weighted and reference.rotation is not None
+        self.surface.update(position, rotation, jac, self._u, reference, dt, rotate, t_prev is None)
+        self._cost(jac, state.q, rotate)
+        self._bounds(state.q, dt)
         if self.avoidance is not None and self.avoidance.enabled:
-            self.avoidance.fill(t, state, *self._pair_rows, gradient)
-        self.problem = TaskSpaceQP(hessian, gradient, self._A, lower, upper, xc, sliding, err)
-        return self.problem
+            self.avoidance.fill(t, state, *self._pair_rows, self._q)
+        self.problem = self._problem  # the same buffers every step
+        return self._problem
 
-    def _cost(
-        self, task: np.ndarray, q_arm: np.ndarray, rotate: bool
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def _cost(self, jac: np.ndarray, q_arm: np.ndarray, rotate: bool) -> None:
         """P and q in place: |W^1/2 (J u - x_c)|^2 + posture, centring and damping terms."""
-        rows = task.shape[0]
-        weighted = task * self._weights[:rows, None] if rotate else task
-        hessian, gradient = self._P, self._q
-        np.matmul(task.T, weighted, out=hessian)
-        self._P_diagonal += self._reg
-        np.matmul(self.surface.task_velocity[:rows], weighted, out=gradient)
-        np.negative(gradient, out=gradient)
-        # posture pull: + w_p k_p (q - q_nom) on the arm's gradient (angles the short way)
-        scratch = self._arm_scratch
-        np.subtract(q_arm, self._posture, out=scratch)
+        hessian, gradient, xc = self._P, self._q, self.surface.task_velocity
+        if rotate:
+            weighted = jac * self._weights[:, None]
+            np.dot(jac.T, weighted, hessian)
+            np.dot(xc, weighted, gradient)
+        else:
+            task = jac[:3]  # W = I on the position rows
+            np.dot(task.T, task, hessian)
+            np.dot(xc[:3], task, gradient)
+        diagonal = self._P_diagonal
+        np.add(diagonal, self._reg, out=diagonal)
+        # the pulls: w_p k_p (q - q_nom) (angles the short way) + w_c k_p (q - q_mid)
+        pulls = self._pulls
+        arm = pulls[2:]
         if self._any_continuous:
-            wrapped = (scratch + math.pi) % (2.0 * math.pi) - math.pi
-            np.copyto(scratch, wrapped, where=self._continuous)
-        scratch *= self._posture_pull
-        self._arm_gradient += scratch
-        if self.gains.centring_weight > 0.0:
-            self._arm_gradient -= self._centring_pull * (self._mid - q_arm)
-        return hessian, gradient
+            np.subtract(q_arm, self._posture, out=arm)
+            wrapped = (arm + math.pi) % (2.0 * math.pi) - math.pi
+            np.copyto(arm, wrapped, where=self._continuous)
+            arm *= self._posture_pull
+            if self.gains.centring_weight > 0.0:
+                arm -= self._centring_pull * (self._mid - q_arm)
+        else:  # the same, gathered: (w_p + w_c) k_p q - k_p (w_p q_nom + w_c q_mid)
+            np.multiply(q_arm, self._pull_gain, out=arm)
+            arm -= self._pull_offset
+        np.subtract(pulls, gradient, out=gradient)  # q = pulls - J^T W x_c
 
-    def _bounds(self, q_arm: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """L and u in place: joint-limit velocity damper and velocity limits (wheels constant).
-
-        A joint inside its margin is pushed out, never faster than its velocity limit.
-        """
-        lower, upper, lo, hi = self._lower, self._upper, self._arm_lower, self._arm_upper
-        vmax, neg_vmax = self._qdot_max, self._neg_qdot_max
-        k_q = self._arm_scratch
-        np.multiply(q_arm, self.gains.limit_gain, out=k_q)
-        np.subtract(self._k_lo, k_q, out=lo)
-        np.maximum(lo, neg_vmax, out=lo)
-        np.minimum(lo, vmax, out=lo)
-        np.subtract(self._k_hi, k_q, out=hi)
-        np.minimum(hi, vmax, out=hi)
-        np.maximum(hi, neg_vmax, out=hi)
-        np.maximum(hi, lo, out=hi)
+    def _bounds(self, q_arm: np.ndarray, dt: float) -> None:
+        """L and u in place: the joints' bounds, then the acceleration limits (wheels constant)."""
+        self._joint_bounds.update(q_arm)
         if self._accel_max is not None:
-            n = self._n
+            n, lower, upper = self._n, self._lower, self._upper
             lower[:2], upper[:2] = -OSQP_INFINITY, OSQP_INFINITY
             step = self._accel_max * max(dt, self.period)
             lower[:n] = np.minimum(np.maximum(lower[:n], self._u - step), upper[:n])
             upper[:n] = np.maximum(np.minimum(upper[:n], self._u + step), lower[:n])
-        return lower, upper
 
     def solve(self, problem: TaskSpaceQP) -> np.ndarray:
         """Solve ``problem``: exactly when no bound binds, else with the tracker's osqp solver.
@@ -355,7 +352,8 @@ class TaskSpaceTracker:
         Raises:
             NoSolutionFound: osqp's status is not solved (or solved inaccurately).
         """
-        x = exact_solution(problem.P, problem.q, problem.A, problem.lower, problem.upper)
+        bounds = problem.lower, problem.upper
+        x = exact_solution(problem.P, problem.q, *bounds, self._wheel_rows, self._distance_rows)
         self.solved_exactly = x is not None
         if self.avoidance is not None and self.avoidance.changed:
             self._A_stale = True  # osqp's A is behind the distance rows until it is updated

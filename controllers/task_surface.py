@@ -53,27 +53,33 @@ class TaskSurface:
         """At rest: every signal 0."""
         self.gains = gains
         self.windup = 0.05
-        self.error = np.zeros(6)
-        self.sliding = np.zeros(6)
-        self.task_velocity = np.zeros(6)
+        # e, s and x_c as the rows of one buffer (the rotation rows are cleared in one call)
+        self._signals = np.zeros((3, 6))
+        self.error, self.sliding, self.task_velocity = self._signals
         self.error_norm = 0.0
         self.sliding_position = [0.0, 0.0, 0.0]
-        self._xc_committed = np.zeros(6)
-        self._xc_pending = np.zeros(6)
-        self._half_step_pending = np.zeros(6)
-        self._half_step_committed = np.zeros(6)
+        # the integrator's position rows as floats (the rotation rows in arrays)
+        self._xc_committed = [0.0, 0.0, 0.0]
+        self._xc_pending = [0.0, 0.0, 0.0]
+        self._half_step_committed = [0.0, 0.0, 0.0]
+        self._half_step_pending = [0.0, 0.0, 0.0]
+        self._xc_rotation_committed = np.zeros(3)
+        self._xc_rotation_pending = np.zeros(3)
         self._rotation_rows_used = False
 
     def reset(self) -> None:
         """Forget the integrator: the next step starts from the velocity measured then."""
-        self._xc_committed[:] = 0.0
-        self._xc_pending[:] = 0.0
-        self._half_step_committed[:] = 0.0
+        self._xc_committed = self._xc_pending = [0.0, 0.0, 0.0]
+        self._half_step_committed = [0.0, 0.0, 0.0]
+        self._xc_rotation_committed[:] = 0.0
+        self._xc_rotation_pending[:] = 0.0
 
     def commit(self) -> None:
         """The step's command was sent: its x_c and half step become the integrator's state."""
-        self._xc_committed[:] = self._xc_pending
-        self._half_step_committed[:] = self._half_step_pending
+        self._xc_committed = self._xc_pending  # new lists each step: nothing is copied
+        self._half_step_committed = self._half_step_pending
+        if self._rotation_rows_used:
+            self._xc_rotation_committed[:] = self._xc_rotation_pending
 
     def update(
         self,
@@ -98,52 +104,45 @@ class TaskSurface:
             rotate: Whether the orientation rows are tracked.
             first: Whether this is the first step since :meth:`reset`.
         """
-        err, sliding, xc = self.error, self.sliding, self.task_velocity
+        velocity = np.dot(jac, u)  # what the last command does here (all six rows: one call)
         if rotate:
-            velocity = jac @ u  # what the last command does here
             self._rotation(rotation, velocity, reference, dt, first)
             self._rotation_rows_used = True
-        else:
-            velocity = jac[:3] @ u
-            if self._rotation_rows_used:
-                err[3:] = 0.0
-                sliding[3:] = 0.0
-                xc[3:] = 0.0
-                self._xc_pending[3:] = 0.0
-                self._rotation_rows_used = False
-        self._position(position, velocity, reference, dt, first)
+        elif self._rotation_rows_used:
+            self._signals[:, 3:] = 0.0
+            self._xc_rotation_pending[:] = 0.0
+            self._xc_rotation_committed[:] = 0.0  # read again only once the rows come back
+            self._rotation_rows_used = False
+        self._position(position, velocity.tolist(), reference, dt, first)
 
     def _position(
         self,
         position: np.ndarray,
-        velocity: np.ndarray,
+        velocity: list[float],
         reference: EEReference,
         dt: float,
         first: bool,
     ) -> None:
         """The position rows: error, sliding variable, reaching law, integrated x_c (floats)."""
         g = self.gains
-        err, sliding, xc = self.error, self.sliding, self.task_velocity
         # in floats: cheaper than numpy calls on 3-vectors
         surface, proportional, switching = g.surface, g.proportional, g.switching
         inv_boundary, windup = 1.0 / g.boundary, self.windup
-        pending, half = self._xc_pending, 0.5 * dt
-        # the last command was the midpoint velocity of its step: at its end, the velocity is
-        # that plus half a step of its acceleration (e' = J u_{k-1} + dt/2 a_{k-1} - p_d')
-        achieved = (velocity[:3] + self._half_step_committed[:3]).tolist()
-        half_step = self._half_step_pending
-
-        previous = self._xc_committed[:3].tolist()
+        half = 0.5 * dt
         errors, slidings, integrated, half_steps, commanded = [], [], [], [], []
-        for p, p_d, v_d, a_d, v, last in zip(
+        for p, p_d, v_d, a_d, v_now, v_half, last in zip(
             position.tolist(),
             reference.position.tolist(),
             reference.velocity.tolist(),
             reference.acceleration.tolist(),
-            achieved,
-            previous,
-            strict=True,
+            velocity[:3],
+            self._half_step_committed,
+            self._xc_committed,
+            strict=False,  # velocity has six rows
         ):
+            # the last command was the midpoint velocity of its step: at its end, the velocity
+            # is that plus half a step of its acceleration (e' = J u_{k-1} + dt/2 a_{k-1} - p_d')
+            v = v_now + v_half
             e = p - p_d
             e_dot = v - v_d
             s = e_dot + surface * e
@@ -158,12 +157,14 @@ class TaskSurface:
             integrated.append(value)
             half_steps.append(half * acc)
             commanded.append(value + half * acc)
-        err[:3], sliding[:3], pending[:3] = errors, slidings, integrated
-        half_step[:3], xc[:3] = half_steps, commanded
-        squared = errors[0] * errors[0] + errors[1] * errors[1] + errors[2] * errors[2]
-        sliding_position = slidings
-        self.error_norm = math.sqrt(squared)
-        self.sliding_position = sliding_position
+        err, sliding, xc = self.error, self.sliding, self.task_velocity
+        err[0], err[1], err[2] = errors  # entry by entry: cheaper than converting lists
+        sliding[0], sliding[1], sliding[2] = slidings
+        xc[0], xc[1], xc[2] = commanded
+        self._xc_pending, self._half_step_pending = integrated, half_steps
+        e_x, e_y, e_z = errors
+        self.error_norm = math.sqrt(e_x * e_x + e_y * e_y + e_z * e_z)
+        self.sliding_position = slidings
 
     def _rotation(
         self,
@@ -186,6 +187,7 @@ class TaskSurface:
         if first:
             gap = 0.0
         else:
-            gap = np.clip(self._xc_committed[3:] - velocity[3:], -self.windup, self.windup)
-        self._xc_pending[3:] = velocity[3:] + gap + dt * acc
-        xc[3:] = self._xc_pending[3:] + (0.5 * dt) * acc
+            gap = np.clip(self._xc_rotation_committed - velocity[3:], -self.windup, self.windup)
+        pending = self._xc_rotation_pending
+        pending[:] = velocity[3:] + gap + dt * acc
+        xc[3:] = pending + (0.5 * dt) * acc

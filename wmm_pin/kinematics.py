@@ -250,6 +250,10 @@ class FrameState(NamedTuple):
     jacobian: np.ndarray
 
 
+_LOCAL_WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
+_new_tuple = tuple.__new__
+
+
 def ee_frame_state(robot: WMM, state: State) -> FrameState:
     """End-effector placement and nonholonomic Jacobian from one Pinocchio call.
 
@@ -264,17 +268,16 @@ def ee_frame_state(robot: WMM, state: State) -> FrameState:
     cached = robot._frame_cache
     if cached is not None and cached[0] is state:
         return cached[1]
+    model, data, frame = robot.model, robot.data, robot.ee_frame_id
     jac = pin.computeFrameJacobian(
-        robot.model,
-        robot.data,
-        robot.scratch_configuration(state),
-        robot.ee_frame_id,
-        pin.LOCAL_WORLD_ALIGNED,
+        model, data, robot.scratch_configuration(state), frame, _LOCAL_WORLD_ALIGNED
     )
-    pose = robot.data.oMf[robot.ee_frame_id].homogeneous  # one conversion for both parts
-    pose.flags.writeable = False
+    # the placement that call updated, computed again (the same product): cheaper than
+    # reading data.oMf; one conversion for both parts
+    pose = pin.updateFramePlacement(model, data, frame).homogeneous
+    pose.setflags(write=False)  # (cheaper than through .flags)
     columns = jac.take(robot.nonholonomic_columns, axis=1)  # drop the base's lateral velocity
-    columns.flags.writeable = False
-    result = FrameState(pose[:3, 3], pose[:3, :3], columns)
+    columns.setflags(write=False)
+    result = _new_tuple(FrameState, (pose[:3, 3], pose[:3, :3], columns))  # no Python __new__
     robot._frame_cache = (state, result)
     return result

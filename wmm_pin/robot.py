@@ -331,15 +331,13 @@ class WMM:
             raise InvalidState(
                 "q", f"has {q.shape[0]} entries, the robot has {len(self.arm_joints)} arm joints"
             )
-        config[:4] = (state.x, state.y, math.cos(state.phi), math.sin(state.phi))
+        phi = state.phi  # entry by entry: cheaper than converting a tuple
+        config[0], config[1], config[2], config[3] = state.x, state.y, math.cos(phi), math.sin(phi)
         if self._simple_arm:
             config[4:] = q
             return config
         for value, idx, nq in zip(q.tolist(), self.arm_idx_q, self.arm_nq, strict=True):
-            if nq == 1:
-                config[idx] = value
-            else:
-                config[idx : idx + 2] = (math.cos(value), math.sin(value))
+            config[idx : idx + nq] = value if nq == 1 else (math.cos(value), math.sin(value))
         return config
 
     def state(self, configuration: npt.ArrayLike) -> State:
