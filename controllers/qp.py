@@ -53,13 +53,14 @@ def exact_solution(
     Returns:
         x, shape (n,) (a new array), or ``None`` when P is not positive definite or a row binds.
     """
-    _, x, info = dposv(P, q, lower=0)
+    _, x, info = dposv(P, q)  # lower=0 (the upper triangle), its default
     if info != 0:
         return None
     np.negative(x, out=x)
     values = x.tolist()
     x_0, x_1 = values[0], values[1]
-    values += [c_0 * x_0 + c_1 * x_1 for c_0, c_1 in pairs]
+    for c_0, c_1 in pairs:
+        values.append(c_0 * x_0 + c_1 * x_1)
     if rows is not None:
         values += (rows @ x).tolist()
     for value, lo, hi in zip(values, lower.tolist(), upper.tolist(), strict=True):

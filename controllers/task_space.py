@@ -49,7 +49,7 @@ import numpy.typing as npt
 from controllers.distance_limit import CollisionAvoidance
 from controllers.qp import OSQP_INFINITY, FixedPatternQP, dense_csc, exact_solution
 from controllers.task_space_gains import TaskSpaceGains
-from controllers.task_space_qp import OSQP_SETTINGS, JointBounds, TaskSpaceQP
+from controllers.task_space_qp import OSQP_SETTINGS, JointBounds, TaskSpaceCost, TaskSpaceQP
 from controllers.task_surface import TaskSurface
 from wmm_pin.errors import InvalidParameter, UnreachableTarget
 from wmm_pin.kinematics import arm_reach, ee_frame_state, mount_position
@@ -143,7 +143,6 @@ class TaskSpaceTracker:
         n = self._n
         base = robot.base
         g = self.gains
-        self._mid = robot.q_mid
         self._wheel_max = base.max_wheel_speed if math.isfinite(base.max_wheel_speed) else None
 
         # identity rows, the two wheel rows (eq. 15), then the distance rows (column-major, so
@@ -164,12 +163,10 @@ class TaskSpaceTracker:
         self._triu_flat = rows[order] * n + cols[order]
 
         # buffers updated in place every step; the views below are fixed once
-        self._P = np.zeros((n, n))
-        self._P_diagonal = self._P.reshape(-1)[:: n + 1]
+        #: P and q, written in place each step.
+        self._cost = TaskSpaceCost(robot, g, self.surface.task_velocity)
+        self._P, self._q = self._cost.P, self._cost.q
         self._P_x = np.zeros(self._triu_flat.shape[0])
-        self._q = np.zeros(n)
-        #: The posture and centring pulls' gradient, (0, 0, arm part): q = this - J^T W x_c.
-        self._pulls = np.zeros(n)
         self._lower = np.full(n + 2 + pairs, -OSQP_INFINITY)
         self._upper = np.full(n + 2 + pairs, OSQP_INFINITY)
         self._pair_rows = (a_dense[n + 2 :], self._lower[n + 2 :], self._upper[n + 2 :])
@@ -183,7 +180,6 @@ class TaskSpaceTracker:
         #: The wheel rows' coefficients of (v, w) and the distance rows, for the exact solve.
         self._wheel_rows = tuple(map(tuple, a_dense[n : n + 2, :2].tolist()))
         self._distance_rows = a_dense[n + 2 :] if pairs else None
-        self._cost_terms(robot)
         self._u = np.zeros(n)
         #: Whether the last solve was the exact one (no bound binding), not osqp's.
         self.solved_exactly = False
@@ -195,12 +191,6 @@ class TaskSpaceTracker:
             self._P, self._q, self._A, self._lower, self._upper, xc, sliding, err
         )
         self.diagnostics: tuple[float, ...] = (0.0,) * len(self.diagnostic_names)
-        self._posture = np.zeros(robot.n_arm)
-        # continuous joints: posture differences are angles, taken the short way round
-        self._continuous = np.array(
-            [robot.info.joints[name].type == "continuous" for name in robot.arm_joints], bool
-        )
-        self._any_continuous = bool(self._continuous.any())
 
         # the one osqp solver of this tracker: set up now with the fixed sparsity pattern
         # (dense upper triangle of P, constant A); every step only updates its data
@@ -213,21 +203,6 @@ class TaskSpaceTracker:
             self._settings,
         )
 
-    def _cost_terms(self, robot: WMM) -> None:
-        """The cost's constant terms: weights, damping, the posture and centring pulls."""
-        g, n = self.gains, self._n
-        limited = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
-        self._weights = np.ones(6)
-        self._weights[3:] = g.rotation_weight
-        self._rotation_weighted = g.rotation_weight > 0.0
-        self._reg = np.full(n, g.damping)
-        self._reg[2:] += g.posture_weight + g.centring_weight * limited
-        self._posture_pull = g.posture_weight * g.posture_gain
-        self._centring_pull = g.centring_weight * g.posture_gain * limited
-        # without continuous joints, the pulls' arm gradient is _pull_gain q - _pull_offset
-        self._pull_gain = self._posture_pull + self._centring_pull
-        self._pull_offset = np.zeros(robot.n_arm)
-
     # ------------------------------------------------------------------ protocol
     def reset(self, state: State, reference: Reference) -> None:
         """Start from ``state`` at rest (the osqp solver set up in ``__init__`` is kept).
@@ -239,10 +214,7 @@ class TaskSpaceTracker:
         """
         self.robot.check_state(state)
         self.check_reachable([require_ee(reference, "TaskSpaceTracker")], state)
-        self._posture = (
-            self._posture_given.copy() if self._posture_given is not None else state.q.copy()
-        )
-        self._pull_offset = self._posture_pull * self._posture + self._centring_pull * self._mid
+        self._cost.set_posture(self._posture_given if self._posture_given is not None else state.q)
         self._u = np.zeros(self._n)
         self.surface.reset()
         self._t_prev = None
@@ -268,7 +240,7 @@ class TaskSpaceTracker:
         self._t_prev = float(t)
         s_x, s_y, s_z = surface.sliding_position
         self.diagnostics = (s_x, s_y, s_z, surface.error_norm)  # a new tuple for the log
-        return Command.trusted(float(u[0]), float(u[1]), u[2:])
+        return Command.trusted(u.item(0), u.item(1), u[2:])
 
     # ------------------------------------------------------------------ build, then solve
     def build_qp(self, t: float, state: State, reference: EEReference) -> TaskSpaceQP:
@@ -289,52 +261,24 @@ class TaskSpaceTracker:
         t_prev = self._t_prev
         dt = self.period if t_prev is None else t - t_prev
         dt = 0.0 if dt < 0.0 else (self._dt_max if dt > self._dt_max else dt)
-        rotate = self._rotation_weighted and reference.rotation is not None
+        rotate = self._cost.rotation_weighted and reference.rotation is not None
         self.surface.update(position, rotation, jac, self._u, reference, dt, rotate, t_prev is None)
-        self._cost(jac, state.q, rotate)
-        self._bounds(state.q, dt)
+        self._cost.update(jac, state.q, rotate)
+        self._joint_bounds.update(state.q)
+        if self._accel_max is not None:
+            self._accel_bounds(self._accel_max, dt)
         if self.avoidance is not None and self.avoidance.enabled:
             self.avoidance.fill(t, state, *self._pair_rows, self._q)
         self.problem = self._problem  # the same buffers every step
         return self._problem
 
-    def _cost(self, jac: np.ndarray, q_arm: np.ndarray, rotate: bool) -> None:
-        """P and q in place: |W^1/2 (J u - x_c)|^2 + posture, centring and damping terms."""
-        hessian, gradient, xc = self._P, self._q, self.surface.task_velocity
-        if rotate:
-            weighted = jac * self._weights[:, None]
-            np.dot(jac.T, weighted, hessian)
-            np.dot(xc, weighted, gradient)
-        else:
-            task = jac[:3]  # W = I on the position rows
-            np.dot(task.T, task, hessian)
-            np.dot(xc[:3], task, gradient)
-        diagonal = self._P_diagonal
-        np.add(diagonal, self._reg, out=diagonal)
-        # the pulls: w_p k_p (q - q_nom) (angles the short way) + w_c k_p (q - q_mid)
-        pulls = self._pulls
-        arm = pulls[2:]
-        if self._any_continuous:
-            np.subtract(q_arm, self._posture, out=arm)
-            wrapped = (arm + math.pi) % (2.0 * math.pi) - math.pi
-            np.copyto(arm, wrapped, where=self._continuous)
-            arm *= self._posture_pull
-            if self.gains.centring_weight > 0.0:
-                arm -= self._centring_pull * (self._mid - q_arm)
-        else:  # the same, gathered: (w_p + w_c) k_p q - k_p (w_p q_nom + w_c q_mid)
-            np.multiply(q_arm, self._pull_gain, out=arm)
-            arm -= self._pull_offset
-        np.subtract(pulls, gradient, out=gradient)  # q = pulls - J^T W x_c
-
-    def _bounds(self, q_arm: np.ndarray, dt: float) -> None:
-        """L and u in place: the joints' bounds, then the acceleration limits (wheels constant)."""
-        self._joint_bounds.update(q_arm)
-        if self._accel_max is not None:
-            n, lower, upper = self._n, self._lower, self._upper
-            lower[:2], upper[:2] = -OSQP_INFINITY, OSQP_INFINITY
-            step = self._accel_max * max(dt, self.period)
-            lower[:n] = np.minimum(np.maximum(lower[:n], self._u - step), upper[:n])
-            upper[:n] = np.maximum(np.minimum(upper[:n], self._u + step), lower[:n])
+    def _accel_bounds(self, accel_max: np.ndarray, dt: float) -> None:
+        """The acceleration limits on l and u, after the joints' bounds (wheels constant)."""
+        n, lower, upper = self._n, self._lower, self._upper
+        lower[:2], upper[:2] = -OSQP_INFINITY, OSQP_INFINITY
+        step = accel_max * max(dt, self.period)
+        lower[:n] = np.minimum(np.maximum(lower[:n], self._u - step), upper[:n])
+        upper[:n] = np.maximum(np.minimum(upper[:n], self._u + step), lower[:n])
 
     def solve(self, problem: TaskSpaceQP) -> np.ndarray:
         """Solve ``problem``: exactly when no bound binds, else with the tracker's osqp solver.
@@ -352,8 +296,14 @@ class TaskSpaceTracker:
         Raises:
             NoSolutionFound: osqp's status is not solved (or solved inaccurately).
         """
-        bounds = problem.lower, problem.upper
-        x = exact_solution(problem.P, problem.q, *bounds, self._wheel_rows, self._distance_rows)
+        x = exact_solution(
+            problem.P,
+            problem.q,
+            problem.lower,
+            problem.upper,
+            self._wheel_rows,
+            self._distance_rows,
+        )
         self.solved_exactly = x is not None
         if self.avoidance is not None and self.avoidance.changed:
             self._A_stale = True  # osqp's A is behind the distance rows until it is updated

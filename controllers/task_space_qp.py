@@ -130,3 +130,103 @@ class JointBounds:
         np.maximum(hi, neg_vmax, out=hi)
         if self._may_cross:
             np.maximum(hi, lo, out=hi)
+
+
+class TaskSpaceCost:
+    r"""The cost of the tracker's QP, P and q (1/2 u^T P u + q^T u), written in place each step.
+
+    .. math::
+
+        \frac{1}{2} \| W^{1/2} (J u - x_c) \|^2
+            + \frac{w_p}{2} \| \dot q - k_p (q_{nom} - q) \|^2
+            + \frac{w_c}{2} \| \dot q - k_p (q_{mid} - q) \|^2_{limited}
+            + \frac{w_d}{2} \| u \|^2
+
+    up to a constant, so P = J^T W J + D and q = -J^T W x_c + w_p k_p (q - q_nom) +
+    w_c k_p (q - q_mid) on the arm's entries (posture differences of continuous joints taken
+    the short way round). Without orientation rows or continuous joints (the usual case) both
+    come from one stack of rows, so that -J is written once: P = B^T B with B = (D^{1/2}, -J)
+    and q = C^T z with C = (-J, the pulls' gains, minus their offset), z = (x_c, q_arm, 1).
+
+    Args:
+        robot: The robot.
+        gains: The weights and gains.
+        task_velocity: x_c, shape (6,): the surface's array, read at each update.
+
+    Attributes:
+        P: Cost Hessian, shape (n, n).
+        q: Cost gradient, shape (n,).
+        rotation_weighted: Whether the orientation rows have a weight.
+    """
+
+    def __init__(self, robot: WMM, gains: TaskSpaceGains, task_velocity: np.ndarray) -> None:
+        """The constant terms and the buffers (posture: zeros until :meth:`set_posture`)."""
+        n, na = robot.n_inputs, robot.n_arm
+        limited = np.isfinite(robot.q_lower) & np.isfinite(robot.q_upper)
+        self.P, self.q = np.zeros((n, n)), np.zeros(n)
+        self._diagonal = self.P.reshape(-1)[:: n + 1]
+        self._xc = task_velocity
+        self._weights = np.ones(6)
+        self._weights[3:] = gains.rotation_weight
+        self.rotation_weighted = gains.rotation_weight > 0.0
+        self._reg = np.full(n, gains.damping)
+        self._reg[2:] += gains.posture_weight + gains.centring_weight * limited
+        self._posture_pull = gains.posture_weight * gains.posture_gain
+        self._centring_pull = gains.centring_weight * gains.posture_gain * limited
+        self._centring = gains.centring_weight > 0.0
+        self._mid = robot.q_mid
+        self._posture = np.zeros(na)
+        self._pulls = np.zeros(n)  # (0, 0, the pulls' arm gradient)
+        # continuous joints: posture differences are angles, taken the short way round
+        kinds = [robot.info.joints[name].type for name in robot.arm_joints]
+        self._continuous = np.array([kind == "continuous" for kind in kinds], bool)
+        self._any_continuous = bool(self._continuous.any())
+        # the stack of rows B and C share: D^{1/2}, -J (written each step), the pulls' gains,
+        # minus their offset (written by set_posture)
+        stack = np.zeros((n + 3 + na + 1, n))
+        stack[:n] = np.diag(np.sqrt(self._reg))
+        stack[n + 3 + np.arange(na), 2 + np.arange(na)] = self._posture_pull + self._centring_pull
+        self._stack_jac, self._stack_offset = stack[n : n + 3], stack[-1, 2:]
+        self._gram, self._gradient_rows = stack[: n + 3], stack[n:]
+        self._z = np.zeros(3 + na + 1)
+        self._z[-1] = 1.0
+        self._z_xc, self._z_arm = self._z[:3], self._z[3 : 3 + na]
+        self.set_posture(self._posture)
+
+    def set_posture(self, posture: np.ndarray) -> None:
+        """q_nom of the posture term, shape (n_arm,) (copied)."""
+        self._posture = np.array(posture, dtype=float)
+        offset = self._posture_pull * self._posture + self._centring_pull * self._mid
+        np.negative(offset, out=self._stack_offset)
+
+    def update(self, jac: np.ndarray, q_arm: np.ndarray, rotate: bool) -> None:
+        """P and q for the Jacobian ``jac`` (6, n), the arm's positions and x_c.
+
+        Args:
+            jac: The nonholonomic Jacobian, shape (6, n).
+            q_arm: The arm's joint positions, shape (n_arm,).
+            rotate: Whether the orientation rows are tracked.
+        """
+        hessian, gradient, xc = self.P, self.q, self._xc
+        if not (rotate or self._any_continuous):
+            np.negative(jac[:3], out=self._stack_jac)
+            np.dot(self._gram.T, self._gram, hessian)
+            self._z_xc[...] = xc[:3]  # (cheaper than np.copyto)
+            self._z_arm[...] = q_arm
+            np.dot(self._z, self._gradient_rows, gradient)
+            return
+        rows = 6 if rotate else 3
+        weighted = jac[:rows] * self._weights[:rows, None]
+        np.dot(jac[:rows].T, weighted, hessian)
+        np.dot(xc[:rows], weighted, gradient)
+        np.add(self._diagonal, self._reg, out=self._diagonal)
+        pulls = self._pulls
+        arm = pulls[2:]
+        np.subtract(q_arm, self._posture, out=arm)
+        if self._any_continuous:
+            wrapped = (arm + math.pi) % (2.0 * math.pi) - math.pi
+            np.copyto(arm, wrapped, where=self._continuous)
+        arm *= self._posture_pull
+        if self._centring:
+            arm -= self._centring_pull * (self._mid - q_arm)
+        np.subtract(pulls, gradient, out=gradient)  # q = pulls - J^T W x_c

@@ -113,19 +113,8 @@ class TaskSurface:
             self._xc_rotation_pending[:] = 0.0
             self._xc_rotation_committed[:] = 0.0  # read again only once the rows come back
             self._rotation_rows_used = False
-        self._position(position, velocity.tolist(), reference, dt, first)
-
-    def _position(
-        self,
-        position: np.ndarray,
-        velocity: list[float],
-        reference: EEReference,
-        dt: float,
-        first: bool,
-    ) -> None:
-        """The position rows: error, sliding variable, reaching law, integrated x_c (floats)."""
+        # the position rows in floats: cheaper than numpy calls on 3-vectors
         g = self.gains
-        # in floats: cheaper than numpy calls on 3-vectors
         surface, proportional, switching = g.surface, g.proportional, g.switching
         inv_boundary, windup = 1.0 / g.boundary, self.windup
         half = 0.5 * dt
@@ -135,10 +124,10 @@ class TaskSurface:
             reference.position.tolist(),
             reference.velocity.tolist(),
             reference.acceleration.tolist(),
-            velocity[:3],
+            velocity.tolist(),
             self._half_step_committed,
             self._xc_committed,
-            strict=False,  # velocity has six rows
+            strict=False,  # the velocity has six rows
         ):
             # the last command was the midpoint velocity of its step: at its end, the velocity
             # is that plus half a step of its acceleration (e' = J u_{k-1} + dt/2 a_{k-1} - p_d')
