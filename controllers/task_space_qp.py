@@ -30,7 +30,9 @@ OSQP_SETTINGS = {
 class TaskSpaceQP(NamedTuple):
     """One step's QP: minimise 1/2 u^T P u + q^T u subject to l <= A u <= u_bounds.
 
-    The arrays are the tracker's buffers: copy them to keep them past the next step.
+    The arrays are the tracker's buffers: copy them to keep them past the next step, and do not
+    write them (rows that do not change, such as the bounds of joints away from their limits,
+    are not written again).
 
     Attributes:
         P: Cost Hessian, shape (n, n), symmetric.
