@@ -8,6 +8,7 @@ stored, zeros included), so each step only hands osqp new values.
 from __future__ import annotations
 
 import logging
+import operator
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -63,10 +64,12 @@ def exact_solution(
         values.append(c_0 * x_0 + c_1 * x_1)
     if rows is not None:
         values += (rows @ x).tolist()
-    for value, lo, hi in zip(values, lower.tolist(), upper.tolist(), strict=True):
-        if not lo <= value <= hi:
-            return None
-    return x
+    # every row at once, compared in C (map) rather than in a Python loop
+    if all(map(operator.le, lower.tolist(), values)) and all(
+        map(operator.le, values, upper.tolist())
+    ):
+        return x
+    return None
 
 
 class SolverResult(NamedTuple):
