@@ -13,7 +13,9 @@ Prints medians of:
 - tracker step: one ``TaskSpaceTracker.command`` (all of the above and the command),
 
 replayed along the states of a real run of the 0.5 m circle at 0.2 m/s, so that the warm starts
-are those of a run; and the ratios to the bare call. Target (issue 18): a step at most 20 times
+are those of a run; and the ratios to the bare call. The five measurements take turns batch by
+batch (QP build and solve are differences of medians: kinematics + build against kinematics,
+kinematics + build + solve against kinematics + build). Target (issue 18): a step at most 20 times
 the bare call.
 
 Usage: ``python benchmarks/task_space_step.py [--repeat N]``.
@@ -37,17 +39,14 @@ from wmm_pin.sim import simulate
 DT = 0.01
 
 
-def per_call(fn: Callable[[int], object], number: int, repeat: int, setup=None) -> float:
-    """Median over ``repeat`` batches of the time of one call [s]."""
-    samples = []
-    for _ in range(repeat):
-        if setup is not None:
-            setup()
-        start = time.perf_counter()
-        for k in range(number):
-            fn(k)
-        samples.append((time.perf_counter() - start) / number)
-    return statistics.median(samples)
+def batch(fn: Callable[[int], object], number: int, setup=None) -> float:
+    """The time of one call, averaged over one batch of ``number`` calls [s]."""
+    if setup is not None:
+        setup()
+    start = time.perf_counter()
+    for k in range(number):
+        fn(k)
+    return (time.perf_counter() - start) / number
 
 
 def main() -> None:
@@ -95,11 +94,18 @@ def main() -> None:
         pin.forwardKinematics(model, data, config)
         pin.computeFrameJacobian(model, data, config, frame, pin.LOCAL_WORLD_ALIGNED)
 
-    bare_s = per_call(bare, steps, args.repeat)
-    kinematics_s = per_call(kinematics, steps, args.repeat)
-    build_s = per_call(build, steps, args.repeat, setup=reset) - kinematics_s
-    solve_s = per_call(solve, steps, args.repeat, setup=reset) - build_s - kinematics_s
-    step_s = per_call(step, steps, args.repeat, setup=reset)
+    # the measurements take turns, batch after batch, so that a change of load on the machine
+    # weighs on all of them (the ratios are of medians over the same stretch of time)
+    cases = {"bare": (bare, None), "kinematics": (kinematics, None), "build": (build, reset)}
+    cases |= {"solve": (solve, reset), "step": (step, reset)}
+    samples: dict[str, list[float]] = {name: [] for name in cases}
+    for _ in range(args.repeat):
+        for name, (fn, setup) in cases.items():
+            samples[name].append(batch(fn, steps, setup))
+    bare_s, kinematics_s, built_s, solved_s, step_s = (
+        statistics.median(samples[name]) for name in cases
+    )
+    build_s, solve_s = built_s - kinematics_s, solved_s - built_s
     print(f"robot             {robot.name} ({robot.n_arm} arm joints, {robot.n_inputs} inputs)")
     print(f"bare FK+Jacobian  {bare_s * 1e6:8.2f} us   1.0x")
     for label, seconds in (("kinematics", kinematics_s), ("QP build", build_s), ("solve", solve_s)):
