@@ -119,7 +119,7 @@ class Recorder:
         )
 
 
-def _floats(rows: list[Sequence[float]], n: int, width: int) -> np.ndarray:
+def _floats(rows: Sequence[Sequence[float]], n: int, width: int) -> np.ndarray:
     """``n`` rows of ``width`` floats (the tuples a loop recorded) as one (n, width) array.
 
     Read as one flat stream: about 60 % of the cost of ``np.array`` over the tuples.
