@@ -7,6 +7,7 @@ and raise :class:`~wmm_pin.errors.WrongReference` for the other.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from typing import NamedTuple, Protocol, runtime_checkable
 
@@ -64,17 +65,9 @@ class PostureSamples(list[PostureReference]):
         for name in ("q", "qdot", "qddot"):
             arrays[name].flags.writeable = False
         columns = [arrays[name].tolist() for name in POSTURE_FIELDS[:8]]
-        new = tuple.__new__
-        super().__init__(
-            new(PostureReference, (*scalars, q, qdot, qddot))
-            for scalars, q, qdot, qddot in zip(
-                zip(*columns, strict=True),
-                arrays["q"],
-                arrays["qdot"],
-                arrays["qddot"],
-                strict=True,
-            )
-        )
+        rows = zip(*columns, arrays["q"], arrays["qdot"], arrays["qddot"], strict=True)
+        # each row is a reference's 11 fields in order: made in C, no Python frame per row
+        super().__init__(map(tuple.__new__, itertools.repeat(PostureReference), rows))
         #: The columns, keyed by :data:`POSTURE_FIELDS`.
         self.arrays = arrays
 
