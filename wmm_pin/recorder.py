@@ -33,14 +33,16 @@ class Recorder:
         """Start with no sample."""
         self.robot = robot
         self.diagnostic_names = tuple(diagnostic_names)
-        self.rows: list[tuple] = []
+        self.poses: list[tuple[float, ...]] = []  # (x, y, phi, measured x, y, phi)
+        self.applied: list[Applied] = []
+        self.wheel_angles: list[tuple[float, float]] = []
         self.q: list[np.ndarray] = []
         self.qdot: list[np.ndarray] = []
         self.diagnostics: list[Sequence[float]] = []
 
     def __len__(self) -> int:
         """Number of samples recorded."""
-        return len(self.rows)
+        return len(self.poses)
 
     def add(
         self,
@@ -61,10 +63,10 @@ class Recorder:
             wheel_angles: (left, right) wheel angles at the sample [rad].
             diagnostics: The controller's diagnostics.
         """
-        self.rows.append(
-            (state.x, state.y, state.phi, measured.x, measured.y, measured.phi, *applied,
-             *wheel_angles)
-        )  # fmt: skip
+        # the plant's own tuples are kept as they are: cheaper than one wider row a sample
+        self.poses.append((state.x, state.y, state.phi, measured.x, measured.y, measured.phi))
+        self.applied.append(applied)
+        self.wheel_angles.append(wheel_angles)
         self.q.append(state.q)
         self.qdot.append(qdot)
         self.diagnostics.append(diagnostics)
@@ -87,9 +89,10 @@ class Recorder:
                 kinematics).
             ee_d: Desired end-effector positions, shape (N+1, 3) or more rows (cut to N+1).
         """
-        robot, n, arm = self.robot, len(self.rows), self.robot.n_arm
-        rows = _floats(self.rows, n, 13)
-        x, y, phi = rows[:, 0].copy(), rows[:, 1].copy(), rows[:, 2].copy()
+        robot, n, arm = self.robot, len(self.poses), self.robot.n_arm
+        poses = _floats(self.poses, n, 6)
+        applied = _floats(self.applied, n, 5)
+        x, y, phi = poses[:, 0].copy(), poses[:, 1].copy(), poses[:, 2].copy()
         q = _vectors(self.q, n, arm)
         reference: dict[str, np.ndarray] = {}
         if posture is not None:
@@ -103,14 +106,14 @@ class Recorder:
             y=y,
             phi=phi,
             q=q,
-            est=rows[:, 3:6].copy(),
-            v=rows[:, 6].copy(),
-            w=rows[:, 7].copy(),
+            est=poses[:, 3:6].copy(),
+            v=applied[:, 0].copy(),
+            w=applied[:, 1].copy(),
             qdot=_vectors(self.qdot, n, arm),
-            wheel_speeds=rows[:, 8:10].copy(),
-            wheel_angles=rows[:, 11:13].copy(),
+            wheel_speeds=applied[:, 2:4].copy(),
+            wheel_angles=_floats(self.wheel_angles, n, 2),
             ee=ee_positions(robot, x, y, phi, q),
-            saturated=rows[:, 10].astype(bool),
+            saturated=applied[:, 4].astype(bool),
             diagnostics=_floats(self.diagnostics, n, len(self.diagnostic_names)),
             diagnostic_names=self.diagnostic_names,
             meta=meta,
