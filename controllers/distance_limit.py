@@ -104,12 +104,18 @@ def support_columns(robot: WMM) -> np.ndarray:
 _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
 _LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
-#: (n, p_0 n, p_1 n, p_2 n) (12 entries per point, p_j n the outer product's rows) times
-#: ``_WRENCH_MAP @ J`` is n^T J_v + (p x n)^T J_w: the angular block's row 3 + 3 j + k is
-#: eps[:, j, k], so the products p_j n_k sum to (p x n)^T J_w.
-_WRENCH_MAP = np.zeros((12, 6))
-_WRENCH_MAP[:3, :3] = np.eye(3)
-_WRENCH_MAP[3:, 3:] = _LEVI_CIVITA.transpose(1, 2, 0).reshape(9, 3)
+#: ``_POINT_MAP @ J`` stacks, per column c of J (twist (v_c, w_c) at the world origin), the
+#: 3 x 4 matrix [[w_c]_x | v_c] row by row, so that the outer product n (p, 1)^T (12 entries)
+#: times it is n^T (v_c + w_c x p) = n^T v_c + (p x n)^T w_c: entry (4 i + j, 3 + l) is
+#: ([w]_x)_ij's coefficient -eps[i, j, l], entry (4 i + 3, i) is 1.
+_POINT_MAP = np.zeros((12, 6))
+_POINT_MAP.reshape(3, 4, 6)[:, :3, 3:] = 0.0 - _LEVI_CIVITA
+_POINT_MAP.reshape(3, 4, 6)[:, 3, :3] = np.eye(3)
+
+
+def _jacobian_map(robot: WMM) -> np.ndarray:
+    """``_POINT_MAP`` times the joint Jacobians' nonholonomic columns, shape (12, n_inputs)."""
+    return np.matmul(_POINT_MAP, robot.data.J.take(robot.nonholonomic_columns, axis=1))
 
 
 def point_rows(
@@ -118,10 +124,10 @@ def point_rows(
 ) -> np.ndarray:  # fmt: skip
     """n_k^T J(p_k) for points p_k on objects k of ``model`` (placed), shape (m, n_inputs).
 
-    One product for every pair: each pair's (n_k, p_k n_k^T), 12 entries, times the world-frame
-    joint Jacobians at the origin (their nonholonomic columns) mapped by ``_WRENCH_MAP`` (the
-    cross product p_k x n_k folded into the Jacobian), each row then multiplied by its
-    object's joint's mask.
+    One product for every pair: each pair's outer product n_k (p_k, 1)^T, 12 entries, times
+    the world-frame joint Jacobians at the origin (their nonholonomic columns) mapped by
+    ``_POINT_MAP`` (the cross product p_k x n_k folded into the Jacobian), each row then
+    multiplied by its object's joint's mask.
 
     Args:
         model: The robot's geometry, placed at the state of interest.
@@ -132,13 +138,11 @@ def point_rows(
         normals: World directions, shape (m, 3).
         out: Where to write the rows, shape (m, n_inputs) (a new array when ``None``).
     """
-    robot = model.robot
     m = points.shape[0]
-    terms = np.empty((m, 4, 3))
-    terms[:, 0] = normals
-    np.multiply(points[:, :, None], normals[:, None, :], out=terms[:, 1:])
-    jac = np.matmul(_WRENCH_MAP, robot.data.J).take(robot.nonholonomic_columns, axis=1)
-    rows = np.matmul(terms.reshape(m, 12), jac, out=out)
+    homogeneous = np.ones((m, 4))
+    homogeneous[:, :3] = points
+    terms = np.multiply(normals[:, :, None], homogeneous[:, None, :])
+    rows = np.matmul(terms.reshape(m, 12), _jacobian_map(model.robot), out=out)
     rows *= masks.take(model.joints.take(objects), axis=0)
     return rows
 
@@ -176,6 +180,9 @@ class CollisionAvoidance:
         self.masks = support_columns(robot)
         #: -masks: the robot's own rows enter the distance's rate with a minus sign.
         self.negated_masks = -self.masks
+        # per geometry object: its joint's row of -masks; and room for the rows' terms
+        self._object_masks = self.negated_masks.take(self.model.joints, axis=0)
+        self._terms = np.empty((self.gains.max_pairs, 3, 4))
         #: Whether the last :meth:`fill` changed the rows (a solver's matrix needs updating).
         self.changed = True
         #: Rows the last fill wrote (more than the block at first: the first fill sets it all).
@@ -250,15 +257,24 @@ class CollisionAvoidance:
         self.check(t, contacts)
         # d' = n^T (J_b u_b - J_a u_a): the robot's own rate enters with a minus sign
         block = rows[:m]
-        point_rows(
-            self.model, self.negated_masks, contacts.own, contacts.points_own, contacts.normals,
-            out=block,
-        )  # fmt: skip
+        self._own_rows(contacts, block)
         distances = contacts.distances
         g = self.gains
         g.lower(distances, out=lower[:m])
         if gradient is not None and g.repulsion > 0.0:
             gradient -= self.repulsion(contacts, distances) @ block
+
+    def _own_rows(self, contacts: Contacts, out: np.ndarray) -> None:
+        """:func:`point_rows` of the pairs' own witness points, negated, into ``out``.
+
+        The same product from the pairs' arrays as they are (homogeneous points, the masks
+        of each object taken once).
+        """
+        m = contacts.count
+        witness = contacts._witness
+        terms = np.multiply(witness[:m, 2, :3, None], witness[:m, 0, None, :], out=self._terms[:m])
+        np.matmul(terms.reshape(m, 12), _jacobian_map(self.model.robot), out=out)
+        out *= self._object_masks.take(contacts._index[0, :m], axis=0)
 
     def repulsion(
         self, contacts: Contacts | Sequence[Contact], distances: np.ndarray

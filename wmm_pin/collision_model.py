@@ -7,7 +7,19 @@ wheels and says so (:attr:`CollisionModel.fallback`).
 
 **Broad phase.** Each geometry object has a bounding sphere (its local box's centre and
 radius, fixed in its joint's frame); a pair whose spheres are farther apart than a distance
-cannot be closer than it.
+cannot be closer than it. The centres are placed when first read after :meth:`update`.
+
+**How far a sphere moves.** Between two states, along the straight path in (x, y, phi, q), a
+point p on joint j moves at most
+
+.. math::
+
+    \|\Delta p\| \le \|(\Delta x, \Delta y)\| + |\Delta\phi| \, D_1 + \sum_i |\Delta q_i| \, D_i,
+
+D_i a bound on p's distance from revolute joint i's axis in every configuration: the lengths
+of the joint placements from i to j plus p's distance from joint j's origin (triangle
+inequality; the rotations keep lengths). :meth:`CollisionModel.displacement_bound` takes the
+largest over the centres, with no Pinocchio call.
 
 **Point Jacobian.** For a point p fixed on joint j (origin o_j), with that joint's Jacobian
 (linear rows J_v, angular rows J_w, world axes) the rate of n' p is
@@ -125,7 +137,8 @@ class CollisionModel:
         shapes: Each object's coal shape.
         joints: Each object's parent joint id, shape (k,).
         radii: Each object's bounding-sphere radius [m], shape (k,).
-        centres: Each bounding sphere's world centre after :meth:`update`, shape (k, 3) [m].
+        centres: Each bounding sphere's world centre after :meth:`update` (placed when first
+            read), shape (k, 3) [m].
     """
 
     def __init__(self, robot: WMM) -> None:
@@ -145,29 +158,33 @@ class CollisionModel:
             radii[k] = float(obj.geometry.aabb_radius)
         self._local_centres = local
         self.radii = radii
-        #: (centres, 1) of the bounding spheres, shape (k, 4): :attr:`centres` is a view of it.
-        self.homogeneous_centres = np.ones((len(objects), 4))
-        self.centres = self.homogeneous_centres[:, :3]
-        joint_list, slot = np.unique(self.joints, return_inverse=True)
-        self._joint_list = [int(j) for j in joint_list]
-        # every joint's pose times every local (centre, 1) is one product, (4 joints, k): the
-        # entries (4 slot_k + i, k) are the world centres
-        count = len(objects)
-        self._local_homogeneous = np.ones((4, count))
-        self._local_homogeneous[:3] = local.T
-        rows = 4 * slot.reshape(-1, 1) + np.arange(4)
-        self._pick = rows * count + np.arange(count).reshape(-1, 1)
+        self._homogeneous_centres = np.ones((len(objects), 4))
+        self._placed = False  # whether the centres are those of :attr:`state`
+        _, first, slot = np.unique(self.joints, return_index=True, return_inverse=True)
         #: Each object's ``object_to_world`` (Pinocchio's own placements, updated in place).
         self.poses: list[pin.SE3] = [self.geometry_data.oMg[k] for k in range(len(objects))]
-        self._data: pin.Data | None = None
-        self._joint_poses: list[pin.SE3] = []
+        # the centres in the frame of the first object on their joint (what update places, so
+        # nothing is read from the robot's data, which others share): the poses of those
+        # objects times every (centre, 1) is one product, (4 joints, k), and the entries
+        # (4 slot_k + i, k) are the world centres
+        count = len(objects)
+        self._local_homogeneous = np.ones((4, count))
+        for k in range(count):
+            frame = objects[int(first[slot[k]])].placement
+            self._local_homogeneous[:3, k] = frame.actInv(local[k])
+        self._frame_poses = [self.poses[int(k)] for k in first]
+        rows = 4 * slot.reshape(-1, 1) + np.arange(4)
+        self._pick = rows * count + np.arange(count).reshape(-1, 1)
         self.state: State | None = None
         self._envelope_radius = self._radius_about_mount(robot)
+        self._levers = self._lever_arms(robot)
         # (obstacles, reach, x, y, margin) of the last envelope found far from every obstacle
         self._far: tuple[Any, float, float, float, float] | None = None
         #: The obstacle pairs of the last full broad phase, for the steps that follow it
         #: (kept and read by :mod:`wmm_pin.proximity`).
         self.broad_phase: Any = None
+        #: (obstacles, coal distance function of each pair) (kept by :mod:`wmm_pin.proximity`).
+        self.distance_functions: tuple[Any, list[Any]] | None = None
 
     def _radius_about_mount(self, robot: WMM) -> float:
         """A radius about the mount point M holding every shape in every configuration [m].
@@ -186,6 +203,44 @@ class CollisionModel:
             else:
                 radius = max(radius, outer + float(np.linalg.norm(centre)) + r)
         return radius
+
+    def _lever_arms(self, robot: WMM) -> tuple[float, np.ndarray] | None:
+        """D_1 and each arm joint's D_i (largest over the centres), ``None`` if not revolute.
+
+        D_i of a centre on joint j: the lengths of the joint placements after i on j's chain,
+        plus the centre's distance from j's origin (0 for a joint not supporting j).
+        """
+        model = robot.model
+        arm_ids = [model.getJointId(name) for name in robot.arm_joints]
+        if not all(model.joints[j].shortname().startswith("JointModelR") for j in arm_ids):
+            return None  # a prismatic (or other) joint: no bound of this kind
+        lengths = [float(np.linalg.norm(p.translation)) for p in model.jointPlacements]
+        levers = np.zeros(model.njoints)
+        for k, joint in enumerate(self.joints.tolist()):
+            chain = [int(i) for i in model.supports[joint]]
+            arm = float(np.linalg.norm(self._local_centres[k]))
+            for i in reversed(chain):  # from j back to the root: the length after i grows
+                levers[i] = max(levers[i], arm)
+                arm += lengths[i]
+        return float(levers[1]), levers[arm_ids]
+
+    def displacement_bound(
+        self, since: tuple[float, float, float, np.ndarray], state: State
+    ) -> float:
+        """How far any sphere centre can have moved from ``since`` (x, y, phi, q) to ``state``.
+
+        In metres, along the straight path in (x, y, phi, q) (see the module's note).
+
+        ``math.inf`` when the robot has a joint other than revolute ones on its arm.
+        """
+        levers = self._levers
+        if levers is None:
+            return math.inf
+        x, y, phi, q = since
+        turn = abs(math.remainder(state.phi - phi, math.tau))
+        arm = np.subtract(state.q, q)
+        np.abs(arm, out=arm)
+        return math.hypot(state.x - x, state.y - y) + turn * levers[0] + float(arm @ levers[1])
 
     def envelope(self, state: State) -> tuple[np.ndarray, float]:
         """A sphere holding the whole robot at ``state``: centre at M (no Pinocchio), radius."""
@@ -241,8 +296,9 @@ class CollisionModel:
 
         ``pin.computeJointJacobians`` runs the forward kinematics and every joint's Jacobian
         at once; ``pin.updateGeometryPlacements`` then places each object from the joint
-        placements (:attr:`poses` are Pinocchio's own, updated in place), and the bounding
-        spheres follow in one product. Nothing is done again for the same state object.
+        placements (:attr:`poses` are Pinocchio's own, updated in place); the bounding
+        spheres follow when :attr:`centres` is first read. Nothing is done again for the same
+        state object.
         """
         if state is self.state:
             return
@@ -250,13 +306,23 @@ class CollisionModel:
         model, data = robot.model, robot.data
         pin.computeJointJacobians(model, data, robot.scratch_configuration(state))
         pin.updateGeometryPlacements(model, data, self.geometry, self.geometry_data)
-        if data is not self._data:  # references into the robot's data, taken once
-            self._data = data
-            self._joint_poses = [data.oMi[j] for j in self._joint_list]
-        poses = np.array([placement.homogeneous for placement in self._joint_poses])
-        world = poses.reshape(-1, 4) @ self._local_homogeneous
-        world.take(self._pick, out=self.homogeneous_centres)
         self.state = state
+        self._placed = False
+
+    @property
+    def homogeneous_centres(self) -> np.ndarray:
+        """(centres, 1) of the bounding spheres at :attr:`state`, shape (k, 4) [m]."""
+        if not self._placed:
+            poses = np.array([placement.homogeneous for placement in self._frame_poses])
+            world = poses.reshape(-1, 4) @ self._local_homogeneous
+            world.take(self._pick, out=self._homogeneous_centres)
+            self._placed = True
+        return self._homogeneous_centres
+
+    @property
+    def centres(self) -> np.ndarray:
+        """Each bounding sphere's world centre at :attr:`state`, shape (k, 3) [m]."""
+        return self.homogeneous_centres[:, :3]
 
     def placement(self, index: int) -> pin.SE3:
         """``object_to_world`` of geometry object ``index`` after :meth:`update`."""

@@ -49,9 +49,12 @@ class Contacts:
         self.robots = False
         self._distances = np.zeros(self.capacity)
         self._index = np.zeros((3, self.capacity), dtype=np.intp)  # own, peer, other
-        #: per pair: witness point on the robot, on the other shape, normal
-        self._witness = np.zeros((self.capacity, 3, 3))
-        self._witness[:, 1] = np.nan  # read for pairs with robots only
+        #: per pair: witness point on the robot, on the other shape, normal, each (x, y, z, w)
+        #: with w = 1 for the points (homogeneous, what a point's Jacobian row needs), 0 for
+        #: the normal
+        self._witness = np.zeros((self.capacity, 3, 4))
+        self._witness[:, :2, 3] = 1.0
+        self._witness[:, 1, :3] = np.nan  # read for pairs with robots only
         self._others_read = False
 
     @property
@@ -77,7 +80,7 @@ class Contacts:
     @property
     def points_own(self) -> np.ndarray:
         """Witness points on the robot, shape (count, 3) [m]."""
-        return self._witness[: self.count, 0]
+        return self._witness[: self.count, 0, :3]
 
     @property
     def points_other(self) -> np.ndarray:
@@ -86,12 +89,12 @@ class Contacts:
         Read only when a pair is with another robot (:attr:`robots`), else NaN: no row needs
         a point on a still obstacle.
         """
-        return self._witness[: self.count, 1]
+        return self._witness[: self.count, 1, :3]
 
     @property
     def normals(self) -> np.ndarray:
         """Unit directions from the robot's shape to the other, shape (count, 3)."""
-        return self._witness[: self.count, 2]
+        return self._witness[: self.count, 2, :3]
 
     def __len__(self) -> int:
         """How many pairs."""
@@ -103,7 +106,7 @@ class Contacts:
             raise IndexError(f"pair {k} of {self.count}")
         k %= self.count
         own, peer, other = self._index[:, k].tolist()
-        point_own, point_other, normal = self._witness[k].copy()
+        point_own, point_other, normal = self._witness[k, :, :3].copy()
         return Contact(float(self._distances[k]), own, peer, other, point_own, point_other, normal)
 
     def __iter__(self) -> Iterator[Contact]:

@@ -10,7 +10,6 @@ whose bounding spheres are close enough to matter (:mod:`wmm_pin.obstacle_shapes
 
 from __future__ import annotations
 
-import bisect
 import heapq
 import math
 from collections.abc import Callable, Sequence
@@ -22,6 +21,7 @@ import pinocchio as pin
 from wmm_pin.collision_model import CollisionModel
 from wmm_pin.contacts import Contact, Contacts
 from wmm_pin.obstacle_shapes import Obstacles, obstacle_shape, sphere_gaps
+from wmm_pin.state import State
 
 __all__ = [
     "COHERENCE_MARGIN",
@@ -97,41 +97,44 @@ class _BroadPhase:
     candidates while delta <= margin, and b - delta bounds each. That needs every kept bound
     above delta (then each sdf(c) - r stays positive, so no spheres' gap replaces it):
     otherwise the broad phase runs again, as it does every step while a sphere reaches in.
+    delta is :meth:`CollisionModel.displacement_bound` from the state of the full broad phase
+    (no centre moved more; nothing placed).
     """
 
     def __init__(
-        self, obstacles: Obstacles, reach: float, centres: np.ndarray, bounds: list[float],
+        self, obstacles: Obstacles, reach: float, state: State, bounds: list[float],
         pairs: list[int],
     ) -> None:  # fmt: skip
         self.obstacles = obstacles
         self.reach = reach
-        self.centres = centres.copy()
-        self.bounds = np.array(bounds)
+        self.since = (state.x, state.y, state.phi, np.array(state.q, dtype=float))
+        self.bounds = bounds
         self.least = bounds[0] if bounds else math.inf
         self.pairs = pairs
-        self._moved = np.empty_like(self.centres)
 
-    def shifted(self, centres: np.ndarray) -> list[float] | None:
-        """The kept bounds less the spheres' largest move, or ``None`` when no longer valid."""
-        moved = np.subtract(centres, self.centres, out=self._moved)
-        np.abs(moved, out=moved)
-        delta = math.hypot(*moved.max(axis=0).tolist())  # no centre moved more
+    def shift(self, model: CollisionModel, state: State) -> float | None:
+        """The spheres' largest move since the full broad phase, ``None`` when too far."""
+        delta = model.displacement_bound(self.since, state)
         if delta > COHERENCE_MARGIN or delta >= self.least:
             return None
-        return (self.bounds - delta).tolist()
+        return delta
 
 
-def _obstacle_candidates(
+def _obstacle_pairs(
     model: CollisionModel, obstacles: Obstacles, reach: float
-) -> tuple[list[float], list[int], list[int]]:
-    """:func:`_candidates` with obstacles only: from the last broad phase while it holds."""
-    centres = model.centres
+) -> tuple[list[float], list[int], float]:
+    """Obstacle pairs by bound (within reach plus a margin) and the shift of their bounds.
+
+    The kept pairs of the last broad phase while it holds (bounds less the shift), else a
+    full broad phase (shift 0).
+    """
+    state = model.state
+    assert state is not None, "place the model first (CollisionModel.update)"
     kept = model.broad_phase
     if kept is not None and kept.obstacles is obstacles and kept.reach == reach:
-        bounds = kept.shifted(centres)
-        if bounds is not None:
-            count = bisect.bisect_left(bounds, reach)
-            return bounds[:count], [-1] * count, kept.pairs[:count]
+        delta = kept.shift(model, state)
+        if delta is not None:
+            return kept.bounds, kept.pairs, delta
     homogeneous, radii = model.homogeneous_centres, model.radii
     wider = reach + COHERENCE_MARGIN
     found = obstacles.centre_bounds(homogeneous, radii)
@@ -140,9 +143,8 @@ def _obstacle_candidates(
     if wider <= 0.0 or (smallest and smallest[0] <= 0.0):
         obstacles.reaching_in(found, homogeneous, radii)
         smallest, pairs = _within(found, wider)
-    model.broad_phase = _BroadPhase(obstacles, reach, centres, smallest, pairs)
-    count = bisect.bisect_left(smallest, reach)
-    return smallest[:count], [-1] * count, pairs[:count]
+    model.broad_phase = _BroadPhase(obstacles, reach, state, smallest, pairs)
+    return smallest, pairs, 0.0
 
 
 def _candidates(
@@ -153,16 +155,14 @@ def _candidates(
 ) -> tuple[list[float], list[int], list[int]]:
     """Broad phase: every pair whose lower bound is below ``reach``, by lower bound.
 
-    Obstacles: :meth:`Obstacles.lower_bounds` (obstacles only: :func:`_obstacle_candidates`);
-    other robots: their bounding spheres.
+    Obstacles: :meth:`Obstacles.lower_bounds`; other robots: their bounding spheres (with
+    obstacles only, :func:`near_contacts` takes :func:`_obstacle_pairs` instead).
 
     Returns:
         Lower bounds [m], the groups (-1 obstacles, else the peer) and the pairs (the robot's
         object times the group's size plus the other shape), in increasing bound (ties in a
         fixed order).
     """
-    if obstacles is not None and len(obstacles) and not peers:
-        return _obstacle_candidates(model, obstacles, reach)
     blocks = []
     if obstacles is not None and len(obstacles):
         bounds = obstacles.lower_bounds(model.homogeneous_centres, model.radii)
@@ -214,27 +214,97 @@ def near_contacts(
     found = out if out is not None else Contacts(limit)
     found.count = 0
     found.robots = False
+    if obstacles is not None and len(obstacles) and not peers:
+        bounds, pairs, delta = _obstacle_pairs(model, obstacles, reach)
+        kept = _visit_obstacles(model, obstacles, bounds, pairs, delta, reach, limit)
+    else:
+        kept = _visit(model, obstacles, peers, reach, limit)
+    if kept:
+        _write(found, kept, limit)
+    return found
+
+
+def _results(count: int) -> list[coal.DistanceResult]:
+    while len(_RESULTS) < count:
+        _RESULTS.append(coal.DistanceResult())
+    return _RESULTS
+
+
+def _distance_functions(
+    model: CollisionModel, obstacles: Obstacles
+) -> list[coal.ComputeDistance | None]:
+    """The model's coal distance functions of each (object, obstacle) pair, made when first used.
+
+    ``coal.ComputeDistance`` of a pair of shapes is ``coal.distance`` with the choice of the
+    algorithm for the two shapes made once (the same distance, about half the call's cost).
+    """
+    kept = model.distance_functions
+    if kept is None or kept[0] is not obstacles:
+        kept = model.distance_functions = (obstacles, [None] * (len(model) * len(obstacles)))
+    return kept[1]
+
+
+def _visit_obstacles(
+    model: CollisionModel, obstacles: Obstacles, bounds: list[float], pairs: list[int],
+    delta: float, reach: float, limit: int,
+) -> list[tuple[float, int, int, int, int]]:  # fmt: skip
+    """:func:`_visit` of obstacle pairs, their lower bounds ``bounds`` less ``delta``."""
+    results = _results(len(bounds))
+    own_shapes, own_poses = model.shapes, model.poses
+    shapes, poses, size = obstacles.shapes, obstacles.transforms, len(obstacles)
+    functions = _distance_functions(model, obstacles)
+    worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
+    kept: list[tuple[float, int, int, int, int]] = []  # (distance, candidate, group, own, other)
+    request = _REQUEST
+    for k, (bound, pair) in enumerate(zip(bounds, pairs, strict=True)):
+        lower = bound - delta
+        if lower >= reach or (len(worst) >= limit and lower >= -worst[0]):
+            break  # beyond reach, or no pair left can be among the closest ``limit``
+        own, other = divmod(pair, size)
+        distance = functions[pair]
+        if distance is None:
+            distance = functions[pair] = coal.ComputeDistance(own_shapes[own], shapes[other])
+        result = results[k]
+        result.clear()  # coal keeps the smallest distance seen in a result: start afresh
+        d = distance(own_poses[own], poses[other], request, result)
+        if d < reach:
+            kept.append((d, k, -1, own, other))
+            if len(worst) < limit:
+                heapq.heappush(worst, -d)
+            elif d < -worst[0]:
+                heapq.heapreplace(worst, -d)
+    return kept
+
+
+def _visit(
+    model: CollisionModel, obstacles: Obstacles | None, peers: Sequence[CollisionModel],
+    reach: float, limit: int,
+) -> list[tuple[float, int, int, int, int]]:  # fmt: skip
+    """The pairs within ``reach`` visited by lower bound till ``limit`` closer ones are found.
+
+    Each (distance, candidate, group, own, other): the candidate's index is its result's in
+    ``_RESULTS``.
+    """
     bounds, groups, pairs = _candidates(model, obstacles, peers, reach)
     if not bounds:
-        return found
-    while len(_RESULTS) < len(bounds):
-        _RESULTS.append(coal.DistanceResult())
+        return []
+    results = _results(len(bounds))
     own_shapes, own_poses = model.shapes, model.poses
     # per group (obstacles first, then each peer): its shapes, their poses, its size
     targets = [
         (obstacles.shapes, obstacles.transforms, len(obstacles)) if obstacles else ((), (), 0)
     ]
     targets += [(peer.shapes, peer.poses, len(peer)) for peer in peers]
-    worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
-    kept: list[tuple[float, int, int, int, int]] = []  # (distance, candidate, group, own, other)
-    distance, request, results = coal.distance, _REQUEST, _RESULTS
+    worst: list[float] = []
+    kept: list[tuple[float, int, int, int, int]] = []
+    distance, request = coal.distance, _REQUEST
     for k, (lower, p, pair) in enumerate(zip(bounds, groups, pairs, strict=True)):
         if len(worst) >= limit and lower >= -worst[0]:
             break  # no pair left can be among the closest ``limit``
         shapes, poses, size = targets[p + 1]
         own, other = divmod(pair, size)
         result = results[k]
-        result.clear()  # coal keeps the smallest distance seen in a result: start afresh
+        result.clear()
         d = distance(own_shapes[own], own_poses[own], shapes[other], poses[other], request, result)
         if d < reach:
             kept.append((d, k, p, own, other))
@@ -242,8 +312,12 @@ def near_contacts(
                 heapq.heappush(worst, -d)
             elif d < -worst[0]:
                 heapq.heapreplace(worst, -d)
-    if not kept:
-        return found
+    return kept
+
+
+def _write(found: Contacts, kept: list[tuple[float, int, int, int, int]], limit: int) -> None:
+    """The closest ``limit`` of ``kept`` into ``found``: only their witness points are read."""
+    results = _RESULTS
     kept.sort(key=_first)  # stable: ties stay in the order visited
     del kept[limit:]
     m = found.count = len(kept)
@@ -254,15 +328,14 @@ def near_contacts(
     for k in ks:  # witness points and normals of the kept pairs only
         result = results[k]
         witness += (result.getNearestPoint1(), result.normal)
-    found._witness[:m, ::2] = np.array(witness).reshape(m, 2, 3)
+    found._witness[:m, ::2, :3] = np.array(witness).reshape(m, 2, 3)
     found.robots = max(group) >= 0
     if found.robots:  # the other robot's witness point enters its rows
-        found._witness[:m, 1] = [results[k].getNearestPoint2() for k in ks]
+        found._witness[:m, 1, :3] = [results[k].getNearestPoint2() for k in ks]
         found._others_read = True
     elif found._others_read:
-        found._witness[:, 1] = np.nan
+        found._witness[:, 1, :3] = np.nan
         found._others_read = False
-    return found
 
 
 def _first(pair: tuple[float, int, int, int, int]) -> float:
