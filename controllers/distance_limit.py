@@ -187,6 +187,10 @@ class CollisionAvoidance:
         self.changed = True
         #: Rows the last fill wrote (more than the block at first: the first fill sets it all).
         self._filled = self.gains.max_pairs + 1
+        # the contacts' write and the row block the last fill read, and its repulsion term
+        self._written = -1
+        self._block: np.ndarray | None = None
+        self._push: np.ndarray | None = None
 
     @property
     def rows(self) -> int:
@@ -205,8 +209,7 @@ class CollisionAvoidance:
         if not found.count and not self.model.near(
             state, self.obstacles, group, g.influence_distance
         ):
-            found.count = 0
-            found.robots = False
+            found.clear()
             return found
         self.model.update(state)
         return near_contacts(
@@ -243,6 +246,14 @@ class CollisionAvoidance:
         """
         contacts = self.contacts_at(state)
         m = contacts.count
+        if m and contacts.writes == self._written and rows is self._block:
+            # the block as the last fill read it (the same pairs of shapes, which have not
+            # moved, so the same Jacobian columns): its rows and bounds are in place already
+            self.changed = False
+            if gradient is not None and self._push is not None:
+                gradient -= self._push
+            return
+        self._written, self._push = -1, None
         filled, self._filled = self._filled, m
         self.changed = bool(m or filled)
         if not self.changed:
@@ -262,7 +273,9 @@ class CollisionAvoidance:
         g = self.gains
         g.lower(distances, out=lower[:m])
         if gradient is not None and g.repulsion > 0.0:
-            gradient -= self.repulsion(contacts, distances) @ block
+            self._push = self.repulsion(contacts, distances) @ block
+            gradient -= self._push
+        self._written, self._block = contacts.writes, rows
 
     def _own_rows(self, contacts: Contacts, out: np.ndarray) -> None:
         """:func:`point_rows` of the pairs' own witness points, negated, into ``out``.

@@ -176,6 +176,22 @@ class CollisionModel:
         rows = 4 * slot.reshape(-1, 1) + np.arange(4)
         self._pick = rows * count + np.arange(count).reshape(-1, 1)
         self.state: State | None = None
+        model = robot.model
+        #: Placements at a new state so far, and the last one at which each joint's pose may
+        #: have changed: a shape on a joint that has not moved since has the same pose, bit
+        #: for bit (what :mod:`wmm_pin.proximity` keeps its distances by).
+        self.step = 0
+        self.moved_at = [0] * model.njoints
+        #: Each object's joint, a list.
+        self.joint_of: list[int] = self.joints.tolist()
+        arm_ids = [model.getJointId(name) for name in robot.arm_joints]
+        # a chain base, arm joint 1, 2, ...: the first coordinate changed moves its joint and
+        # every one after it (else every joint is taken as moved)
+        self._chain = arm_ids == list(range(2, 2 + len(arm_ids))) and all(
+            model.parents[j] == j - 1 for j in range(2, model.njoints)
+        )
+        self._last_q = np.full(robot.n_arm, math.nan)
+        self._last_base = (math.nan, math.nan, math.nan)
         self._envelope_radius = self._radius_about_mount(robot)
         self._levers = self._lever_arms(robot)
         # (obstacles, reach, x, y, margin) of the last envelope found far from every obstacle
@@ -183,8 +199,9 @@ class CollisionModel:
         #: The obstacle pairs of the last full broad phase, for the steps that follow it
         #: (kept and read by :mod:`wmm_pin.proximity`).
         self.broad_phase: Any = None
-        #: (obstacles, coal distance function of each pair) (kept by :mod:`wmm_pin.proximity`).
-        self.distance_functions: tuple[Any, list[Any]] | None = None
+        #: coal's functions and results of each pair with the obstacles, kept by
+        #: :mod:`wmm_pin.proximity`.
+        self.pair_table: Any = None
 
     def _radius_about_mount(self, robot: WMM) -> float:
         """A radius about the mount point M holding every shape in every configuration [m].
@@ -308,6 +325,24 @@ class CollisionModel:
         pin.updateGeometryPlacements(model, data, self.geometry, self.geometry_data)
         self.state = state
         self._placed = False
+        self.step += 1
+        first = self._first_moved(state)
+        if first < len(self.moved_at):
+            self.moved_at[first:] = [self.step] * (len(self.moved_at) - first)
+
+    def _first_moved(self, state: State) -> int:
+        """The first joint whose pose may differ from the last placement's (njoints: none)."""
+        base = (state.x, state.y, state.phi)
+        if base != self._last_base or not self._chain:
+            self._last_base = base
+            np.copyto(self._last_q, state.q)
+            return 1
+        changed = np.not_equal(state.q, self._last_q)
+        first = int(changed.argmax())
+        if not changed[first]:
+            return len(self.moved_at)
+        np.copyto(self._last_q, state.q)
+        return 2 + first
 
     @property
     def homogeneous_centres(self) -> np.ndarray:

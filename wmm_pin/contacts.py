@@ -56,6 +56,28 @@ class Contacts:
         self._witness[:, :2, 3] = 1.0
         self._witness[:, 1, :3] = np.nan  # read for pairs with robots only
         self._others_read = False
+        #: Times the block was written (cleared) so far: a reader can tell a block rewritten
+        #: from one left as it was.
+        self.writes = 0
+        #: (model, coal results of the pairs) of the last write with obstacles only, or None.
+        self.source: tuple[object, list[object]] | None = None
+
+    def clear(self) -> None:
+        """Empty the block for a new write."""
+        self.count = 0
+        self.robots = False
+        self.writes += 1
+        self.source = None
+
+    def holds(self, model: object, results: list[object]) -> bool:
+        """Whether the block was last written with these pairs' results of ``model`` (in order)."""
+        source = self.source
+        return (
+            source is not None
+            and source[0] is model
+            and len(source[1]) == len(results)
+            and all(a is b for a, b in zip(source[1], results, strict=True))
+        )
 
     @property
     def distances(self) -> np.ndarray:

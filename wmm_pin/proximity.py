@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import operator
 from collections.abc import Callable, Sequence
 
 import coal
@@ -20,8 +21,8 @@ import pinocchio as pin
 
 from wmm_pin.collision_model import CollisionModel
 from wmm_pin.contacts import Contact, Contacts
+from wmm_pin.obstacle_pairs import COHERENCE_MARGIN, obstacle_pairs, visit_obstacles
 from wmm_pin.obstacle_shapes import Obstacles, obstacle_shape, sphere_gaps
-from wmm_pin.state import State
 
 __all__ = [
     "COHERENCE_MARGIN",
@@ -73,80 +74,6 @@ def shape_distance(
     return (distance, *_witness())
 
 
-def _within(bounds: np.ndarray, reach: float) -> tuple[list[float], list[int]]:
-    """The bounds below ``reach`` in increasing order (ties by index) and their flat indices."""
-    flat = bounds.reshape(-1)
-    (within,) = (flat < reach).nonzero()  # ascending: a stable sort keeps ties in order
-    bound = flat.take(within)
-    order = bound.argsort(kind="stable")
-    return bound.take(order).tolist(), within.take(order).tolist()
-
-
-#: How far [m] the robot's bounding spheres may move before the obstacle pairs of the last
-#: full broad phase are looked for again (:class:`_BroadPhase`).
-COHERENCE_MARGIN = 0.02
-
-
-class _BroadPhase:
-    """The obstacle pairs of one full broad phase, valid while the spheres move little.
-
-    Every bound b of :meth:`Obstacles.lower_bounds` is sdf(c) - r (or, where that is not
-    positive, the spheres' gap), 1-Lipschitz in the sphere's centre c. So while no centre has
-    moved more than delta from where it was, no pair's bound is less than it was less delta:
-    the pairs whose bound was below ``reach + margin`` (kept, in increasing bound) are the only
-    candidates while delta <= margin, and b - delta bounds each. That needs every kept bound
-    above delta (then each sdf(c) - r stays positive, so no spheres' gap replaces it):
-    otherwise the broad phase runs again, as it does every step while a sphere reaches in.
-    delta is :meth:`CollisionModel.displacement_bound` from the state of the full broad phase
-    (no centre moved more; nothing placed).
-    """
-
-    def __init__(
-        self, obstacles: Obstacles, reach: float, state: State, bounds: list[float],
-        pairs: list[int],
-    ) -> None:  # fmt: skip
-        self.obstacles = obstacles
-        self.reach = reach
-        self.since = (state.x, state.y, state.phi, np.array(state.q, dtype=float))
-        self.bounds = bounds
-        self.least = bounds[0] if bounds else math.inf
-        self.pairs = pairs
-
-    def shift(self, model: CollisionModel, state: State) -> float | None:
-        """The spheres' largest move since the full broad phase, ``None`` when too far."""
-        delta = model.displacement_bound(self.since, state)
-        if delta > COHERENCE_MARGIN or delta >= self.least:
-            return None
-        return delta
-
-
-def _obstacle_pairs(
-    model: CollisionModel, obstacles: Obstacles, reach: float
-) -> tuple[list[float], list[int], float]:
-    """Obstacle pairs by bound (within reach plus a margin) and the shift of their bounds.
-
-    The kept pairs of the last broad phase while it holds (bounds less the shift), else a
-    full broad phase (shift 0).
-    """
-    state = model.state
-    assert state is not None, "place the model first (CollisionModel.update)"
-    kept = model.broad_phase
-    if kept is not None and kept.obstacles is obstacles and kept.reach == reach:
-        delta = kept.shift(model, state)
-        if delta is not None:
-            return kept.bounds, kept.pairs, delta
-    homogeneous, radii = model.homogeneous_centres, model.radii
-    wider = reach + COHERENCE_MARGIN
-    found = obstacles.centre_bounds(homogeneous, radii)
-    smallest, pairs = _within(found, wider)
-    # lower_bounds' test on the least bound (every bound <= 0 is below a positive reach)
-    if wider <= 0.0 or (smallest and smallest[0] <= 0.0):
-        obstacles.reaching_in(found, homogeneous, radii)
-        smallest, pairs = _within(found, wider)
-    model.broad_phase = _BroadPhase(obstacles, reach, state, smallest, pairs)
-    return smallest, pairs, 0.0
-
-
 def _candidates(
     model: CollisionModel,
     obstacles: Obstacles | None,
@@ -156,7 +83,7 @@ def _candidates(
     """Broad phase: every pair whose lower bound is below ``reach``, by lower bound.
 
     Obstacles: :meth:`Obstacles.lower_bounds`; other robots: their bounding spheres (with
-    obstacles only, :func:`near_contacts` takes :func:`_obstacle_pairs` instead).
+    obstacles only, :func:`near_contacts` takes :mod:`wmm_pin.obstacle_pairs` instead).
 
     Returns:
         Lower bounds [m], the groups (-1 obstacles, else the peer) and the pairs (the robot's
@@ -197,7 +124,7 @@ def near_contacts(
     rigid body is not enough: while one shape of the base is closest, another may be the one
     turning towards the obstacle.) The broad phase is numpy over the bounding spheres (with
     obstacles only, the pairs of the last one are reused while the spheres have moved less
-    than :data:`COHERENCE_MARGIN`, see :class:`_BroadPhase`); the candidates are visited by
+    than :data:`COHERENCE_MARGIN`, see :mod:`wmm_pin.obstacle_pairs`); the candidates are visited by
     their lower bound, one coal call each (its own preallocated result), and none is computed
     once ``limit`` pairs closer than its bound are found. Only the pairs kept have their
     witness points read, into arrays. Every model must have been placed
@@ -212,15 +139,20 @@ def near_contacts(
         out: Where to write them (its capacity at least ``limit``); a new block when ``None``.
     """
     found = out if out is not None else Contacts(limit)
-    found.count = 0
-    found.robots = False
     if obstacles is not None and len(obstacles) and not peers:
-        bounds, pairs, delta = _obstacle_pairs(model, obstacles, reach)
-        kept = _visit_obstacles(model, obstacles, bounds, pairs, delta, reach, limit)
+        bounds, pairs, delta = obstacle_pairs(model, obstacles, reach)
+        kept, computed = visit_obstacles(model, obstacles, bounds, pairs, delta, reach, limit)
+        _closest(kept, limit)
+        if not computed and found.holds(model, [entry[1] for entry in kept]):
+            return found  # the same pairs, kept from before: nothing to write
     else:
         kept = _visit(model, obstacles, peers, reach, limit)
+        _closest(kept, limit)
+    found.clear()
     if kept:
-        _write(found, kept, limit)
+        _write(found, kept)
+        if not found.robots:  # each pair has its own result: the block is named by them
+            found.source = (model, [entry[1] for entry in kept])
     return found
 
 
@@ -230,60 +162,13 @@ def _results(count: int) -> list[coal.DistanceResult]:
     return _RESULTS
 
 
-def _distance_functions(
-    model: CollisionModel, obstacles: Obstacles
-) -> list[coal.ComputeDistance | None]:
-    """The model's coal distance functions of each (object, obstacle) pair, made when first used.
-
-    ``coal.ComputeDistance`` of a pair of shapes is ``coal.distance`` with the choice of the
-    algorithm for the two shapes made once (the same distance, about half the call's cost).
-    """
-    kept = model.distance_functions
-    if kept is None or kept[0] is not obstacles:
-        kept = model.distance_functions = (obstacles, [None] * (len(model) * len(obstacles)))
-    return kept[1]
-
-
-def _visit_obstacles(
-    model: CollisionModel, obstacles: Obstacles, bounds: list[float], pairs: list[int],
-    delta: float, reach: float, limit: int,
-) -> list[tuple[float, int, int, int, int]]:  # fmt: skip
-    """:func:`_visit` of obstacle pairs, their lower bounds ``bounds`` less ``delta``."""
-    results = _results(len(bounds))
-    own_shapes, own_poses = model.shapes, model.poses
-    shapes, poses, size = obstacles.shapes, obstacles.transforms, len(obstacles)
-    functions = _distance_functions(model, obstacles)
-    worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
-    kept: list[tuple[float, int, int, int, int]] = []  # (distance, candidate, group, own, other)
-    request = _REQUEST
-    for k, (bound, pair) in enumerate(zip(bounds, pairs, strict=True)):
-        lower = bound - delta
-        if lower >= reach or (len(worst) >= limit and lower >= -worst[0]):
-            break  # beyond reach, or no pair left can be among the closest ``limit``
-        own, other = divmod(pair, size)
-        distance = functions[pair]
-        if distance is None:
-            distance = functions[pair] = coal.ComputeDistance(own_shapes[own], shapes[other])
-        result = results[k]
-        result.clear()  # coal keeps the smallest distance seen in a result: start afresh
-        d = distance(own_poses[own], poses[other], request, result)
-        if d < reach:
-            kept.append((d, k, -1, own, other))
-            if len(worst) < limit:
-                heapq.heappush(worst, -d)
-            elif d < -worst[0]:
-                heapq.heapreplace(worst, -d)
-    return kept
-
-
 def _visit(
     model: CollisionModel, obstacles: Obstacles | None, peers: Sequence[CollisionModel],
     reach: float, limit: int,
-) -> list[tuple[float, int, int, int, int]]:  # fmt: skip
+) -> list[tuple[float, coal.DistanceResult, int, int, int]]:  # fmt: skip
     """The pairs within ``reach`` visited by lower bound till ``limit`` closer ones are found.
 
-    Each (distance, candidate, group, own, other): the candidate's index is its result's in
-    ``_RESULTS``.
+    Each (distance, coal's result, group, own, other).
     """
     bounds, groups, pairs = _candidates(model, obstacles, peers, reach)
     if not bounds:
@@ -296,7 +181,7 @@ def _visit(
     ]
     targets += [(peer.shapes, peer.poses, len(peer)) for peer in peers]
     worst: list[float] = []
-    kept: list[tuple[float, int, int, int, int]] = []
+    kept: list[tuple[float, coal.DistanceResult, int, int, int]] = []
     distance, request = coal.distance, _REQUEST
     for k, (lower, p, pair) in enumerate(zip(bounds, groups, pairs, strict=True)):
         if len(worst) >= limit and lower >= -worst[0]:
@@ -307,7 +192,7 @@ def _visit(
         result.clear()
         d = distance(own_shapes[own], own_poses[own], shapes[other], poses[other], request, result)
         if d < reach:
-            kept.append((d, k, p, own, other))
+            kept.append((d, result, p, own, other))
             if len(worst) < limit:
                 heapq.heappush(worst, -d)
             elif d < -worst[0]:
@@ -315,31 +200,32 @@ def _visit(
     return kept
 
 
-def _write(found: Contacts, kept: list[tuple[float, int, int, int, int]], limit: int) -> None:
-    """The closest ``limit`` of ``kept`` into ``found``: only their witness points are read."""
-    results = _RESULTS
-    kept.sort(key=_first)  # stable: ties stay in the order visited
+def _closest(kept: list[tuple[float, coal.DistanceResult, int, int, int]], limit: int) -> None:
+    """The closest ``limit`` of ``kept``, in place (stable: ties stay in the order visited)."""
+    kept.sort(key=_first)
     del kept[limit:]
+
+
+def _write(found: Contacts, kept: list[tuple[float, coal.DistanceResult, int, int, int]]) -> None:
+    """``kept`` into ``found`` (cleared): only their witness points are read."""
     m = found.count = len(kept)
-    distances, ks, group, owns, others = zip(*kept, strict=True)
+    distances, results, group, owns, others = zip(*kept, strict=True)
     found._distances[:m] = distances
     found._index[:, :m] = (owns, group, others)
     witness: list[np.ndarray] = []
-    for k in ks:  # witness points and normals of the kept pairs only
-        result = results[k]
+    for result in results:  # witness points and normals of the kept pairs only
         witness += (result.getNearestPoint1(), result.normal)
     found._witness[:m, ::2, :3] = np.array(witness).reshape(m, 2, 3)
     found.robots = max(group) >= 0
     if found.robots:  # the other robot's witness point enters its rows
-        found._witness[:m, 1, :3] = [results[k].getNearestPoint2() for k in ks]
+        found._witness[:m, 1, :3] = [result.getNearestPoint2() for result in results]
         found._others_read = True
     elif found._others_read:
         found._witness[:, 1, :3] = np.nan
         found._others_read = False
 
 
-def _first(pair: tuple[float, int, int, int, int]) -> float:
-    return pair[0]
+_first = operator.itemgetter(0)
 
 
 def _smallest(gaps: np.ndarray, exact: Callable[..., float], best: float) -> float:

@@ -1,0 +1,167 @@
+"""The obstacle pairs of one robot: the broad phase kept across steps, coal's results per pair.
+
+:func:`wmm_pin.proximity.near_contacts` with obstacles only visits the pairs :func:`obstacle_pairs`
+gives (the last full broad phase's, while the robot has moved little: :class:`_BroadPhase`) with
+:func:`visit_obstacles`, which keeps each pair's coal result while its shape has not moved.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import coal
+import numpy as np
+
+from wmm_pin.collision_model import CollisionModel
+from wmm_pin.obstacle_shapes import Obstacles
+from wmm_pin.state import State
+
+_REQUEST = coal.DistanceRequest()  # the defaults, as wmm_pin.proximity's
+
+
+def _within(bounds: np.ndarray, reach: float) -> tuple[list[float], list[int]]:
+    """The bounds below ``reach`` in increasing order (ties by index) and their flat indices."""
+    flat = bounds.reshape(-1)
+    (within,) = (flat < reach).nonzero()  # ascending: a stable sort keeps ties in order
+    bound = flat.take(within)
+    order = bound.argsort(kind="stable")
+    return bound.take(order).tolist(), within.take(order).tolist()
+
+
+#: How far [m] the robot's bounding spheres may move before the obstacle pairs of the last
+#: full broad phase are looked for again (:class:`_BroadPhase`).
+COHERENCE_MARGIN = 0.02
+
+
+class _BroadPhase:
+    """The obstacle pairs of one full broad phase, valid while the spheres move little.
+
+    Every bound b of :meth:`Obstacles.lower_bounds` is sdf(c) - r (or, where that is not
+    positive, the spheres' gap), 1-Lipschitz in the sphere's centre c. So while no centre has
+    moved more than delta from where it was, no pair's bound is less than it was less delta:
+    the pairs whose bound was below ``reach + margin`` (kept, in increasing bound) are the only
+    candidates while delta <= margin, and b - delta bounds each. That needs every kept bound
+    above delta (then each sdf(c) - r stays positive, so no spheres' gap replaces it):
+    otherwise the broad phase runs again, as it does every step while a sphere reaches in.
+    delta is :meth:`CollisionModel.displacement_bound` from the state of the full broad phase
+    (no centre moved more; nothing placed).
+    """
+
+    def __init__(
+        self, obstacles: Obstacles, reach: float, state: State, bounds: list[float],
+        pairs: list[int],
+    ) -> None:  # fmt: skip
+        self.obstacles = obstacles
+        self.reach = reach
+        self.since = (state.x, state.y, state.phi, np.array(state.q, dtype=float))
+        self.bounds = bounds
+        self.least = bounds[0] if bounds else math.inf
+        self.pairs = pairs
+
+    def shift(self, model: CollisionModel, state: State) -> float | None:
+        """The spheres' largest move since the full broad phase, ``None`` when too far."""
+        delta = model.displacement_bound(self.since, state)
+        if delta > COHERENCE_MARGIN or delta >= self.least:
+            return None
+        return delta
+
+
+def obstacle_pairs(
+    model: CollisionModel, obstacles: Obstacles, reach: float
+) -> tuple[list[float], list[int], float]:
+    """Obstacle pairs by bound (within reach plus a margin) and the shift of their bounds.
+
+    The kept pairs of the last broad phase while it holds (bounds less the shift), else a
+    full broad phase (shift 0).
+    """
+    state = model.state
+    assert state is not None, "place the model first (CollisionModel.update)"
+    kept = model.broad_phase
+    if kept is not None and kept.obstacles is obstacles and kept.reach == reach:
+        delta = kept.shift(model, state)
+        if delta is not None:
+            return kept.bounds, kept.pairs, delta
+    homogeneous, radii = model.homogeneous_centres, model.radii
+    wider = reach + COHERENCE_MARGIN
+    found = obstacles.centre_bounds(homogeneous, radii)
+    smallest, pairs = _within(found, wider)
+    # lower_bounds' test on the least bound (every bound <= 0 is below a positive reach)
+    if wider <= 0.0 or (smallest and smallest[0] <= 0.0):
+        obstacles.reaching_in(found, homogeneous, radii)
+        smallest, pairs = _within(found, wider)
+    model.broad_phase = _BroadPhase(obstacles, reach, state, smallest, pairs)
+    return smallest, pairs, 0.0
+
+
+class _PairTable:
+    """Per (object, obstacle) pair of one model: coal's distance function and its last result.
+
+    ``coal.ComputeDistance`` of a pair of shapes is ``coal.distance`` with the choice of the
+    algorithm for the two shapes made once (the same distance, about half the call's cost).
+    Each pair keeps its own result, its distance and the step it was computed at: the
+    obstacles are still, so while the object's joint has not moved since
+    (:attr:`CollisionModel.moved_at`) the same poses give the same result, which is kept.
+    """
+
+    def __init__(self, obstacles: Obstacles, pairs: int) -> None:
+        self.obstacles = obstacles
+        self.functions: list[coal.ComputeDistance | None] = [None] * pairs
+        self.results: list[coal.DistanceResult | None] = [None] * pairs
+        self.distances = [math.nan] * pairs
+        self.steps = [-1] * pairs
+
+
+def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
+    table = model.pair_table
+    if table is None or table.obstacles is not obstacles:
+        table = model.pair_table = _PairTable(obstacles, len(model) * len(obstacles))
+    return table
+
+
+def visit_obstacles(
+    model: CollisionModel, obstacles: Obstacles, bounds: list[float], pairs: list[int],
+    delta: float, reach: float, limit: int,
+) -> tuple[list[tuple[float, coal.DistanceResult, int, int, int]], bool]:  # fmt: skip
+    """The pairs within ``reach`` by lower bound (``bounds`` less ``delta``), as ``near_contacts``.
+
+    Each (distance, coal's result, -1, own, other); visited till ``limit`` pairs closer than
+    the next bound are found. Also whether any distance was computed (else every one was kept
+    from a step before).
+    """
+    own_shapes, own_poses = model.shapes, model.poses
+    shapes, poses, size = obstacles.shapes, obstacles.transforms, len(obstacles)
+    table = _pair_table(model, obstacles)
+    functions, results, distances, steps = (
+        table.functions, table.results, table.distances, table.steps
+    )  # fmt: skip
+    joint_of, moved_at, step = model.joint_of, model.moved_at, model.step
+    worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
+    kept: list[tuple[float, coal.DistanceResult, int, int, int]] = []  # (d, result, -1, own, other)
+    computed = False
+    request = _REQUEST
+    for bound, pair in zip(bounds, pairs, strict=True):
+        lower = bound - delta
+        if lower >= reach or (len(worst) >= limit and lower >= -worst[0]):
+            break  # beyond reach, or no pair left can be among the closest ``limit``
+        own, other = divmod(pair, size)
+        result = results[pair]
+        if steps[pair] < moved_at[joint_of[own]]:  # the object moved since: compute
+            distance = functions[pair]
+            if distance is None or result is None:
+                distance = functions[pair] = coal.ComputeDistance(own_shapes[own], shapes[other])
+                result = results[pair] = coal.DistanceResult()
+            result.clear()  # coal keeps the smallest distance seen in a result: start afresh
+            d = distances[pair] = distance(own_poses[own], poses[other], request, result)
+            steps[pair] = step
+            computed = True
+        else:
+            d = distances[pair]
+        if d < reach:
+            assert result is not None
+            kept.append((d, result, -1, own, other))
+            if len(worst) < limit:
+                heapq.heappush(worst, -d)
+            elif d < -worst[0]:
+                heapq.heapreplace(worst, -d)
+    return kept, computed
