@@ -98,7 +98,7 @@ class _PairTable:
     """Per (object, obstacle) pair of one model: coal's distance function and its last result.
 
     ``coal.ComputeDistance`` of a pair of shapes is ``coal.distance`` with the choice of the
-    algorithm for the two shapes made once (the same distance, about half the call's cost).
+    algorithm for the two shapes made once (the same distance, a cheaper call).
     Each pair keeps its own result, its distance and the step it was computed at: the
     obstacles are still, so while the object's joint has not moved since
     (:attr:`CollisionModel.moved_at`) the same poses give the same result, which is kept.

@@ -125,9 +125,11 @@ def near_contacts(
     turning towards the obstacle.) The broad phase is numpy over the bounding spheres (with
     obstacles only, the pairs of the last one are reused while the spheres have moved less
     than :data:`COHERENCE_MARGIN`, see :mod:`wmm_pin.obstacle_pairs`); the candidates are visited by
-    their lower bound, one coal call each (its own preallocated result), and none is computed
-    once ``limit`` pairs closer than its bound are found. Only the pairs kept have their
-    witness points read, into arrays. Every model must have been placed
+    their lower bound, one coal call each, and none is computed once ``limit`` pairs closer
+    than its bound are found. With obstacles only, each pair keeps its coal result while its
+    shape's joints have not moved (then ``out`` is left as it is when it holds the same
+    pairs: its :attr:`~wmm_pin.contacts.Contacts.writes` does not change). Only the pairs
+    kept have their witness points read, into arrays. Every model must have been placed
     (:meth:`CollisionModel.update`).
 
     Args:
