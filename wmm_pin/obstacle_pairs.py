@@ -45,25 +45,31 @@ class _BroadPhase:
     above delta (then each sdf(c) - r stays positive, so no spheres' gap replaces it):
     otherwise the broad phase runs again, as it does every step while a sphere reaches in.
     delta is :meth:`CollisionModel.displacement_bound` from the state of the full broad phase
-    (no centre moved more; nothing placed).
+    (no centre moved more; nothing placed), or, where that bound is too wide, the centres'
+    largest move (placed then).
     """
 
     def __init__(
-        self, obstacles: Obstacles, reach: float, state: State, bounds: list[float],
-        pairs: list[int],
+        self, obstacles: Obstacles, reach: float, state: State, centres: np.ndarray,
+        bounds: list[float], pairs: list[int],
     ) -> None:  # fmt: skip
         self.obstacles = obstacles
         self.reach = reach
         self.since = (state.x, state.y, state.phi, np.array(state.q, dtype=float))
+        self.centres = centres.copy()
         self.bounds = bounds
         self.least = bounds[0] if bounds else math.inf
         self.pairs = pairs
 
     def shift(self, model: CollisionModel, state: State) -> float | None:
-        """The spheres' largest move since the full broad phase, ``None`` when too far."""
+        """A bound on the spheres' move since the full broad phase, ``None`` when too far."""
         delta = model.displacement_bound(self.since, state)
-        if delta > COHERENCE_MARGIN or delta >= self.least:
-            return None
+        if delta > COHERENCE_MARGIN or delta >= self.least:  # too wide: the centres' move
+            moved = np.subtract(model.centres, self.centres)
+            np.abs(moved, out=moved)
+            delta = math.hypot(*moved.max(axis=0).tolist())  # no centre moved more
+            if delta > COHERENCE_MARGIN or delta >= self.least:
+                return None
         return delta
 
 
@@ -90,7 +96,7 @@ def obstacle_pairs(
     if wider <= 0.0 or (smallest and smallest[0] <= 0.0):
         obstacles.reaching_in(found, homogeneous, radii)
         smallest, pairs = _within(found, wider)
-    model.broad_phase = _BroadPhase(obstacles, reach, state, smallest, pairs)
+    model.broad_phase = _BroadPhase(obstacles, reach, state, homogeneous[:, :3], smallest, pairs)
     return smallest, pairs, 0.0
 
 
