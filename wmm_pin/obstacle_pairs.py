@@ -44,9 +44,9 @@ class _BroadPhase:
     candidates while delta <= margin, and b - delta bounds each. That needs every kept bound
     above delta (then each sdf(c) - r stays positive, so no spheres' gap replaces it):
     otherwise the broad phase runs again, as it does every step while a sphere reaches in.
-    delta is :meth:`CollisionModel.displacement_bound` from the state of the full broad phase
-    (no centre moved more; nothing placed), or, where that bound is too wide, the centres'
-    largest move (placed then).
+    delta is the centres' largest move when last measured (0 at the full broad phase) plus
+    :meth:`CollisionModel.displacement_bound` from that state (triangle inequality; nothing
+    placed); where that is too wide, the centres' move is measured again (placed then).
     """
 
     def __init__(
@@ -56,6 +56,7 @@ class _BroadPhase:
         self.obstacles = obstacles
         self.reach = reach
         self.since = (state.x, state.y, state.phi, np.array(state.q, dtype=float))
+        self.moved = 0.0  # the centres' largest move at ``since``
         self.centres = centres.copy()
         self.bounds = bounds
         self.least = bounds[0] if bounds else math.inf
@@ -63,13 +64,15 @@ class _BroadPhase:
 
     def shift(self, model: CollisionModel, state: State) -> float | None:
         """A bound on the spheres' move since the full broad phase, ``None`` when too far."""
-        delta = model.displacement_bound(self.since, state)
+        delta = self.moved + model.displacement_bound(self.since, state)
         if delta > COHERENCE_MARGIN or delta >= self.least:  # too wide: the centres' move
             moved = np.subtract(model.centres, self.centres)
             np.abs(moved, out=moved)
             delta = math.hypot(*moved.max(axis=0).tolist())  # no centre moved more
             if delta > COHERENCE_MARGIN or delta >= self.least:
                 return None
+            self.since = (state.x, state.y, state.phi, np.array(state.q, dtype=float))
+            self.moved = delta
         return delta
 
 
