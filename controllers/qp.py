@@ -41,12 +41,13 @@ def exact_solution(
     solve); when it meets every constraint it is the constrained problem's solution too, so an
     iterative solver is only needed when one binds. The constraints, with ``lower`` and
     ``upper`` in this order: the bounds of x (its n first entries), one row c_0 x_0 + c_1 x_1
-    for each (c_0, c_1) of ``pairs`` (checked in floats), then ``rows @ x``.
+    for each (c_0, c_1) of ``pairs`` (checked in floats), then ``rows @ x``; entries of the
+    bounds past those rows are not looked at (rows the caller leaves zero and unbounded).
 
     Args:
         P: Cost Hessian, shape (n, n), symmetric.
         q: Cost gradient, shape (n,).
-        lower: Lower bounds, shape (n + len(pairs) + m,).
+        lower: Lower bounds, shape (n + len(pairs) + m,) or longer.
         upper: Upper bounds, the same shape.
         pairs: Rows of A that only involve x_0 and x_1 (a base's wheel speeds).
         rows: The m rows after them, shape (m, n), or ``None`` for none.

@@ -180,6 +180,7 @@ class TaskSpaceTracker:
         #: The wheel rows' coefficients of (v, w) and the distance rows, for the exact solve.
         self._wheel_rows = tuple(map(tuple, a_dense[n : n + 2, :2].tolist()))
         self._distance_rows = a_dense[n + 2 :] if pairs else None
+        self._active_rows: np.ndarray | None = None  # the distance rows of pairs found
         self._u = np.zeros(n)
         #: Whether the last solve was the exact one (no bound binding), not osqp's.
         self.solved_exactly = False
@@ -269,6 +270,9 @@ class TaskSpaceTracker:
             self._accel_bounds(self._accel_max, dt)
         if self.avoidance is not None and self.avoidance.enabled:
             self.avoidance.fill(t, state, *self._pair_rows, self._q)
+            # the rows after the pairs found are zero and unbounded: the exact solve skips them
+            count, rows = self.avoidance.contacts.count, self._distance_rows
+            self._active_rows = rows[:count] if count and rows is not None else None
         self.problem = self._problem  # the same buffers every step
         return self._problem
 
@@ -302,7 +306,7 @@ class TaskSpaceTracker:
             problem.lower,
             problem.upper,
             self._wheel_rows,
-            self._distance_rows,
+            self._active_rows,
         )
         self.solved_exactly = x is not None
         if self.avoidance is not None and self.avoidance.changed:
