@@ -193,6 +193,8 @@ class CollisionModel:
         self._last_q = np.full(robot.n_arm, math.nan)
         self._last_base = (math.nan, math.nan, math.nan)
         self._envelope_radius = self._radius_about_mount(robot)
+        #: M in the base frame as floats (numpy scalars would make every step's sums slow).
+        self._mount_floats = tuple(robot.mount_in_base.tolist())
         self._levers = self._lever_arms(robot)
         # (obstacles, reach, x, y, margin) of the last envelope found far from every obstacle
         self._far: tuple[Any, float, float, float, float] | None = None
@@ -264,7 +266,7 @@ class CollisionModel:
         return np.array(self._mount_point(state)), self._envelope_radius
 
     def _mount_point(self, state: State) -> tuple[float, float, float]:
-        mx, my, mz = self.robot.mount_in_base
+        mx, my, mz = self._mount_floats
         c, s = math.cos(state.phi), math.sin(state.phi)
         return (state.x + c * mx - s * my, state.y + s * mx + c * my, mz)
 
