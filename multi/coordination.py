@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from operator import mul, sub
 from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
@@ -216,11 +217,12 @@ class LimitUse:
     def uses(self, command: Command, state: State, frame: FrameState) -> tuple[float, float]:
         """(rate use, position use) of ``command`` at ``state`` (``frame`` its kinematics)."""
         rate = (abs(command.v) + self.track * abs(command.w)) * self.inv_wheel
-        for qd, inv in zip(command.qdot.tolist(), self.inv_rate, strict=True):
-            rate = max(rate, abs(qd) * inv)
-        position = 0.0
-        for value, mid, inv in zip(state.q.tolist(), self.mid, self.inv_half, strict=True):
-            position = max(position, abs(value - mid) * inv)
+        # the joints' largest shares, iterated in C (map): max |qdot_i| / qdot_max_i and
+        # max |q_i - mid_i| / half span_i (0 for a joint without limits)
+        rate = max(rate, *map(mul, map(abs, command.qdot.tolist()), self.inv_rate))
+        position = max(
+            0.0, *map(mul, map(abs, map(sub, state.q.tolist(), self.mid)), self.inv_half)
+        )
         mx, my, mz = self.mount_in_base
         c, s = math.cos(state.phi), math.sin(state.phi)
         mount = (state.x + c * mx - s * my, state.y + s * mx + c * my, mz)

@@ -31,7 +31,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from multi.errors import InvalidTeam
-from multi.springs import grasp_distance_deviation
 from multi.team import Team
 from multi.team_plant import ObjectState, robot_options
 from wmm_pin.kinematics import ee_position
@@ -173,7 +172,7 @@ class MujocoTeamPlant:
             pose,
             forces,
             springs.stretch(forces, pose),
-            grasp_distance_deviation(ends, team.offsets),
+            springs.distances.deviation(ends.tolist()),
             springs.forces(ends.tolist(), springs.equilibrium(ends.tolist())),
             [(fx, fy, fz) for fx, fy, fz in whole.tolist()],
         )

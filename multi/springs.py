@@ -77,6 +77,8 @@ class GraspSprings:
         self._r_bar = centroid.tolist()
         self._b = (self.offsets - centroid).tolist()
         self._r = self.offsets.tolist()
+        #: The grasps' distances in the object (what the plants compare each step with).
+        self.distances = GraspDistances(self.offsets)
 
     def equilibrium(self, points: list[list[float]]) -> tuple[float, float, float, float]:
         """The object pose (x, y, z, psi) where the springs balance, for EE positions ``points``.
@@ -138,6 +140,35 @@ class GraspSprings:
         return out
 
 
+class GraspDistances:
+    """The distances between a team's grasps in the object, to compare end effectors' with.
+
+    Args:
+        offsets: The grasps' positions in the object, shape (n, 3) [m].
+    """
+
+    def __init__(self, offsets: npt.ArrayLike) -> None:
+        """Each pair's distance in the object, once."""
+        grasps = np.asarray(offsets, dtype=float).reshape(-1, 3).tolist()
+        n, dist = len(grasps), math.dist
+        self._pairs = [
+            (i, j, dist(grasps[i], grasps[j])) for i in range(n) for j in range(i + 1, n)
+        ]
+
+    def deviation(self, points: list[list[float]]) -> float:
+        """Largest | |p_i - p_j| - |r_i - r_j| | over pairs [m] (0 for one grasp).
+
+        Args:
+            points: End-effector positions, n rows of (x, y, z) [m] (lists of floats).
+        """
+        dist, worst = math.dist, 0.0
+        for i, j, rest in self._pairs:
+            gap = abs(dist(points[i], points[j]) - rest)
+            if gap > worst:
+                worst = gap
+        return worst
+
+
 def grasp_distance_deviation(points: npt.ArrayLike, offsets: npt.ArrayLike) -> float:
     """Largest | |p_i - p_j| - |r_i - r_j| | over pairs of grasps [m] (0 for one grasp).
 
@@ -145,13 +176,5 @@ def grasp_distance_deviation(points: npt.ArrayLike, offsets: npt.ArrayLike) -> f
         points: End-effector positions, shape (n, 3) [m].
         offsets: The grasps' positions in the object, shape (n, 3) [m].
     """
-    ends, grasps = np.asarray(points, dtype=float).tolist(), np.asarray(offsets).tolist()
-    dist, n = math.dist, len(ends)
-    return max(
-        (
-            abs(dist(ends[i], ends[j]) - dist(grasps[i], grasps[j]))
-            for i in range(n)
-            for j in range(i + 1, n)
-        ),
-        default=0.0,
-    )
+    ends = np.asarray(points, dtype=float).reshape(-1, 3).tolist()
+    return GraspDistances(offsets).deviation(ends)

@@ -15,7 +15,6 @@ from collections.abc import Sequence
 from typing import NamedTuple, Protocol, runtime_checkable
 
 from multi.errors import InvalidTeam
-from multi.springs import grasp_distance_deviation
 from multi.team import Team
 from wmm_pin.kinematics import ee_frame_state
 from wmm_pin.plant import KinematicPlant, Plant, seeded
@@ -192,7 +191,7 @@ class KinematicTeamPlant:
             pose,
             forces,
             springs.stretch(forces, pose),
-            grasp_distance_deviation(points, team.offsets),
+            springs.distances.deviation(points),
             forces,
             forces,
         )
