@@ -10,6 +10,10 @@ Prints medians of:
   reference sampling included;
 - Scenario 2: a whole run at 1 ms, as ``wmm scenario 2`` does it.
 
+The measurements take turns batch by batch, so the ratios are of medians over the same stretch
+of time (measured one after the other, the ratio followed the machine's load: 9x and 15x in two
+runs a minute apart, the bare call 2.5 us in one and 1.35 us in the other).
+
 Usage: ``python benchmarks/control_step.py [--repeat N]``.
 """
 
@@ -28,15 +32,12 @@ from wmm_pin.sim import simulate
 from wmm_pin.trajectory import PostureTrajectory
 
 
-def per_call(fn, number: int, repeat: int) -> float:
-    """Median over ``repeat`` batches of the time of one call [s]."""
-    samples = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        for _ in range(number):
-            fn()
-        samples.append((time.perf_counter() - start) / number)
-    return statistics.median(samples)
+def batch(fn, number: int) -> float:
+    """The time of one call, averaged over one batch of ``number`` calls [s]."""
+    start = time.perf_counter()
+    for _ in range(number):
+        fn()
+    return (time.perf_counter() - start) / number
 
 
 def main() -> None:
@@ -89,21 +90,30 @@ def main() -> None:
             robot, SlidingModeTracker(robot), reference, duration=duration, initial_state=start
         )
 
-    t_bare = per_call(bare, 20000, args.repeat)
-    t_control = per_call(control, 20000, args.repeat)
     short, long = 2.0, 8.0
-    t_short = per_call(lambda: run(short), 1, args.repeat)
-    t_long = per_call(lambda: run(long), 1, args.repeat)
-    t_step = (t_long - t_short) / ((long - short) / 1e-3)
-    t_short = per_call(lambda: run(short, traj), 1, args.repeat)
-    t_long = per_call(lambda: run(long, traj), 1, args.repeat)
-    t_step_sampling = (t_long - t_short) / ((long - short) / 1e-3)
-    t_scenario = per_call(
-        lambda: simulate(robot, SlidingModeTracker(robot), traj, initial_state=start),
-        1,
-        args.repeat,
-    )
     steps = round((traj.duration + 2.0) / 1e-3)
+    # every measurement takes one batch in turn, so a change of load hits them alike (the
+    # ratios are of medians over the same stretch of time)
+    measurements = {
+        "bare": (bare, 20000),
+        "control": (control, 20000),
+        "short": (lambda: run(short), 1),
+        "long": (lambda: run(long), 1),
+        "short sampled": (lambda: run(short, traj), 1),
+        "long sampled": (lambda: run(long, traj), 1),
+        "scenario": (
+            lambda: simulate(robot, SlidingModeTracker(robot), traj, initial_state=start),
+            1,
+        ),
+    }
+    samples: dict[str, list[float]] = {name: [] for name in measurements}
+    for _ in range(args.repeat):
+        for name, (fn, number) in measurements.items():
+            samples[name].append(batch(fn, number))
+    median = {name: statistics.median(values) for name, values in samples.items()}
+    t_bare, t_control, t_scenario = median["bare"], median["control"], median["scenario"]
+    t_step = (median["long"] - median["short"]) / ((long - short) / 1e-3)
+    t_step_sampling = (median["long sampled"] - median["short sampled"]) / ((long - short) / 1e-3)
 
     print(f"{'measurement':<34}{'median':>12}{'ratio to bare':>16}")
     rows = [
