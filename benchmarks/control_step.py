@@ -40,6 +40,11 @@ def batch(fn, number: int) -> float:
     return (time.perf_counter() - start) / number
 
 
+def per_call(fn, number: int, repeat: int) -> float:
+    """Median over ``repeat`` batches of the time of one call [s] (``plant_step.py`` uses it)."""
+    return statistics.median(batch(fn, number) for _ in range(repeat))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=7, help="batches per measurement")
