@@ -32,7 +32,7 @@ def exact_solution(
     q: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
-    pairs: Sequence[tuple[float, float]] = (),
+    base_rows: Sequence[tuple[float, float]] = (),
     rows: np.ndarray | None = None,
 ) -> np.ndarray | None:
     """The minimiser of 1/2 x^T P x + q^T x when it meets every constraint, else None.
@@ -41,15 +41,15 @@ def exact_solution(
     solve); when it meets every constraint it is the constrained problem's solution too, so an
     iterative solver is only needed when one binds. The constraints, with ``lower`` and
     ``upper`` in this order: the bounds of x (its n first entries), one row c_0 x_0 + c_1 x_1
-    for each (c_0, c_1) of ``pairs`` (checked in floats), then ``rows @ x``; entries of the
+    for each (c_0, c_1) of ``base_rows`` (checked in floats), then ``rows @ x``; entries of the
     bounds past those rows are not looked at (rows the caller leaves zero and unbounded).
 
     Args:
         P: Cost Hessian, shape (n, n), symmetric.
         q: Cost gradient, shape (n,).
-        lower: Lower bounds, shape (n + len(pairs) + m,) or longer.
+        lower: Lower bounds, shape (n + len(base_rows) + m,) or longer.
         upper: Upper bounds, the same shape.
-        pairs: Rows of A that only involve x_0 and x_1 (a base's wheel speeds).
+        base_rows: Rows of A that only involve x_0 and x_1 (a base's wheel speeds).
         rows: The m rows after them, shape (m, n), or ``None`` for none.
 
     Returns:
@@ -61,7 +61,7 @@ def exact_solution(
     np.negative(x, out=x)
     values = x.tolist()
     x_0, x_1 = values[0], values[1]
-    for c_0, c_1 in pairs:
+    for c_0, c_1 in base_rows:
         values.append(c_0 * x_0 + c_1 * x_1)
     if rows is not None:
         values += (rows @ x).tolist()

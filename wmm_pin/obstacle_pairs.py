@@ -17,7 +17,8 @@ from wmm_pin.collision_model import CollisionModel
 from wmm_pin.obstacle_shapes import Obstacles
 from wmm_pin.state import State
 
-_REQUEST = coal.DistanceRequest()  # the defaults, as wmm_pin.proximity's
+#: coal's distance request of every pair (its defaults), shared with :mod:`wmm_pin.proximity`.
+DISTANCE_REQUEST = coal.DistanceRequest()
 
 
 def _within(bounds: np.ndarray, reach: float) -> tuple[list[float], list[int]]:
@@ -148,7 +149,7 @@ def visit_obstacles(
     worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
     kept: list[tuple[float, coal.DistanceResult, int, int, int]] = []  # (d, result, -1, own, other)
     computed = False
-    request = _REQUEST
+    request = DISTANCE_REQUEST
     for bound, pair in zip(bounds, pairs, strict=True):
         lower = bound - delta
         if lower >= reach or (len(worst) >= limit and lower >= -worst[0]):

@@ -21,7 +21,12 @@ import pinocchio as pin
 
 from wmm_pin.collision_model import CollisionModel
 from wmm_pin.contacts import Contact, Contacts
-from wmm_pin.obstacle_pairs import COHERENCE_MARGIN, obstacle_pairs, visit_obstacles
+from wmm_pin.obstacle_pairs import (
+    COHERENCE_MARGIN,
+    DISTANCE_REQUEST,
+    obstacle_pairs,
+    visit_obstacles,
+)
 from wmm_pin.obstacle_shapes import Obstacles, obstacle_shape, sphere_gaps
 
 __all__ = [
@@ -36,7 +41,6 @@ __all__ = [
 ]
 
 
-_REQUEST = coal.DistanceRequest()
 _RESULT = coal.DistanceResult()
 #: One result per candidate pair of a :func:`near_contacts` call (grown when needed), so that
 #: only the pairs kept have their witness points read.
@@ -49,7 +53,7 @@ def _distance(
 ) -> float:  # fmt: skip
     """Signed distance [m]; its witness points and normal stay in the module's result."""
     _RESULT.clear()  # coal keeps the smallest distance seen in a result: start afresh
-    return float(coal.distance(shape_a, pose_a, shape_b, pose_b, _REQUEST, _RESULT))
+    return float(coal.distance(shape_a, pose_a, shape_b, pose_b, DISTANCE_REQUEST, _RESULT))
 
 
 def _witness() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -184,7 +188,7 @@ def _visit(
     targets += [(peer.shapes, peer.poses, len(peer)) for peer in peers]
     worst: list[float] = []
     kept: list[tuple[float, coal.DistanceResult, int, int, int]] = []
-    distance, request = coal.distance, _REQUEST
+    distance, request = coal.distance, DISTANCE_REQUEST
     for k, (lower, p, pair) in enumerate(zip(bounds, groups, pairs, strict=True)):
         if len(worst) >= limit and lower >= -worst[0]:
             break  # no pair left can be among the closest ``limit``

@@ -94,15 +94,15 @@ def test_exact_solution_checks_bounds_pair_rows_and_dense_rows(rng):
     p = root @ root.T + np.eye(n)
     q = rng.normal(size=n)
     x = np.linalg.solve(p, -q)
-    pairs = ((1.0, -2.0), (1.0, 2.0))
+    base_rows = ((1.0, -2.0), (1.0, 2.0))
     rows = rng.normal(size=(2, n))
     values = np.concatenate([x, [x[0] - 2 * x[1], x[0] + 2 * x[1]], rows @ x])
     lower, upper = values - 0.1, values + 0.1
-    np.testing.assert_allclose(exact_solution(p, q, lower, upper, pairs, rows), x, atol=1e-12)
+    np.testing.assert_allclose(exact_solution(p, q, lower, upper, base_rows, rows), x, atol=1e-12)
     for row in range(values.shape[0]):  # each kind of row can bind on either side
         for side in (lower, upper):
             moved = side.copy()
             moved[row] = values[row] + (0.05 if side is lower else -0.05)
             bounds = (moved, upper) if side is lower else (lower, moved)
-            assert exact_solution(p, q, *bounds, pairs, rows) is None
-    assert exact_solution(-p, q, lower, upper, pairs, rows) is None  # not positive definite
+            assert exact_solution(p, q, *bounds, base_rows, rows) is None
+    assert exact_solution(-p, q, lower, upper, base_rows, rows) is None  # not positive definite
