@@ -10,7 +10,6 @@ and internal forces), :class:`KinematicTeamPlant`, :func:`simulate_team` and :fu
 from multi.centralised import CentralGains, CentralisedCoordinator
 from multi.coordination import Coordinator, CoordinatorSignals, SlowingLaw
 from multi.decentralised import DecentralisedCoordinator
-from multi.errors import DuplicateGrasp, EmptyTeam, GraspOutOfReach, InvalidTeam, NoGrasps
 from multi.object_path import LinePath2, ObjectReference, ObjectTrajectory, SCurvePath
 from multi.payload import Grasp, Payload
 from multi.springs import GraspSprings
@@ -18,6 +17,7 @@ from multi.team import Team
 from multi.team_log import CoordinatorLog, ObjectLog, TeamLog, team_metrics
 from multi.team_plant import KinematicTeamPlant, ObjectState, TeamPlant
 from multi.team_sim import TeamStepRecord, simulate_team
+from wmm_pin.errors import DuplicateGrasp, EmptyTeam, GraspOutOfReach, InvalidTeam, NoGrasps
 
 __all__ = [
     "CentralGains",

@@ -32,9 +32,9 @@ import scipy.sparse as sparse
 from controllers.distance_limit import CollisionAvoidance
 from controllers.qp import OSQP_INFINITY, FixedPatternQP
 from multi.coordination import ObjectLoop, SlowingLaw
-from multi.errors import InvalidTeam
 from multi.pair_rows import fill_pair_rows, pair_row_count
 from multi.team import Team
+from wmm_pin.errors import InvalidTeam
 from wmm_pin.geometry import require_non_negative, require_positive
 from wmm_pin.state import Command, State
 

@@ -39,9 +39,9 @@ from typing import NamedTuple, Protocol, runtime_checkable
 import numpy as np
 
 from controllers.distance_limit import CollisionAvoidance
-from multi.errors import InvalidTeam
 from multi.object_path import ObjectReference
 from multi.team import Team
+from wmm_pin.errors import InvalidTeam
 from wmm_pin.geometry import require_positive
 from wmm_pin.kinematics import FrameState, arm_reach, ee_frame_state
 from wmm_pin.robot import WMM

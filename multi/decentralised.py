@@ -31,8 +31,8 @@ from controllers.distance_limit import CollisionAvoidance
 from controllers.task_space import TaskSpaceTracker
 from controllers.task_space_gains import TaskSpaceGains
 from multi.coordination import ObjectLoop, SlowingLaw
-from multi.errors import InvalidTeam
 from multi.team import Team
+from wmm_pin.errors import InvalidTeam
 from wmm_pin.geometry import require_positive
 from wmm_pin.reference import EEReference
 from wmm_pin.state import Command, State

@@ -30,9 +30,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from multi.errors import InvalidTeam
 from multi.team import Team
 from multi.team_plant import ObjectState, robot_options
+from wmm_pin.errors import InvalidTeam
 from wmm_pin.kinematics import ee_position
 from wmm_pin.physics import PhysicsOptions, require_mujoco
 from wmm_pin.plant import seeded

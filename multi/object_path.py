@@ -31,9 +31,8 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from multi.errors import InvalidTeam
 from wmm_pin.ee_paths import TimingLaw
-from wmm_pin.errors import InvalidParameter
+from wmm_pin.errors import InvalidParameter, InvalidTeam
 from wmm_pin.geometry import require_finite as _finite
 from wmm_pin.geometry import require_positive as _positive
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from multi.errors import DuplicateGrasp, InvalidTeam, NoGrasps
+from wmm_pin.errors import DuplicateGrasp, InvalidTeam, NoGrasps
 
 #: Shapes a payload is drawn as.
 SHAPES = ("bar", "plate", "box")

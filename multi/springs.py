@@ -32,7 +32,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from multi.errors import InvalidTeam
+from wmm_pin.errors import InvalidTeam
 
 #: Default grasp stiffness [N/m].
 DEFAULT_STIFFNESS = 1e4

@@ -16,11 +16,16 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from multi.errors import DuplicateGrasp, EmptyTeam, GraspOutOfReach, InvalidTeam
 from multi.object_path import ObjectTrajectory
 from multi.payload import Payload, transform_points
 from multi.springs import DEFAULT_STIFFNESS, GraspSprings, stiffness_array
-from wmm_pin.errors import UnreachableTarget
+from wmm_pin.errors import (
+    DuplicateGrasp,
+    EmptyTeam,
+    GraspOutOfReach,
+    InvalidTeam,
+    UnreachableTarget,
+)
 from wmm_pin.kinematics import base_pose_for, ee_jacobian, ee_position, reachable
 from wmm_pin.robot import WMM
 from wmm_pin.state import State

@@ -14,8 +14,8 @@ import math
 from collections.abc import Sequence
 from typing import NamedTuple, Protocol, runtime_checkable
 
-from multi.errors import InvalidTeam
 from multi.team import Team
+from wmm_pin.errors import InvalidTeam
 from wmm_pin.kinematics import ee_frame_state
 from wmm_pin.plant import KinematicPlant, Plant, seeded
 from wmm_pin.sim_options import SimOptions

@@ -17,11 +17,10 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from multi.coordination import Coordinator, CoordinatorSignals
-from multi.errors import InvalidTeam
 from multi.team import Team
 from multi.team_log import CoordinatorLog, ObjectLog, TeamLog
 from multi.team_plant import KinematicTeamPlant, ObjectState, TeamPlant
-from wmm_pin.errors import SimulationError, WmmError
+from wmm_pin.errors import InvalidTeam, SimulationError, WmmError
 from wmm_pin.geometry import require_positive
 from wmm_pin.plant import unapplied
 from wmm_pin.recorder import Recorder

@@ -1,6 +1,6 @@
 """The exception tree of wmm-pin: every error it raises on purpose is a :class:`WmmError`.
 
-Team errors (:mod:`multi.errors`) derive from these. Messages name the field at fault and never
+Team input gets :class:`InvalidTeam` and its kinds. Messages name the field at fault and never
 quote the content of a file they reject.
 """
 
@@ -183,3 +183,23 @@ class CollisionError(WmmError):
             f"collision at t = {t:.3f} s: {pair} overlap by {-distance * 1e3:.1f} mm "
             "although avoidance is on"
         )
+
+
+class InvalidTeam(InvalidParameter):
+    """A team, payload or grasp assignment that cannot run (``field`` names what is wrong)."""
+
+
+class EmptyTeam(InvalidTeam):
+    """A team without robots."""
+
+
+class NoGrasps(InvalidTeam):
+    """A payload without grasp frames."""
+
+
+class DuplicateGrasp(InvalidTeam):
+    """Two grasps at one place, two grasps with one name, or two robots on one grasp."""
+
+
+class GraspOutOfReach(InvalidTeam, UnreachableTarget):
+    """A grasp that its robot cannot reach at the start."""

@@ -123,7 +123,7 @@ def test_vanishing_limits_are_infeasible(limits, message):
 
 
 def test_a_team_of_too_many_robots(tmp_path):
-    from multi.errors import InvalidTeam
+    from wmm_pin.errors import InvalidTeam
     from wmm_pin.experiments.schema import MAX_ROBOTS
 
     path = tmp_path / "team.toml"

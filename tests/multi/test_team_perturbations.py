@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from multi.errors import InvalidTeam
 from multi.team_log import METRIC_KEYS, TeamLog
 from wmm_pin.cli import main
+from wmm_pin.errors import InvalidTeam
 from wmm_pin.experiments import PerRobot, experiment_from_dict, run_experiment
 
 #: A short team run: two compact arms carry a bar 1 m along a line (1.5 s at 10 ms).

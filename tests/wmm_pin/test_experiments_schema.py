@@ -10,8 +10,8 @@ import pytest
 
 from controllers.sliding_mode import SlidingModeGains
 from controllers.task_space_gains import TaskSpaceGains
-from multi.errors import InvalidTeam
 from wmm_pin import InvalidParameter, urdf_path
+from wmm_pin.errors import InvalidTeam
 from wmm_pin.experiments import SCHEMAS, experiment_from_dict, load_experiment
 from wmm_pin.experiments.docs import schema_markdown
 from wmm_pin.experiments.schema import REQUIRED, Key

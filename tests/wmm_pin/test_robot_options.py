@@ -6,11 +6,11 @@ import json
 
 import pytest
 
-from multi.errors import InvalidTeam
 from tests.real_robots import REAL_ROBOTS
 from wmm_pin import FrameNotFound, URDFNotFound, urdf_path
 from wmm_pin.arms import resolve_robot
 from wmm_pin.cli import main
+from wmm_pin.errors import InvalidTeam
 from wmm_pin.experiments import experiment_from_dict
 from wmm_pin.experiments.robots import build_robot
 from wmm_pin.experiments.schema import ROBOT_OPTIONS, TEAM

@@ -19,9 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from multi.errors import InvalidTeam
 from wmm_pin.config import read_toml
-from wmm_pin.errors import InvalidParameter
+from wmm_pin.errors import InvalidParameter, InvalidTeam
 from wmm_pin.experiments.keys import REQUIRED, Key, Schema
 from wmm_pin.experiments.schema import KINDS, SCHEMAS
 from wmm_pin.experiments.values import Choice, Names, Numbers, Text
@@ -147,7 +146,7 @@ def load_experiment(path: str | Path, kind: str | None = None) -> Experiment:
 
     Raises:
         InvalidParameter: The file is missing or not TOML, or a section, key or value is wrong
-            (the message names it); :class:`~multi.errors.InvalidTeam` for a team file.
+            (the message names it); :class:`~wmm_pin.errors.InvalidTeam` for a team file.
     """
     path = Path(path)
     error = InvalidTeam if kind == "team" else InvalidParameter
