@@ -25,7 +25,6 @@ import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from scipy.optimize import minimize
 
 from wmm_pin.errors import InfeasibleTrajectory, InvalidParameter
 from wmm_pin.quintic_path import HERMITE_BASIS, QuinticPath, control_points
@@ -114,6 +113,9 @@ def least_time_path(
         if not (slowest > 1e-3 * chord and math.isfinite(length + kmax)):
             return math.inf
         return duration(length, max(kmax, 1e-12))
+
+    # imported here: scipy.optimize takes half a second to import, and only this search needs it
+    from scipy.optimize import minimize
 
     k = math.log(reference.tangents[0] / chord)
     result = minimize(
