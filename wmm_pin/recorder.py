@@ -10,6 +10,7 @@ once (:mod:`wmm_pin.batch_kinematics`).
 from __future__ import annotations
 
 import itertools
+import struct
 from collections.abc import Sequence
 
 import numpy as np
@@ -125,10 +126,15 @@ class Recorder:
 def _floats(rows: Sequence[Sequence[float]], n: int, width: int) -> np.ndarray:
     """``n`` rows of ``width`` floats (the tuples a loop recorded) as one (n, width) array.
 
-    Read as one flat stream: about 60 % of the cost of ``np.array`` over the tuples.
+    Each row is packed to bytes in C and the bytes joined: about a third of the cost of reading
+    the rows as one stream of floats, a fifth of ``np.array`` over the tuples.
     """
-    flat = np.fromiter(itertools.chain.from_iterable(rows), float, n * width)
-    return flat.reshape(n, width)
+    pack = struct.Struct(f"={width}d").pack
+    try:
+        data = b"".join(itertools.starmap(pack, rows))
+    except struct.error:  # a row of another width: numpy says which
+        return np.array(rows, dtype=float).reshape(n, width)
+    return np.frombuffer(bytearray(data)).reshape(n, width)
 
 
 def _vectors(rows: list[np.ndarray], n: int, width: int) -> np.ndarray:
