@@ -122,7 +122,7 @@ class SlidingModeTracker:
         self._arm_shape = (n,)
         self._frozen = frozen_floats(n)
         limits = robot.qdot_max.tolist(), robot.q_lower.tolist(), robot.q_upper.tolist()
-        self._joint_limits = tuple(zip(*limits, strict=True))  # (rate, lower, upper) per joint
+        self._joint_limits = limits  # (rates, lowers, uppers), a list of floats each
         self.v = 0.0
         self.w = 0.0
         self._dv = 0.0  # integrated feedback part of v: v = v_d + _dv
@@ -151,6 +151,7 @@ class SlidingModeTracker:
             g.yaw_accel_max, base.half_track, base.wheel_radius * g.wheel_accel_max,
             g.reverse_max, g.speed_max,
         )  # fmt: skip
+        self._rim_speed = base.wheel_radius * base.max_wheel_speed
         self._joint_gains = (g.gamma_theta, g.p_theta, g.q_theta, g.boundary_theta)
 
     def reset(self, state: State, reference: Reference, v: float = 0.0, w: float = 0.0) -> None:
@@ -174,13 +175,6 @@ class SlidingModeTracker:
         """The joint rates at the start of the next period (the integrator state), (n_arm,)."""
         return np.array(self._qdot)
 
-    def base_errors(self, state: State, ref: PostureReference) -> tuple[float, float, float]:
-        """(x_e, y_e, phi_e) of ``state`` against ``ref``, phi_e wrapped to [-pi, pi)."""
-        c, s = math.cos(ref.phi), math.sin(ref.phi)
-        dx, dy = state.x - ref.x, state.y - ref.y
-        phi_e = wrap_angle(state.phi - ref.phi)
-        return c * dx + s * dy, -s * dx + c * dy, phi_e
-
     def command(self, t: float, state: State, reference: Reference) -> Command:
         """The (v, w, qdot) to hold over the next period.
 
@@ -193,7 +187,12 @@ class SlidingModeTracker:
         (gamma_x, gamma_y, gamma_0, sign_width, band, p_x, q_x, boundary, p_y, q_y, authority,
          damping, accel_max, reverse_max, speed_max, paper_sigma, rows) = self._law  # fmt: skip
         v_d, vd_dot, w_d, wd_dot = ref.v, ref.v_dot, ref.w, ref.w_dot
-        x_e, y_e, phi_e = self.base_errors(state, ref)
+        # the errors in the desired frame (x_e, y_e, phi_e), phi_e wrapped to [-pi, pi)
+        phi_d = ref.phi
+        cd, sd = math.cos(phi_d), math.sin(phi_d)
+        dx, dy = state.x - ref.x, state.y - ref.y
+        x_e, y_e = cd * dx + sd * dy, -sd * dx + cd * dy
+        phi_e = wrap_angle(state.phi - phi_d)
         v = v_d + self._dv  # the speed now
         c, s = math.cos(phi_e), math.sin(phi_e)
         xe_dot = v * c - v_d + w_d * y_e
@@ -279,7 +278,7 @@ class SlidingModeTracker:
         w_new = self.w + 0.5 * h * w_dot
         self._dv += feedback * h
         self.w += h * w_dot
-        ratio = self.robot.base.wheel_speed_ratio(v_new, w_new)
+        ratio = (abs(v_new) + half_track * abs(w_new)) / self._rim_speed
         self.saturated = ratio > 1.0
         if self.saturated:
             # anti-windup: the speeds reached are the ones sent
@@ -294,26 +293,33 @@ class SlidingModeTracker:
     ) -> tuple[np.ndarray, tuple[float, ...]]:
         """The joint rates to send and the diagnostics (s1, s2, s_theta...)."""
         # Plain floats: for a handful of joints this is several times faster than numpy.
-        h = self.period
-        gt, pt, qt, width = self._joint_gains
-        half_h = 0.5 * h
-        sent, speeds, integrals, sliding = [], [], [], [s1, s2]
+        ref_q, ref_qdot, ref_qddot = ref.q, ref.qdot, ref.qddot
         shape = self._arm_shape
-        if not (ref.q.shape == shape and ref.qdot.shape == shape and ref.qddot.shape == shape):
+        if not (ref_q.shape == shape and ref_qdot.shape == shape and ref_qddot.shape == shape):
             raise InvalidParameter(
                 "reference.q", f"the reference's arm rows must have {shape[0]} entries each"
             )
         if q.shape != shape:
             raise InvalidParameter("state.q", f"has {q.shape[0]} entries, the arm {shape[0]}")
+        h = self.period
+        gt, pt, qt, width = self._joint_gains
+        half_h = 0.5 * h
+        sent: list[float] = []
+        speeds: list[float] = []
+        integrals: list[float] = []
+        sliding = [s1, s2]
+        rates_max, lowers, uppers = self._joint_limits
         # every size checked: a plain zip, cheaper than a strict one
-        for qi, qref, qdi, qddi, now, dq, (vmax, lower, upper) in zip(
+        for qi, qref, qdi, qddi, now, dq, vmax, lower, upper in zip(
             q.tolist(),
-            ref.q.tolist(),
-            ref.qdot.tolist(),
-            ref.qddot.tolist(),
+            ref_q.tolist(),
+            ref_qdot.tolist(),
+            ref_qddot.tolist(),
             self._qdot,
             self._dq,
-            self._joint_limits,
+            rates_max,
+            lowers,
+            uppers,
             strict=False,
         ):
             e = qi - qref
