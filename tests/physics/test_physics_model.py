@@ -7,6 +7,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from _robots import shifted_paper_robot
 
 from wmm_pin import WMM, State, urdf_path
 from wmm_pin.errors import PhysicsModelError
@@ -21,12 +22,17 @@ def world_of(robot, physics=None):
     return World([robot_spec(robot, physics)], physics)
 
 
-@pytest.mark.parametrize("name", ["paper", "panda"])
+@pytest.mark.parametrize("name", ["paper", "panda", "shifted"])
 def test_the_end_effector_is_where_pinocchio_puts_it(name):
-    """Same URDF, two engines: MuJoCo's end-effector site against Pinocchio's frame."""
-    robot = (
-        WMM.paper() if name == "paper" else WMM.mount("panda", locked={"panda_finger_joint1": 0.03})
-    )
+    """Same URDF, two engines: MuJoCo's end-effector site against Pinocchio's frame.
+
+    The shifted robot's root link is 0.1 m behind its base frame: the world places the root body
+    so that the base frame is at the state's pose.
+    """
+    if name == "panda":
+        robot = WMM.mount("panda", locked={"panda_finger_joint1": 0.03})
+    else:
+        robot = WMM.paper() if name == "paper" else shifted_paper_robot()
     world = world_of(robot)
     rng = np.random.default_rng(3)
     lower = np.where(np.isfinite(robot.q_lower), robot.q_lower, -np.pi)

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from _robots import shifted_paper_robot
 
 from multi.mujoco_team_plant import MujocoTeamPlant
 from multi.object_path import LinePath2, ObjectTrajectory
@@ -27,8 +28,12 @@ GRAVITY = 9.81
 
 @pytest.fixture(scope="module")
 def robots():
-    """The paper's robot, and the compact arm on the default mobile base."""
-    return {"paper": WMM.paper(), "mobile": WMM.mount(urdf_path("compact_arm"))}
+    """The paper's robot, the compact arm on the default mobile base, the shifted paper robot."""
+    return {
+        "paper": WMM.paper(),
+        "mobile": WMM.mount(urdf_path("compact_arm")),
+        "shifted": shifted_paper_robot(),
+    }
 
 
 def hold(plant, command, seconds, dt=1e-3):
@@ -36,7 +41,7 @@ def hold(plant, command, seconds, dt=1e-3):
         plant.step(command, dt)
 
 
-@pytest.mark.parametrize("name", ["paper", "mobile"])
+@pytest.mark.parametrize("name", ["paper", "mobile", "shifted"])
 def test_is_a_plant_and_starts_at_rest_where_placed(robots, name):
     robot = robots[name]
     plant = MujocoPlant(robot)
@@ -69,7 +74,7 @@ def test_equal_wheel_speeds_drive_at_r_w(robots, name):
     assert abs(after.phi - before.phi) < 1e-3
 
 
-@pytest.mark.parametrize("name", ["paper", "mobile"])
+@pytest.mark.parametrize("name", ["paper", "mobile", "shifted"])
 def test_opposite_wheel_speeds_turn_at_r_w_over_b(robots, name):
     robot = robots[name]
     r, b = robot.base.wheel_radius, robot.base.half_track
@@ -82,6 +87,8 @@ def test_opposite_wheel_speeds_turn_at_r_w_over_b(robots, name):
     hold(plant, command, 0.5)
     rate = (plant.state.phi - before.phi) / 0.5
     assert rate == pytest.approx(r * wheel / b, rel=0.02)  # the issue's 2 %
+    # the base frame, under the axle centre, turns on the spot (the shifted robot's root link
+    # swings on a 0.1 m circle round it)
     assert math.hypot(plant.state.x - before.x, plant.state.y - before.y) < 0.01
 
 

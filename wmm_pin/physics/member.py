@@ -112,6 +112,8 @@ class WorldRobot:
         ids = world.robots[index]
         self._qpos, self._qvel = world.data.qpos, world.data.qvel
         self._read_at = ids.positions
+        #: The root body's origin in the base frame, (x, y) [m] (the free joint moves the root).
+        self._root_offset = parts.root_offset[:2]
         self._wheel_v = (int(ids.wheel_v[0]), int(ids.wheel_v[1]))
         self._arm_shape = (robot.n_arm,)
         self._wheel_zero = [0.0, 0.0]
@@ -274,6 +276,10 @@ class WorldRobot:
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         previous = self.state.phi
         phi = previous + math.remainder(yaw - previous, 2.0 * math.pi)  # unwrapped
+        ox, oy = self._root_offset
+        if ox or oy:  # the root body's origin is off the base frame's
+            c, s = math.cos(yaw), math.sin(yaw)
+            x, y = x - (c * ox - s * oy), y - (s * ox + c * oy)
         if not math.isfinite(x + y + phi + left + right + sum(arm)):
             raise PhysicsModelError("the physics simulation became non-finite")
         values.setflags(write=False)  # the state's q is a view of it

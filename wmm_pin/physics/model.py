@@ -72,6 +72,8 @@ class RobotParts:
         casters: How many casters the model has, and where they come from.
         arm_servo: ``"position"`` or ``"velocity"`` (:attr:`PhysicsOptions.arm_servo`).
         gravity_compensation: Whether the arm servos add the arm's gravity torques.
+        root_offset: The root body's origin in the base frame (``WMM.root_to_base``), (x, y, z)
+            [m]: the free joint moves the root body, the plant reads and places the base frame.
     """
 
     root: str
@@ -87,6 +89,7 @@ class RobotParts:
     casters: str
     arm_servo: str
     gravity_compensation: bool
+    root_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def describe(self) -> dict:
         """Gains, limits and casters, JSON-serialisable."""
@@ -144,6 +147,7 @@ def robot_spec(robot: WMM, physics: PhysicsOptions) -> tuple[mujoco.MjSpec, Robo
         ee_site="ee_site", wheel_kp=wheel_kp, wheel_kv=wheel_kv, wheel_effort=wheel_effort,
         arm_kp=kp, arm_kv=kv, arm_effort=effort, casters=casters, arm_servo=physics.arm_servo,
         gravity_compensation=physics.gravity_compensation,
+        root_offset=tuple(robot.root_to_base[:3, 3].tolist()),
     )  # fmt: skip
     return spec, parts
 

@@ -140,16 +140,19 @@ class World:
         mujoco.mj_resetData(self.model, self.data)
 
     def place_robot(self, index: int, pose: tuple[float, float, float], q: np.ndarray) -> None:
-        """Put robot ``index`` at the base pose (x, y, phi) [m, rad] with its arm at ``q``, at rest.
+        """Put robot ``index``'s base frame at (x, y, phi) [m, rad] with its arm at ``q``, at rest.
 
-        Wheel angles start at 0; call :meth:`forward` after placing.
+        The free joint moves the root body, which sits at ``root_offset`` in the base frame (on
+        the floor under the wheel axle). Wheel angles start at 0; call :meth:`forward` after.
         """
         ids, d = self.robots[index], self.data
         x, y, phi = pose
+        ox, oy, oz = self.parts[index].root_offset
+        c, s = math.cos(phi), math.sin(phi)
         d.qpos[ids.free_q : ids.free_q + 7] = (
-            x,
-            y,
-            0.0,
+            x + c * ox - s * oy,
+            y + s * ox + c * oy,
+            oz,
             math.cos(phi / 2),
             0.0,
             0.0,
