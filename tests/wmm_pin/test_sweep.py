@@ -227,6 +227,16 @@ def test_sweep_report(pool_results, tmp_path):
     converged = [r for r in records if r["metrics"]["time_to_1cm_s"] is not None]
     assert summary["converged_1cm_fraction"] == len(converged) / 20
     assert f"converged to 1 cm: {len(converged)} (" in result.stdout
+    # the text gives each metric's spread over the runs, computed here from the records
+    peaks = np.array([r["metrics"]["peak_w"] for r in records])
+    rows = [line.split() for line in result.stdout.splitlines()]
+    row = next(r for r in rows if r[:1] == ["peak_w"])
+    assert row[1] == "20"
+    np.testing.assert_allclose(
+        [float(v) for v in row[2:5]],
+        [np.median(peaks), np.percentile(peaks, 95.0), peaks.max()],
+        rtol=1e-3,
+    )
     for name in ("convergence.png", "time_to_1mm.png"):
         assert (pool_results / name).stat().st_size > 10_000
     # the amplitudes drawn lie in the ranges asked for

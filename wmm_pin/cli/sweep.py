@@ -176,7 +176,9 @@ def _percent(value: float | None) -> str:
 
 
 def format_summary(summary: dict) -> str:
-    """The summary as a text table."""
+    """The summary as a text table: convergence, by disturbance, and each metric's spread."""
+    from wmm_pin.sweep.results import DISTRIBUTION_KEYS
+
     median = summary["time_to_1mm_s_median"]
     lines = [
         f"runs {summary['runs']}  ok {summary['ok']}  failed {summary['failed']}",
@@ -193,4 +195,15 @@ def format_summary(summary: dict) -> str:
             f"{_percent(row['converged_1cm_fraction']):>7}  "
             f"{_percent(row['converged_1mm_fraction']):>7}"
         )
+    header = f"{'runs':>6}  {'median':>10}  {'p95':>10}  {'max':>10}"
+    lines += ["", f"{'metric, over the ok runs':>24}  {header}"]
+    for key in DISTRIBUTION_KEYS:
+        spread = summary.get(key)
+        if spread is None:
+            lines.append(f"{key:>24}  {0:>6}  {'-':>10}  {'-':>10}  {'-':>10}")
+        else:
+            lines.append(
+                f"{key:>24}  {spread['runs']:>6}  {spread['median']:>10.4g}  "
+                f"{spread['p95']:>10.4g}  {spread['max']:>10.4g}"
+            )
     return "\n".join(lines)
