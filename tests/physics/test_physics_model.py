@@ -161,3 +161,19 @@ def test_a_robot_with_nothing_but_wheels_is_a_named_error():
     )
     with pytest.raises(PhysicsModelError, match="no caster to stand on"):
         MujocoPlant(WMM.from_urdf_string(xml, "tool"))
+
+
+def test_mujoco_s_warnings_go_to_the_log_not_to_a_file(tmp_path, monkeypatch, caplog):
+    """Published, Stretch's gripper joints have equal limits: MuJoCo warns while compiling."""
+    from real_robots import FIXTURES
+
+    monkeypatch.chdir(tmp_path)
+    robot = WMM.from_urdf(
+        FIXTURES / "stretch3" / "stretch_description_SE3_eoa_wrist_dw3_tool_sg3.urdf"
+    )
+    previous = mujoco.get_mju_user_warning()
+    with caplog.at_level("DEBUG", logger="wmm_pin.physics"):
+        MujocoPlant(robot)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert any("equal lower and upper limits" in r.getMessage() for r in caplog.records)
+    assert mujoco.get_mju_user_warning() is previous

@@ -8,10 +8,12 @@ unicycle's v = r w and w_z = r (w_R - w_L) / (2 b) (eq. 15 inverted), and m g fo
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
 from _robots import shifted_paper_robot
+from real_robots import FIXTURES
 
 from multi.mujoco_team_plant import MujocoTeamPlant
 from multi.object_path import LinePath2, ObjectTrajectory
@@ -33,6 +35,10 @@ def robots():
         "paper": WMM.paper(),
         "mobile": WMM.mount(urdf_path("compact_arm")),
         "shifted": shifted_paper_robot(),
+        "create3": WMM.from_urdf(FIXTURES / "locobot" / "locobot_wx250s_create3.urdf"),
+        "stretch": WMM.from_urdf(
+            FIXTURES / "stretch3" / "stretch_description_SE3_eoa_wrist_dw3_tool_sg3.urdf"
+        ),
     }
 
 
@@ -55,7 +61,7 @@ def test_is_a_plant_and_starts_at_rest_where_placed(robots, name):
     assert plant.describe()["plant"] == "mujoco"
 
 
-@pytest.mark.parametrize("name", ["paper", "mobile"])
+@pytest.mark.parametrize("name", ["paper", "mobile", "create3", "stretch"])
 def test_equal_wheel_speeds_drive_at_r_w(robots, name):
     robot = robots[name]
     r = robot.base.wheel_radius
@@ -90,6 +96,40 @@ def test_opposite_wheel_speeds_turn_at_r_w_over_b(robots, name):
     # the base frame, under the axle centre, turns on the spot (the shifted robot's root link
     # swings on a 0.1 m circle round it)
     assert math.hypot(plant.state.x - before.x, plant.state.y - before.y) < 0.01
+
+
+def wheel_loads(plant) -> list[float]:
+    """The floor's normal force on each drive wheel now [N] (MuJoCo's contact forces)."""
+    import mujoco
+
+    model, data = plant.world.model, plant.world.data
+    wheels = {f"r0/{plant.robot.info.joints[w.joint].child}" for w in plant.robot.wheels}
+    loads = dict.fromkeys(sorted(wheels), 0.0)
+    force = np.zeros(6)
+    for i in range(data.ncon):
+        contact = data.contact[i]
+        for geom in (contact.geom1, contact.geom2):
+            body = model.body(model.geom_bodyid[geom]).name
+            if body in loads:
+                mujoco.mj_contactForce(model, data, i, force)
+                loads[body] += force[0]
+    return list(loads.values())
+
+
+@pytest.mark.parametrize("name", ["create3", "stretch"])
+def test_real_robots_stand_on_their_drive_wheels(robots, name):
+    """As published, a Create 3's front caster reaches 2.2 mm below the wheels and lifts them;
+    Stretch carries a 100 kg ground plate fixed beside its base, which tips it onto one wheel.
+    The physics model shrinks the caster to the floor and leaves the plate's mass out."""
+    robot = robots[name]
+    plant = MujocoPlant(robot)
+    plant.reset(robot.ready_state())
+    weight = float(plant.world.model.body_mass.sum()) * GRAVITY
+    assert plant.tilt() < 0.01
+    assert min(wheel_loads(plant)) > 0.1 * weight  # each wheel carries a share of the weight
+    if name == "stretch":  # the published masses less the plate's (and MuJoCo's lower bounds)
+        published = sum(float(m) for m in re.findall(r'<mass value="([^"]+)"', robot.info.xml))
+        assert weight / GRAVITY == pytest.approx(published - 100.0, abs=0.05)
 
 
 @pytest.mark.parametrize("name", ["paper", "mobile"])

@@ -8,13 +8,15 @@ MuJoCo parses the URDF (parsing opens no file); the model is then edited before 
 - **Collisions.** Only the wheels, the casters and the base link's primitive collision shapes
   (a chassis box) touch anything, and only the floor. A wheel collides as a sphere of the wheel
   radius (or the URDF's cylinder, :attr:`PhysicsOptions.wheel_shape`), a caster as a frictionless
-  shape (:mod:`wmm_pin.physics.support`). The arm collides with nothing. Every other shape,
-  every mesh, texture and material is deleted before compiling, so MuJoCo opens no file a robot
-  description names.
+  shape that reaches the floor and no lower (:mod:`wmm_pin.physics.support`). The arm collides
+  with nothing. Every other shape, every mesh, texture and material is deleted before
+  compiling, so MuJoCo opens no file a robot description names.
 - **Inertias** are the URDF's ``<inertial>`` elements only (never computed from shapes). A link
   without one has no mass; MuJoCo needs a positive mass and inertia on a moving link, so every
   link is raised to at least :data:`MIN_MASS` and :data:`MIN_INERTIA` (MuJoCo's ``boundmass``,
-  ``boundinertia``), and inertias that break the triangle inequality are balanced.
+  ``boundinertia``), and inertias that break the triangle inequality are balanced. A link fixed
+  to the base with its centre of mass below the floor (Stretch's 100 kg ``link_ground``, a
+  ground plate) is no part of a robot that stands on it: its mass is left out, with a warning.
 - **Actuators.** Each wheel has a PI velocity servo (MuJoCo's ``pid`` actuator on the
   integrated speed setpoint and the speed) limited to its torque limit; each arm joint a servo
   (position, velocity and a gravity feed-forward torque) limited to its URDF effort. Gains come
@@ -25,6 +27,8 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import mujoco
@@ -33,7 +37,7 @@ import pinocchio as pin
 
 from wmm_pin.errors import PhysicsModelError
 from wmm_pin.physics.options import PhysicsOptions
-from wmm_pin.physics.support import added_casters, caster_links
+from wmm_pin.physics.support import added_casters, caster_links, floor_radius, neutral_placements
 from wmm_pin.robot import WMM
 
 logger = logging.getLogger(__name__)
@@ -104,6 +108,17 @@ class RobotParts:
         }
 
 
+@contextmanager
+def logged_warnings() -> Iterator[None]:
+    """MuJoCo's warnings go to the log (debug) in the block, not to ``./MUJOCO_LOG.TXT``."""
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda message: logger.debug("MuJoCo: %s", message))
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
 def configure(spec: mujoco.MjSpec) -> None:
     """The compiler settings every spec of a physics model gets (see the module docstring)."""
     compiler = spec.compiler
@@ -122,7 +137,8 @@ def robot_spec(robot: WMM, physics: PhysicsOptions) -> tuple[mujoco.MjSpec, Robo
             to stand on.
     """
     try:
-        spec = mujoco.MjSpec.from_string(robot.info.xml)
+        with logged_warnings():
+            spec = mujoco.MjSpec.from_string(robot.info.xml)
     except ValueError as exc:
         logger.debug("MuJoCo's URDF parser: %s", exc)
         raise PhysicsModelError(f"{robot.source}: MuJoCo cannot read the URDF") from None
@@ -132,7 +148,9 @@ def robot_spec(robot: WMM, physics: PhysicsOptions) -> tuple[mujoco.MjSpec, Robo
     wheels = (robot.wheels[0].joint, robot.wheels[1].joint)
     kept = set(wheels) | set(robot.arm_joints)
     _weld_locked(spec, robot, kept)
-    casters = _collisions(spec, robot, wheels, physics)
+    placements = neutral_placements(robot)
+    _drop_mass_below_floor(spec, robot, placements)
+    casters = _collisions(spec, robot, wheels, physics, placements)
     root = spec.body(robot.info.root)
     root.add_freejoint(name="root")
     ee_body = (
@@ -185,7 +203,11 @@ def _weld_locked(spec: mujoco.MjSpec, robot: WMM, kept: set[str]) -> None:
 
 
 def _collisions(
-    spec: mujoco.MjSpec, robot: WMM, wheels: tuple[str, ...], physics: PhysicsOptions
+    spec: mujoco.MjSpec,
+    robot: WMM,
+    wheels: tuple[str, ...],
+    physics: PhysicsOptions,
+    placements: dict[str, pin.SE3],
 ) -> str:
     """Keep the wheels', casters' and chassis' shapes (see the module docstring); describe them."""
     wheel_bodies = {robot.info.joints[name].child: name for name in wheels}
@@ -199,7 +221,7 @@ def _collisions(
             else:
                 _robot_geom(geom)
         elif body in casters:
-            if geom.type == mujoco.mjtGeom.mjGEOM_MESH:
+            if geom.type == mujoco.mjtGeom.mjGEOM_MESH or not _on_the_floor(geom, placements[body]):
                 spec.delete(geom)
             else:
                 _caster_geom(geom, physics)
@@ -216,7 +238,7 @@ def _collisions(
     for name in casters:  # a caster link whose shapes were meshes: a sphere on its centre
         body = spec.body(name)
         if not list(body.geoms):
-            height = _height(robot, name)
+            height = float(placements[name].translation[2])
             geom = body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[height, 0.0, 0.0])
             _caster_geom(geom, physics)
     if casters:
@@ -251,11 +273,36 @@ def _caster_geom(geom: mujoco.MjsGeom, physics: PhysicsOptions) -> None:
     geom.solref = [physics.contact_time_constant, 1.0]
 
 
-def _height(robot: WMM, link: str) -> float:
-    """Height of a link's origin above the ground with the robot in its neutral posture [m]."""
-    model, data = robot.full_model, robot.full_model.createData()
-    pin.framesForwardKinematics(model, data, pin.neutral(model))
-    return float(data.oMf[model.getFrameId(link)].translation[2])
+def _on_the_floor(geom: mujoco.MjsGeom, link: pin.SE3) -> bool:
+    """Make a caster sphere reach the floor and no lower; False when it is all below it."""
+    if geom.type != mujoco.mjtGeom.mjGEOM_SPHERE:
+        return True
+    radius = floor_radius(float(link.act(np.array(geom.pos))[2]), float(geom.size[0]))
+    if radius is not None:
+        geom.size = [radius, 0.0, 0.0]  # (logged at debug level by floor_radius)
+    return radius is not None
+
+
+def _drop_mass_below_floor(spec: mujoco.MjSpec, robot: WMM, links: dict[str, pin.SE3]) -> None:
+    """Leave out the mass of each link fixed to the base with its centre of mass below the floor."""
+    parent = {j.child: j.parent for j in robot.info.joints.values() if j.type == "fixed"}
+
+    def carried(link: str) -> bool:  # by the base, through fixed joints only (a tree: it ends)
+        while link in parent:
+            link = parent[link]
+        return link == robot.info.root
+
+    for name in sorted(filter(carried, links)):
+        body = spec.body(name)
+        height = float(links[name].act(np.array(body.ipos, dtype=float))[2]) if body else 0.0
+        if height < 0.0 and body.mass > MIN_MASS:
+            logger.warning(
+                "%s: link %r (%.3g kg) is fixed to the base with its centre of mass %.3f m "
+                "below the floor; the physics model leaves its mass out",
+                robot.source, name, body.mass, -height,
+            )  # fmt: skip
+            body.mass = MIN_MASS
+            body.fullinertia = [MIN_INERTIA, MIN_INERTIA, MIN_INERTIA, 0.0, 0.0, 0.0]
 
 
 def _mass_matrix(robot: WMM) -> np.ndarray:

@@ -5,7 +5,10 @@ of a free swivel caster. Where a robot's casters come from, in this order:
 
 1. Links whose name contains ``caster`` and that have collision geometry (the shipped
    ``urdf/mobile_base.urdf`` has four): their collision shapes, made frictionless (a mesh
-   shape becomes a sphere centred on the link, touching the ground).
+   shape becomes a sphere centred on the link, touching the ground; a sphere that reaches
+   below the ground is shrunk to touch it, :func:`floor_radius`: published so, a Create 3's
+   front caster would hold its drive wheels 1 mm off the floor, where the real ones ride on
+   a suspension).
 2. Otherwise, spheres drawn on the base link that touch the ground (a caster drawn as a
    visual only, as on the paper's robot).
 3. The paper's robot (``urdf/paper_wmm.urdf``, robot name ``paper_wmm``) gets a second
@@ -21,11 +24,16 @@ named error (``PhysicsModelError``) rather than simulate a robot lying on its ch
 
 from __future__ import annotations
 
+import logging
 import math
 import xml.etree.ElementTree as ET
 from typing import NamedTuple
 
+import pinocchio as pin
+
 from wmm_pin.robot import WMM
+
+logger = logging.getLogger(__name__)
 
 #: Largest height [m] of the bottom of a drawn sphere for it to count as a caster.
 GROUND_TOLERANCE = 1e-3
@@ -89,3 +97,25 @@ def added_casters(robot: WMM) -> list[Caster]:
                 if abs(xyz[2] - radius) < GROUND_TOLERANCE:
                     casters.append(Caster(xyz[0], xyz[1], radius))
     return casters
+
+
+def neutral_placements(robot: WMM) -> dict[str, pin.SE3]:
+    """Every link's placement in the base frame (the ground is z = 0), the robot at neutral."""
+    model, data = robot.full_model, robot.full_model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    return {
+        link: data.oMf[model.getFrameId(link)].copy()
+        for link in robot.info.links
+        if model.existFrame(link)
+    }
+
+
+def floor_radius(height: float, radius: float) -> float | None:
+    """The radius of a caster sphere centred ``height`` [m] above the ground, at most ``height``.
+
+    A sphere lower than its radius would lift the wheels off the ground; ``None`` when its
+    centre is not above the ground at all.
+    """
+    if height < radius:
+        logger.debug("a caster sphere of radius %.4f m shrunk to %.4f m", radius, height)
+    return min(radius, height) if height > 0.0 else None

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from wmm_pin.errors import PhysicsModelError
-from wmm_pin.physics.model import FLOOR_PRIORITY, RobotParts, configure
+from wmm_pin.physics.model import FLOOR_PRIORITY, RobotParts, configure, logged_warnings
 from wmm_pin.physics.options import PhysicsOptions
 
 logger = logging.getLogger(__name__)
@@ -113,7 +113,8 @@ class World:
         if carried is not None:
             _add_object(world, carried, self.parts, physics)
         try:
-            self.model = world.compile()
+            with logged_warnings():
+                self.model = world.compile()
         except ValueError as exc:
             logger.debug("MuJoCo's compiler: %s", exc)
             raise PhysicsModelError("MuJoCo cannot compile the physics model") from None
