@@ -285,14 +285,15 @@ def _on_the_floor(geom: mujoco.MjsGeom, link: pin.SE3) -> bool:
 
 def _drop_mass_below_floor(spec: mujoco.MjSpec, robot: WMM, links: dict[str, pin.SE3]) -> None:
     """Leave out the mass of each link fixed to the base with its centre of mass below the floor."""
-    parent = {j.child: j.parent for j in robot.info.joints.values() if j.type == "fixed"}
-
-    def carried(link: str) -> bool:  # by the base, through fixed joints only (a tree: it ends)
-        while link in parent:
-            link = parent[link]
-        return link == robot.info.root
-
-    for name in sorted(filter(carried, links)):
+    children: dict[str, list[str]] = {}
+    for joint in robot.info.joints.values():
+        if joint.type == "fixed":
+            children.setdefault(joint.parent, []).append(joint.child)
+    carried, stack = set(), [robot.info.root]  # the links the base carries by fixed joints only
+    while stack:
+        carried.add(link := stack.pop())
+        stack.extend(children.get(link, ()))
+    for name in sorted(carried & links.keys()):
         body = spec.body(name)
         height = float(links[name].act(np.array(body.ipos, dtype=float))[2]) if body else 0.0
         if height < 0.0 and body.mass > MIN_MASS:
