@@ -186,11 +186,10 @@ class SlidingModeTracker:
             ref = require_posture(reference, "SlidingModeTracker")
         (gamma_x, gamma_y, gamma_0, sign_width, band, p_x, q_x, boundary, p_y, q_y, authority,
          damping, accel_max, reverse_max, speed_max, paper_sigma, rows) = self._law  # fmt: skip
-        v_d, vd_dot, w_d, wd_dot = ref.v, ref.v_dot, ref.w, ref.w_dot
+        _, x_d, y_d, phi_d, v_d, vd_dot, w_d, wd_dot, q_d, qdot_d, qddot_d = ref
         # the errors in the desired frame (x_e, y_e, phi_e), phi_e wrapped to [-pi, pi)
-        phi_d = ref.phi
         cd, sd = math.cos(phi_d), math.sin(phi_d)
-        dx, dy = state.x - ref.x, state.y - ref.y
+        dx, dy = state.x - x_d, state.y - y_d
         x_e, y_e = cd * dx + sd * dy, -sd * dx + cd * dy
         phi_e = wrap_angle(state.phi - phi_d)
         v = v_d + self._dv  # the speed now
@@ -245,7 +244,7 @@ class SlidingModeTracker:
             dw = (a2 - s * v_dot) * damped_inverse(m22, authority, damping)
         v_new, w_new = self._advance(v_d, vd_dot, w_d, wd_dot, v, v_dot, dw)
         if self._n_arm:
-            qdot, self.diagnostics = self._joint_rates(state.q, ref, s1, s2)
+            qdot, self.diagnostics = self._joint_rates(state.q, q_d, qdot_d, qddot_d, s1, s2)
         else:
             qdot = self._frozen()
             self.diagnostics = (s1, s2)
@@ -289,11 +288,16 @@ class SlidingModeTracker:
         return v_new, w_new
 
     def _joint_rates(
-        self, q: np.ndarray, ref: PostureReference, s1: float, s2: float
+        self,
+        q: np.ndarray,
+        ref_q: np.ndarray,
+        ref_qdot: np.ndarray,
+        ref_qddot: np.ndarray,
+        s1: float,
+        s2: float,
     ) -> tuple[np.ndarray, tuple[float, ...]]:
         """The joint rates to send and the diagnostics (s1, s2, s_theta...)."""
         # Plain floats: for a handful of joints this is several times faster than numpy.
-        ref_q, ref_qdot, ref_qddot = ref.q, ref.qdot, ref.qddot
         shape = self._arm_shape
         if not (ref_q.shape == shape and ref_qdot.shape == shape and ref_qddot.shape == shape):
             raise InvalidParameter(
