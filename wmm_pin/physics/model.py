@@ -36,8 +36,8 @@ import numpy as np
 import pinocchio as pin
 
 from wmm_pin.errors import PhysicsModelError
+from wmm_pin.physics import support
 from wmm_pin.physics.options import PhysicsOptions
-from wmm_pin.physics.support import added_casters, caster_links, floor_radius, neutral_placements
 from wmm_pin.robot import WMM
 
 logger = logging.getLogger(__name__)
@@ -148,7 +148,7 @@ def robot_spec(robot: WMM, physics: PhysicsOptions) -> tuple[mujoco.MjSpec, Robo
     wheels = (robot.wheels[0].joint, robot.wheels[1].joint)
     kept = set(wheels) | set(robot.arm_joints)
     _weld_locked(spec, robot, kept)
-    placements = neutral_placements(robot)
+    placements = support.neutral_placements(robot)
     _drop_mass_below_floor(spec, robot, placements)
     casters = _collisions(spec, robot, wheels, physics, placements)
     root = spec.body(robot.info.root)
@@ -211,7 +211,7 @@ def _collisions(
 ) -> str:
     """Keep the wheels', casters' and chassis' shapes (see the module docstring); describe them."""
     wheel_bodies = {robot.info.joints[name].child: name for name in wheels}
-    casters = set(caster_links(robot))
+    casters = set(support.caster_links(robot))
     root = robot.info.root
     for geom in list(spec.geoms):
         body = geom.parent.name
@@ -243,7 +243,7 @@ def _collisions(
             _caster_geom(geom, physics)
     if casters:
         return f"{len(casters)} caster links of the URDF, frictionless"
-    added = added_casters(robot)
+    added = support.added_casters(robot)
     if not added:
         raise PhysicsModelError(
             f"{robot.source}: no caster to stand on (no link named 'caster' with collision "
@@ -277,9 +277,9 @@ def _on_the_floor(geom: mujoco.MjsGeom, link: pin.SE3) -> bool:
     """Make a caster sphere reach the floor and no lower; False when it is all below it."""
     if geom.type != mujoco.mjtGeom.mjGEOM_SPHERE:
         return True
-    radius = floor_radius(float(link.act(np.array(geom.pos))[2]), float(geom.size[0]))
+    radius = support.floor_radius(float(link.act(np.array(geom.pos))[2]), float(geom.size[0]))
     if radius is not None:
-        geom.size = [radius, 0.0, 0.0]  # (logged at debug level by floor_radius)
+        geom.size = [radius, 0.0, 0.0]  # (logged at debug level by support.floor_radius)
     return radius is not None
 
 
@@ -293,10 +293,10 @@ def _drop_mass_below_floor(spec: mujoco.MjSpec, robot: WMM, links: dict[str, pin
     while stack:
         carried.add(link := stack.pop())
         stack.extend(children.get(link, ()))
-    for name in sorted(carried & links.keys()):
+    for name in sorted((carried - {robot.info.root}) & links.keys()):  # never the base itself
         body = spec.body(name)
         height = float(links[name].act(np.array(body.ipos, dtype=float))[2]) if body else 0.0
-        if height < 0.0 and body.mass > MIN_MASS:
+        if height < -support.GROUND_TOLERANCE and body.mass > MIN_MASS:  # (more than 1 mm below)
             logger.warning(
                 "%s: link %r (%.3g kg) is fixed to the base with its centre of mass %.3f m "
                 "below the floor; the physics model leaves its mass out",
