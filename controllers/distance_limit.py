@@ -183,6 +183,15 @@ class CollisionAvoidance:
         # per geometry object: its joint's row of -masks; and room for the rows' terms
         self._object_masks = self.negated_masks.take(self.model.joints, axis=0)
         self._terms = np.empty((self.gains.max_pairs, 3, 4))
+        self._rows = np.empty((self.gains.max_pairs, robot.n_inputs))
+        self._columns = robot.nonholonomic_columns
+        # AvoidanceGains.lower and repulsion's shares as d * slope + offset, in floats
+        g = self.gains
+        span = g.influence_distance - g.safety_distance
+        self._slope = -g.damping / span
+        self._offset = self._slope * g.safety_distance
+        self._share_slope = -g.repulsion / span
+        self._share_offset = g.repulsion * g.influence_distance / span
         #: Whether the last :meth:`fill` changed the rows (a solver's matrix needs updating).
         self.changed = True
         #: Rows the last fill wrote (more than the block at first: the first fill sets it all).
@@ -265,29 +274,38 @@ class CollisionAvoidance:
                 upper[:] = INFINITY
         if not m:
             return
-        self.check(t, contacts)
+        distances = contacts._distances[:m].tolist()  # floats: the bounds below in floats
+        if distances[0] < 0.0:  # closest first
+            self.check(t, contacts)
         # d' = n^T (J_b u_b - J_a u_a): the robot's own rate enters with a minus sign
-        block = rows[:m]
-        self._own_rows(contacts, block)
-        distances = contacts.distances
+        own = self._own_rows(contacts)
+        rows[:m] = own
+        slope, offset = self._slope, self._offset  # AvoidanceGains.lower, in floats
+        lower[:m] = [d * slope - offset for d in distances]
         g = self.gains
-        g.lower(distances, out=lower[:m])
         if gradient is not None and g.repulsion > 0.0:
-            self._push = self.repulsion(contacts, distances) @ block
+            if contacts.robots:
+                shares = self.repulsion(contacts, contacts.distances).tolist()
+            else:  # repulsion's shares, in floats
+                w, a, b = g.repulsion, self._share_slope, self._share_offset
+                shares = [max(min(d * a + b, w), 0.0) for d in distances]
+            self._push = np.dot(shares, own)
             gradient -= self._push
         self._written, self._block = contacts.writes, rows
 
-    def _own_rows(self, contacts: Contacts, out: np.ndarray) -> None:
-        """:func:`point_rows` of the pairs' own witness points, negated, into ``out``.
+    def _own_rows(self, contacts: Contacts) -> np.ndarray:
+        """:func:`point_rows` of the pairs' own witness points, negated, shape (count, n_inputs).
 
         The same product from the pairs' arrays as they are (homogeneous points, the masks
-        of each object taken once).
+        of each object taken once), into the limit's own (contiguous) block.
         """
         m = contacts.count
         witness = contacts._witness
         terms = np.multiply(witness[:m, 2, :3, None], witness[:m, 0, None, :], out=self._terms[:m])
-        np.matmul(terms.reshape(m, 12), _jacobian_map(self.model.robot), out=out)
-        out *= self._object_masks.take(contacts._index[0, :m], axis=0)
+        joints = self.model.robot.data.J.take(self._columns, axis=1)
+        rows = np.dot(terms.reshape(m, 12), np.dot(_POINT_MAP, joints), out=self._rows[:m])
+        rows *= self._object_masks.take(contacts._index[0, :m], axis=0)
+        return rows
 
     def repulsion(
         self, contacts: Contacts | Sequence[Contact], distances: np.ndarray

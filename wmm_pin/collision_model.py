@@ -19,7 +19,11 @@ point p on joint j moves at most
 D_i a bound on p's distance from revolute joint i's axis in every configuration: the lengths
 of the joint placements from i to j plus p's distance from joint j's origin (triangle
 inequality; the rotations keep lengths). :meth:`CollisionModel.displacement_bound` takes the
-largest over the centres, with no Pinocchio call.
+largest over the centres, with no Pinocchio call. With each D_i grown by the shape's
+bounding radius the same sum bounds how far any point of a shape moves: each
+:meth:`CollisionModel.update` adds both bounds from the last placement to :attr:`~CollisionModel.travel`
+and :attr:`~CollisionModel.centre_travel` (so the move since any earlier placement is at most the
+growth since then; triangle inequality).
 
 **Point Jacobian.** For a point p fixed on joint j (origin o_j), with that joint's Jacobian
 (linear rows J_v, angular rows J_w, world axes) the rate of n' p is
@@ -38,6 +42,7 @@ import logging
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
+from operator import mul
 from typing import Any
 
 import coal
@@ -190,12 +195,25 @@ class CollisionModel:
         self._chain = arm_ids == list(range(2, 2 + len(arm_ids))) and all(
             model.parents[j] == j - 1 for j in range(2, model.njoints)
         )
-        self._last_q = np.full(robot.n_arm, math.nan)
+        self._last_q = [math.nan] * robot.n_arm  # floats: the step's sums in floats
         self._last_base = (math.nan, math.nan, math.nan)
         self._envelope_radius = self._radius_about_mount(robot)
         #: M in the base frame as floats (numpy scalars would make every step's sums slow).
         self._mount_floats = tuple(robot.mount_in_base.tolist())
         self._levers = self._lever_arms(robot)
+        grown = self._lever_arms(robot, grown=True)
+        # D_1 and the arm's D_i of the centres, then of the shapes, as floats
+        self._step_levers = (
+            None
+            if self._levers is None or grown is None
+            else (self._levers[0], self._levers[1].tolist(), grown[0], grown[1].tolist())
+        )
+        #: A bound [m] on how far any point of any shape has moved over the placements so far
+        #: (the sum of each placement's bound from the one before; ``math.inf`` when there is
+        #: no bound): a point has moved at most the growth of it since an earlier placement.
+        self.travel = 0.0
+        #: The same bound for the bounding spheres' centres [m].
+        self.centre_travel = 0.0
         # (obstacles, reach, x, y, margin) of the last envelope found far from every obstacle
         self._far: tuple[Any, float, float, float, float] | None = None
         #: The obstacle pairs of the last full broad phase, for the steps that follow it
@@ -223,11 +241,12 @@ class CollisionModel:
                 radius = max(radius, outer + float(np.linalg.norm(centre)) + r)
         return radius
 
-    def _lever_arms(self, robot: WMM) -> tuple[float, np.ndarray] | None:
+    def _lever_arms(self, robot: WMM, grown: bool = False) -> tuple[float, np.ndarray] | None:
         """D_1 and each arm joint's D_i (largest over the centres), ``None`` if not revolute.
 
         D_i of a centre on joint j: the lengths of the joint placements after i on j's chain,
-        plus the centre's distance from j's origin (0 for a joint not supporting j).
+        plus the centre's distance from j's origin (0 for a joint not supporting j); with
+        ``grown``, plus the shape's bounding radius (every point of the shape).
         """
         model = robot.model
         arm_ids = [model.getJointId(name) for name in robot.arm_joints]
@@ -238,6 +257,8 @@ class CollisionModel:
         for k, joint in enumerate(self.joints.tolist()):
             chain = [int(i) for i in model.supports[joint]]
             arm = float(np.linalg.norm(self._local_centres[k]))
+            if grown:
+                arm += float(self.radii[k])
             for i in reversed(chain):  # from j back to the root: the length after i grows
                 levers[i] = max(levers[i], arm)
                 arm += lengths[i]
@@ -333,18 +354,31 @@ class CollisionModel:
             self.moved_at[first:] = [self.step] * (len(self.moved_at) - first)
 
     def _first_moved(self, state: State) -> int:
-        """The first joint whose pose may differ from the last placement's (njoints: none)."""
+        """The first joint whose pose may differ from the last placement's (njoints: none).
+
+        Also grows :attr:`travel` and :attr:`centre_travel` by the bounds of the move from the
+        last placement.
+        """
+        last_x, last_y, last_phi = last = self._last_base
+        q, last_q = state.q.tolist(), self._last_q
+        levers = self._step_levers
+        if levers is None or last_x != last_x:  # no bound, or the first placement (NaN)
+            self.travel = self.centre_travel = math.inf if levers is None else 0.0
+        else:
+            turn_centres, arm_centres, turn_shapes, arm_shapes = levers
+            planar = math.hypot(state.x - last_x, state.y - last_y)
+            turn = abs(math.remainder(state.phi - last_phi, math.tau))
+            arm = [abs(a - b) for a, b in zip(q, last_q, strict=True)]
+            self.centre_travel += planar + turn * turn_centres + sum(map(mul, arm, arm_centres))
+            self.travel += planar + turn * turn_shapes + sum(map(mul, arm, arm_shapes))
         base = (state.x, state.y, state.phi)
-        if base != self._last_base or not self._chain:
-            self._last_base = base
-            np.copyto(self._last_q, state.q)
+        if base != last or not self._chain:
+            self._last_base, self._last_q = base, q
             return 1
-        changed = np.not_equal(state.q, self._last_q)
-        first = int(changed.argmax())
-        if not changed[first]:
+        if q == last_q:
             return len(self.moved_at)
-        np.copyto(self._last_q, state.q)
-        return 2 + first
+        self._last_q = q
+        return 2 + next(i for i, (a, b) in enumerate(zip(q, last_q)) if a != b)
 
     @property
     def homogeneous_centres(self) -> np.ndarray:

@@ -46,33 +46,33 @@ class _BroadPhase:
     above delta (then each sdf(c) - r stays positive, so no spheres' gap replaces it):
     otherwise the broad phase runs again, as it does every step while a sphere reaches in.
     delta is the centres' largest move when last measured (0 at the full broad phase) plus
-    :meth:`CollisionModel.displacement_bound` from that state (triangle inequality; nothing
-    placed); where that is too wide, the centres' move is measured again (placed then).
+    the growth of :attr:`CollisionModel.centre_travel` since then (nothing placed); where that
+    is too wide, the centres' move is measured again (placed then).
     """
 
     def __init__(
-        self, obstacles: Obstacles, reach: float, state: State, centres: np.ndarray,
+        self, obstacles: Obstacles, reach: float, model: CollisionModel, centres: np.ndarray,
         bounds: list[float], pairs: list[int],
     ) -> None:  # fmt: skip
         self.obstacles = obstacles
         self.reach = reach
-        self.since = (state.x, state.y, state.phi, np.array(state.q, dtype=float))
-        self.moved = 0.0  # the centres' largest move at ``since``
+        self.travel = model.centre_travel  # the model's centre travel when last measured
+        self.moved = 0.0  # the centres' largest move then
         self.centres = centres.copy()
         self.bounds = bounds
         self.least = bounds[0] if bounds else math.inf
         self.pairs = pairs
 
-    def shift(self, model: CollisionModel, state: State) -> float | None:
+    def shift(self, model: CollisionModel) -> float | None:
         """A bound on the spheres' move since the full broad phase, ``None`` when too far."""
-        delta = self.moved + model.displacement_bound(self.since, state)
-        if delta > COHERENCE_MARGIN or delta >= self.least:  # too wide: the centres' move
-            moved = np.subtract(model.centres, self.centres)
+        delta = self.moved + (model.centre_travel - self.travel)
+        if not (delta <= COHERENCE_MARGIN and delta < self.least):  # (NaN: no bound)
+            moved = np.subtract(model.centres, self.centres)  # too wide: the centres' move
             np.abs(moved, out=moved)
             delta = math.hypot(*moved.max(axis=0).tolist())  # no centre moved more
             if delta > COHERENCE_MARGIN or delta >= self.least:
                 return None
-            self.since = (state.x, state.y, state.phi, np.array(state.q, dtype=float))
+            self.travel = model.centre_travel
             self.moved = delta
         return delta
 
@@ -89,7 +89,7 @@ def obstacle_pairs(
     assert state is not None, "place the model first (CollisionModel.update)"
     kept = model.broad_phase
     if kept is not None and kept.obstacles is obstacles and kept.reach == reach:
-        delta = kept.shift(model, state)
+        delta = kept.shift(model)
         if delta is not None:
             return kept.bounds, kept.pairs, delta
     homogeneous, radii = model.homogeneous_centres, model.radii
@@ -100,7 +100,7 @@ def obstacle_pairs(
     if wider <= 0.0 or (smallest and smallest[0] <= 0.0):
         obstacles.reaching_in(found, homogeneous, radii)
         smallest, pairs = _within(found, wider)
-    model.broad_phase = _BroadPhase(obstacles, reach, state, homogeneous[:, :3], smallest, pairs)
+    model.broad_phase = _BroadPhase(obstacles, reach, model, homogeneous[:, :3], smallest, pairs)
     return smallest, pairs, 0.0
 
 
@@ -109,9 +109,11 @@ class _PairTable:
 
     ``coal.ComputeDistance`` of a pair of shapes is ``coal.distance`` with the choice of the
     algorithm for the two shapes made once (the same distance, a cheaper call).
-    Each pair keeps its own result, its distance and the step it was computed at: the
-    obstacles are still, so while the object's joint has not moved since
-    (:attr:`CollisionModel.moved_at`) the same poses give the same result, which is kept.
+    Each pair keeps its own result, its distance, the step it was computed at and the model's
+    :attr:`~CollisionModel.travel` then: the obstacles are still, so while the object's joint
+    has not moved since (:attr:`CollisionModel.moved_at`) the same poses give the same result,
+    which is kept; after a move, no point of the shape has come nearer than the growth of the
+    travel since, so the distance less that growth is a lower bound of the distance now.
     """
 
     def __init__(self, obstacles: Obstacles, pairs: int) -> None:
@@ -120,6 +122,13 @@ class _PairTable:
         self.results: list[coal.DistanceResult | None] = [None] * pairs
         self.distances = [math.nan] * pairs
         self.steps = [-1] * pairs
+        self.travels = [math.inf] * pairs
+        #: The visit in which a pair was visited ahead of the candidates, and visits so far.
+        self.ahead = [-1] * pairs
+        self.visits = 0
+        #: The pairs of the last visit's result, and the candidates (a list) it came from.
+        self.closest: list[int] = []
+        self.candidates: list[int] | None = None
 
 
 def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
@@ -129,49 +138,79 @@ def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
     return table
 
 
+#: A pair as :func:`visit_obstacles` gives it: distance, rank among the candidates (ties in
+#: that order), coal's result, the robot's object, the obstacle.
+Pair = tuple[float, int, coal.DistanceResult, int, int]
+
+
 def visit_obstacles(
     model: CollisionModel, obstacles: Obstacles, bounds: list[float], pairs: list[int],
     delta: float, reach: float, limit: int,
-) -> tuple[list[tuple[float, coal.DistanceResult, int, int, int]], bool]:  # fmt: skip
-    """The pairs within ``reach`` by lower bound (``bounds`` less ``delta``), as ``near_contacts``.
+) -> tuple[list[Pair], bool]:  # fmt: skip
+    """The ``limit`` closest pairs within ``reach``, closest first (ties in candidate order).
 
-    Each (distance, coal's result, -1, own, other); visited till ``limit`` pairs closer than
-    the next bound are found. Also whether any distance was computed (else every one was kept
-    from a step before).
+    The candidates are visited by lower bound (``bounds`` less ``delta``) till no pair left
+    can be among the ``limit`` closest found so far. The pairs of the last visit's result
+    (while the candidates are the same list) are visited first, so that those closest are
+    near early; and a pair whose shape has moved is computed again only if its last distance,
+    less the growth of the model's travel since, does not put it past them (a lower bound, as
+    the spheres' is). The same pairs as visiting every candidate, in the same order. Also
+    whether any distance was computed (else every one was kept from a step before).
     """
     own_shapes, own_poses = model.shapes, model.poses
     shapes, poses, size = obstacles.shapes, obstacles.transforms, len(obstacles)
     table = _pair_table(model, obstacles)
-    functions, results, distances, steps = (
-        table.functions, table.results, table.distances, table.steps
+    functions, results, distances, steps, travels = (
+        table.functions, table.results, table.distances, table.steps, table.travels
     )  # fmt: skip
-    joint_of, moved_at, step = model.joint_of, model.moved_at, model.step
+    joint_of, moved_at, step, travel = model.joint_of, model.moved_at, model.step, model.travel
+    table.visits += 1
+    visit = table.visits
     worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
-    kept: list[tuple[float, coal.DistanceResult, int, int, int]] = []  # (d, result, -1, own, other)
     computed = False
     request = DISTANCE_REQUEST
-    for bound, pair in zip(bounds, pairs, strict=True):
-        lower = bound - delta
-        if lower >= reach or (len(worst) >= limit and lower >= -worst[0]):
-            break  # beyond reach, or no pair left can be among the closest ``limit``
+    kept: list[Pair] = []
+    ahead = table.closest if table.candidates is pairs else []
+    count = len(ahead)
+    # the last result's pairs first (``worst`` tight early), then the candidates in order
+    for rank, pair in enumerate(ahead + pairs if count else pairs):
         own, other = divmod(pair, size)
+        first = rank < count
+        if first:
+            table.ahead[pair] = visit
+        else:
+            rank -= count
+            lower = bounds[rank] - delta
+            if lower >= reach or (len(worst) >= limit and lower > -worst[0]):
+                break  # beyond reach, or no pair left can be among the closest ``limit``
+            if table.ahead[pair] == visit:  # visited ahead: in ``worst`` already
+                d = distances[pair]
+                if d < reach:
+                    kept.append((d, rank, results[pair], own, other))  # type: ignore[arg-type]
+                continue
         result = results[pair]
         if steps[pair] < moved_at[joint_of[own]]:  # the object moved since: compute
+            if len(worst) >= limit and distances[pair] - (travel - travels[pair]) > -worst[0]:
+                continue  # it cannot have come near enough to be among the closest
             distance = functions[pair]
             if distance is None or result is None:
                 distance = functions[pair] = coal.ComputeDistance(own_shapes[own], shapes[other])
                 result = results[pair] = coal.DistanceResult()
             result.clear()  # coal keeps the smallest distance seen in a result: start afresh
             d = distances[pair] = distance(own_poses[own], poses[other], request, result)
-            steps[pair] = step
+            steps[pair], travels[pair] = step, travel
             computed = True
         else:
             d = distances[pair]
         if d < reach:
-            assert result is not None
-            kept.append((d, result, -1, own, other))
+            if not first:  # (a pair visited ahead is kept when the candidates reach it)
+                kept.append((d, rank, result, own, other))  # type: ignore[arg-type]
             if len(worst) < limit:
                 heapq.heappush(worst, -d)
             elif d < -worst[0]:
                 heapq.heapreplace(worst, -d)
+    kept.sort()  # by distance, ties by rank (never further: the ranks differ)
+    del kept[limit:]
+    table.closest = [own * size + other for _, _, _, own, other in kept]
+    table.candidates = pairs
     return kept, computed

@@ -24,6 +24,7 @@ from wmm_pin.contacts import Contact, Contacts
 from wmm_pin.obstacle_pairs import (
     COHERENCE_MARGIN,
     DISTANCE_REQUEST,
+    Pair,
     obstacle_pairs,
     visit_obstacles,
 )
@@ -147,13 +148,17 @@ def near_contacts(
     found = out if out is not None else Contacts(limit)
     if obstacles is not None and len(obstacles) and not peers:
         bounds, pairs, delta = obstacle_pairs(model, obstacles, reach)
-        kept, computed = visit_obstacles(model, obstacles, bounds, pairs, delta, reach, limit)
-        _closest(kept, limit)
-        if not computed and found.holds(model, [entry[1] for entry in kept]):
+        closest, computed = visit_obstacles(model, obstacles, bounds, pairs, delta, reach, limit)
+        results = [entry[2] for entry in closest]
+        if not computed and found.holds(model, results):
             return found  # the same pairs, kept from before: nothing to write
-    else:
-        kept = _visit(model, obstacles, peers, reach, limit)
-        _closest(kept, limit)
+        found.clear()
+        if closest:
+            _write_obstacles(found, closest)
+            found.source = (model, results)  # each pair has its own result: named by them
+        return found
+    kept = _visit(model, obstacles, peers, reach, limit)
+    _closest(kept, limit)
     found.clear()
     if kept:
         _write(found, kept)
@@ -227,6 +232,21 @@ def _write(found: Contacts, kept: list[tuple[float, coal.DistanceResult, int, in
         found._witness[:m, 1, :3] = [result.getNearestPoint2() for result in results]
         found._others_read = True
     elif found._others_read:
+        found._witness[:, 1, :3] = np.nan
+        found._others_read = False
+
+
+def _write_obstacles(found: Contacts, closest: list[Pair]) -> None:
+    """:func:`visit_obstacles`' pairs into ``found`` (cleared), as :func:`_write` does."""
+    m = found.count = len(closest)
+    distances, _, results, owns, others = zip(*closest, strict=True)
+    found._distances[:m] = distances
+    found._index[:, :m] = (owns, (-1,) * m, others)
+    witness: list[np.ndarray] = []
+    for result in results:  # witness points and normals of the kept pairs only
+        witness += (result.getNearestPoint1(), result.normal)
+    found._witness[:m, ::2, :3] = np.array(witness).reshape(m, 2, 3)
+    if found._others_read:
         found._witness[:, 1, :3] = np.nan
         found._others_read = False
 
