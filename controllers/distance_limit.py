@@ -182,7 +182,6 @@ class CollisionAvoidance:
         self.negated_masks = -self.masks
         # per geometry object: its joint's row of -masks; and room for the rows' terms
         self._object_masks = self.negated_masks.take(self.model.joints, axis=0)
-        self._terms = np.empty((self.gains.max_pairs, 3, 4))
         self._rows = np.empty((self.gains.max_pairs, robot.n_inputs))
         self._columns = robot.nonholonomic_columns
         # AvoidanceGains.lower and repulsion's shares as d * slope + offset, in floats
@@ -294,18 +293,23 @@ class CollisionAvoidance:
         self._written, self._block = contacts.writes, rows
 
     def _own_rows(self, contacts: Contacts) -> np.ndarray:
-        """:func:`point_rows` of the pairs' own witness points, negated, shape (count, n_inputs).
+        """The pairs' rows of the robot's own inputs, shape (count, n_inputs), negated.
 
-        The same product from the pairs' arrays as they are (homogeneous points, the masks
-        of each object taken once), into the limit's own (contiguous) block.
+        Each pair's normal line (:attr:`Contacts.lines`, Plücker coordinates (n, p x n))
+        times the world-frame joint Jacobians at the origin (their nonholonomic columns),
+        n^T J_v + (p x n)^T J_w, as :func:`point_rows`, one product for every pair; each row
+        then multiplied by its object's joint's mask, negated. Into the limit's own block.
         """
         m = contacts.count
-        witness = contacts._witness
-        terms = np.multiply(witness[:m, 2, :3, None], witness[:m, 0, None, :], out=self._terms[:m])
         joints = self.model.robot.data.J.take(self._columns, axis=1)
-        rows = np.dot(terms.reshape(m, 12), np.dot(_POINT_MAP, joints), out=self._rows[:m])
+        rows = np.dot(contacts.lines, joints, out=self._rows[:m])
         rows *= self._object_masks.take(contacts._index[0, :m], axis=0)
         return rows
+
+    @property
+    def written_rows(self) -> np.ndarray | None:
+        """The rows the last :meth:`fill` left in its block, a C-ordered copy (``None``: none)."""
+        return self._rows[: self._filled] if 0 < self._filled <= self.gains.max_pairs else None
 
     def repulsion(
         self, contacts: Contacts | Sequence[Contact], distances: np.ndarray

@@ -64,7 +64,7 @@ def exact_solution(
     for c_0, c_1 in base_rows:
         values.append(c_0 * x_0 + c_1 * x_1)
     if rows is not None:
-        values += (rows @ x).tolist()
+        values += np.dot(rows, x).tolist()
     # every row at once, compared in C (map) rather than in a Python loop
     if all(map(operator.le, lower.tolist(), values)) and all(
         map(operator.le, values, upper.tolist())

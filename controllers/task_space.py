@@ -179,7 +179,6 @@ class TaskSpaceTracker:
             self._upper[n : n + 2] = self._wheel_max
         #: The wheel rows' coefficients of (v, w) and the distance rows, for the exact solve.
         self._wheel_rows = tuple(map(tuple, a_dense[n : n + 2, :2].tolist()))
-        self._distance_rows = a_dense[n + 2 :] if pairs else None
         self._active_rows: np.ndarray | None = None  # the distance rows of pairs found
         self._u = np.zeros(n)
         #: Whether the last solve was the exact one (no bound binding), not osqp's.
@@ -270,9 +269,9 @@ class TaskSpaceTracker:
             self._accel_bounds(self._accel_max, dt)
         if self.avoidance is not None and self.avoidance.enabled:
             self.avoidance.fill(t, state, *self._pair_rows, self._q)
-            # the rows after the pairs found are zero and unbounded: the exact solve skips them
-            count, rows = self.avoidance.contacts.count, self._distance_rows
-            self._active_rows = rows[:count] if count and rows is not None else None
+            # the rows after the pairs found are zero and unbounded: the exact solve skips
+            # them (and reads the pairs' rows from the limit's C-ordered copy)
+            self._active_rows = self.avoidance.written_rows
         self.problem = self._problem  # the same buffers every step
         return self._problem
 

@@ -6,8 +6,8 @@ witness points and normals); the block is allocated once and refilled each contr
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from typing import NamedTuple
+from collections.abc import Iterator, Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -56,6 +56,12 @@ class Contacts:
         self._witness[:, :2, 3] = 1.0
         self._witness[:, 1, :3] = np.nan  # read for pairs with robots only
         self._others_read = False
+        #: Per pair, the normal's line through the robot's witness point in Plücker
+        #: coordinates, (n, p x n), 6 floats: its rate under a twist (v, w) at the world
+        #: origin is n^T v + (p x n)^T w (a damper row is this line times a Jacobian).
+        self.lines: list[tuple[float, float, float, float, float, float]] = []
+        # the robot's witness points and normals as floats (p, n) till an array is asked for
+        self._pending: list[list[float]] | None = None
         #: Times the block was written (cleared) so far: a reader can tell a block rewritten
         #: from one left as it was.
         self.writes = 0
@@ -68,6 +74,39 @@ class Contacts:
         self.robots = False
         self.writes += 1
         self.source = None
+        self.lines = []
+        self._pending = None
+
+    def read(self, results: Sequence[Any], others: bool) -> None:
+        """The first :attr:`count` pairs' witness points and normals from coal's results.
+
+        The robot's points and the normals as floats (:attr:`lines`; the arrays only when
+        read), the other shapes' points (with ``others``, pairs with robots) as arrays.
+        """
+        pending, lines = [], []
+        for result in results:
+            point, normal = result.getNearestPoint1().tolist(), result.normal.tolist()
+            px, py, pz = point
+            nx, ny, nz = normal
+            pending.append(point + normal)
+            lines.append((nx, ny, nz, py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx))
+        self._pending, self.lines = pending, lines
+        if others:  # the other robot's witness point enters its rows
+            self._witness[: self.count, 1, :3] = [r.getNearestPoint2() for r in results]
+            self._others_read = True
+        elif self._others_read:
+            self._witness[:, 1, :3] = np.nan
+            self._others_read = False
+
+    @property
+    def _points(self) -> np.ndarray:
+        """The witness block (capacity, 3, 4), its robot's points and normals written."""
+        pending = self._pending
+        if pending is not None:
+            m = len(pending)
+            self._witness[:m, ::2, :3] = np.array(pending).reshape(m, 2, 3)
+            self._pending = None
+        return self._witness
 
     def holds(self, model: object, results: list[object]) -> bool:
         """Whether the block was last written with these pairs' results of ``model`` (in order)."""
@@ -102,7 +141,7 @@ class Contacts:
     @property
     def points_own(self) -> np.ndarray:
         """Witness points on the robot, shape (count, 3) [m]."""
-        return self._witness[: self.count, 0, :3]
+        return self._points[: self.count, 0, :3]
 
     @property
     def points_other(self) -> np.ndarray:
@@ -111,12 +150,12 @@ class Contacts:
         Read only when a pair is with another robot (:attr:`robots`), else NaN: no row needs
         a point on a still obstacle.
         """
-        return self._witness[: self.count, 1, :3]
+        return self._points[: self.count, 1, :3]
 
     @property
     def normals(self) -> np.ndarray:
         """Unit directions from the robot's shape to the other, shape (count, 3)."""
-        return self._witness[: self.count, 2, :3]
+        return self._points[: self.count, 2, :3]
 
     def __len__(self) -> int:
         """How many pairs."""
@@ -128,7 +167,7 @@ class Contacts:
             raise IndexError(f"pair {k} of {self.count}")
         k %= self.count
         own, peer, other = self._index[:, k].tolist()
-        point_own, point_other, normal = self._witness[k, :, :3].copy()
+        point_own, point_other, normal = self._points[k, :, :3].copy()
         return Contact(float(self._distances[k]), own, peer, other, point_own, point_other, normal)
 
     def __iter__(self) -> Iterator[Contact]:

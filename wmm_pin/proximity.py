@@ -223,17 +223,8 @@ def _write(found: Contacts, kept: list[tuple[float, coal.DistanceResult, int, in
     distances, results, group, owns, others = zip(*kept, strict=True)
     found._distances[:m] = distances
     found._index[:, :m] = (owns, group, others)
-    witness: list[np.ndarray] = []
-    for result in results:  # witness points and normals of the kept pairs only
-        witness += (result.getNearestPoint1(), result.normal)
-    found._witness[:m, ::2, :3] = np.array(witness).reshape(m, 2, 3)
     found.robots = max(group) >= 0
-    if found.robots:  # the other robot's witness point enters its rows
-        found._witness[:m, 1, :3] = [result.getNearestPoint2() for result in results]
-        found._others_read = True
-    elif found._others_read:
-        found._witness[:, 1, :3] = np.nan
-        found._others_read = False
+    found.read(results, found.robots)
 
 
 def _write_obstacles(found: Contacts, closest: list[Pair]) -> None:
@@ -242,13 +233,7 @@ def _write_obstacles(found: Contacts, closest: list[Pair]) -> None:
     distances, _, results, owns, others = zip(*closest, strict=True)
     found._distances[:m] = distances
     found._index[:, :m] = (owns, (-1,) * m, others)
-    witness: list[np.ndarray] = []
-    for result in results:  # witness points and normals of the kept pairs only
-        witness += (result.getNearestPoint1(), result.normal)
-    found._witness[:m, ::2, :3] = np.array(witness).reshape(m, 2, 3)
-    if found._others_read:
-        found._witness[:, 1, :3] = np.nan
-        found._others_read = False
+    found.read(results, False)
 
 
 _first = operator.itemgetter(0)
