@@ -56,10 +56,7 @@ class Contacts:
         self._witness[:, :2, 3] = 1.0
         self._witness[:, 1, :3] = np.nan  # read for pairs with robots only
         self._others_read = False
-        #: Per pair, the normal's line through the robot's witness point in Plücker
-        #: coordinates, (n, p x n), 6 floats: its rate under a twist (v, w) at the world
-        #: origin is n^T v + (p x n)^T w (a damper row is this line times a Jacobian).
-        self.lines: list[tuple[float, float, float, float, float, float]] = []
+        self._lines = np.zeros((self.capacity, 6))
         # the robot's witness points and normals as floats (p, n) till an array is asked for
         self._pending: list[list[float]] | None = None
         #: Times the block was written (cleared) so far: a reader can tell a block rewritten
@@ -74,23 +71,25 @@ class Contacts:
         self.robots = False
         self.writes += 1
         self.source = None
-        self.lines = []
         self._pending = None
 
     def read(self, results: Sequence[Any], others: bool) -> None:
         """The first :attr:`count` pairs' witness points and normals from coal's results.
 
-        The robot's points and the normals as floats (:attr:`lines`; the arrays only when
-        read), the other shapes' points (with ``others``, pairs with robots) as arrays.
+        The robot's points and the normals as floats (into :attr:`lines`; the arrays of
+        points and normals only when read), the other shapes' points (with ``others``, pairs
+        with robots) as arrays.
         """
-        pending, lines = [], []
+        pending: list[list[float]] = []
+        lines: list[float] = []
         for result in results:
             point, normal = result.getNearestPoint1().tolist(), result.normal.tolist()
             px, py, pz = point
             nx, ny, nz = normal
             pending.append(point + normal)
-            lines.append((nx, ny, nz, py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx))
-        self._pending, self.lines = pending, lines
+            lines += (nx, ny, nz, py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx)
+        self._pending = pending
+        self._lines.reshape(-1)[: len(lines)] = lines
         if others:  # the other robot's witness point enters its rows
             self._witness[: self.count, 1, :3] = [r.getNearestPoint2() for r in results]
             self._others_read = True
@@ -137,6 +136,15 @@ class Contacts:
     def other(self) -> np.ndarray:
         """The obstacle, or the other robot's geometry object, shape (count,)."""
         return self._index[2, : self.count]
+
+    @property
+    def lines(self) -> np.ndarray:
+        """Each pair's normal line through the robot's witness point, shape (count, 6).
+
+        In Plücker coordinates (n, p x n): its rate under a twist (v, w) at the world origin
+        is n^T v + (p x n)^T w, so a damper row is this line times a Jacobian.
+        """
+        return self._lines[: self.count]
 
     @property
     def points_own(self) -> np.ndarray:
