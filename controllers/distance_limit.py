@@ -199,6 +199,8 @@ class CollisionAvoidance:
         self._written = -1
         self._block: np.ndarray | None = None
         self._push: np.ndarray | None = None
+        #: The rows the last :meth:`fill` left in its block, a C-ordered copy (``None``: none).
+        self.written_rows: np.ndarray | None = None
 
     @property
     def rows(self) -> int:
@@ -261,7 +263,7 @@ class CollisionAvoidance:
             if gradient is not None and self._push is not None:
                 gradient -= self._push
             return
-        self._written, self._push = -1, None
+        self._written, self._push, self.written_rows = -1, None, None
         filled, self._filled = self._filled, m
         self.changed = bool(m or filled)
         if not self.changed:
@@ -277,7 +279,7 @@ class CollisionAvoidance:
         if distances[0] < 0.0:  # closest first
             self.check(t, contacts)
         # d' = n^T (J_b u_b - J_a u_a): the robot's own rate enters with a minus sign
-        own = self._own_rows(contacts)
+        own = self.written_rows = self._own_rows(contacts)
         rows[:m] = own
         slope, offset = self._slope, self._offset  # AvoidanceGains.lower, in floats
         lower[:m] = [d * slope - offset for d in distances]
@@ -288,7 +290,7 @@ class CollisionAvoidance:
             else:  # repulsion's shares, in floats
                 w, a, b = g.repulsion, self._share_slope, self._share_offset
                 shares = [max(min(d * a + b, w), 0.0) for d in distances]
-            self._push = np.dot(shares, own)
+            self._push = own.T.dot(shares)
             gradient -= self._push
         self._written, self._block = contacts.writes, rows
 
@@ -302,14 +304,10 @@ class CollisionAvoidance:
         """
         m = contacts.count
         joints = self.model.robot.data.J.take(self._columns, axis=1)
-        rows = np.dot(contacts.lines, joints, out=self._rows[:m])
+        rows = contacts._lines[:m].dot(joints, out=self._rows[:m])
         rows *= self._object_masks.take(contacts._index[0, :m], axis=0)
         return rows
 
-    @property
-    def written_rows(self) -> np.ndarray | None:
-        """The rows the last :meth:`fill` left in its block, a C-ordered copy (``None``: none)."""
-        return self._rows[: self._filled] if 0 < self._filled <= self.gains.max_pairs else None
 
     def repulsion(
         self, contacts: Contacts | Sequence[Contact], distances: np.ndarray

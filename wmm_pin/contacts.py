@@ -57,6 +57,7 @@ class Contacts:
         self._witness[:, 1, :3] = np.nan  # read for pairs with robots only
         self._others_read = False
         self._lines = np.zeros((self.capacity, 6))
+        self._lines_flat = self._lines.reshape(-1)
         # the robot's witness points and normals as floats (p, n) till an array is asked for
         self._pending: list[list[float]] | None = None
         #: Times the block was written (cleared) so far: a reader can tell a block rewritten
@@ -89,7 +90,7 @@ class Contacts:
             pending.append(point + normal)
             lines += (nx, ny, nz, py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx)
         self._pending = pending
-        self._lines.reshape(-1)[: len(lines)] = lines
+        self._lines_flat[: len(lines)] = lines
         if others:  # the other robot's witness point enters its rows
             self._witness[: self.count, 1, :3] = [r.getNearestPoint2() for r in results]
             self._others_read = True

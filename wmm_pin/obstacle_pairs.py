@@ -160,51 +160,53 @@ def visit_obstacles(
     own_shapes, own_poses = model.shapes, model.poses
     shapes, poses, size = obstacles.shapes, obstacles.transforms, len(obstacles)
     table = _pair_table(model, obstacles)
-    functions, results, distances, steps, travels = (
-        table.functions, table.results, table.distances, table.steps, table.travels
+    functions, results, distances, steps, travels, ahead = (
+        table.functions, table.results, table.distances, table.steps, table.travels,
+        table.ahead,
     )  # fmt: skip
     joint_of, moved_at, step, travel = model.joint_of, model.moved_at, model.step, model.travel
+    request = DISTANCE_REQUEST
+
+    def compute(pair: int, own: int, other: int) -> float:
+        distance, result = functions[pair], results[pair]
+        if distance is None or result is None:
+            distance = functions[pair] = coal.ComputeDistance(own_shapes[own], shapes[other])
+            result = results[pair] = coal.DistanceResult()
+        result.clear()  # coal keeps the smallest distance seen in a result: start afresh
+        d = distances[pair] = distance(own_poses[own], poses[other], request, result)
+        steps[pair], travels[pair] = step, travel
+        return d
+
     table.visits += 1
     visit = table.visits
     worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
     computed = False
-    request = DISTANCE_REQUEST
-    kept: list[Pair] = []
-    ahead = table.closest if table.candidates is pairs else []
-    count = len(ahead)
-    # the last result's pairs first (``worst`` tight early), then the candidates in order
-    for rank, pair in enumerate(ahead + pairs if count else pairs):
+    for pair in table.closest if table.candidates is pairs else ():
+        ahead[pair] = visit  # the last result's pairs first: ``worst`` tight early
         own, other = divmod(pair, size)
-        first = rank < count
-        if first:
-            table.ahead[pair] = visit
-        else:
-            rank -= count
-            lower = bounds[rank] - delta
-            if lower >= reach or (len(worst) >= limit and lower > -worst[0]):
-                break  # beyond reach, or no pair left can be among the closest ``limit``
-            if table.ahead[pair] == visit:  # visited ahead: in ``worst`` already
-                d = distances[pair]
-                if d < reach:
-                    kept.append((d, rank, results[pair], own, other))  # type: ignore[arg-type]
-                continue
-        result = results[pair]
         if steps[pair] < moved_at[joint_of[own]]:  # the object moved since: compute
-            if len(worst) >= limit and distances[pair] - (travel - travels[pair]) > -worst[0]:
-                continue  # it cannot have come near enough to be among the closest
-            distance = functions[pair]
-            if distance is None or result is None:
-                distance = functions[pair] = coal.ComputeDistance(own_shapes[own], shapes[other])
-                result = results[pair] = coal.DistanceResult()
-            result.clear()  # coal keeps the smallest distance seen in a result: start afresh
-            d = distances[pair] = distance(own_poses[own], poses[other], request, result)
-            steps[pair], travels[pair] = step, travel
-            computed = True
+            d, computed = compute(pair, own, other), True
         else:
             d = distances[pair]
         if d < reach:
-            if not first:  # (a pair visited ahead is kept when the candidates reach it)
-                kept.append((d, rank, result, own, other))  # type: ignore[arg-type]
+            heapq.heappush(worst, -d)
+    kept: list[Pair] = []
+    for rank, (bound, pair) in enumerate(zip(bounds, pairs, strict=True)):
+        lower = bound - delta
+        if lower >= reach or (len(worst) >= limit and lower > -worst[0]):
+            break  # beyond reach, or no pair left can be among the closest ``limit``
+        own, other = divmod(pair, size)
+        d = distances[pair]
+        if ahead[pair] == visit:  # visited ahead: in ``worst`` already
+            if d < reach:
+                kept.append((d, rank, results[pair], own, other))  # type: ignore[arg-type]
+            continue
+        if steps[pair] < moved_at[joint_of[own]]:  # the object moved since
+            if len(worst) >= limit and d - (travel - travels[pair]) > -worst[0]:
+                continue  # it cannot have come near enough to be among the closest
+            d, computed = compute(pair, own, other), True
+        if d < reach:
+            kept.append((d, rank, results[pair], own, other))  # type: ignore[arg-type]
             if len(worst) < limit:
                 heapq.heappush(worst, -d)
             elif d < -worst[0]:
