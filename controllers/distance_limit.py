@@ -308,7 +308,6 @@ class CollisionAvoidance:
         rows *= self._object_masks.take(contacts._index[0, :m], axis=0)
         return rows
 
-
     def repulsion(
         self, contacts: Contacts | Sequence[Contact], distances: np.ndarray
     ) -> np.ndarray:

@@ -20,10 +20,9 @@ D_i a bound on p's distance from revolute joint i's axis in every configuration:
 of the joint placements from i to j plus p's distance from joint j's origin (triangle
 inequality; the rotations keep lengths). :meth:`CollisionModel.displacement_bound` takes the
 largest over the centres, with no Pinocchio call. With each D_i grown by the shape's
-bounding radius the same sum bounds how far any point of a shape moves: each
-:meth:`CollisionModel.update` adds both bounds from the last placement to :attr:`~CollisionModel.travel`
-and :attr:`~CollisionModel.centre_travel` (so the move since any earlier placement is at most the
-growth since then; triangle inequality).
+bounding radius the same sum bounds how far any point of a shape moves. Each update adds
+both bounds from the last placement to ``travel`` and ``centre_travel``: the move since an
+earlier placement is at most their growth since (triangle inequality).
 
 **Point Jacobian.** For a point p fixed on joint j (origin o_j), with that joint's Jacobian
 (linear rows J_v, angular rows J_w, world axes) the rate of n' p is
@@ -378,7 +377,7 @@ class CollisionModel:
         if q == last_q:
             return len(self.moved_at)
         self._last_q = q
-        return 2 + next(i for i, (a, b) in enumerate(zip(q, last_q)) if a != b)
+        return 2 + next(i for i, (a, b) in enumerate(zip(q, last_q, strict=True)) if a != b)
 
     @property
     def homogeneous_centres(self) -> np.ndarray:

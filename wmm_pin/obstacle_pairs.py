@@ -15,7 +15,6 @@ import numpy as np
 
 from wmm_pin.collision_model import CollisionModel
 from wmm_pin.obstacle_shapes import Obstacles
-from wmm_pin.state import State
 
 #: coal's distance request of every pair (its defaults), shared with :mod:`wmm_pin.proximity`.
 DISTANCE_REQUEST = coal.DistanceRequest()
@@ -199,14 +198,14 @@ def visit_obstacles(
         d = distances[pair]
         if ahead[pair] == visit:  # visited ahead: in ``worst`` already
             if d < reach:
-                kept.append((d, rank, results[pair], own, other))  # type: ignore[arg-type]
+                kept.append((d, rank, results[pair], own, other))
             continue
         if steps[pair] < moved_at[joint_of[own]]:  # the object moved since
             if len(worst) >= limit and d - (travel - travels[pair]) > -worst[0]:
                 continue  # it cannot have come near enough to be among the closest
             d, computed = compute(pair, own, other), True
         if d < reach:
-            kept.append((d, rank, results[pair], own, other))  # type: ignore[arg-type]
+            kept.append((d, rank, results[pair], own, other))
             if len(worst) < limit:
                 heapq.heappush(worst, -d)
             elif d < -worst[0]:

@@ -1,7 +1,8 @@
 """What the collision step keeps between steps is what it would compute afresh.
 
 The bound on the sphere centres' move (:meth:`CollisionModel.displacement_bound`) against the
-centres Pinocchio places; the pairs kept while their shapes have not moved (a parked base, an
+centres Pinocchio places, and the travel of every point of a shape against points Pinocchio
+places; the pairs kept while their shapes have not moved (a parked base, an
 arm at rest) against a model that computes every pair again; the damper rows of a fill that
 kept its block against those of a fresh limit.
 """
@@ -63,6 +64,46 @@ def test_no_sphere_centre_moves_farther_than_the_bound(name, mounted_robots):
             bound = model.displacement_bound((a.x, a.y, a.phi, a.q), b)
             assert farthest <= bound + 1e-12
             assert bound < 20.0 * farthest + 1e-9  # a bound, not a refusal
+
+
+@pytest.mark.parametrize("name", ["panda", "compact"])
+def test_no_point_of_a_shape_moves_farther_than_the_travel(name, mounted_robots):
+    # points on each bounding sphere (in its object's frame), placed by Pinocchio at every
+    # state of a walk of a few steps, against the growth of CollisionModel.travel over it
+    robot = mounted_robots[name]
+    model, rng = CollisionModel(robot), np.random.default_rng(7)
+    shapes = list(model.geometry.geometryObjects)
+    local = []  # per object: points on its bounding sphere, in its own frame, (8, 3)
+    for k, obj in enumerate(shapes):
+        directions = rng.normal(size=(8, 3))
+        directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+        local.append(np.asarray(obj.geometry.aabb_center) + model.radii[k] * directions)
+
+    def points() -> np.ndarray:
+        return np.array([[model.placement(k).act(p) for p in pts] for k, pts in enumerate(local)])
+
+    for scale in (1e-3, 0.05, 0.5):
+        state = robot.ready_state().replace(
+            x=rng.normal(), y=rng.normal(), phi=rng.uniform(-3.0, 3.0),
+            q=robot.ready_state().q + rng.normal(0.0, 0.5, robot.n_arm),
+        )  # fmt: skip
+        model.update(state)
+        before, travel, centre_travel = points(), model.travel, model.centre_travel
+        centres = model.centres.copy()
+        for _ in range(4):  # a walk: the bound is the sum of the steps' bounds
+            state = state.replace(
+                x=state.x + rng.normal(0.0, scale), y=state.y + rng.normal(0.0, scale),
+                phi=state.phi + rng.normal(0.0, scale),
+                q=state.q + rng.normal(0.0, scale, robot.n_arm),
+            )  # fmt: skip
+            model.update(state)
+        assert math.isfinite(model.travel)
+        farthest = float(np.linalg.norm(points() - before, axis=2).max())
+        assert farthest <= model.travel - travel + 1e-12
+        assert model.travel - travel < 40.0 * farthest + 1e-9  # a bound, not a refusal
+        moved = float(np.linalg.norm(model.centres - centres, axis=1).max())
+        assert moved <= model.centre_travel - centre_travel + 1e-12
+        assert model.centre_travel - centre_travel <= model.travel - travel
 
 
 def _pairs(found: Contacts) -> dict[tuple[int, int], np.ndarray]:
