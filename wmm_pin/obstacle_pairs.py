@@ -125,9 +125,13 @@ class _PairTable:
         #: The visit in which a pair was visited ahead of the candidates, and visits so far.
         self.ahead = [-1] * pairs
         self.visits = 0
-        #: The pairs of the last visit's result, and the candidates (a list) it came from.
+        #: The pairs of the last visit's result, their ranks, the candidates (a list) they
+        #: came from, and a lower bound of the distance of every other candidate then, with
+        #: the model's travel then.
         self.closest: list[int] = []
+        self.ranks: list[int] = []
         self.candidates: list[int] | None = None
+        self.floor = (-math.inf, 0.0)
 
 
 def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
@@ -180,19 +184,32 @@ def visit_obstacles(
     visit = table.visits
     worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
     computed = False
-    for pair in table.closest if table.candidates is pairs else ():
-        ahead[pair] = visit  # the last result's pairs first: ``worst`` tight early
-        own, other = divmod(pair, size)
-        if steps[pair] < moved_at[joint_of[own]]:  # the object moved since: compute
-            d, computed = compute(pair, own, other), True
-        else:
-            d = distances[pair]
-        if d < reach:
-            heapq.heappush(worst, -d)
+    floor = math.inf  # a lower bound of the distance of every candidate left out
     kept: list[Pair] = []
+    if table.candidates is pairs:  # the last result's pairs first: ``worst`` tight early
+        for pair, rank in zip(table.closest, table.ranks, strict=True):
+            ahead[pair] = visit
+            own, other = divmod(pair, size)
+            if steps[pair] < moved_at[joint_of[own]]:  # the object moved since: compute
+                d, computed = compute(pair, own, other), True
+            else:
+                d = distances[pair]
+            if d < reach:
+                heapq.heappush(worst, -d)
+                kept.append((d, rank, results[pair], own, other))
+            elif d < floor:
+                floor = d
+        last, since = table.floor  # every other candidate's bound then, less the travel
+        others = last - (travel - since)
+        if others >= reach or (len(worst) >= limit and others > -worst[0]):
+            kept.sort()  # no other candidate can be among them: the result
+            _keep(table, kept, size, pairs, min(floor, others), travel)
+            return kept, computed
+        kept = []
     for rank, (bound, pair) in enumerate(zip(bounds, pairs, strict=True)):
         lower = bound - delta
         if lower >= reach or (len(worst) >= limit and lower > -worst[0]):
+            floor = min(floor, lower)
             break  # beyond reach, or no pair left can be among the closest ``limit``
         own, other = divmod(pair, size)
         d = distances[pair]
@@ -202,6 +219,7 @@ def visit_obstacles(
             continue
         if steps[pair] < moved_at[joint_of[own]]:  # the object moved since
             if len(worst) >= limit and d - (travel - travels[pair]) > -worst[0]:
+                floor = min(floor, d - (travel - travels[pair]))
                 continue  # it cannot have come near enough to be among the closest
             d, computed = compute(pair, own, other), True
         if d < reach:
@@ -210,8 +228,22 @@ def visit_obstacles(
                 heapq.heappush(worst, -d)
             elif d < -worst[0]:
                 heapq.heapreplace(worst, -d)
+        elif d < floor:
+            floor = d
     kept.sort()  # by distance, ties by rank (never further: the ranks differ)
-    del kept[limit:]
-    table.closest = [own * size + other for _, _, _, own, other in kept]
-    table.candidates = pairs
+    if len(kept) > limit:
+        floor = min(floor, kept[limit][0])
+        del kept[limit:]
+    _keep(table, kept, size, pairs, floor, travel)
     return kept, computed
+
+
+def _keep(
+    table: _PairTable, kept: list[Pair], size: int, pairs: list[int], floor: float,
+    travel: float,
+) -> None:  # fmt: skip
+    """A visit's result for the next: its pairs, their ranks, and the others' bound."""
+    table.closest = [own * size + other for _, _, _, own, other in kept]
+    table.ranks = [rank for _, rank, _, _, _ in kept]
+    table.candidates = pairs
+    table.floor = (floor, travel)
