@@ -18,11 +18,12 @@ point p on joint j moves at most
 
 D_i a bound on p's distance from revolute joint i's axis in every configuration: the lengths
 of the joint placements from i to j plus p's distance from joint j's origin (triangle
-inequality; the rotations keep lengths). :meth:`CollisionModel.displacement_bound` takes the
-largest over the centres, with no Pinocchio call. With each D_i grown by the shape's
-bounding radius the same sum bounds how far any point of a shape moves. Each update adds
-both bounds from the last placement to ``travel`` and ``centre_travel``: the move since an
-earlier placement is at most their growth since (triangle inequality).
+inequality; the rotations keep lengths), the largest over the sphere centres; with each D_i
+grown by the shape's bounding radius the same sum bounds how far any point of a shape moves
+(and the base's shapes move by the first two terms alone). Each :meth:`CollisionModel.update`
+adds those bounds from the last placement to ``centre_travel``, ``travel`` and
+``joint_travel``, with no Pinocchio call: the move since an earlier placement is at most
+their growth since (triangle inequality).
 
 **Point Jacobian.** For a point p fixed on joint j (origin o_j), with that joint's Jacobian
 (linear rows J_v, angular rows J_w, world axes) the rate of n' p is
@@ -201,16 +202,22 @@ class CollisionModel:
         self._mount_floats = tuple(robot.mount_in_base.tolist())
         self._levers = self._lever_arms(robot)
         grown = self._lever_arms(robot, grown=True)
-        # D_1 and the arm's D_i of the centres, then of the shapes, as floats
+        on_base = [k for k, joint in enumerate(self.joint_of) if joint == 1]
+        base = max((float(np.linalg.norm(self._local_centres[k]) + self.radii[k]) for k in on_base),
+                   default=0.0)  # fmt: skip
+        # D_1 and the arm's D_i of the centres, of the shapes, and D_1 of the base's shapes
         self._step_levers = (
             None
             if self._levers is None or grown is None
-            else (self._levers[0], self._levers[1].tolist(), grown[0], grown[1].tolist())
+            else (self._levers[0], self._levers[1].tolist(), grown[0], grown[1].tolist(), base)
         )
         #: A bound [m] on how far any point of any shape has moved over the placements so far
         #: (the sum of each placement's bound from the one before; ``math.inf`` when there is
         #: no bound): a point has moved at most the growth of it since an earlier placement.
         self.travel = 0.0
+        #: The same bound per joint, for the shapes on it (the base's shapes move with the base
+        #: alone; every other joint's is :attr:`travel`), a list.
+        self.joint_travel = [0.0] * model.njoints
         #: The same bound for the bounding spheres' centres [m].
         self.centre_travel = 0.0
         # (obstacles, reach, x, y, margin) of the last envelope found far from every obstacle
@@ -262,24 +269,6 @@ class CollisionModel:
                 levers[i] = max(levers[i], arm)
                 arm += lengths[i]
         return float(levers[1]), levers[arm_ids]
-
-    def displacement_bound(
-        self, since: tuple[float, float, float, np.ndarray], state: State
-    ) -> float:
-        """How far any sphere centre can have moved from ``since`` (x, y, phi, q) to ``state``.
-
-        In metres, along the straight path in (x, y, phi, q) (see the module's note).
-
-        ``math.inf`` when the robot has a joint other than revolute ones on its arm.
-        """
-        levers = self._levers
-        if levers is None:
-            return math.inf
-        x, y, phi, q = since
-        turn = abs(math.remainder(state.phi - phi, math.tau))
-        arm = np.subtract(state.q, q)
-        np.abs(arm, out=arm)
-        return math.hypot(state.x - x, state.y - y) + turn * levers[0] + float(arm @ levers[1])
 
     def envelope(self, state: State) -> tuple[np.ndarray, float]:
         """A sphere holding the whole robot at ``state``: centre at M (no Pinocchio), radius."""
@@ -355,21 +344,25 @@ class CollisionModel:
     def _first_moved(self, state: State) -> int:
         """The first joint whose pose may differ from the last placement's (njoints: none).
 
-        Also grows :attr:`travel` and :attr:`centre_travel` by the bounds of the move from the
-        last placement.
+        Also grows :attr:`travel`, :attr:`joint_travel` and :attr:`centre_travel` by the
+        bounds of the move from the last placement.
         """
         last_x, last_y, last_phi = last = self._last_base
         q, last_q = state.q.tolist(), self._last_q
         levers = self._step_levers
         if levers is None or last_x != last_x:  # no bound, or the first placement (NaN)
             self.travel = self.centre_travel = math.inf if levers is None else 0.0
+            self.joint_travel = [self.travel] * len(self.moved_at)
         else:
-            turn_centres, arm_centres, turn_shapes, arm_shapes = levers
+            turn_centres, arm_centres, turn_shapes, arm_shapes, turn_base = levers
             planar = math.hypot(state.x - last_x, state.y - last_y)
             turn = abs(math.remainder(state.phi - last_phi, math.tau))
             arm = [abs(a - b) for a, b in zip(q, last_q, strict=True)]
             self.centre_travel += planar + turn * turn_centres + sum(map(mul, arm, arm_centres))
             self.travel += planar + turn * turn_shapes + sum(map(mul, arm, arm_shapes))
+            travels = self.joint_travel
+            travels[1] += planar + turn * turn_base
+            travels[2:] = [self.travel] * (len(travels) - 2)
         base = (state.x, state.y, state.phi)
         if base != last or not self._chain:
             self._last_base, self._last_q = base, q

@@ -108,11 +108,11 @@ class _PairTable:
 
     ``coal.ComputeDistance`` of a pair of shapes is ``coal.distance`` with the choice of the
     algorithm for the two shapes made once (the same distance, a cheaper call).
-    Each pair keeps its own result, its distance, the step it was computed at and the model's
-    :attr:`~CollisionModel.travel` then: the obstacles are still, so while the object's joint
-    has not moved since (:attr:`CollisionModel.moved_at`) the same poses give the same result,
-    which is kept; after a move, no point of the shape has come nearer than the growth of the
-    travel since, so the distance less that growth is a lower bound of the distance now.
+    Each pair keeps its own result, its distance, the step it was computed at and its joint's
+    :attr:`~CollisionModel.joint_travel` then: the obstacles are still, so while the object's
+    joint has not moved since (:attr:`CollisionModel.moved_at`) the same poses give the same
+    result, which is kept; after a move, no point of the shape has come nearer than the growth
+    of that travel since, so the distance less that growth is a lower bound of it now.
     """
 
     def __init__(self, obstacles: Obstacles, pairs: int) -> None:
@@ -168,7 +168,7 @@ def visit_obstacles(
         table.ahead,
     )  # fmt: skip
     joint_of, moved_at, step, travel = model.joint_of, model.moved_at, model.step, model.travel
-    request = DISTANCE_REQUEST
+    joint_travel, request = model.joint_travel, DISTANCE_REQUEST
 
     def compute(pair: int, own: int, other: int) -> float:
         distance, result = functions[pair], results[pair]
@@ -177,7 +177,7 @@ def visit_obstacles(
             result = results[pair] = coal.DistanceResult()
         result.clear()  # coal keeps the smallest distance seen in a result: start afresh
         d = distances[pair] = distance(own_poses[own], poses[other], request, result)
-        steps[pair], travels[pair] = step, travel
+        steps[pair], travels[pair] = step, joint_travel[joint_of[own]]
         return d
 
     table.visits += 1
@@ -217,9 +217,11 @@ def visit_obstacles(
             if d < reach:
                 kept.append((d, rank, results[pair], own, other))
             continue
-        if steps[pair] < moved_at[joint_of[own]]:  # the object moved since
-            if len(worst) >= limit and d - (travel - travels[pair]) > -worst[0]:
-                floor = min(floor, d - (travel - travels[pair]))
+        joint = joint_of[own]
+        if steps[pair] < moved_at[joint]:  # the object moved since
+            least = d - (joint_travel[joint] - travels[pair])
+            if len(worst) >= limit and least > -worst[0]:
+                floor = min(floor, least)
                 continue  # it cannot have come near enough to be among the closest
             d, computed = compute(pair, own, other), True
         if d < reach:

@@ -1,6 +1,6 @@
 """What the collision step keeps between steps is what it would compute afresh.
 
-The bound on the sphere centres' move (:meth:`CollisionModel.displacement_bound`) against the
+The bound on the sphere centres' move (:attr:`CollisionModel.centre_travel`) against the
 centres Pinocchio places, and the travel of every point of a shape against points Pinocchio
 places; the pairs kept while their shapes have not moved (a parked base, an
 arm at rest) against a model that computes every pair again; the damper rows of a fill that
@@ -58,10 +58,10 @@ def test_no_sphere_centre_moves_farther_than_the_bound(name, mounted_robots):
                 phi=a.phi + rng.normal(0.0, scale), q=a.q + rng.normal(0.0, scale, robot.n_arm),
             )  # fmt: skip
             model.update(a)
-            before = model.centres.copy()
+            before, travel = model.centres.copy(), model.centre_travel
             model.update(b)
             farthest = float(np.linalg.norm(model.centres - before, axis=1).max())
-            bound = model.displacement_bound((a.x, a.y, a.phi, a.q), b)
+            bound = model.centre_travel - travel
             assert farthest <= bound + 1e-12
             assert bound < 20.0 * farthest + 1e-9  # a bound, not a refusal
 
@@ -89,6 +89,7 @@ def test_no_point_of_a_shape_moves_farther_than_the_travel(name, mounted_robots)
         )  # fmt: skip
         model.update(state)
         before, travel, centre_travel = points(), model.travel, model.centre_travel
+        base_travel = model.joint_travel[1]
         centres = model.centres.copy()
         for _ in range(4):  # a walk: the bound is the sum of the steps' bounds
             state = state.replace(
@@ -104,6 +105,10 @@ def test_no_point_of_a_shape_moves_farther_than_the_travel(name, mounted_robots)
         moved = float(np.linalg.norm(model.centres - centres, axis=1).max())
         assert moved <= model.centre_travel - centre_travel + 1e-12
         assert model.centre_travel - centre_travel <= model.travel - travel
+        on_base = [k for k, joint in enumerate(model.joint_of) if joint == 1]
+        base = float(np.linalg.norm(points()[on_base] - before[on_base], axis=2).max())
+        assert base <= model.joint_travel[1] - base_travel + 1e-12
+        assert model.joint_travel[1] - base_travel <= model.travel - travel
 
 
 def _pairs(found: Contacts) -> dict[tuple[int, int], np.ndarray]:
@@ -133,6 +138,33 @@ def test_pairs_kept_while_their_shapes_rest_are_those_computed_afresh(base, arm,
             np.testing.assert_array_equal(got[pair], values)
     # with the base parked the base's pairs are kept, and so is the block
     assert (kept > 0) == (not base)
+
+
+def test_a_moving_base_computes_little_more_than_its_closest_pairs(mounted_robots):
+    # a symmetric ring of posts (pairs at equal distances: ties) and a base driving and
+    # turning slowly through it, the arm moving: the pairs found, in their order, are those of
+    # a model that computes every candidate afresh, and most steps compute the 4 closest only
+    # (48 of 60 when written)
+    robot = mounted_robots["panda"]
+    ring = [
+        Obstacle("cylinder", (0.05, 0.2), (0.5 * math.cos(a), 0.5 * math.sin(a), 0.1))
+        for a in math.pi / 4 + np.arange(4) * math.pi / 2
+    ]
+    model, obstacles, found = CollisionModel(robot), Obstacles(Scene(tuple(ring))), Contacts(4)
+    state = robot.ready_state().replace(x=-0.05, y=0.0, phi=0.0)
+    few = 0
+    for _ in range(60):
+        state = state.replace(x=state.x + 1e-3, phi=state.phi + 2e-4, q=state.q + 5e-4)
+        model.update(state)
+        near_contacts(model, obstacles, [], 0.3, 4, out=found)
+        few += sum(s == model.step for s in model.pair_table.steps) <= 4
+        fresh = CollisionModel(robot)
+        fresh.update(state)
+        expected = near_contacts(fresh, Obstacles(Scene(tuple(ring))), [], 0.3, 4)
+        assert [(c.own, c.other) for c in found] == [(c.own, c.other) for c in expected]
+        np.testing.assert_array_equal(found.distances, expected.distances)
+        np.testing.assert_array_equal(found.lines, expected.lines)
+    assert few >= 40
 
 
 def test_a_fill_that_keeps_its_block_leaves_what_a_fresh_fill_writes(mounted_robots):
