@@ -183,6 +183,8 @@ class CollisionAvoidance:
         # per geometry object: its joint's row of -masks; and room for the rows' terms
         self._object_masks = self.negated_masks.take(self.model.joints, axis=0)
         self._rows = np.empty((self.gains.max_pairs, robot.n_inputs))
+        self._owners: Sequence[int] = ()
+        self._masks = self._object_masks[:0]
         self._columns = robot.nonholonomic_columns
         # AvoidanceGains.lower and repulsion's shares as d * slope + offset, in floats
         g = self.gains
@@ -275,7 +277,7 @@ class CollisionAvoidance:
                 upper[:] = INFINITY
         if not m:
             return
-        distances = contacts._distances[:m].tolist()  # floats: the bounds below in floats
+        distances = contacts.values  # floats: the bounds below in floats
         if distances[0] < 0.0:  # closest first
             self.check(t, contacts)
         # d' = n^T (J_b u_b - J_a u_a): the robot's own rate enters with a minus sign
@@ -305,7 +307,10 @@ class CollisionAvoidance:
         m = contacts.count
         joints = self.model.robot.data.J.take(self._columns, axis=1)
         rows = contacts._lines[:m].dot(joints, out=self._rows[:m])
-        rows *= self._object_masks.take(contacts._index[0, :m], axis=0)
+        if contacts.owners != self._owners:  # each row's mask, taken again when they change
+            self._owners = contacts.owners
+            self._masks = self._object_masks.take(self._owners, axis=0)
+        rows *= self._masks
         return rows
 
     def repulsion(

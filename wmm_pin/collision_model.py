@@ -42,7 +42,7 @@ import logging
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from operator import mul
+from operator import mul, sub
 from typing import Any
 
 import coal
@@ -357,7 +357,7 @@ class CollisionModel:
             turn_centres, arm_centres, turn_shapes, arm_shapes, turn_base = levers
             planar = math.hypot(state.x - last_x, state.y - last_y)
             turn = abs(math.remainder(state.phi - last_phi, math.tau))
-            arm = [abs(a - b) for a, b in zip(q, last_q, strict=True)]
+            arm = list(map(abs, map(sub, q, last_q)))
             self.centre_travel += planar + turn * turn_centres + sum(map(mul, arm, arm_centres))
             self.travel += planar + turn * turn_shapes + sum(map(mul, arm, arm_shapes))
             travels = self.joint_travel

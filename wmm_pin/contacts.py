@@ -60,6 +60,10 @@ class Contacts:
         self._lines_flat = self._lines.reshape(-1)
         # the robot's witness points and normals as floats (p, n) till an array is asked for
         self._pending: list[list[float]] | None = None
+        #: The distances [m] and the robot's geometry objects of the pairs as written (floats
+        #: and ints, what a hot loop reads).
+        self.values: Sequence[float] = ()
+        self.owners: Sequence[int] = ()
         #: Times the block was written (cleared) so far: a reader can tell a block rewritten
         #: from one left as it was.
         self.writes = 0
@@ -73,14 +77,23 @@ class Contacts:
         self.writes += 1
         self.source = None
         self._pending = None
+        self.values, self.owners = (), ()
 
-    def read(self, results: Sequence[Any], others: bool) -> None:
-        """The first :attr:`count` pairs' witness points and normals from coal's results.
+    def write(
+        self, distances: Sequence[float], owns: Sequence[int], peers: Sequence[int],
+        others: Sequence[int], results: Sequence[Any],
+    ) -> None:  # fmt: skip
+        """Fill the (cleared) block: distances, indices and coal's results, closest first.
 
-        The robot's points and the normals as floats (into :attr:`lines`; the arrays of
-        points and normals only when read), the other shapes' points (with ``others``, pairs
-        with robots) as arrays.
+        The robot's witness points and the normals are read as floats (into :attr:`lines`;
+        the arrays of points and normals only when asked for), the other shapes' points (pairs
+        with robots only) as arrays.
         """
+        m = self.count = len(distances)
+        self.values, self.owners = distances, owns
+        self._distances[:m] = distances
+        self._index[:, :m] = (owns, peers, others)
+        self.robots = max(peers) >= 0
         pending: list[list[float]] = []
         lines: list[float] = []
         for result in results:
@@ -91,8 +104,8 @@ class Contacts:
             lines += (nx, ny, nz, py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx)
         self._pending = pending
         self._lines_flat[: len(lines)] = lines
-        if others:  # the other robot's witness point enters its rows
-            self._witness[: self.count, 1, :3] = [r.getNearestPoint2() for r in results]
+        if self.robots:  # the other robot's witness point enters its rows
+            self._witness[:m, 1, :3] = [r.getNearestPoint2() for r in results]
             self._others_read = True
         elif self._others_read:
             self._witness[:, 1, :3] = np.nan

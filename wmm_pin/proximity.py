@@ -219,21 +219,14 @@ def _closest(kept: list[tuple[float, coal.DistanceResult, int, int, int]], limit
 
 def _write(found: Contacts, kept: list[tuple[float, coal.DistanceResult, int, int, int]]) -> None:
     """``kept`` into ``found`` (cleared): only their witness points are read."""
-    m = found.count = len(kept)
     distances, results, group, owns, others = zip(*kept, strict=True)
-    found._distances[:m] = distances
-    found._index[:, :m] = (owns, group, others)
-    found.robots = max(group) >= 0
-    found.read(results, found.robots)
+    found.write(distances, owns, group, others, results)
 
 
 def _write_obstacles(found: Contacts, closest: list[Pair]) -> None:
     """:func:`visit_obstacles`' pairs into ``found`` (cleared), as :func:`_write` does."""
-    m = found.count = len(closest)
     distances, _, results, owns, others = zip(*closest, strict=True)
-    found._distances[:m] = distances
-    found._index[:, :m] = (owns, (-1,) * m, others)
-    found.read(results, False)
+    found.write(distances, owns, (-1,) * len(owns), others, results)
 
 
 _first = operator.itemgetter(0)
