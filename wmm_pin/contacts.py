@@ -6,6 +6,7 @@ witness points and normals); the block is allocated once and refilled each contr
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Iterator, Sequence
 from typing import Any, NamedTuple
 
@@ -128,7 +129,7 @@ class Contacts:
             source is not None
             and source[0] is model
             and len(source[1]) == len(results)
-            and all(a is b for a, b in zip(source[1], results, strict=True))
+            and all(map(operator.is_, source[1], results))
         )
 
     @property

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import operator
 
 import coal
 import numpy as np
@@ -103,6 +104,13 @@ def obstacle_pairs(
     return smallest, pairs, 0.0
 
 
+#: A pair as :func:`visit_obstacles` gives it: distance, rank among the candidates (ties in
+#: that order), coal's result, the robot's object, the obstacle.
+Pair = tuple[float, int, coal.DistanceResult, int, int]
+
+_distance = operator.itemgetter(0)
+
+
 class _PairTable:
     """Per (object, obstacle) pair of one model: coal's distance function and its last result.
 
@@ -125,13 +133,13 @@ class _PairTable:
         #: The visit in which a pair was visited ahead of the candidates, and visits so far.
         self.ahead = [-1] * pairs
         self.visits = 0
-        #: The pairs of the last visit's result, their ranks, the candidates (a list) they
-        #: came from, and a lower bound of the distance of every other candidate then, with
-        #: the model's travel then.
-        self.closest: list[int] = []
-        self.ranks: list[int] = []
+        #: The last visit's result (its pairs and their ranks read), the candidates (a list)
+        #: they came from, and a lower bound of the distance of every other candidate then,
+        #: with the model's travel then.
+        self.closest: list[Pair] = []
         self.candidates: list[int] | None = None
         self.floor = (-math.inf, 0.0)
+        self.eager = True
 
 
 def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
@@ -139,11 +147,6 @@ def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
     if table is None or table.obstacles is not obstacles:
         table = model.pair_table = _PairTable(obstacles, len(model) * len(obstacles))
     return table
-
-
-#: A pair as :func:`visit_obstacles` gives it: distance, rank among the candidates (ties in
-#: that order), coal's result, the robot's object, the obstacle.
-Pair = tuple[float, int, coal.DistanceResult, int, int]
 
 
 def visit_obstacles(
@@ -186,10 +189,10 @@ def visit_obstacles(
     computed = False
     floor = math.inf  # a lower bound of the distance of every candidate left out
     kept: list[Pair] = []
-    if table.candidates is pairs:  # the last result's pairs first: ``worst`` tight early
-        for pair, rank in zip(table.closest, table.ranks, strict=True):
+    if table.candidates is pairs and table.eager:  # the last result's pairs: ``worst`` tight
+        for _, rank, _, own, other in table.closest:
+            pair = own * size + other
             ahead[pair] = visit
-            own, other = divmod(pair, size)
             if steps[pair] < moved_at[joint_of[own]]:  # the object moved since: compute
                 d, computed = compute(pair, own, other), True
             else:
@@ -203,7 +206,7 @@ def visit_obstacles(
         others = last - (travel - since)
         if others >= reach or (len(worst) >= limit and others > -worst[0]):
             kept.sort()  # no other candidate can be among them: the result
-            _keep(table, kept, size, pairs, min(floor, others), travel)
+            _keep(table, kept, size, pairs, min(floor, others), travel, True)
             return kept, computed
         kept = []
     for rank, (bound, pair) in enumerate(zip(bounds, pairs, strict=True)):
@@ -232,20 +235,25 @@ def visit_obstacles(
                 heapq.heapreplace(worst, -d)
         elif d < floor:
             floor = d
-    kept.sort()  # by distance, ties by rank (never further: the ranks differ)
+    kept.sort(key=_distance)  # stable: ties stay in the candidates' order (by rank)
     if len(kept) > limit:
         floor = min(floor, kept[limit][0])
         del kept[limit:]
-    _keep(table, kept, size, pairs, floor, travel)
+    _keep(table, kept, size, pairs, floor, travel, computed)
     return kept, computed
 
 
 def _keep(
     table: _PairTable, kept: list[Pair], size: int, pairs: list[int], floor: float,
-    travel: float,
+    travel: float, eager: bool,
 ) -> None:  # fmt: skip
-    """A visit's result for the next: its pairs, their ranks, and the others' bound."""
-    table.closest = [own * size + other for _, _, _, own, other in kept]
-    table.ranks = [rank for _, rank, _, _, _ in kept]
+    """A visit's result for the next: its pairs, their ranks, the others' bound, eagerness.
+
+    ``eager``: whether the next visit takes the pairs first (while that spares work: pairs
+    were computed, or the others shown out of reach; else, with shapes at rest and ties, the
+    candidates in order are cheaper).
+    """
+    table.closest = kept
     table.candidates = pairs
     table.floor = (floor, travel)
+    table.eager = eager

@@ -149,7 +149,7 @@ def near_contacts(
     if obstacles is not None and len(obstacles) and not peers:
         bounds, pairs, delta = obstacle_pairs(model, obstacles, reach)
         closest, computed = visit_obstacles(model, obstacles, bounds, pairs, delta, reach, limit)
-        results = [entry[2] for entry in closest]
+        results = list(map(_result, closest))
         if not computed and found.holds(model, results):
             return found  # the same pairs, kept from before: nothing to write
         found.clear()
@@ -230,6 +230,7 @@ def _write_obstacles(found: Contacts, closest: list[Pair]) -> None:
 
 
 _first = operator.itemgetter(0)
+_result = operator.itemgetter(2)
 
 
 def _smallest(gaps: np.ndarray, exact: Callable[..., float], best: float) -> float:
