@@ -200,17 +200,7 @@ class CollisionModel:
         self._envelope_radius = self._radius_about_mount(robot)
         #: M in the base frame as floats (numpy scalars would make every step's sums slow).
         self._mount_floats = tuple(robot.mount_in_base.tolist())
-        self._levers = self._lever_arms(robot)
-        grown = self._lever_arms(robot, grown=True)
-        on_base = [k for k, joint in enumerate(self.joint_of) if joint == 1]
-        base = max((float(np.linalg.norm(self._local_centres[k]) + self.radii[k]) for k in on_base),
-                   default=0.0)  # fmt: skip
-        # D_1 and the arm's D_i of the centres, of the shapes, and D_1 of the base's shapes
-        self._step_levers = (
-            None
-            if self._levers is None or grown is None
-            else (self._levers[0], self._levers[1].tolist(), grown[0], grown[1].tolist(), base)
-        )
+        self._step_levers = self._travel_levers(robot)
         #: A bound [m] on how far any point of any shape has moved over the placements so far
         #: (the sum of each placement's bound from the one before; ``math.inf`` when there is
         #: no bound): a point has moved at most the growth of it since an earlier placement.
@@ -246,6 +236,19 @@ class CollisionModel:
             else:
                 radius = max(radius, outer + float(np.linalg.norm(centre)) + r)
         return radius
+
+    def _travel_levers(self, robot: WMM) -> tuple[Any, ...] | None:
+        """D_1 and the arm's D_i of the centres, of the shapes, and D_1 of the base's shapes.
+
+        As floats (``None`` if a joint is not revolute).
+        """
+        centres, shapes = self._lever_arms(robot), self._lever_arms(robot, grown=True)
+        if centres is None or shapes is None:
+            return None
+        on_base = [k for k, joint in enumerate(self.joint_of) if joint == 1]
+        arms = np.linalg.norm(self._local_centres[on_base], axis=1) + self.radii[on_base]
+        base = float(arms.max()) if on_base else 0.0
+        return (centres[0], centres[1].tolist(), shapes[0], shapes[1].tolist(), base)
 
     def _lever_arms(self, robot: WMM, grown: bool = False) -> tuple[float, np.ndarray] | None:
         """D_1 and each arm joint's D_i (largest over the centres), ``None`` if not revolute.

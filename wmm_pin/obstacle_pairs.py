@@ -10,6 +10,7 @@ from __future__ import annotations
 import heapq
 import math
 import operator
+from collections.abc import Callable
 
 import coal
 import numpy as np
@@ -155,34 +156,15 @@ def visit_obstacles(
 ) -> tuple[list[Pair], bool]:  # fmt: skip
     """The ``limit`` closest pairs within ``reach``, closest first (ties in candidate order).
 
-    The candidates are visited by lower bound (``bounds`` less ``delta``) till no pair left
-    can be among the ``limit`` closest found so far. The pairs of the last visit's result
-    (while the candidates are the same list) are visited first, so that those closest are
-    near early; and a pair whose shape has moved is computed again only if its last distance,
-    less the growth of the model's travel since, does not put it past them (a lower bound, as
-    the spheres' is). The same pairs as visiting every candidate, in the same order. Also
-    whether any distance was computed (else every one was kept from a step before).
+    Each (distance, rank, coal's result, own, obstacle) (see the module's note); also whether
+    any distance was computed (else every one was kept from a step before).
     """
-    own_shapes, own_poses = model.shapes, model.poses
-    shapes, poses, size = obstacles.shapes, obstacles.transforms, len(obstacles)
     table = _pair_table(model, obstacles)
-    functions, results, distances, steps, travels, ahead = (
-        table.functions, table.results, table.distances, table.steps, table.travels,
-        table.ahead,
+    results, distances, steps, travels, ahead = (
+        table.results, table.distances, table.steps, table.travels, table.ahead
     )  # fmt: skip
-    joint_of, moved_at, step, travel = model.joint_of, model.moved_at, model.step, model.travel
-    joint_travel, request = model.joint_travel, DISTANCE_REQUEST
-
-    def compute(pair: int, own: int, other: int) -> float:
-        distance, result = functions[pair], results[pair]
-        if distance is None or result is None:
-            distance = functions[pair] = coal.ComputeDistance(own_shapes[own], shapes[other])
-            result = results[pair] = coal.DistanceResult()
-        result.clear()  # coal keeps the smallest distance seen in a result: start afresh
-        d = distances[pair] = distance(own_poses[own], poses[other], request, result)
-        steps[pair], travels[pair] = step, joint_travel[joint_of[own]]
-        return d
-
+    size, joint_of, moved_at = len(obstacles), model.joint_of, model.moved_at
+    travel, joint_travel, compute = model.travel, model.joint_travel, _computer(model, table)
     table.visits += 1
     visit = table.visits
     worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
@@ -241,6 +223,31 @@ def visit_obstacles(
         del kept[limit:]
     _keep(table, kept, size, pairs, floor, travel, computed)
     return kept, computed
+
+
+def _computer(model: CollisionModel, table: _PairTable) -> Callable[[int, int, int], float]:
+    """A function computing pair (pair, own, obstacle) of ``table`` now, and noting when."""
+    functions, results, distances, steps, travels = (
+        table.functions, table.results, table.distances, table.steps, table.travels
+    )  # fmt: skip
+    own_shapes, own_poses, joint_of, joint_travel = (
+        model.shapes, model.poses, model.joint_of, model.joint_travel
+    )  # fmt: skip
+    shapes, poses, step, request = (
+        table.obstacles.shapes, table.obstacles.transforms, model.step, DISTANCE_REQUEST
+    )  # fmt: skip
+
+    def compute(pair: int, own: int, other: int) -> float:
+        distance, result = functions[pair], results[pair]
+        if distance is None or result is None:
+            distance = functions[pair] = coal.ComputeDistance(own_shapes[own], shapes[other])
+            result = results[pair] = coal.DistanceResult()
+        result.clear()  # coal keeps the smallest distance seen in a result: start afresh
+        d = distances[pair] = distance(own_poses[own], poses[other], request, result)
+        steps[pair], travels[pair] = step, joint_travel[joint_of[own]]
+        return d
+
+    return compute
 
 
 def _keep(
