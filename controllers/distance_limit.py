@@ -184,6 +184,7 @@ class CollisionAvoidance:
         self._object_masks = self.negated_masks.take(self.model.joints, axis=0)
         self._rows = np.empty((self.gains.max_pairs, robot.n_inputs))
         self._owners: Sequence[int] = ()
+        self._data, self._jacobians = None, robot.data.J
         self._masks = self._object_masks[:0]
         self._columns = robot.nonholonomic_columns
         # AvoidanceGains.lower and repulsion's shares as d * slope + offset, in floats
@@ -305,7 +306,10 @@ class CollisionAvoidance:
         then multiplied by its object's joint's mask, negated. Into the limit's own block.
         """
         m = contacts.count
-        joints = self.model.robot.data.J.take(self._columns, axis=1)
+        data = self.model.robot.data
+        if data is not self._data:  # data.J is a view of Pinocchio's own (updated in place)
+            self._data, self._jacobians = data, data.J
+        joints = self._jacobians.take(self._columns, axis=1)
         rows = contacts._lines[:m].dot(joints, out=self._rows[:m])
         if contacts.owners != self._owners:  # each row's mask, taken again when they change
             self._owners = contacts.owners

@@ -59,8 +59,9 @@ class Contacts:
         self._others_read = False
         self._lines = np.zeros((self.capacity, 6))
         self._lines_flat = self._lines.reshape(-1)
-        # the robot's witness points and normals as floats (p, n) till an array is asked for
-        self._pending: list[list[float]] | None = None
+        # the last write's numbers (points and normals, distances, indices) till an array is
+        # asked for
+        self._pending: tuple[Any, ...] | None = None
         #: The distances [m] and the robot's geometry objects of the pairs as written (floats
         #: and ints, what a hot loop reads).
         self.values: Sequence[float] = ()
@@ -92,8 +93,6 @@ class Contacts:
         """
         m = self.count = len(distances)
         self.values, self.owners = distances, owns
-        self._distances[:m] = distances
-        self._index[:, :m] = (owns, peers, others)
         self.robots = max(peers) >= 0
         pending: list[list[float]] = []
         lines: list[float] = []
@@ -103,7 +102,7 @@ class Contacts:
             nx, ny, nz = normal
             pending.append(point + normal)
             lines += (nx, ny, nz, py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx)
-        self._pending = pending
+        self._pending = (pending, distances, owns, peers, others)
         self._lines_flat[: len(lines)] = lines
         if self.robots:  # the other robot's witness point enters its rows
             self._witness[:m, 1, :3] = [r.getNearestPoint2() for r in results]
@@ -114,13 +113,20 @@ class Contacts:
 
     @property
     def _points(self) -> np.ndarray:
-        """The witness block (capacity, 3, 4), its robot's points and normals written."""
+        """The witness block (capacity, 3, 4), after :meth:`_arrays`."""
+        self._arrays()
+        return self._witness
+
+    def _arrays(self) -> None:
+        """The arrays of the last write from its numbers (once, when first read)."""
         pending = self._pending
         if pending is not None:
-            m = len(pending)
-            self._witness[:m, ::2, :3] = np.array(pending).reshape(m, 2, 3)
+            witness, distances, owns, peers, others = pending
+            m = len(distances)
+            self._distances[:m] = distances
+            self._index[:, :m] = (owns, peers, others)
+            self._witness[:m, ::2, :3] = np.array(witness).reshape(m, 2, 3)
             self._pending = None
-        return self._witness
 
     def holds(self, model: object, results: list[object]) -> bool:
         """Whether the block was last written with these pairs' results of ``model`` (in order)."""
@@ -135,21 +141,25 @@ class Contacts:
     @property
     def distances(self) -> np.ndarray:
         """Signed distances [m], shape (count,)."""
+        self._arrays()
         return self._distances[: self.count]
 
     @property
     def own(self) -> np.ndarray:
         """The robot's geometry object of each pair, shape (count,)."""
+        self._arrays()
         return self._index[0, : self.count]
 
     @property
     def peer(self) -> np.ndarray:
         """-1 for an obstacle, else the other robot's index in the peers, shape (count,)."""
+        self._arrays()
         return self._index[1, : self.count]
 
     @property
     def other(self) -> np.ndarray:
         """The obstacle, or the other robot's geometry object, shape (count,)."""
+        self._arrays()
         return self._index[2, : self.count]
 
     @property
@@ -189,8 +199,8 @@ class Contacts:
         if not -self.count <= k < self.count:
             raise IndexError(f"pair {k} of {self.count}")
         k %= self.count
-        own, peer, other = self._index[:, k].tolist()
         point_own, point_other, normal = self._points[k, :, :3].copy()
+        own, peer, other = self._index[:, k].tolist()
         return Contact(float(self._distances[k]), own, peer, other, point_own, point_other, normal)
 
     def __iter__(self) -> Iterator[Contact]:
