@@ -352,6 +352,7 @@ class CollisionModel:
         """
         last_x, last_y, last_phi = last = self._last_base
         q, last_q = state.q.tolist(), self._last_q
+        arm = list(map(abs, map(sub, q, last_q)))
         levers = self._step_levers
         if levers is None or last_x != last_x:  # no bound, or the first placement (NaN)
             self.travel = self.centre_travel = math.inf if levers is None else 0.0
@@ -360,7 +361,6 @@ class CollisionModel:
             turn_centres, arm_centres, turn_shapes, arm_shapes, turn_base = levers
             planar = math.hypot(state.x - last_x, state.y - last_y)
             turn = abs(math.remainder(state.phi - last_phi, math.tau))
-            arm = list(map(abs, map(sub, q, last_q)))
             self.centre_travel += planar + turn * turn_centres + sum(map(mul, arm, arm_centres))
             self.travel += planar + turn * turn_shapes + sum(map(mul, arm, arm_shapes))
             travels = self.joint_travel
@@ -373,7 +373,7 @@ class CollisionModel:
         if q == last_q:
             return len(self.moved_at)
         self._last_q = q
-        return 2 + next(i for i, (a, b) in enumerate(zip(q, last_q, strict=True)) if a != b)
+        return 2 + list(map(bool, arm)).index(True)  # the first joint that moved
 
     @property
     def homogeneous_centres(self) -> np.ndarray:
