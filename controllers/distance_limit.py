@@ -180,7 +180,8 @@ class CollisionAvoidance:
         self.masks = support_columns(robot)
         #: -masks: the robot's own rows enter the distance's rate with a minus sign.
         self.negated_masks = -self.masks
-        # per geometry object: its joint's row of -masks; and room for the rows' terms
+        # per geometry object: its joint's row of -masks; room for the rows (C-ordered), the
+        # masks of the last pairs' objects, the joint Jacobians' view of the robot's data
         self._object_masks = self.negated_masks.take(self.model.joints, axis=0)
         self._rows = np.empty((self.gains.max_pairs, robot.n_inputs))
         self._owners: Sequence[int] = ()
@@ -202,7 +203,8 @@ class CollisionAvoidance:
         self._written = -1
         self._block: np.ndarray | None = None
         self._push: np.ndarray | None = None
-        #: The rows the last :meth:`fill` left in its block, a C-ordered copy (``None``: none).
+        #: The rows the last :meth:`fill` left in its block, a C-ordered copy (``None``: none),
+        #: valid till the next fill.
         self.written_rows: np.ndarray | None = None
 
     @property

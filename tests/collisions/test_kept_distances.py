@@ -164,6 +164,10 @@ def test_a_moving_base_computes_little_more_than_its_closest_pairs(mounted_robot
         assert [(c.own, c.other) for c in found] == [(c.own, c.other) for c in expected]
         np.testing.assert_array_equal(found.distances, expected.distances)
         np.testing.assert_array_equal(found.lines, expected.lines)
+        normals, points = found.normals, found.points_own  # (n, p x n), the rows' lines
+        np.testing.assert_allclose(
+            found.lines, np.hstack([normals, np.cross(points, normals)]), rtol=0.0, atol=1e-15
+        )
     assert few >= 40
 
 
