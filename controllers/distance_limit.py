@@ -180,9 +180,21 @@ class CollisionAvoidance:
         self.masks = support_columns(robot)
         #: -masks: the robot's own rows enter the distance's rate with a minus sign.
         self.negated_masks = -self.masks
-        # per geometry object: its joint's row of -masks; and room for the rows' terms
+        # per geometry object: its joint's row of -masks; room for the rows (C-ordered), the
+        # masks of the last pairs' objects, the joint Jacobians' view of the robot's data
         self._object_masks = self.negated_masks.take(self.model.joints, axis=0)
-        self._terms = np.empty((self.gains.max_pairs, 3, 4))
+        self._rows = np.empty((self.gains.max_pairs, robot.n_inputs))
+        self._owners: Sequence[int] = ()
+        self._data, self._jacobians = None, robot.data.J
+        self._masks = self._object_masks[:0]
+        self._columns = robot.nonholonomic_columns
+        # AvoidanceGains.lower and repulsion's shares as d * slope + offset, in floats
+        g = self.gains
+        span = g.influence_distance - g.safety_distance
+        self._slope = -g.damping / span
+        self._offset = self._slope * g.safety_distance
+        self._share_slope = -g.repulsion / span
+        self._share_offset = g.repulsion * g.influence_distance / span
         #: Whether the last :meth:`fill` changed the rows (a solver's matrix needs updating).
         self.changed = True
         #: Rows the last fill wrote (more than the block at first: the first fill sets it all).
@@ -191,6 +203,9 @@ class CollisionAvoidance:
         self._written = -1
         self._block: np.ndarray | None = None
         self._push: np.ndarray | None = None
+        #: The rows the last :meth:`fill` left in its block, a C-ordered copy (``None``: none),
+        #: valid till the next fill.
+        self.written_rows: np.ndarray | None = None
 
     @property
     def rows(self) -> int:
@@ -253,7 +268,7 @@ class CollisionAvoidance:
             if gradient is not None and self._push is not None:
                 gradient -= self._push
             return
-        self._written, self._push = -1, None
+        self._written, self._push, self.written_rows = -1, None, None
         filled, self._filled = self._filled, m
         self.changed = bool(m or filled)
         if not self.changed:
@@ -265,29 +280,44 @@ class CollisionAvoidance:
                 upper[:] = INFINITY
         if not m:
             return
-        self.check(t, contacts)
+        distances = contacts.values  # floats: the bounds below in floats
+        if distances[0] < 0.0:  # closest first
+            self.check(t, contacts)
         # d' = n^T (J_b u_b - J_a u_a): the robot's own rate enters with a minus sign
-        block = rows[:m]
-        self._own_rows(contacts, block)
-        distances = contacts.distances
+        own = self.written_rows = self._own_rows(contacts)
+        rows[:m] = own
+        slope, offset = self._slope, self._offset  # AvoidanceGains.lower, in floats
+        lower[:m] = [d * slope - offset for d in distances]
         g = self.gains
-        g.lower(distances, out=lower[:m])
         if gradient is not None and g.repulsion > 0.0:
-            self._push = self.repulsion(contacts, distances) @ block
+            if contacts.robots:
+                shares = self.repulsion(contacts, contacts.distances).tolist()
+            else:  # repulsion's shares, in floats
+                w, a, b = g.repulsion, self._share_slope, self._share_offset
+                shares = [max(min(d * a + b, w), 0.0) for d in distances]
+            self._push = own.T.dot(shares)
             gradient -= self._push
         self._written, self._block = contacts.writes, rows
 
-    def _own_rows(self, contacts: Contacts, out: np.ndarray) -> None:
-        """:func:`point_rows` of the pairs' own witness points, negated, into ``out``.
+    def _own_rows(self, contacts: Contacts) -> np.ndarray:
+        """The pairs' rows of the robot's own inputs, shape (count, n_inputs), negated.
 
-        The same product from the pairs' arrays as they are (homogeneous points, the masks
-        of each object taken once).
+        Each pair's normal line (:attr:`Contacts.lines`, Plücker coordinates (n, p x n))
+        times the world-frame joint Jacobians at the origin (their nonholonomic columns),
+        n^T J_v + (p x n)^T J_w, as :func:`point_rows`, one product for every pair; each row
+        then multiplied by its object's joint's mask, negated. Into the limit's own block.
         """
         m = contacts.count
-        witness = contacts._witness
-        terms = np.multiply(witness[:m, 2, :3, None], witness[:m, 0, None, :], out=self._terms[:m])
-        np.matmul(terms.reshape(m, 12), _jacobian_map(self.model.robot), out=out)
-        out *= self._object_masks.take(contacts._index[0, :m], axis=0)
+        data = self.model.robot.data
+        if data is not self._data:  # data.J is a view of Pinocchio's own (updated in place)
+            self._data, self._jacobians = data, data.J
+        joints = self._jacobians.take(self._columns, axis=1)
+        rows = contacts._lines[:m].dot(joints, out=self._rows[:m])
+        if contacts.owners != self._owners:  # each row's mask, taken again when they change
+            self._owners = contacts.owners
+            self._masks = self._object_masks.take(self._owners, axis=0)
+        rows *= self._masks
+        return rows
 
     def repulsion(
         self, contacts: Contacts | Sequence[Contact], distances: np.ndarray

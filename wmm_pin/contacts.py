@@ -6,8 +6,9 @@ witness points and normals); the block is allocated once and refilled each contr
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from typing import NamedTuple
+import operator
+from collections.abc import Iterator, Sequence
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -56,6 +57,15 @@ class Contacts:
         self._witness[:, :2, 3] = 1.0
         self._witness[:, 1, :3] = np.nan  # read for pairs with robots only
         self._others_read = False
+        self._lines = np.zeros((self.capacity, 6))
+        self._lines_flat = self._lines.reshape(-1)
+        # the last write's numbers (points and normals, distances, indices) till an array is
+        # asked for
+        self._pending: tuple[Any, ...] | None = None
+        #: The distances [m] and the robot's geometry objects of the pairs as written (floats
+        #: and ints, what a hot loop reads).
+        self.values: Sequence[float] = ()
+        self.owners: Sequence[int] = ()
         #: Times the block was written (cleared) so far: a reader can tell a block rewritten
         #: from one left as it was.
         self.writes = 0
@@ -68,6 +78,55 @@ class Contacts:
         self.robots = False
         self.writes += 1
         self.source = None
+        self._pending = None
+        self.values, self.owners = (), ()
+
+    def write(
+        self, distances: Sequence[float], owns: Sequence[int], peers: Sequence[int],
+        others: Sequence[int], results: Sequence[Any],
+    ) -> None:  # fmt: skip
+        """Fill the (cleared) block: distances, indices and coal's results, closest first.
+
+        The robot's witness points and the normals are read as floats (into :attr:`lines`;
+        the arrays of points and normals only when asked for), the other shapes' points (pairs
+        with robots only) as arrays.
+        """
+        m = self.count = len(distances)
+        self.values, self.owners = distances, owns
+        self.robots = max(peers) >= 0
+        pending: list[list[float]] = []
+        lines: list[float] = []
+        for result in results:
+            point, normal = result.getNearestPoint1().tolist(), result.normal.tolist()
+            px, py, pz = point
+            nx, ny, nz = normal
+            pending.append(point + normal)
+            lines += (nx, ny, nz, py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx)
+        self._pending = (pending, distances, owns, peers, others)
+        self._lines_flat[: len(lines)] = lines
+        if self.robots:  # the other robot's witness point enters its rows
+            self._witness[:m, 1, :3] = [r.getNearestPoint2() for r in results]
+            self._others_read = True
+        elif self._others_read:
+            self._witness[:, 1, :3] = np.nan
+            self._others_read = False
+
+    @property
+    def _points(self) -> np.ndarray:
+        """The witness block (capacity, 3, 4), after :meth:`_arrays`."""
+        self._arrays()
+        return self._witness
+
+    def _arrays(self) -> None:
+        """The arrays of the last write from its numbers (once, when first read)."""
+        pending = self._pending
+        if pending is not None:
+            witness, distances, owns, peers, others = pending
+            m = len(distances)
+            self._distances[:m] = distances
+            self._index[:, :m] = (owns, peers, others)
+            self._witness[:m, ::2, :3] = np.array(witness).reshape(m, 2, 3)
+            self._pending = None
 
     def holds(self, model: object, results: list[object]) -> bool:
         """Whether the block was last written with these pairs' results of ``model`` (in order)."""
@@ -76,33 +135,46 @@ class Contacts:
             source is not None
             and source[0] is model
             and len(source[1]) == len(results)
-            and all(a is b for a, b in zip(source[1], results, strict=True))
+            and all(map(operator.is_, source[1], results))
         )
 
     @property
     def distances(self) -> np.ndarray:
         """Signed distances [m], shape (count,)."""
+        self._arrays()
         return self._distances[: self.count]
 
     @property
     def own(self) -> np.ndarray:
         """The robot's geometry object of each pair, shape (count,)."""
+        self._arrays()
         return self._index[0, : self.count]
 
     @property
     def peer(self) -> np.ndarray:
         """-1 for an obstacle, else the other robot's index in the peers, shape (count,)."""
+        self._arrays()
         return self._index[1, : self.count]
 
     @property
     def other(self) -> np.ndarray:
         """The obstacle, or the other robot's geometry object, shape (count,)."""
+        self._arrays()
         return self._index[2, : self.count]
+
+    @property
+    def lines(self) -> np.ndarray:
+        """Each pair's normal line through the robot's witness point, shape (count, 6).
+
+        In Plücker coordinates (n, p x n): its rate under a twist (v, w) at the world origin
+        is n^T v + (p x n)^T w, so a damper row is this line times a Jacobian.
+        """
+        return self._lines[: self.count]
 
     @property
     def points_own(self) -> np.ndarray:
         """Witness points on the robot, shape (count, 3) [m]."""
-        return self._witness[: self.count, 0, :3]
+        return self._points[: self.count, 0, :3]
 
     @property
     def points_other(self) -> np.ndarray:
@@ -111,12 +183,12 @@ class Contacts:
         Read only when a pair is with another robot (:attr:`robots`), else NaN: no row needs
         a point on a still obstacle.
         """
-        return self._witness[: self.count, 1, :3]
+        return self._points[: self.count, 1, :3]
 
     @property
     def normals(self) -> np.ndarray:
         """Unit directions from the robot's shape to the other, shape (count, 3)."""
-        return self._witness[: self.count, 2, :3]
+        return self._points[: self.count, 2, :3]
 
     def __len__(self) -> int:
         """How many pairs."""
@@ -127,8 +199,8 @@ class Contacts:
         if not -self.count <= k < self.count:
             raise IndexError(f"pair {k} of {self.count}")
         k %= self.count
+        point_own, point_other, normal = self._points[k, :, :3].copy()
         own, peer, other = self._index[:, k].tolist()
-        point_own, point_other, normal = self._witness[k, :, :3].copy()
         return Contact(float(self._distances[k]), own, peer, other, point_own, point_other, normal)
 
     def __iter__(self) -> Iterator[Contact]:

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import heapq
 import math
+import operator
+from collections.abc import Callable
 
 import coal
 import numpy as np
 
 from wmm_pin.collision_model import CollisionModel
 from wmm_pin.obstacle_shapes import Obstacles
-from wmm_pin.state import State
 
 #: coal's distance request of every pair (its defaults), shared with :mod:`wmm_pin.proximity`.
 DISTANCE_REQUEST = coal.DistanceRequest()
@@ -46,33 +47,33 @@ class _BroadPhase:
     above delta (then each sdf(c) - r stays positive, so no spheres' gap replaces it):
     otherwise the broad phase runs again, as it does every step while a sphere reaches in.
     delta is the centres' largest move when last measured (0 at the full broad phase) plus
-    :meth:`CollisionModel.displacement_bound` from that state (triangle inequality; nothing
-    placed); where that is too wide, the centres' move is measured again (placed then).
+    the growth of :attr:`CollisionModel.centre_travel` since then (nothing placed); where that
+    is too wide, the centres' move is measured again (placed then).
     """
 
     def __init__(
-        self, obstacles: Obstacles, reach: float, state: State, centres: np.ndarray,
+        self, obstacles: Obstacles, reach: float, model: CollisionModel, centres: np.ndarray,
         bounds: list[float], pairs: list[int],
     ) -> None:  # fmt: skip
         self.obstacles = obstacles
         self.reach = reach
-        self.since = (state.x, state.y, state.phi, np.array(state.q, dtype=float))
-        self.moved = 0.0  # the centres' largest move at ``since``
+        self.travel = model.centre_travel  # the model's centre travel when last measured
+        self.moved = 0.0  # the centres' largest move then
         self.centres = centres.copy()
         self.bounds = bounds
         self.least = bounds[0] if bounds else math.inf
         self.pairs = pairs
 
-    def shift(self, model: CollisionModel, state: State) -> float | None:
+    def shift(self, model: CollisionModel) -> float | None:
         """A bound on the spheres' move since the full broad phase, ``None`` when too far."""
-        delta = self.moved + model.displacement_bound(self.since, state)
-        if delta > COHERENCE_MARGIN or delta >= self.least:  # too wide: the centres' move
-            moved = np.subtract(model.centres, self.centres)
+        delta = self.moved + (model.centre_travel - self.travel)
+        if not (delta <= COHERENCE_MARGIN and delta < self.least):  # (NaN: no bound)
+            moved = np.subtract(model.centres, self.centres)  # too wide: the centres' move
             np.abs(moved, out=moved)
             delta = math.hypot(*moved.max(axis=0).tolist())  # no centre moved more
             if delta > COHERENCE_MARGIN or delta >= self.least:
                 return None
-            self.since = (state.x, state.y, state.phi, np.array(state.q, dtype=float))
+            self.travel = model.centre_travel
             self.moved = delta
         return delta
 
@@ -89,7 +90,7 @@ def obstacle_pairs(
     assert state is not None, "place the model first (CollisionModel.update)"
     kept = model.broad_phase
     if kept is not None and kept.obstacles is obstacles and kept.reach == reach:
-        delta = kept.shift(model, state)
+        delta = kept.shift(model)
         if delta is not None:
             return kept.bounds, kept.pairs, delta
     homogeneous, radii = model.homogeneous_centres, model.radii
@@ -100,8 +101,15 @@ def obstacle_pairs(
     if wider <= 0.0 or (smallest and smallest[0] <= 0.0):
         obstacles.reaching_in(found, homogeneous, radii)
         smallest, pairs = _within(found, wider)
-    model.broad_phase = _BroadPhase(obstacles, reach, state, homogeneous[:, :3], smallest, pairs)
+    model.broad_phase = _BroadPhase(obstacles, reach, model, homogeneous[:, :3], smallest, pairs)
     return smallest, pairs, 0.0
+
+
+#: A pair as :func:`visit_obstacles` gives it: distance, rank among the candidates (ties in
+#: that order), coal's result, the robot's object, the obstacle.
+Pair = tuple[float, int, coal.DistanceResult, int, int]
+
+_distance = operator.itemgetter(0)
 
 
 class _PairTable:
@@ -109,9 +117,11 @@ class _PairTable:
 
     ``coal.ComputeDistance`` of a pair of shapes is ``coal.distance`` with the choice of the
     algorithm for the two shapes made once (the same distance, a cheaper call).
-    Each pair keeps its own result, its distance and the step it was computed at: the
-    obstacles are still, so while the object's joint has not moved since
-    (:attr:`CollisionModel.moved_at`) the same poses give the same result, which is kept.
+    Each pair keeps its own result, its distance, the step it was computed at and its joint's
+    :attr:`~CollisionModel.joint_travel` then: the obstacles are still, so while the object's
+    joint has not moved since (:attr:`CollisionModel.moved_at`) the same poses give the same
+    result, which is kept; after a move, no point of the shape has come nearer than the growth
+    of that travel since, so the distance less that growth is a lower bound of it now.
     """
 
     def __init__(self, obstacles: Obstacles, pairs: int) -> None:
@@ -120,6 +130,17 @@ class _PairTable:
         self.results: list[coal.DistanceResult | None] = [None] * pairs
         self.distances = [math.nan] * pairs
         self.steps = [-1] * pairs
+        self.travels = [math.inf] * pairs
+        #: The visit in which a pair was visited ahead of the candidates, and visits so far.
+        self.ahead = [-1] * pairs
+        self.visits = 0
+        #: The last visit's result (its pairs and their ranks read), the candidates (a list)
+        #: they came from, and a lower bound of the distance of every other candidate then,
+        #: with the model's travel then.
+        self.closest: list[Pair] = []
+        self.candidates: list[int] | None = None
+        self.floor = (-math.inf, 0.0)
+        self.eager = True
 
 
 def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
@@ -132,46 +153,114 @@ def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
 def visit_obstacles(
     model: CollisionModel, obstacles: Obstacles, bounds: list[float], pairs: list[int],
     delta: float, reach: float, limit: int,
-) -> tuple[list[tuple[float, coal.DistanceResult, int, int, int]], bool]:  # fmt: skip
-    """The pairs within ``reach`` by lower bound (``bounds`` less ``delta``), as ``near_contacts``.
+) -> tuple[list[Pair], bool]:  # fmt: skip
+    """The ``limit`` closest pairs within ``reach``, closest first (ties in candidate order).
 
-    Each (distance, coal's result, -1, own, other); visited till ``limit`` pairs closer than
-    the next bound are found. Also whether any distance was computed (else every one was kept
-    from a step before).
+    Each (distance, rank, coal's result, own, obstacle) (see the module's note); also whether
+    any distance was computed (else every one was kept from a step before).
     """
-    own_shapes, own_poses = model.shapes, model.poses
-    shapes, poses, size = obstacles.shapes, obstacles.transforms, len(obstacles)
     table = _pair_table(model, obstacles)
-    functions, results, distances, steps = (
-        table.functions, table.results, table.distances, table.steps
+    results, distances, steps, travels, ahead = (
+        table.results, table.distances, table.steps, table.travels, table.ahead
     )  # fmt: skip
-    joint_of, moved_at, step = model.joint_of, model.moved_at, model.step
+    size, joint_of, moved_at = len(obstacles), model.joint_of, model.moved_at
+    travel, joint_travel, compute = model.travel, model.joint_travel, _computer(model, table)
+    table.visits += 1
+    visit = table.visits
     worst: list[float] = []  # the ``limit`` smallest distances so far, negated (a heap)
-    kept: list[tuple[float, coal.DistanceResult, int, int, int]] = []  # (d, result, -1, own, other)
     computed = False
-    request = DISTANCE_REQUEST
-    for bound, pair in zip(bounds, pairs, strict=True):
+    floor = math.inf  # a lower bound of the distance of every candidate left out
+    kept: list[Pair] = []
+    if table.candidates is pairs and table.eager:  # the last result's pairs: ``worst`` tight
+        for _, rank, _, own, other in table.closest:
+            pair = own * size + other
+            ahead[pair] = visit
+            if steps[pair] < moved_at[joint_of[own]]:  # the object moved since: compute
+                d, computed = compute(pair, own, other), True
+            else:
+                d = distances[pair]
+            if d < reach:
+                heapq.heappush(worst, -d)
+                kept.append((d, rank, results[pair], own, other))
+            elif d < floor:
+                floor = d
+        last, since = table.floor  # every other candidate's bound then, less the travel
+        others = last - (travel - since)
+        if others >= reach or (len(worst) >= limit and others > -worst[0]):
+            kept.sort()  # no other candidate can be among them: the result
+            _keep(table, kept, size, pairs, min(floor, others), travel, True)
+            return kept, computed
+        kept = []
+    for rank, (bound, pair) in enumerate(zip(bounds, pairs, strict=True)):
         lower = bound - delta
-        if lower >= reach or (len(worst) >= limit and lower >= -worst[0]):
+        if lower >= reach or (len(worst) >= limit and lower > -worst[0]):
+            floor = min(floor, lower)
             break  # beyond reach, or no pair left can be among the closest ``limit``
         own, other = divmod(pair, size)
-        result = results[pair]
-        if steps[pair] < moved_at[joint_of[own]]:  # the object moved since: compute
-            distance = functions[pair]
-            if distance is None or result is None:
-                distance = functions[pair] = coal.ComputeDistance(own_shapes[own], shapes[other])
-                result = results[pair] = coal.DistanceResult()
-            result.clear()  # coal keeps the smallest distance seen in a result: start afresh
-            d = distances[pair] = distance(own_poses[own], poses[other], request, result)
-            steps[pair] = step
-            computed = True
-        else:
-            d = distances[pair]
+        d = distances[pair]
+        if ahead[pair] == visit:  # visited ahead: in ``worst`` already
+            if d < reach:
+                kept.append((d, rank, results[pair], own, other))
+            continue
+        joint = joint_of[own]
+        if steps[pair] < moved_at[joint]:  # the object moved since
+            least = d - (joint_travel[joint] - travels[pair])
+            if len(worst) >= limit and least > -worst[0]:
+                floor = min(floor, least)
+                continue  # it cannot have come near enough to be among the closest
+            d, computed = compute(pair, own, other), True
         if d < reach:
-            assert result is not None
-            kept.append((d, result, -1, own, other))
+            kept.append((d, rank, results[pair], own, other))
             if len(worst) < limit:
                 heapq.heappush(worst, -d)
             elif d < -worst[0]:
                 heapq.heapreplace(worst, -d)
+        elif d < floor:
+            floor = d
+    kept.sort(key=_distance)  # stable: ties stay in the candidates' order (by rank)
+    if len(kept) > limit:
+        floor = min(floor, kept[limit][0])
+        del kept[limit:]
+    _keep(table, kept, size, pairs, floor, travel, computed)
     return kept, computed
+
+
+def _computer(model: CollisionModel, table: _PairTable) -> Callable[[int, int, int], float]:
+    """A function computing pair (pair, own, obstacle) of ``table`` now, and noting when."""
+    functions, results, distances, steps, travels = (
+        table.functions, table.results, table.distances, table.steps, table.travels
+    )  # fmt: skip
+    own_shapes, own_poses, joint_of, joint_travel = (
+        model.shapes, model.poses, model.joint_of, model.joint_travel
+    )  # fmt: skip
+    shapes, poses, step, request = (
+        table.obstacles.shapes, table.obstacles.transforms, model.step, DISTANCE_REQUEST
+    )  # fmt: skip
+
+    def compute(pair: int, own: int, other: int) -> float:
+        distance, result = functions[pair], results[pair]
+        if distance is None or result is None:
+            distance = functions[pair] = coal.ComputeDistance(own_shapes[own], shapes[other])
+            result = results[pair] = coal.DistanceResult()
+        result.clear()  # coal keeps the smallest distance seen in a result: start afresh
+        d = distances[pair] = distance(own_poses[own], poses[other], request, result)
+        steps[pair], travels[pair] = step, joint_travel[joint_of[own]]
+        return d
+
+    return compute
+
+
+def _keep(
+    table: _PairTable, kept: list[Pair], size: int, pairs: list[int], floor: float,
+    travel: float, eager: bool,
+) -> None:  # fmt: skip
+    """A visit's result for the next: its pairs, their ranks, the others' bound, eagerness.
+
+    ``eager``: whether the next visit takes the pairs first (while that spares work: pairs
+    were computed, or the others shown out of reach; else, with shapes at rest and ties, the
+    candidates in order are cheaper).
+    """
+    table.closest = kept
+    table.candidates = pairs
+    table.floor = (floor, travel)
+    table.eager = eager

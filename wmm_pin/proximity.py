@@ -24,6 +24,7 @@ from wmm_pin.contacts import Contact, Contacts
 from wmm_pin.obstacle_pairs import (
     COHERENCE_MARGIN,
     DISTANCE_REQUEST,
+    Pair,
     obstacle_pairs,
     visit_obstacles,
 )
@@ -147,13 +148,17 @@ def near_contacts(
     found = out if out is not None else Contacts(limit)
     if obstacles is not None and len(obstacles) and not peers:
         bounds, pairs, delta = obstacle_pairs(model, obstacles, reach)
-        kept, computed = visit_obstacles(model, obstacles, bounds, pairs, delta, reach, limit)
-        _closest(kept, limit)
-        if not computed and found.holds(model, [entry[1] for entry in kept]):
+        closest, computed = visit_obstacles(model, obstacles, bounds, pairs, delta, reach, limit)
+        results = list(map(_result, closest))
+        if not computed and found.holds(model, results):
             return found  # the same pairs, kept from before: nothing to write
-    else:
-        kept = _visit(model, obstacles, peers, reach, limit)
-        _closest(kept, limit)
+        found.clear()
+        if closest:
+            _write_obstacles(found, closest)
+            found.source = (model, results)  # each pair has its own result: named by them
+        return found
+    kept = _visit(model, obstacles, peers, reach, limit)
+    _closest(kept, limit)
     found.clear()
     if kept:
         _write(found, kept)
@@ -214,24 +219,18 @@ def _closest(kept: list[tuple[float, coal.DistanceResult, int, int, int]], limit
 
 def _write(found: Contacts, kept: list[tuple[float, coal.DistanceResult, int, int, int]]) -> None:
     """``kept`` into ``found`` (cleared): only their witness points are read."""
-    m = found.count = len(kept)
     distances, results, group, owns, others = zip(*kept, strict=True)
-    found._distances[:m] = distances
-    found._index[:, :m] = (owns, group, others)
-    witness: list[np.ndarray] = []
-    for result in results:  # witness points and normals of the kept pairs only
-        witness += (result.getNearestPoint1(), result.normal)
-    found._witness[:m, ::2, :3] = np.array(witness).reshape(m, 2, 3)
-    found.robots = max(group) >= 0
-    if found.robots:  # the other robot's witness point enters its rows
-        found._witness[:m, 1, :3] = [result.getNearestPoint2() for result in results]
-        found._others_read = True
-    elif found._others_read:
-        found._witness[:, 1, :3] = np.nan
-        found._others_read = False
+    found.write(distances, owns, group, others, results)
+
+
+def _write_obstacles(found: Contacts, closest: list[Pair]) -> None:
+    """:func:`visit_obstacles`' pairs into ``found`` (cleared), as :func:`_write` does."""
+    distances, _, results, owns, others = zip(*closest, strict=True)
+    found.write(distances, owns, (-1,) * len(owns), others, results)
 
 
 _first = operator.itemgetter(0)
+_result = operator.itemgetter(2)
 
 
 def _smallest(gaps: np.ndarray, exact: Callable[..., float], best: float) -> float:
