@@ -151,7 +151,7 @@ class SlidingModeTracker:
             g.yaw_accel_max, base.half_track, base.wheel_radius * g.wheel_accel_max,
             g.reverse_max, g.speed_max,
         )  # fmt: skip
-        self._rim_speed = base.wheel_radius * base.max_wheel_speed
+        self._wheel_speed_ratio = base.wheel_speed_ratio  # (bound once: the hot loop's)
         self._joint_gains = (g.gamma_theta, g.p_theta, g.q_theta, g.boundary_theta)
 
     def reset(self, state: State, reference: Reference, v: float = 0.0, w: float = 0.0) -> None:
@@ -277,7 +277,7 @@ class SlidingModeTracker:
         w_new = self.w + 0.5 * h * w_dot
         self._dv += feedback * h
         self.w += h * w_dot
-        ratio = (abs(v_new) + half_track * abs(w_new)) / self._rim_speed
+        ratio = self._wheel_speed_ratio(v_new, w_new)
         self.saturated = ratio > 1.0
         if self.saturated:
             # anti-windup: the speeds reached are the ones sent
