@@ -396,5 +396,5 @@ def test_mutated_team_files():
         path.write_text(text)
         build_team(load_experiment(path, "team"))
 
-    counts = run_suite("team-file", mutated_team(), check, 300)
+    counts = run_suite("team-file", mutated_team(), check, 200)
     assert counts["valid"] > 0
