@@ -27,7 +27,7 @@ from wmm_pin.sweep import (
 )
 
 SWEEP_FLAGS = ["--scenario", "2", "--initial-error-range", "0.3", "0.3", "0.3",
-               "--disturbance", "0.05", "0.1", "--dt", "0.002", "--seed", "11"]  # fmt: skip
+               "--disturbance", "0.05", "0.1", "--dt", "0.005", "--seed", "11"]  # fmt: skip
 
 
 def wmm(*args, **kwargs):
