@@ -50,12 +50,9 @@ class Contacts:
         self.robots = False
         self._distances = np.zeros(self.capacity)
         self._index = np.zeros((3, self.capacity), dtype=np.intp)  # own, peer, other
-        #: per pair: witness point on the robot, on the other shape, normal, each (x, y, z, w)
-        #: with w = 1 for the points (homogeneous, what a point's Jacobian row needs), 0 for
-        #: the normal
-        self._witness = np.zeros((self.capacity, 3, 4))
-        self._witness[:, :2, 3] = 1.0
-        self._witness[:, 1, :3] = np.nan  # read for pairs with robots only
+        #: per pair: witness point on the robot, on the other shape, normal
+        self._witness = np.zeros((self.capacity, 3, 3))
+        self._witness[:, 1] = np.nan  # read for pairs with robots only
         self._others_read = False
         self._lines = np.zeros((self.capacity, 6))
         self._lines_flat = self._lines.reshape(-1)
@@ -105,15 +102,15 @@ class Contacts:
         self._pending = (pending, distances, owns, peers, others)
         self._lines_flat[: len(lines)] = lines
         if self.robots:  # the other robot's witness point enters its rows
-            self._witness[:m, 1, :3] = [r.getNearestPoint2() for r in results]
+            self._witness[:m, 1] = [r.getNearestPoint2() for r in results]
             self._others_read = True
         elif self._others_read:
-            self._witness[:, 1, :3] = np.nan
+            self._witness[:, 1] = np.nan
             self._others_read = False
 
     @property
     def _points(self) -> np.ndarray:
-        """The witness block (capacity, 3, 4), after :meth:`_arrays`."""
+        """The witness block (capacity, 3, 3), after :meth:`_arrays`."""
         self._arrays()
         return self._witness
 
@@ -125,7 +122,7 @@ class Contacts:
             m = len(distances)
             self._distances[:m] = distances
             self._index[:, :m] = (owns, peers, others)
-            self._witness[:m, ::2, :3] = np.array(witness).reshape(m, 2, 3)
+            self._witness[:m, ::2] = np.array(witness).reshape(m, 2, 3)
             self._pending = None
 
     def holds(self, model: object, results: list[object]) -> bool:
@@ -174,7 +171,7 @@ class Contacts:
     @property
     def points_own(self) -> np.ndarray:
         """Witness points on the robot, shape (count, 3) [m]."""
-        return self._points[: self.count, 0, :3]
+        return self._points[: self.count, 0]
 
     @property
     def points_other(self) -> np.ndarray:
@@ -183,12 +180,12 @@ class Contacts:
         Read only when a pair is with another robot (:attr:`robots`), else NaN: no row needs
         a point on a still obstacle.
         """
-        return self._points[: self.count, 1, :3]
+        return self._points[: self.count, 1]
 
     @property
     def normals(self) -> np.ndarray:
         """Unit directions from the robot's shape to the other, shape (count, 3)."""
-        return self._points[: self.count, 2, :3]
+        return self._points[: self.count, 2]
 
     def __len__(self) -> int:
         """How many pairs."""
@@ -199,7 +196,7 @@ class Contacts:
         if not -self.count <= k < self.count:
             raise IndexError(f"pair {k} of {self.count}")
         k %= self.count
-        point_own, point_other, normal = self._points[k, :, :3].copy()
+        point_own, point_other, normal = self._points[k].copy()
         own, peer, other = self._index[:, k].tolist()
         return Contact(float(self._distances[k]), own, peer, other, point_own, point_other, normal)
 
