@@ -8,7 +8,11 @@ Prints medians of:
 - closed-loop step: the marginal cost of one simulated step (controller, plant, log), from the
   difference of two run lengths, with the references sampled beforehand; and the same with the
   reference sampling included;
-- Scenario 2: a whole run at 1 ms, as ``wmm scenario 2`` does it.
+- Scenario 2: a whole run at 1 ms, as ``wmm scenario 2`` does it;
+- the Python bytecodes one closed-loop step executes (counted by the interpreter's own trace
+  hook over a real run, the same count on every machine), by what the loop called: the
+  controller, the plant, the log; and how many of them fit in 10 times the bare call at this
+  run's mean cost per bytecode (C calls included in that mean).
 
 The measurements take turns batch by batch, so the ratios are of medians over the same stretch
 of time (measured one after the other, the ratio followed the machine's load: 9x and 15x in two
@@ -21,12 +25,14 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
+from collections import Counter
 
 import pinocchio as pin
 
 from controllers.sliding_mode import SlidingModeTracker
-from wmm_pin import WMM, State
+from wmm_pin import WMM, State, sim
 from wmm_pin.scenarios import SCENARIOS, displaced_start
 from wmm_pin.sim import simulate
 from wmm_pin.trajectory import PostureTrajectory
@@ -43,6 +49,53 @@ def batch(fn, number: int) -> float:
 def per_call(fn, number: int, repeat: int) -> float:
     """Median over ``repeat`` batches of the time of one call [s] (``plant_step.py`` uses it)."""
     return statistics.median(batch(fn, number) for _ in range(repeat))
+
+
+def bytecodes(run, short: float, long: float, dt: float) -> Counter:
+    """Bytecodes per step of ``run(duration)``'s loop, by the function the loop called.
+
+    Counted with ``sys.settrace`` (opcode events) in two runs, ``short`` and ``long`` seconds
+    long; their difference over the extra steps leaves out what a run does once (set-up, the
+    log's arrays). The count depends on the steps (the law's branches: a damped solve near a
+    singular M, a clamp), so it is taken over the steps the closed-loop step is timed on.
+    Each bytecode is charged to the call of the loop it runs under (the controller's
+    ``command`` and what it calls, the plant's ``step``, ...), or to the loop.
+    """
+    loop_code = sim._loop.__code__
+    counts: Counter = Counter()
+    under: dict[int, str] = {}  # a live frame's id: the loop call it runs under
+
+    def trace(frame, event, arg):
+        parent = frame.f_back
+        if frame.f_code is loop_code:
+            label = "the loop itself"
+        elif parent is not None and parent.f_code is loop_code:
+            label = frame.f_code.co_qualname
+        else:
+            label = under.get(id(parent)) if parent is not None else None
+        if label is None:  # outside the loop: not counted
+            return None
+        under[id(frame)] = label
+        frame.f_trace_opcodes = True
+
+        def opcode(frame, event, arg):
+            if event == "opcode":
+                counts[label] += 1
+            return opcode
+
+        return opcode
+
+    totals = []
+    for duration in (short, long):
+        counts.clear()
+        sys.settrace(trace)
+        try:
+            run(duration)
+        finally:
+            sys.settrace(None)
+        totals.append(Counter(counts))
+    steps = (long - short) / dt
+    return Counter({k: round((totals[1][k] - totals[0][k]) / steps) for k in totals[1]})
 
 
 def main() -> None:
@@ -135,6 +188,20 @@ def main() -> None:
         f"targets: closed-loop step <= 10x bare ({10 * t_bare * 1e6:.1f} us); "
         "Scenario 2 < 0.25 s on"
         " a quiet machine"
+    )
+    per_step = bytecodes(run, short, long, 1e-3)  # the steps the closed-loop step was timed on
+    total = sum(per_step.values())
+    print(f"\nPython bytecodes per closed-loop step, by what the loop called ({total} in all):")
+    small = sum(count for count in per_step.values() if count < 5)
+    for name, count in per_step.most_common():
+        if count >= 5:
+            print(f"  {name:<32}{count:>6}")
+    if small:
+        print(f"  {'the rest':<32}{small:>6}")
+    budget = 10 * t_bare / (t_step / total)
+    print(
+        f"at this run's {t_step / total * 1e9:.1f} ns per bytecode (C calls included), "
+        f"10x the bare call is {budget:.0f} bytecodes"
     )
 
 
