@@ -212,21 +212,33 @@ class CollisionAvoidance:
         """Rows this limit adds to a QP (0 when disabled)."""
         return self.gains.max_pairs if self.enabled else 0
 
-    def contacts_at(self, state: State, peers: Sequence[CollisionModel] | None = None) -> Contacts:
-        """The closest pairs within d_i at ``state`` (peers placed already), in :attr:`contacts`.
+    def place(self, state: State, peers: Sequence[CollisionModel] | None = None) -> bool:
+        """Place the robot's geometry at ``state`` unless nothing is within reach; whether placed.
 
         Nothing is placed when the robot's envelope (:meth:`CollisionModel.envelope`) is
         farther than d_i from every obstacle's and every peer's (a gate only: no pair of
         such a robot is within d_i, so it is not looked at while the last call found pairs).
+        A tracker places the robot before it asks for the end effector's kinematics, which
+        the placement's pass then gives (one Pinocchio pass a step).
         """
         group = self.peers if peers is None else peers
-        g, found = self.gains, self.contacts
-        if not found.count and not self.model.near(
-            state, self.obstacles, group, g.influence_distance
+        if not self.contacts.count and not self.model.near(
+            state, self.obstacles, group, self.gains.influence_distance
         ):
+            return False
+        self.model.update(state)
+        return True
+
+    def contacts_at(self, state: State, peers: Sequence[CollisionModel] | None = None) -> Contacts:
+        """The closest pairs within d_i at ``state`` (peers placed already), in :attr:`contacts`.
+
+        The robot is placed first (:meth:`place`: not when nothing is within reach).
+        """
+        g, found = self.gains, self.contacts
+        if not self.place(state, peers):
             found.clear()
             return found
-        self.model.update(state)
+        group = self.peers if peers is None else peers
         return near_contacts(
             self.model, self.obstacles, group, g.influence_distance, g.max_pairs, out=found
         )

@@ -257,6 +257,9 @@ class TaskSpaceTracker:
         Returns:
             The problem, also kept as :attr:`problem`.
         """
+        avoidance = self.avoidance
+        if avoidance is not None and avoidance.enabled:
+            avoidance.place(state)  # its pass gives the kinematics below (when it places)
         position, rotation, jac = ee_frame_state(self.robot, state)
         t_prev = self._t_prev
         dt = self.period if t_prev is None else t - t_prev
@@ -267,11 +270,11 @@ class TaskSpaceTracker:
         self._joint_bounds.update(state.q)
         if self._accel_max is not None:
             self._accel_bounds(self._accel_max, dt)
-        if self.avoidance is not None and self.avoidance.enabled:
-            self.avoidance.fill(t, state, *self._pair_rows, self._q)
+        if avoidance is not None and avoidance.enabled:
+            avoidance.fill(t, state, *self._pair_rows, self._q)
             # the rows after the pairs found are zero and unbounded: the exact solve skips
             # them (and reads the pairs' rows from the limit's C-ordered copy)
-            self._active_rows = self.avoidance.written_rows
+            self._active_rows = avoidance.written_rows
         self.problem = self._problem  # the same buffers every step
         return self._problem
 

@@ -299,7 +299,14 @@ class ObjectLoop:
         return (x, y, z, previous + math.remainder(psi - previous, 2.0 * math.pi))
 
     def begin(self, t: float, states: Sequence[State]) -> list[FrameState]:
-        """Start a step: the object's reference at the virtual time, the estimate, the frames."""
+        """Start a step: the object's reference at the virtual time, the estimate, the frames.
+
+        With collision avoidance every robot is placed first (each robot's one kinematics pass
+        of the step, which also gives its frame).
+        """
+        if self.avoidance is not None:
+            for limit, state in zip(self.avoidance, states, strict=True):
+                limit.model.update(state)
         frames = self.frames(states)
         self.object_reference = self.team.trajectory.at(
             t, self.tau, self.time_scale, self.time_scale_rate

@@ -104,10 +104,7 @@ class DecentralisedCoordinator(ObjectLoop):
 
     def step(self, t: float, states: Sequence[State]) -> list[Command]:
         """Every robot's command for this step; then advance the timing law."""
-        frames = self.begin(t, states)
-        if self.avoidance is not None:  # every robot placed before any QP looks at its peers
-            for limit, state in zip(self.avoidance, states, strict=True):
-                limit.model.update(state)
+        frames = self.begin(t, states)  # (every robot placed before any QP looks at its peers)
         ref = self.object_reference
         # the commanded pose, between the desired one and the estimate (beta from the fit's
         # residual); the velocity and acceleration fed forward are the desired motion's

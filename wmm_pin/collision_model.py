@@ -50,7 +50,7 @@ import numpy as np
 import pinocchio as pin
 
 from wmm_pin.errors import InvalidURDF
-from wmm_pin.kinematics import arm_reach
+from wmm_pin.kinematics import arm_reach, joint_pass
 from wmm_pin.meshes import vetted_xml
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
@@ -325,18 +325,18 @@ class CollisionModel:
     def update(self, state: State) -> None:
         """Place the geometry at ``state``: joint placements and Jacobians (one pass).
 
-        ``pin.computeJointJacobians`` runs the forward kinematics and every joint's Jacobian
-        at once; ``pin.updateGeometryPlacements`` then places each object from the joint
-        placements (:attr:`poses` are Pinocchio's own, updated in place); the bounding
-        spheres follow when :attr:`centres` is first read. Nothing is done again for the same
-        state object.
+        :func:`~wmm_pin.kinematics.joint_pass` runs the forward kinematics and every joint's
+        Jacobian at once (and keeps the end effector's, so a controller's
+        :func:`~wmm_pin.kinematics.ee_frame_state` of this state makes no second pass);
+        ``pin.updateGeometryPlacements`` then places each object from the joint placements
+        (:attr:`poses` are Pinocchio's own, updated in place); the bounding spheres follow when
+        :attr:`centres` is first read. Nothing is done again for the same state object.
         """
         if state is self.state:
             return
         robot = self.robot
-        model, data = robot.model, robot.data
-        pin.computeJointJacobians(model, data, robot.scratch_configuration(state))
-        pin.updateGeometryPlacements(model, data, self.geometry, self.geometry_data)
+        joint_pass(robot, state)
+        pin.updateGeometryPlacements(robot.model, robot.data, self.geometry, self.geometry_data)
         self.state = state
         self._placed = False
         self.step += 1

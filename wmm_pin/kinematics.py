@@ -260,7 +260,7 @@ def ee_frame_state(robot: WMM, state: State) -> FrameState:
     ``pin.computeFrameJacobian`` runs the forward kinematics of the end effector's support and
     updates its placement, so a controller needs nothing else per step. The result for the last
     ``state`` object is kept: a coordinator and the trackers it drives, asking about the same
-    (immutable) state, share one pass.
+    (immutable) state, share one pass, and so does a :func:`joint_pass` made for it before.
 
     Returns:
         The :class:`FrameState`; its arrays are read-only and are not reused.
@@ -272,9 +272,26 @@ def ee_frame_state(robot: WMM, state: State) -> FrameState:
     jac = pin.computeFrameJacobian(
         model, data, robot.scratch_configuration(state), frame, _LOCAL_WORLD_ALIGNED
     )
-    # the placement that call updated, computed again (the same product): cheaper than
+    return _keep_frame_state(robot, state, jac)
+
+
+def joint_pass(robot: WMM, state: State) -> None:
+    """Every joint's placement and Jacobian at ``state`` in ``robot.data``, in one pass.
+
+    ``pin.computeJointJacobians`` is what a collision model places its geometry from and its
+    distance rows read; the end effector's Jacobian is read off it (``pin.getFrameJacobian``,
+    no second pass) and kept, so that :func:`ee_frame_state` of the same ``state`` costs nothing.
+    """
+    model, data, frame = robot.model, robot.data, robot.ee_frame_id
+    pin.computeJointJacobians(model, data, robot.scratch_configuration(state))
+    _keep_frame_state(robot, state, pin.getFrameJacobian(model, data, frame, _LOCAL_WORLD_ALIGNED))
+
+
+def _keep_frame_state(robot: WMM, state: State, jac: np.ndarray) -> FrameState:
+    """The :class:`FrameState` of the pass just made (``jac``, the frame's), kept for ``state``."""
+    # the placement that pass updated, computed again (the same product): cheaper than
     # reading data.oMf; one conversion for both parts
-    pose = pin.updateFramePlacement(model, data, frame).homogeneous
+    pose = pin.updateFramePlacement(robot.model, robot.data, robot.ee_frame_id).homogeneous
     pose.setflags(write=False)  # (cheaper than through .flags)
     columns = jac.take(robot.nonholonomic_columns, axis=1)  # drop the base's lateral velocity
     columns.setflags(write=False)
