@@ -11,6 +11,7 @@ import pytest
 
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.experiments import experiment_from_dict
+from wmm_pin.experiments.plants import physics_options
 from wmm_pin.physics import PhysicsOptions
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -96,6 +97,9 @@ def test_the_kinematic_plant_s_perturbations_are_refused_by_name(capsys):
         ({"physics": {"arm_servo": "torque"}}, "physics.arm_servo"),
         ({"physics": {"contact_time_constant": 1e-4}}, "physics.contact_time_constant"),
         ({"physics": {"frction": 1.0}}, "physics.frction"),
+        ({"physics": {"casters": [[0.2, 0.1]]}}, "physics.casters[0]"),
+        ({"physics": {"casters": [[0.2, 0.1, 0.03], [0.2, -0.1, -0.03]]}}, "physics.casters[1]"),
+        ({"physics": {"casters": []}}, "physics.casters"),
         ({"sim": {"plant": "bullet"}}, "sim.plant"),
         ({"sim": {"plant": "mujoco", "dt": 0.0015}}, "sim.dt"),
     ],
@@ -114,3 +118,5 @@ def test_the_physics_table_is_the_options_dataclass():
     assert PHYSICS.names == tuple(f.name for f in fields(PhysicsOptions))
     for key in PHYSICS.keys:
         assert key.default == getattr(PhysicsOptions(), key.name)
+    exp = experiment_from_dict({"physics": {"casters": [[0.2, 0.1, 0.03], [-0.2, 0, 0.03]]}})
+    assert physics_options(exp).casters == ((0.2, 0.1, 0.03), (-0.2, 0.0, 0.03))

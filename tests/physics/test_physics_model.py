@@ -10,7 +10,7 @@ import pytest
 from _robots import shifted_paper_robot
 
 from wmm_pin import WMM, State, urdf_path
-from wmm_pin.errors import PhysicsModelError
+from wmm_pin.errors import InvalidParameter, PhysicsModelError
 from wmm_pin.kinematics import ee_position
 from wmm_pin.physics import MujocoPlant, PhysicsOptions, support
 from wmm_pin.physics.model import MIN_INERTIA, MIN_MASS, robot_spec
@@ -161,6 +161,58 @@ def test_a_robot_with_nothing_but_wheels_is_a_named_error():
     )
     with pytest.raises(PhysicsModelError, match="no caster to stand on"):
         MujocoPlant(WMM.from_urdf_string(xml, "tool"))
+
+
+#: Four casters for Fetch, whose published file has none (its base is one mesh): 0.2 m ahead
+#: of and behind the axle, 0.12 m to each side, 0.03 m in radius (a choice for the test).
+FETCH_CASTERS = ((0.2, 0.12, 0.03), (0.2, -0.12, 0.03), (-0.2, 0.12, 0.03), (-0.2, -0.12, 0.03))
+
+
+def test_casters_given_replace_the_file_s_and_stand_fetch_on_its_wheels():
+    from real_robots import FIXTURES
+
+    fetch = WMM.from_urdf(FIXTURES / "fetch" / "fetch.urdf")
+    with pytest.raises(PhysicsModelError, match="give physics.casters"):
+        MujocoPlant(fetch)
+    plant = MujocoPlant(fetch, PhysicsOptions(casters=FETCH_CASTERS))
+    assert plant.describe()["casters"] == "4 frictionless caster spheres added (given)"
+    plant.reset(fetch.ready_state().replace(x=0.5, y=-0.3, phi=0.7))
+    assert plant.tilt() < 0.01
+    # MuJoCo's own world positions of the frictionless spheres, in the base frame: the casters
+    # given, resting on the floor (their centres a radius up)
+    model, data, state = plant.world.model, plant.world.data, plant.state
+    c, s = math.cos(state.phi), math.sin(state.phi)
+    found = []
+    for g in range(model.ngeom):
+        if model.geom_friction[g][0] == 0.0 and model.geom_bodyid[g] != 0:
+            dx, dy, z = (data.geom_xpos[g] - [state.x, state.y, 0.0]).tolist()
+            found.append((c * dx + s * dy, -s * dx + c * dy, float(model.geom_size[g][0]), z))
+    assert len(found) == len(FETCH_CASTERS)
+    for x, y, r in FETCH_CASTERS:
+        fx, fy, fr, fz = min(found, key=lambda f: math.hypot(f[0] - x, f[1] - y))
+        assert (fx, fy, fr) == pytest.approx((x, y, r), abs=1e-3)
+        assert fz == pytest.approx(r, abs=1e-3)
+    # the given casters replace the mobile base's four caster links (their shapes left out)
+    mobile = MujocoPlant(WMM.mount("compact_arm"), PhysicsOptions(casters=FETCH_CASTERS[:2]))
+    assert mobile.describe()["casters"].startswith("2 frictionless caster spheres added")
+
+
+@pytest.mark.parametrize(
+    ("casters", "field"),
+    [
+        ((), "casters"),
+        ("0.2 0.1 0.03", "casters"),
+        (((0.2, 0.1),), "casters[0]"),
+        (((0.2, 0.1, 0.03), (0.2, math.nan, 0.03)), "casters[1]"),
+        (((0.2, 0.1, 0.0),), "casters[0]"),
+        (((0.2, 0.1, -0.03),), "casters[0]"),
+        ((("a", 0.1, 0.03),), "casters[0]"),
+    ],
+)
+def test_bad_casters_are_named(casters, field):
+    with pytest.raises(InvalidParameter) as error:
+        PhysicsOptions(casters=casters)
+    assert error.value.field == field
 
 
 def test_mujoco_s_warnings_go_to_the_log_not_to_a_file(tmp_path, monkeypatch, caplog):

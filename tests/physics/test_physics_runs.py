@@ -84,3 +84,18 @@ def test_a_physics_log_is_a_log_and_one_seed_repeats_it_bit_for_bit(tmp_path):
     assert back.meta["plant"] == "mujoco" and back.meta["seed"] == 7
     assert not np.allclose(first.log.est[:, 0], first.log.x)  # the sensors' odometry and noise
     assert settling_time(back.t, back.position_error, 10.0) == 0.0
+
+
+def test_fetch_with_casters_given_tracks_its_line_in_physics(tmp_path):
+    """Fetch's file has no caster; ``examples/fetch_in_physics.toml`` gives four."""
+    import json
+    from pathlib import Path
+
+    from wmm_pin.cli import main
+
+    example = Path(__file__).resolve().parents[2] / "examples" / "fetch_in_physics.toml"
+    out = tmp_path / "fetch.json"
+    assert main(["run", str(example), "--json", str(out)]) == 0
+    metrics = json.loads(out.read_text())
+    assert "peak_wheel_torque_nm" in metrics  # the MuJoCo plant's figure
+    assert metrics["max_ee_error_m"] < 1e-3  # under a millimetre, as the other real robots

@@ -22,6 +22,7 @@ from wmm_pin.experiments.values import (
     Integer,
     Names,
     Number,
+    NumberRows,
     Numbers,
     NumberTable,
     Text,
@@ -231,7 +232,17 @@ def test_sweep_sections_are_checked_too():
 
 @pytest.mark.parametrize(
     "kind",
-    [Number(), Integer(), Text(), Choice(("a",)), Flag(), Numbers(2), Names(2), NumberTable()],
+    [
+        Number(),
+        Integer(),
+        Text(),
+        Choice(("a",)),
+        Flag(),
+        Numbers(2),
+        Names(2),
+        NumberTable(),
+        NumberRows(3),
+    ],
 )
 def test_no_value_type_quotes_a_string_it_rejects(kind):
     for value in (SECRET, [SECRET], {"k": SECRET}, [[SECRET]], None):

@@ -11,7 +11,7 @@ import re
 from dataclasses import dataclass
 
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.experiments.values import Flag, Integer, Number, Text, ValueType
+from wmm_pin.experiments.values import Flag, Integer, Number, NumberRows, Text, ValueType
 
 
 class _Required:
@@ -156,7 +156,10 @@ def dataclass_section(name: str, cls: type, doc: str) -> Section:
     texts = attribute_docs(cls)
     keys = []
     for f in dataclasses.fields(cls):
-        kinds: dict[str, ValueType] = {"str": Text(), "bool": Flag(), "int": Integer()}
+        kinds: dict[str, ValueType] = {
+            "str": Text(), "bool": Flag(), "int": Integer(),
+            "tuple[tuple[float, float, float], ...] | None": NumberRows(3),
+        }  # fmt: skip
         kind = kinds.get(str(f.type), Number(allow_inf=True))
         text = texts.get(f.name, "")
         unit = _UNIT.search(text)

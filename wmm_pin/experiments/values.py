@@ -248,6 +248,28 @@ class Numbers:
 
 
 @dataclass(frozen=True)
+class NumberRows:
+    """A non-empty list of rows of ``width`` numbers each (``[[x, y, r], ...]``).
+
+    Attributes:
+        width: Numbers in each row.
+    """
+
+    width: int
+
+    def check(self, value: object, field: str) -> tuple[tuple[float, ...], ...]:
+        """The rows as tuples of floats; a row's error names ``field[i]``."""
+        if not isinstance(value, list | tuple) or not value:
+            raise _wrong(value, field, f"a non-empty list of lists of {self.width} numbers")
+        row = Numbers(self.width)
+        return tuple(row.check(v, f"{field}[{i}]") for i, v in enumerate(value))
+
+    def describe(self) -> str:
+        """``list of lists of N numbers``."""
+        return f"list of lists of {self.width} numbers"
+
+
+@dataclass(frozen=True)
 class Names:
     """A list of non-empty strings, of a given length or any length.
 

@@ -211,7 +211,7 @@ def _collisions(
 ) -> str:
     """Keep the wheels', casters' and chassis' shapes (see the module docstring); describe them."""
     wheel_bodies = {robot.info.joints[name].child: name for name in wheels}
-    casters = set(support.caster_links(robot))
+    casters = set(support.caster_links(robot)) if physics.casters is None else set()
     root = robot.info.root
     for geom in list(spec.geoms):
         body = geom.parent.name
@@ -243,25 +243,25 @@ def _collisions(
             _caster_geom(geom, physics)
     if casters:
         return f"{len(casters)} caster links of the URDF, frictionless"
-    added = support.added_casters(robot)
+    added = support.added_casters(robot, physics.casters)
     if not added:
         raise PhysicsModelError(
             f"{robot.source}: no caster to stand on (no link named 'caster' with collision "
-            "geometry, no sphere drawn on the base touching the ground)"
+            "geometry, no sphere on the base touching the ground): give physics.casters"
         )
     base = spec.body(root)
     for caster in added:
         geom = base.add_geom(
             type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[caster.radius, 0.0, 0.0],
-            pos=[caster.x, caster.y, caster.radius],
+            pos=[caster.x, caster.y, caster.z],
         )  # fmt: skip
         _caster_geom(geom, physics)
-    return f"{len(added)} frictionless caster spheres added (drawn on the base or the paper's)"
+    origin = "given" if physics.casters else "drawn on the base or the paper's"
+    return f"{len(added)} frictionless caster spheres added ({origin})"
 
 
 def _robot_geom(geom: mujoco.MjsGeom) -> None:
-    geom.contype, geom.conaffinity = ROBOT_CONTYPE, ROBOT_CONAFFINITY
-    geom.condim = 3
+    geom.contype, geom.conaffinity, geom.condim = ROBOT_CONTYPE, ROBOT_CONAFFINITY, 3
 
 
 def _caster_geom(geom: mujoco.MjsGeom, physics: PhysicsOptions) -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.geometry import require_non_negative, require_positive
+from wmm_pin.geometry import require_finite, require_non_negative, require_positive
 from wmm_pin.sim_options import SimOptions
 
 #: What the arm joints' servos track: ``"position"`` (the commanded rates integrated, with the
@@ -52,6 +52,10 @@ class PhysicsOptions:
         grasp_time_constant: Time constant of the grasp constraints of a team's object, at
             least twice the physics step [s].
         settle: Time the robot is left to settle on its wheels at a reset, before t = 0 [s].
+        casters: Frictionless caster spheres (x, y, radius) in the base frame (on the ground
+            under the axle centre), each touching the floor, instead of those the robot's file
+            gives (unset: the file's casters; a
+            robot whose file has none, such as Fetch's, needs them) [m].
     """
 
     timestep: float = 1e-3
@@ -68,6 +72,7 @@ class PhysicsOptions:
     contact_time_constant: float = 0.005
     grasp_time_constant: float = 0.005
     settle: float = 0.2
+    casters: tuple[tuple[float, float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         """Validate every field; the error names the field at fault."""
@@ -96,6 +101,8 @@ class PhysicsOptions:
             value = getattr(self, name)
             if not isinstance(value, str) or value not in choices:
                 raise InvalidParameter(name, f"{value!r} is not one of {', '.join(choices)}")
+        if self.casters is not None:
+            object.__setattr__(self, "casters", _casters(self.casters))
         if not isinstance(self.gravity_compensation, bool):
             raise InvalidParameter(
                 "gravity_compensation", f"expected true or false, got {self.gravity_compensation!r}"
@@ -104,6 +111,26 @@ class PhysicsOptions:
     def describe(self) -> dict:
         """The options as JSON-serialisable data."""
         return asdict(self)
+
+
+def _casters(given: object) -> tuple[tuple[float, float, float], ...]:
+    """``given`` as (x, y, radius) float triples: x, y finite, the radius positive and finite.
+
+    Raises:
+        InvalidParameter: Naming ``casters`` or the entry at fault (``casters[i]``).
+    """
+    if isinstance(given, str | bytes) or not isinstance(given, list | tuple) or not given:
+        raise InvalidParameter("casters", "expected a non-empty list of (x, y, radius) [m]")
+    casters = []
+    for i, caster in enumerate(given):
+        field = f"casters[{i}]"
+        if isinstance(caster, str | bytes) or not isinstance(caster, list | tuple):
+            raise InvalidParameter(field, "expected (x, y, radius) [m]")
+        if len(caster) != 3:
+            raise InvalidParameter(field, f"expected (x, y, radius) [m], got {len(caster)} numbers")
+        x, y = (require_finite(v, field) for v in caster[:2])
+        casters.append((x, y, require_positive(caster[2], field)))
+    return tuple(casters)
 
 
 #: :class:`~wmm_pin.sim_options.SimOptions` fields the physics plant refuses: the kinematic

@@ -3,6 +3,9 @@
 A caster is modelled as a frictionless sphere (a contact that pushes, never drags), the ideal
 of a free swivel caster. Where a robot's casters come from, in this order:
 
+0. Those the user gives (:attr:`PhysicsOptions.casters`, ``[physics] casters``): they replace
+   whatever the file has (its caster links keep their mass and lose their shapes). Fetch's
+   published file, for one, draws no caster: its base is one mesh.
 1. Links whose name contains ``caster`` and that have collision geometry (the shipped
    ``urdf/mobile_base.urdf`` has four): their collision shapes, made frictionless (a mesh
    shape becomes a sphere centred on the link, touching the ground; a sphere that reaches
@@ -19,7 +22,8 @@ of a free swivel caster. Where a robot's casters come from, in this order:
    URDF) are unchanged: this is part of its physics model only.
 
 A robot with none of these stands on its wheels alone and tips: the plant refuses it with a
-named error (``PhysicsModelError``) rather than simulate a robot lying on its chassis.
+named error (``PhysicsModelError``, which says how to give them) rather than simulate a robot
+lying on its chassis.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ import math
 import xml.etree.ElementTree as ET
 from typing import NamedTuple
 
+import numpy as np
 import pinocchio as pin
 
 from wmm_pin.robot import WMM
@@ -47,14 +52,16 @@ class Caster(NamedTuple):
     """A frictionless caster sphere on the base link.
 
     Attributes:
-        x: Position of its centre along the base's x [m].
-        y: Along the base's y [m].
-        radius: Its radius (its centre is this high above the ground) [m].
+        x: Position of its centre along the base link's x [m].
+        y: Along the base link's y [m].
+        radius: Its radius [m].
+        z: Along the base link's z: where it touches the ground [m].
     """
 
     x: float
     y: float
     radius: float
+    z: float
 
 
 def caster_links(robot: WMM) -> list[str]:
@@ -68,16 +75,26 @@ def caster_links(robot: WMM) -> list[str]:
     return found
 
 
-def added_casters(robot: WMM) -> list[Caster]:
+def added_casters(
+    robot: WMM, given: tuple[tuple[float, float, float], ...] | None = None
+) -> list[Caster]:
     """The casters the physics model adds to ``robot`` (none when it has caster links).
 
-    See the module docstring: the paper's robot's from :data:`SUPPORT`, else the base link's
-    drawn spheres that touch the ground.
+    See the module docstring: those ``given`` (:attr:`PhysicsOptions.casters`), else the
+    paper's robot's from :data:`SUPPORT`, else the base link's drawn spheres that touch the
+    ground.
     """
+    if given is not None:  # in the base frame, on the ground: in the base link's frame
+        to_root = np.linalg.inv(robot.root_to_base)
+        casters = []
+        for x, y, r in given:
+            cx, cy, cz = (to_root[:3, :3] @ (x, y, r) + to_root[:3, 3]).tolist()
+            casters.append(Caster(cx, cy, r, cz))
+        return casters
     if caster_links(robot):
         return []
     if robot.name in SUPPORT:
-        return [Caster(*c) for c in SUPPORT[robot.name]]
+        return [Caster(x, y, r, r) for x, y, r in SUPPORT[robot.name]]
     root = ET.fromstring(robot.info.xml)
     casters = []
     for link in root.findall("link"):
@@ -95,7 +112,7 @@ def added_casters(robot: WMM) -> list[Caster]:
             radius = float(sphere.get("radius", "0"))
             if len(xyz) == 3 and radius > 0 and math.isfinite(radius):
                 if abs(xyz[2] - radius) < GROUND_TOLERANCE:
-                    casters.append(Caster(xyz[0], xyz[1], radius))
+                    casters.append(Caster(xyz[0], xyz[1], radius, xyz[2]))
     return casters
 
 
