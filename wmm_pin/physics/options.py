@@ -54,8 +54,8 @@ class PhysicsOptions:
         settle: Time the robot is left to settle on its wheels at a reset, before t = 0 [s].
         casters: Frictionless caster spheres (x, y, radius) in the base frame (on the ground
             under the axle centre), each touching the floor, instead of those the robot's file
-            gives (unset: the file's casters; a
-            robot whose file has none, such as Fetch's, needs them) [m].
+            gives (unset: the file's; a robot whose file has none, such as Fetch's, needs
+            them; in a team every robot gets them) [m].
     """
 
     timestep: float = 1e-3
