@@ -3,7 +3,7 @@
 The physics model reads the description again (casters, masses below the floor, actuators from
 the URDF's limits); every case must end in a running plant or a :class:`WmmError`. The cases
 mutate the shipped robots' files and the real fixtures that stand in physics (the LoCoBot on a
-Create 3, Stretch 3, the TurtleBot3 + OMX): numbers replaced by hostile ones.
+Create 3, Stretch 3, the TurtleBot3 + OMX, the Husky): numbers replaced by hostile ones.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ REAL = [
     (FIXTURES / "locobot" / "locobot_wx250s_create3.urdf").read_text(),
     (FIXTURES / "stretch3" / "stretch_description_SE3_eoa_wrist_dw3_tool_sg3.urdf").read_text(),
     (FIXTURES / "turtlebot3_omx" / "turtlebot3_manipulation.urdf").read_text(),
+    (FIXTURES / "husky_ur5" / "husky_ur5.urdf").read_text(),  # skid steer: four wheels tied
 ]
 NUMBERS = [*HOSTILE_NUMBERS, "0.5", "-0.3", "10", "1e3", "-1e-3"]
 

@@ -39,6 +39,7 @@ def robots():
         "stretch": WMM.from_urdf(
             FIXTURES / "stretch3" / "stretch_description_SE3_eoa_wrist_dw3_tool_sg3.urdf"
         ),
+        "husky": WMM.from_urdf(FIXTURES / "husky_ur5" / "husky_ur5.urdf"),
     }
 
 
@@ -61,7 +62,7 @@ def test_is_a_plant_and_starts_at_rest_where_placed(robots, name):
     assert plant.describe()["plant"] == "mujoco"
 
 
-@pytest.mark.parametrize("name", ["paper", "mobile", "create3", "stretch"])
+@pytest.mark.parametrize("name", ["paper", "mobile", "create3", "stretch", "husky"])
 def test_equal_wheel_speeds_drive_at_r_w(robots, name):
     robot = robots[name]
     r = robot.base.wheel_radius
@@ -130,6 +131,37 @@ def test_real_robots_stand_on_their_drive_wheels(robots, name):
     if name == "stretch":  # the published masses less the plate's (and MuJoCo's lower bounds)
         published = sum(float(m) for m in re.findall(r'<mass value="([^"]+)"', robot.info.xml))
         assert weight / GRAVITY == pytest.approx(published - 100.0, abs=0.05)
+
+
+def test_a_skid_steer_base_stands_on_all_four_wheels_and_turns_by_scrubbing(robots):
+    """The Husky: its rear wheels are tied to the front ones (a side's wheels are driven alike);
+    turning on the spot makes every wheel slide sideways, so it turns slower than the
+    differential drive's r (w_R - w_L) / (2 b), as a skid-steer base does."""
+    import mujoco
+
+    robot = robots["husky"]
+    plant = MujocoPlant(robot)
+    plant.reset(robot.ready_state())
+    weight = float(plant.world.model.body_mass.sum()) * GRAVITY
+    loads = wheel_loads(plant)
+    # four contacts share the weight unevenly (statically indeterminate, the arm off-centre),
+    # each a part of it, and nothing else touches the floor (no caster, no chassis)
+    assert len(loads) == 4 and min(loads) > 0.02 * weight
+    assert sum(loads) == pytest.approx(weight, rel=0.02)
+    yaw = 0.5  # rad/s commanded
+    hold(plant, Command(0.0, yaw, np.zeros(robot.n_arm)), 1.0)
+    before = plant.state
+    hold(plant, Command(0.0, yaw, np.zeros(robot.n_arm)), 1.0)
+    rate = plant.state.phi - before.phi
+    assert 0.1 * yaw < rate < 0.95 * yaw  # it turns, slower than a differential drive
+    model, data = plant.world.model, plant.world.data
+    angle = {w.joint: float(data.qpos[model.jnt_qposadr[model.joint(f"r0/{w.joint}").id]])
+             for w in robot.wheels}  # fmt: skip
+    front, rear = angle["front_left_wheel_joint"], angle["rear_left_wheel_joint"]
+    assert rear == pytest.approx(front, abs=0.01) and front < -0.5  # the left side backwards
+    right = angle["front_right_wheel_joint"]
+    assert angle["rear_right_wheel_joint"] == pytest.approx(right, abs=0.01) and right > 0.5
+    assert mujoco.mjtEq.mjEQ_JOINT in set(plant.world.model.eq_type.tolist())
 
 
 @pytest.mark.parametrize("name", ["paper", "mobile"])

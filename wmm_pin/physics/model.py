@@ -145,19 +145,24 @@ def robot_spec(robot: WMM, physics: PhysicsOptions) -> tuple[mujoco.MjSpec, Robo
     configure(spec)
     for mesh in list(spec.meshes) + list(spec.textures) + list(spec.materials):
         spec.delete(mesh)
-    wheels = (robot.wheels[0].joint, robot.wheels[1].joint)
-    kept = set(wheels) | set(robot.arm_joints)
+    wheels = support.drive_pair(robot)  # a skid-steer side's other wheels: tied to its first
+    kept = {wheel.joint for wheel in robot.wheels} | set(robot.arm_joints)
     _weld_locked(spec, robot, kept)
     placements = support.neutral_placements(robot)
     _drop_mass_below_floor(spec, robot, placements)
-    casters = _collisions(spec, robot, wheels, physics, placements)
+    casters = _collisions(spec, robot, physics, placements)
+    for joint, drive, ratio in support.wheel_ties(robot):
+        spec.add_equality(
+            type=mujoco.mjtEq.mjEQ_JOINT, name1=joint, name2=drive, data=[0.0, ratio] + [0.0] * 10,
+            solref=[physics.contact_time_constant, 1.0],
+        )  # fmt: skip
     root = spec.body(robot.info.root)
     root.add_freejoint(name="root")
     ee_body = (
         robot.ee_frame if spec.body(robot.ee_frame) else robot.info.joints[robot.ee_frame].child
     )
     spec.body(ee_body).add_site(name="ee_site")
-    inertia = _mass_matrix(robot)
+    inertia = support.mass_matrix(robot)
     wheel_kp, wheel_kv, wheel_effort = _wheel_actuators(spec, robot, physics, inertia)
     kp, kv, effort = _arm_actuators(spec, robot, physics, inertia)
     parts = RobotParts(
@@ -203,14 +208,10 @@ def _weld_locked(spec: mujoco.MjSpec, robot: WMM, kept: set[str]) -> None:
 
 
 def _collisions(
-    spec: mujoco.MjSpec,
-    robot: WMM,
-    wheels: tuple[str, ...],
-    physics: PhysicsOptions,
-    placements: dict[str, pin.SE3],
+    spec: mujoco.MjSpec, robot: WMM, physics: PhysicsOptions, placements: dict[str, pin.SE3]
 ) -> str:
     """Keep the wheels', casters' and chassis' shapes (see the module docstring); describe them."""
-    wheel_bodies = {robot.info.joints[name].child: name for name in wheels}
+    wheel_bodies = {robot.info.joints[w.joint].child: w.joint for w in robot.wheels}
     casters = set(support.caster_links(robot)) if physics.casters is None else set()
     root = robot.info.root
     for geom in list(spec.geoms):
@@ -244,6 +245,8 @@ def _collisions(
     if casters:
         return f"{len(casters)} caster links of the URDF, frictionless"
     added = support.added_casters(robot, physics.casters)
+    if not added and len(robot.wheels) > 2:
+        return f"none: {len(robot.wheels)} wheels, skid steer"
     if not added:
         raise PhysicsModelError(
             f"{robot.source}: no caster to stand on (no link named 'caster' with collision "
@@ -306,49 +309,27 @@ def _drop_mass_below_floor(spec: mujoco.MjSpec, robot: WMM, links: dict[str, pin
             body.fullinertia = [MIN_INERTIA, MIN_INERTIA, MIN_INERTIA, 0.0, 0.0, 0.0]
 
 
-def _mass_matrix(robot: WMM) -> np.ndarray:
-    """The reduced model's joint-space inertia in the ready posture (base: v_x, v_y, w)."""
-    model = robot.model
-    data = model.createData()
-    return np.asarray(pin.crba(model, data, robot.configuration(robot.ready_state())))
-
-
-def wheel_inertia(robot: WMM, inertia: np.ndarray) -> float:
-    """The robot's inertia as one wheel feels it: the larger of J^T M J for either wheel [kg m^2].
-
-    J maps the wheel's rate to the base's (v_x, v_y, w): (r / 2, 0, -+r / (2 b)); M is the
-    base block of the joint-space inertia. Both the robot's mass and its yaw inertia count (on
-    a narrow track the yaw inertia dominates).
-    """
-    r, b = robot.base.wheel_radius, robot.base.half_track
-    block = inertia[:3, :3]
-    values = []
-    for sign in (-1.0, 1.0):
-        column = np.array([0.5 * r, 0.0, sign * 0.5 * r / b])
-        values.append(float(column @ block @ column))
-    return max(values)
-
-
 def _wheel_actuators(
     spec: mujoco.MjSpec, robot: WMM, physics: PhysicsOptions, inertia: np.ndarray
 ) -> tuple[float, float, tuple[float, float]]:
     """A PI velocity servo on each wheel: a PD on the integrated speed setpoint.
 
-    For the robot's inertia I on a wheel (:func:`wheel_inertia`) and the bandwidth omega:
+    For the robot's inertia I on a wheel (:func:`~wmm_pin.physics.support.wheel_inertia`) and
+    the bandwidth omega:
     kv = I omega, kp = I (omega / 2)^2 (a critically damped speed loop whose integral action
     holds the speed under a steady load, such as turning with the centre of mass ahead of the
     axle).
     """
-    moment = wheel_inertia(robot, inertia)
+    moment = support.wheel_inertia(robot, inertia)
     omega = physics.wheel_bandwidth
     kp, kv = moment * (0.5 * omega) ** 2, moment * omega
     efforts = []
-    for wheel in robot.wheels:
-        joint = spec.joint(wheel.joint)
-        effort = physics.wheel_effort or _urdf_effort(joint)
+    for name, count in zip(support.drive_pair(robot), support.side_counts(robot), strict=True):
+        joint = spec.joint(name)
+        effort = (physics.wheel_effort or _urdf_effort(joint)) * count  # a side's wheels
         efforts.append(effort)
         actuator = spec.add_actuator(
-            name=f"{wheel.joint}_servo", target=wheel.joint, trntype=mujoco.mjtTrn.mjTRN_JOINT
+            name=f"{name}_servo", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT
         )
         actuator.set_to_pid(kp=kp, kv=kv, ctrlspec=SERVO_INPUTS)
         _limit(joint, actuator, effort)

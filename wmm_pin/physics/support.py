@@ -121,9 +121,9 @@ def neutral_placements(robot: WMM) -> dict[str, pin.SE3]:
     model, data = robot.full_model, robot.full_model.createData()
     pin.framesForwardKinematics(model, data, pin.neutral(model))
     return {
-        link: data.oMf[model.getFrameId(link)].copy()
+        link: data.oMf[model.getFrameId(link, pin.BODY)].copy()
         for link in robot.info.links
-        if model.existFrame(link)
+        if model.existFrame(link, pin.BODY)  # (a joint's frame may have a link's name)
     }
 
 
@@ -136,3 +136,59 @@ def floor_radius(height: float, radius: float) -> float | None:
     if height < radius:
         logger.debug("a caster sphere of radius %.4f m shrunk to %.4f m", radius, height)
     return min(radius, height) if height > 0.0 else None
+
+
+def mass_matrix(robot: WMM) -> np.ndarray:
+    """The reduced model's joint-space inertia in the ready posture (base: v_x, v_y, w)."""
+    model = robot.model
+    data = model.createData()
+    return np.asarray(pin.crba(model, data, robot.configuration(robot.ready_state())))
+
+
+def wheel_inertia(robot: WMM, inertia: np.ndarray) -> float:
+    """The robot's inertia as one wheel feels it: the larger of J^T M J for either wheel [kg m^2].
+
+    J maps the wheel's rate to the base's (v_x, v_y, w): (r / 2, 0, -+r / (2 b)); M is the
+    base block of the joint-space inertia. Both the robot's mass and its yaw inertia count (on
+    a narrow track the yaw inertia dominates).
+    """
+    r, b = robot.base.wheel_radius, robot.base.half_track
+    block = inertia[:3, :3]
+    values = []
+    for sign in (-1.0, 1.0):
+        column = np.array([0.5 * r, 0.0, sign * 0.5 * r / b])
+        values.append(float(column @ block @ column))
+    return max(values)
+
+
+def drive_pair(robot: WMM) -> tuple[str, str]:
+    """The (left, right) wheel joints the physics model drives: each side's first (its front).
+
+    A differential drive has one wheel a side; on a skid-steer base (several a side, driven
+    alike) every other wheel is tied to its side's first (:func:`wheel_ties`).
+    """
+    left = next(w.joint for w in robot.wheels if w.side == "left")
+    right = next(w.joint for w in robot.wheels if w.side == "right")
+    return left, right
+
+
+def side_counts(robot: WMM) -> tuple[int, int]:
+    """How many wheels each side (left, right) has."""
+    sides = [w.side for w in robot.wheels]
+    return sides.count("left"), sides.count("right")
+
+
+def wheel_ties(robot: WMM) -> list[tuple[str, str, float]]:
+    """(wheel joint, its side's driven joint, ratio) of every wheel tied to another.
+
+    The ratio makes both turn the base forward alike (their joint axes may be opposite): the
+    tied wheel's angle is the ratio times the driven one's, as a skid-steer drive's chain or
+    gears make it.
+    """
+    driven = {w.joint: w for w in robot.wheels if w.joint in drive_pair(robot)}
+    first = {w.side: w for w in driven.values()}
+    return [
+        (w.joint, first[w.side].joint, w.sign / first[w.side].sign)
+        for w in robot.wheels
+        if w.joint not in driven
+    ]
