@@ -40,7 +40,20 @@ def robots():
             FIXTURES / "stretch3" / "stretch_description_SE3_eoa_wrist_dw3_tool_sg3.urdf"
         ),
         "husky": WMM.from_urdf(FIXTURES / "husky_ur5" / "husky_ur5.urdf"),
+        "husky mirrored": _mirrored_husky(),
     }
+
+
+def _mirrored_husky():
+    """The Husky with its right wheels' axes turned round (a positive rotation drives backwards)."""
+    xml = (FIXTURES / "husky_ur5" / "husky_ur5.urdf").read_text()
+    for joint in ("front_right_wheel_joint", "rear_right_wheel_joint"):
+        start = xml.index(f'<joint name="{joint}"')
+        end = xml.index("</joint>", start)
+        xml = xml[:start] + xml[start:end].replace('xyz="0 1 0"', 'xyz="0 -1 0"') + xml[end:]
+    robot = WMM.from_urdf_string(xml)
+    assert [w.sign for w in robot.wheels] == [1.0, 1.0, -1.0, -1.0]
+    return robot
 
 
 def hold(plant, command, seconds, dt=1e-3):
@@ -62,7 +75,9 @@ def test_is_a_plant_and_starts_at_rest_where_placed(robots, name):
     assert plant.describe()["plant"] == "mujoco"
 
 
-@pytest.mark.parametrize("name", ["paper", "mobile", "create3", "stretch", "husky"])
+@pytest.mark.parametrize(
+    "name", ["paper", "mobile", "create3", "stretch", "husky", "husky mirrored"]
+)
 def test_equal_wheel_speeds_drive_at_r_w(robots, name):
     robot = robots[name]
     r = robot.base.wheel_radius

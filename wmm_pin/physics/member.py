@@ -79,7 +79,8 @@ class WorldRobot:
         self.base = DiffDriveBase(base.wheel_radius, base.half_track, limit)
         self.sensors = Sensors(robot, options)
         self._sensed = not self.sensors.exact
-        self._signs = [float(w.sign) for w in robot.wheels]
+        sign = {w.joint: float(w.sign) for w in robot.wheels}
+        self._signs = [sign[joint] for joint in parts.wheel_joints]  # the driven pair's
         self._pin_data = robot.model.createData()
         self._config = robot.configuration(robot.neutral_state())
         self._simple_arm = all(n == 1 for n in robot.arm_nq)
