@@ -17,6 +17,7 @@ import numpy as np
 from wmm_pin.detection import Detection, Finding, Missing, RobotOptions, detect
 from wmm_pin.errors import WmmError
 from wmm_pin.models import planar_model
+from wmm_pin.physics import support
 from wmm_pin.robot import WMM
 from wmm_pin.urdf_io import JointInfo, URDFInfo, read_urdf
 
@@ -48,6 +49,7 @@ def describe(robot: WMM) -> str:
         lines.append(f"  {name:<{width}} {kind:<10} [{lo:g}, {hi:g}]  |qdot| <= {vmax:g}")
     if robot.locked:
         lines.append("locked      " + ", ".join(f"{k}={v:g}" for k, v in robot.locked.items()))
+    lines.append(f"physics     {support.standing(robot)}")
     return "\n".join(lines)
 
 

@@ -197,6 +197,23 @@ def test_casters_given_replace_the_file_s_and_stand_fetch_on_its_wheels():
     assert mobile.describe()["casters"].startswith("2 frictionless caster spheres added")
 
 
+def test_inspect_says_what_the_physics_model_stands_on():
+    from real_robots import FIXTURES
+
+    from wmm_pin.inspection import describe
+
+    def line(robot):
+        return next(x for x in describe(robot).splitlines() if x.startswith("physics"))
+
+    mobile = WMM.mount("compact_arm")
+    links = mobile.info.xml.count('<link name="caster')
+    assert line(mobile).startswith(f"physics     stands on its {links} caster links")
+    husky = WMM.from_urdf(FIXTURES / "husky_ur5" / "husky_ur5.urdf")
+    assert "stands on its 4 wheels (skid steer" in line(husky)
+    fetch = WMM.from_urdf(FIXTURES / "fetch" / "fetch.urdf")
+    assert "give physics.casters" in line(fetch)
+
+
 @pytest.mark.parametrize(
     ("casters", "field"),
     [

@@ -192,3 +192,16 @@ def wheel_ties(robot: WMM) -> list[tuple[str, str, float]]:
         for w in robot.wheels
         if w.joint not in driven
     ]
+
+
+def standing(robot: WMM) -> str:
+    """What the physics model stands ``robot`` on besides its driven wheels, in words."""
+    links = caster_links(robot)
+    if links:
+        return f"stands on its {len(links)} caster links ({', '.join(links)})"
+    added = added_casters(robot)
+    if added:
+        return f"stands on {len(added)} caster spheres (drawn on its base, or the paper robot's)"
+    if len(robot.wheels) > 2:
+        return f"stands on its {len(robot.wheels)} wheels (skid steer: a side's wheels alike)"
+    return "no caster in the file: give physics.casters, (x, y, radius) [m], for MuJoCo"
