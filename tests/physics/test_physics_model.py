@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from _robots import shifted_paper_robot
 
-from wmm_pin import WMM, State, urdf_path
+from wmm_pin import WMM, Command, State, urdf_path
 from wmm_pin.errors import InvalidParameter, PhysicsModelError
 from wmm_pin.kinematics import ee_position
 from wmm_pin.physics import MujocoPlant, PhysicsOptions, support
@@ -230,6 +230,23 @@ def test_bad_casters_are_named(casters, field):
     with pytest.raises(InvalidParameter) as error:
         PhysicsOptions(casters=casters)
     assert error.value.field == field
+
+
+def test_an_unstable_simulation_is_a_named_error_and_prints_nothing(capfd, tmp_path, monkeypatch):
+    """A caster 1e308 m ahead makes MuJoCo's accelerations blow up; MuJoCo then resets the
+    simulation (every body back where the model has it) and prints a warning: the plant stops
+    with a named error instead of carrying on from there, and the terminal stays clean."""
+    from real_robots import FIXTURES
+
+    monkeypatch.chdir(tmp_path)
+    fetch = WMM.from_urdf(FIXTURES / "fetch" / "fetch.urdf")
+    plant = MujocoPlant(fetch, PhysicsOptions(casters=((1e308, 0.0, 0.03),)))
+    with pytest.raises(PhysicsModelError, match="unstable"):
+        plant.reset(fetch.ready_state())
+        for _ in range(300):
+            plant.step(Command(0.1, 0.0, np.zeros(fetch.n_arm)), 0.01)
+    out, err = capfd.readouterr()
+    assert "WARNING" not in out + err and not list(tmp_path.iterdir())  # no MUJOCO_LOG.TXT
 
 
 def test_mujoco_s_warnings_go_to_the_log_not_to_a_file(tmp_path, monkeypatch, caplog):

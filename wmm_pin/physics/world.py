@@ -28,6 +28,7 @@ logger = logging.getLogger(__name__)
 
 #: MuJoCo's type of an equality constraint row, as a plain int (for comparing arrays fast).
 _EQUALITY = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+_BAD_ACCELERATION = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
 
 @dataclass(frozen=True)
@@ -119,6 +120,7 @@ class World:
             logger.debug("MuJoCo's compiler: %s", exc)
             raise PhysicsModelError("MuJoCo cannot compile the physics model") from None
         self.data = mujoco.MjData(self.model)
+        self._warnings = self.data.warning.number  # MuJoCo's counts (a view, kept in place)
         self.robots = [_Indices(self.model, f"r{i}/", p) for i, p in enumerate(self.parts)]
         self.carried = carried
         self.timestep = physics.timestep
@@ -196,8 +198,23 @@ class World:
         return ctrl.reshape(-1, 3)
 
     def advance(self, steps: int) -> None:
-        """Take ``steps`` physics steps."""
-        mujoco.mj_step(self.model, self.data, steps)
+        """Take ``steps`` physics steps (MuJoCo's warnings go to the log, not to the terminal).
+
+        Raises:
+            PhysicsModelError: The simulation became unstable: MuJoCo met a huge or non-finite
+                acceleration and put every body back where the compiled model has it, which a
+                run must not carry on from.
+        """
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(_log_warning)
+        try:
+            mujoco.mj_step(self.model, self.data, steps)
+        finally:
+            mujoco.set_mju_user_warning(previous)
+        if self._warnings[_BAD_ACCELERATION]:
+            raise PhysicsModelError(
+                "the physics simulation became unstable (a huge or non-finite acceleration)"
+            )
 
     # ------------------------------------------------------------------ reading
     def base_pose(self, index: int) -> tuple[float, float, float, float]:
@@ -260,6 +277,10 @@ class World:
         """The model's size, JSON-serialisable."""
         m = self.model
         return {"nbody": int(m.nbody), "nq": int(m.nq), "nv": int(m.nv), "nu": int(m.nu)}
+
+
+def _log_warning(message: str) -> None:
+    logger.debug("MuJoCo: %s", message)
 
 
 def _add_object(
