@@ -21,11 +21,15 @@ from typing import Protocol
 
 import numpy as np
 
+from wmm_pin.errors import InvalidParameter
+
 #: Kinds of additive disturbance.
 DISTURBANCE_KINDS = ("uniform", "constant", "sine", "random_walk")
 
 #: Rows drawn at a time by the random signals.
 BLOCK = 256
+#: Most held draws a signal may step through (a guard against a period far below the step).
+MAX_DRAWS = 20_000_000
 
 
 class Signal(Protocol):
@@ -49,7 +53,12 @@ def reflect(value: float, bound: float) -> float:
 
 
 class _Held:
-    """Uniform draws in [low, high] per channel, each held for ``period`` seconds."""
+    """Uniform draws in [low, high] per channel, each held for ``period`` seconds.
+
+    Only the block of :data:`BLOCK` draws the current step falls in is kept (steps come in
+    order): a period much shorter than the step skips draws without storing them, and one that
+    would skip more than :data:`MAX_DRAWS` is refused.
+    """
 
     def __init__(
         self, low: np.ndarray, high: np.ndarray, period: float, rng: np.random.Generator
@@ -57,14 +66,34 @@ class _Held:
         self._low, self._span = low, high - low
         self._period = period
         self._rng = rng
+        self._first = 0  # the index of self._rows[0]
         self._rows: list[tuple[float, ...]] = []
 
     def sample(self, t: float, dt: float) -> tuple[float, ...]:
         index = int(math.floor(t / self._period + 1e-9))
-        while index >= len(self._rows):
-            draws = self._rng.uniform(0.0, 1.0, (BLOCK, self._low.shape[0]))
-            self._rows.extend(map(tuple, (self._low + draws * self._span).tolist()))
-        return self._rows[index]
+        offset = index - self._first
+        if offset >= len(self._rows):
+            self._skip_to(index, t)
+            offset = index - self._first
+        return self._rows[offset]
+
+    def _skip_to(self, index: int, t: float) -> None:
+        """Draw the blocks up to the one holding ``index``; keep that one."""
+        if index >= MAX_DRAWS:
+            raise InvalidParameter(
+                "disturbance_period",
+                f"{self._period:g} s is too short: more than {MAX_DRAWS} draws by t = {t:g} s",
+            )
+        channels = self._low.shape[0]
+        drawn = self._first + len(self._rows)  # draws taken from the generator so far
+        skipped = (index // BLOCK) * BLOCK - drawn
+        while skipped > 0:  # the same draws as block by block, in chunks of bounded size
+            chunk = min(skipped, 1024 * BLOCK)
+            self._rng.uniform(0.0, 1.0, (chunk, channels))
+            skipped -= chunk
+        draws = self._rng.uniform(0.0, 1.0, (BLOCK, channels))
+        self._first = (index // BLOCK) * BLOCK
+        self._rows = list(map(tuple, (self._low + draws * self._span).tolist()))
 
 
 class _Constant:
