@@ -27,8 +27,6 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 import mujoco
@@ -38,6 +36,7 @@ import pinocchio as pin
 from wmm_pin.errors import PhysicsModelError
 from wmm_pin.physics import support
 from wmm_pin.physics.options import PhysicsOptions
+from wmm_pin.physics.warnings_log import logged_warnings
 from wmm_pin.robot import WMM
 
 logger = logging.getLogger(__name__)
@@ -106,17 +105,6 @@ class RobotParts:
             "arm_effort": list(self.arm_effort),
             "casters": self.casters,
         }
-
-
-@contextmanager
-def logged_warnings() -> Iterator[None]:
-    """MuJoCo's warnings go to the log (debug) in the block, not to ``./MUJOCO_LOG.TXT``."""
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(lambda message: logger.debug("MuJoCo: %s", message))
-    try:
-        yield
-    finally:
-        mujoco.set_mju_user_warning(previous)
 
 
 def configure(spec: mujoco.MjSpec) -> None:

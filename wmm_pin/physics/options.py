@@ -13,7 +13,7 @@ from dataclasses import asdict, dataclass
 
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.geometry import require_finite, require_non_negative, require_positive
-from wmm_pin.sim_options import SimOptions
+from wmm_pin.sim_options import MAX_STEPS, SimOptions
 
 #: What the arm joints' servos track: ``"position"`` (the commanded rates integrated, with the
 #: rates as a velocity feedforward) or ``"velocity"`` (the commanded rates only).
@@ -51,7 +51,8 @@ class PhysicsOptions:
             twice the physics step [s].
         grasp_time_constant: Time constant of the grasp constraints of a team's object, at
             least twice the physics step [s].
-        settle: Time the robot is left to settle on its wheels at a reset, before t = 0 [s].
+        settle: Time the robot is left to settle on its wheels at a reset, before t = 0, at
+            most 2,000,000 physics steps [s].
         casters: Frictionless caster spheres (x, y, radius) in the base frame (on the ground
             under the axle centre), each touching the floor, instead of those the robot's file
             gives (unset: the file's; a robot whose file has none, such as Fetch's, needs
@@ -92,6 +93,11 @@ class PhysicsOptions:
             raise InvalidParameter(
                 "timestep", f"must be at most {MAX_TIMESTEP} s, got {self.timestep}"
             )
+        if self.settle > MAX_STEPS * self.timestep:
+            raise InvalidParameter(
+                "settle", f"must be at most {MAX_STEPS} physics steps of {self.timestep} s, "
+                f"got {self.settle:.9g} s",
+            )  # fmt: skip
         for name in ("contact_time_constant", "grasp_time_constant"):
             if getattr(self, name) < 2.0 * self.timestep:
                 raise InvalidParameter(

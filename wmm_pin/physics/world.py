@@ -21,8 +21,9 @@ import mujoco
 import numpy as np
 
 from wmm_pin.errors import PhysicsModelError
-from wmm_pin.physics.model import FLOOR_PRIORITY, RobotParts, configure, logged_warnings
+from wmm_pin.physics.model import FLOOR_PRIORITY, RobotParts, configure
 from wmm_pin.physics.options import PhysicsOptions
+from wmm_pin.physics.warnings_log import logged_warnings, quietly
 
 logger = logging.getLogger(__name__)
 
@@ -176,7 +177,7 @@ class World:
 
     def forward(self) -> None:
         """Recompute everything derived from the positions (after placing)."""
-        mujoco.mj_forward(self.model, self.data)
+        quietly(mujoco.mj_forward, self.model, self.data)
 
     def kinematics(self) -> None:
         """Recompute the bodies' and sites' poses from the positions now.
