@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import stat
 import tomllib
 from pathlib import Path
 
@@ -22,14 +23,24 @@ def read_toml(
         error: The :class:`~wmm_pin.errors.InvalidParameter` subclass to raise.
 
     Raises:
-        InvalidParameter: (or ``error``) The file is missing, unreadable, too large, not UTF-8,
-            nested too deeply, or not valid TOML. A UTF-8 byte order mark is skipped.
+        InvalidParameter: (or ``error``) The file is missing, a folder, a device or fifo,
+            unreadable, too large, not UTF-8, nested too deeply, or not valid TOML. A UTF-8
+            byte order mark is skipped.
     """
     path = Path(path)
     try:
-        if path.stat().st_size > MAX_TOML_BYTES:
+        info = path.stat()
+        if stat.S_ISDIR(info.st_mode):
+            raise error(field, f"{path}: is a folder")
+        if not stat.S_ISREG(info.st_mode):  # /dev/zero never ends, a fifo may never answer
+            raise error(field, f"{path}: is not a regular file")
+        if info.st_size > MAX_TOML_BYTES:
             raise error(field, f"{path}: larger than {MAX_TOML_BYTES} bytes")
-        text = path.read_bytes().decode("utf-8").removeprefix("\ufeff")  # a BOM is no error
+        with path.open("rb") as stream:  # at most the limit, should the file grow meanwhile
+            data = stream.read(MAX_TOML_BYTES + 1)
+        if len(data) > MAX_TOML_BYTES:
+            raise error(field, f"{path}: larger than {MAX_TOML_BYTES} bytes")
+        text = data.decode("utf-8").removeprefix("\ufeff")  # a BOM is no error
         return tomllib.loads(text)
     except FileNotFoundError:
         raise error(field, f"file not found: {path}") from None
