@@ -11,7 +11,15 @@ import re
 from dataclasses import dataclass
 
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.experiments.values import Flag, Integer, Number, NumberRows, Text, ValueType
+from wmm_pin.experiments.values import (
+    Flag,
+    Integer,
+    Number,
+    NumberRows,
+    Text,
+    ValueType,
+    plain_name,
+)
 
 
 class _Required:
@@ -74,9 +82,8 @@ class Section:
         for key in self.keys:
             if key.name == name:
                 return key
-        raise InvalidParameter(
-            f"{self.name}.{name}", f"unknown key; valid keys: {', '.join(self.names)}"
-        )
+        field = f"{self.name}.{name}" if plain_name(name) else self.name
+        raise InvalidParameter(field, f"unknown key; valid keys: {', '.join(self.names)}")
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -107,7 +114,8 @@ class Schema:
         for section in self.sections:
             if section.name == name:
                 return section
-        raise InvalidParameter(name, f"unknown section; valid sections: {', '.join(self.names)}")
+        field = name if plain_name(name) else "experiment"
+        raise InvalidParameter(field, f"unknown section; valid sections: {', '.join(self.names)}")
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -122,7 +130,8 @@ class Schema:
         """
         section, _, name = dotted.partition(".")
         if not name:
-            raise InvalidParameter(dotted, "expected a dotted key like 'sim.dt'")
+            field = dotted if plain_name(dotted) else "key"
+            raise InvalidParameter(field, "expected a dotted key like 'sim.dt'")
         return self.section(section).key(name)
 
 

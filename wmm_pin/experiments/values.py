@@ -50,6 +50,15 @@ def kind_of(value: object) -> str:
     return f"a {type(value).__name__}"
 
 
+def plain_name(name: str) -> bool:
+    """Whether a section, key or joint name from a file may be named in a message.
+
+    Short printable ASCII without spaces: a longer name, or one with a line break, could make
+    the one-line message a page or fake a second line.
+    """
+    return 0 < len(name) <= 64 and name.isascii() and name.isprintable() and " " not in name
+
+
 def _wrong(value: object, field: str, expected: str) -> InvalidParameter:
     return InvalidParameter(field, f"expected {expected}, got {kind_of(value)}")
 
@@ -301,7 +310,10 @@ class NumberTable:
         """The table as a dict of floats; an entry's error names ``field.name``."""
         if not isinstance(value, Mapping):
             raise _wrong(value, field, "a table of name = number")
-        return {str(k): Number().check(v, f"{field}.{k}") for k, v in value.items()}
+        return {
+            str(k): Number().check(v, f"{field}.{k}" if plain_name(str(k)) else field)
+            for k, v in value.items()
+        }
 
     def describe(self) -> str:
         """``table of name = number``."""

@@ -39,16 +39,34 @@ def run_id(experiment: Mapping) -> str:
     return hashlib.sha256(canonical_json(experiment).encode()).hexdigest()[:16]
 
 
+def _shown(path: str) -> str:
+    """A dotted path (a key of the file) as an error may name it: one short line, else not."""
+    if not path:
+        return "(empty)"
+    return path if len(path) <= 100 and path.isprintable() else f"(a key of {len(path)} characters)"
+
+
+def _kind(value: object) -> str:
+    """What ``value`` is, in words that never quote a string or list of the file."""
+    if isinstance(value, str):
+        return "a string"
+    if isinstance(value, Mapping):
+        return "a table"
+    if isinstance(value, list | tuple):
+        return f"a list of {len(value)}"
+    return f"a {type(value).__name__}"
+
+
 def set_path(tables: dict, path: str, value: object) -> None:
     """Set ``tables[a][b]... = value`` for the dotted ``path`` ``"a.b..."``, creating tables."""
     parts = path.split(".")
     if not path or any(not p for p in parts):
-        raise InvalidParameter(path or "(empty)", "expected a dotted path like 'sim.disturbance'")
+        raise InvalidParameter(_shown(path), "expected a dotted path like 'sim.disturbance'")
     node = tables
     for part in parts[:-1]:
         child = node.setdefault(part, {})
         if not isinstance(child, dict):
-            raise InvalidParameter(path, f"{part!r} is not a table")
+            raise InvalidParameter(_shown(path), f"{_shown(part)} is not a table")
         node = child
     node[parts[-1]] = value
 
@@ -80,7 +98,9 @@ def _draw(spec: object, path: str, rng: np.random.Generator) -> float | list[flo
     if isinstance(spec, list | tuple) and spec and all(_is_pair(s) for s in spec):
         bounds = [_bounds(s, f"{path}[{i}]") for i, s in enumerate(spec)]
         return [float(rng.uniform(lo, hi)) for lo, hi in bounds]
-    raise InvalidParameter(path, f"expected [low, high] or a list of them, got {spec!r}")
+    raise InvalidParameter(
+        _shown(path), f"expected [low, high] or a list of them, got {_kind(spec)}"
+    )
 
 
 def _is_pair(spec: object) -> bool:
@@ -94,7 +114,7 @@ def _is_pair(spec: object) -> bool:
 def _bounds(spec: Sequence, path: str) -> tuple[float, float]:
     low, high = float(spec[0]) + 0.0, float(spec[1]) + 0.0  # + 0.0: no negative zero
     if not (math.isfinite(low) and math.isfinite(high)) or low > high:
-        raise InvalidParameter(path, f"expected finite low <= high, got {list(spec)}")
+        raise InvalidParameter(_shown(path), f"expected finite low <= high, got {[low, high]}")
     return low, high
 
 
@@ -144,7 +164,9 @@ class Sweep:
             raise InvalidParameter("seed", f"expected an integer >= 0, got {seed!r}")
         for path, values in grid.items():
             if not isinstance(values, list | tuple) or not values:
-                raise InvalidParameter(path, f"expected a non-empty list of values, got {values!r}")
+                raise InvalidParameter(
+                    _shown(path), f"expected a non-empty list of values, got {_kind(values)}"
+                )
         count = samples * math.prod(len(v) for v in grid.values())
         if count > MAX_RUNS:
             raise InvalidParameter(
