@@ -285,15 +285,15 @@ def _tree_root(links: list[str], joints: dict[str, JointInfo], source: str) -> s
 def _floats(text: str | None, count: int, where: str, default: tuple[float, ...]) -> tuple:
     if text is None:
         return default
-    parts = text.split()
+    parts = text.split()  # the messages never quote the text: it is the file's
     if len(parts) != count:
-        raise InvalidURDF(f"{where}: expected {count} numbers, got {text!r}")
+        raise InvalidURDF(f"{where}: expected {count} numbers, got {len(parts)}")
     try:
         values = tuple(float(p) for p in parts)
     except ValueError:
-        raise InvalidURDF(f"{where}: not a number in {text!r}") from None
+        raise InvalidURDF(f"{where}: not a number") from None
     if not all(math.isfinite(v) for v in values):
-        raise InvalidURDF(f"{where}: non-finite number in {text!r}")
+        raise InvalidURDF(f"{where}: non-finite number")
     return values
 
 

@@ -74,22 +74,28 @@ def check_tree(root: str, joints: Mapping[str, _Joint], source: str) -> None:
 
 
 def check_inertial(link_el: ET.Element, where: str) -> None:
-    """Refuse a malformed or non-finite mass or inertia.
+    """Refuse a malformed, non-finite or negative mass, or a malformed inertia or its origin.
 
-    Pinocchio's parser would print C++ noise and load it.
+    Pinocchio's parser would print C++ noise and load it (a bad origin as zero), and the
+    physics model's servo gains, made from the masses, would be negative.
     """
     inertial = link_el.find("inertial")
     if inertial is None:
         return
-    values = [(el, "value") for el in inertial.findall("mass")]
-    values += [(el, a) for el in inertial.findall("inertia") for a in sorted(el.attrib)]
-    for el, attr in values:
+    values = [(el, "value", 1) for el in inertial.findall("mass")]
+    values += [(el, a, 1) for el in inertial.findall("inertia") for a in sorted(el.attrib)]
+    values += [(el, a, 3) for el in inertial.findall("origin") for a in ("xyz", "rpy")]
+    for el, attr, count in values:
         text = el.get(attr)
         if text is None:
             continue
         try:
-            number = float(text)
+            numbers = [float(part) for part in text.split()]
         except ValueError:
             raise InvalidURDF(f"{where} inertial {el.tag} {attr}: not a number") from None
-        if not math.isfinite(number):
+        if len(numbers) != count:
+            raise InvalidURDF(f"{where} inertial {el.tag} {attr}: expected {count} numbers")
+        if not all(math.isfinite(number) for number in numbers):
             raise InvalidURDF(f"{where} inertial {el.tag} {attr}: not finite")
+        if el.tag == "mass" and numbers[0] < 0.0:
+            raise InvalidURDF(f"{where} inertial mass: negative")
