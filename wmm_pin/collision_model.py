@@ -1,9 +1,10 @@
 r"""A robot's collision geometry, placed by its kinematics, and the Jacobian of a point on it.
 
 The geometry is the URDF's ``<collision>`` elements (``pin.buildGeomFromUrdfString`` on the
-robot's reduced model, every mesh file found through :mod:`wmm_pin.meshes` and replaced by its
-convex hull, which contains it); a robot without collision elements gets a box around its
-wheels and says so (:attr:`CollisionModel.fallback`).
+robot's reduced model, every mesh file found through :mod:`wmm_pin.meshes`; each shape checked
+and a mesh replaced by its convex hull, which contains it, by :mod:`wmm_pin.collision_shapes`); a
+robot without collision elements gets a box around its wheels and says so
+(:attr:`CollisionModel.fallback`).
 
 **Broad phase.** Each geometry object has a bounding sphere (its local box's centre and
 radius, fixed in its joint's frame); a pair whose spheres are farther apart than a distance
@@ -49,6 +50,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from wmm_pin.collision_shapes import collision_shape, loader_failure
 from wmm_pin.errors import InvalidURDF
 from wmm_pin.kinematics import arm_reach, joint_pass
 from wmm_pin.meshes import vetted_xml
@@ -86,14 +88,6 @@ def collision_xml(robot: WMM) -> str:
     return xml
 
 
-def _convex(shape: coal.CollisionGeometry) -> coal.CollisionGeometry:
-    """A mesh's convex hull (GJK distances, two orders of magnitude faster), else the shape."""
-    if not isinstance(shape, coal.BVHModelBase):
-        return shape
-    shape.buildConvexHull(True, "Qt")
-    return shape.convex
-
-
 def _fallback_geometry(robot: WMM) -> pin.GeometryModel:
     """One box around the wheels on the base joint (a robot without collision elements)."""
     base = robot.base
@@ -119,7 +113,9 @@ def build_collision_geometry(robot: WMM) -> tuple[pin.GeometryModel, bool]:
             robot.model, collision_xml(robot), pin.COLLISION, None, []
         )
     except (RuntimeError, ValueError) as exc:
-        raise InvalidURDF(f"{robot.source}: cannot load the collision geometry ({exc})") from None
+        reason = loader_failure(exc)
+        message = f"{robot.source}: cannot load the collision geometry ({reason})"
+        raise InvalidURDF(message) from None
     if geometry.ngeoms == 0:
         logger.warning(
             "%s has no collision elements: its base's bounding box is its collision geometry",
@@ -127,7 +123,7 @@ def build_collision_geometry(robot: WMM) -> tuple[pin.GeometryModel, bool]:
         )
         return _fallback_geometry(robot), True
     for obj in geometry.geometryObjects:
-        obj.geometry = _convex(obj.geometry)
+        obj.geometry = collision_shape(obj.geometry, obj.name)
     return geometry, False
 
 

@@ -13,8 +13,9 @@ under
   example-robot-data's ``share`` folder;
 
 and when it is a regular file (no device, fifo or folder) of at most :data:`MAX_MESH_BYTES`
-with a known mesh format. ``package://pkg/rest`` is ``root/pkg/rest`` for a folder ``root``
-above (or a package root named ``pkg``), and must stay inside ``root/pkg``. Anything else is
+with a known mesh format (not PLY: :data:`REFUSED_FORMATS`). ``package://pkg/rest`` is
+``root/pkg/rest`` for a folder ``root`` above (or a package root named ``pkg``), and must stay
+inside ``root/pkg``. Anything else is
 :class:`~wmm_pin.errors.MeshRefused`, raised before any loader opens the file.
 """
 
@@ -35,7 +36,12 @@ logger = logging.getLogger(__name__)
 #: Largest mesh or texture file read on behalf of a URDF [bytes].
 MAX_MESH_BYTES = 64 * 1024 * 1024
 #: Mesh formats that may be read (what Pinocchio's viewer and coal load).
-MESH_SUFFIXES = (".stl", ".dae", ".obj", ".ply")
+MESH_SUFFIXES = (".stl", ".dae", ".obj")
+#: Formats refused whatever their place, and why.
+REFUSED_FORMATS = {
+    ".ply": "PLY meshes are not read: the loader (assimp) hangs, exhausts the memory or crashes "
+    "on a PLY file that states more elements than it holds; convert it to STL",
+}
 #: Package roots every lookup may read from, besides the caller's (settable: a plain list).
 PACKAGE_ROOTS: list[str | Path] = []
 
@@ -139,6 +145,9 @@ def _check_file(path: Path, uri: str, what: str) -> None:
         raise MeshRefused(
             f"{what} {_shown(uri)}: {info.st_size} bytes, over the {MAX_MESH_BYTES} byte limit"
         )
+    refused = REFUSED_FORMATS.get(path.suffix.lower())
+    if refused:
+        raise MeshRefused(f"{what} {_shown(uri)}: {refused}")
     if what == "mesh" and path.suffix.lower() not in MESH_SUFFIXES:
         raise MeshRefused(
             f"mesh {_shown(uri)}: unknown mesh format; expected one of {', '.join(MESH_SUFFIXES)}"
