@@ -17,12 +17,14 @@ import osqp
 import scipy.sparse as sparse
 from scipy.linalg.lapack import dposv
 
-from wmm_pin.errors import NoSolutionFound
+from wmm_pin.errors import InvalidParameter, NoSolutionFound
 
 logger = logging.getLogger(__name__)
 
 #: What osqp treats as infinite.
 OSQP_INFINITY = 1e30
+#: Why a QP's data can be unusable.
+_OUT_OF_SCALE = "a robot size, limit or gain is out of scale"
 #: osqp statuses taken as a solution.
 SOLVED = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
 
@@ -117,9 +119,19 @@ class FixedPatternQP:
         upper: np.ndarray,
         settings: dict,
     ) -> None:
-        """Set the solver up once."""
+        """Set the solver up once.
+
+        Raises:
+            InvalidParameter: Non-finite data, or data osqp refuses (field ``qp``): a robot
+                size, limit or gain so far out of scale that the entries overflow.
+        """
+        if not all(np.all(np.isfinite(values)) for values in (P.data, A.data, q)):
+            raise InvalidParameter("qp", f"has non-finite entries: {_OUT_OF_SCALE}")
         self.solver = osqp.OSQP()
-        self.solver.setup(P, q, A, lower, upper, **settings)
+        try:
+            self.solver.setup(P, q, A, lower, upper, **settings)
+        except (osqp.OSQPException, ValueError) as exc:
+            raise InvalidParameter("qp", f"osqp refuses it ({exc}): {_OUT_OF_SCALE}") from None
         # osqp 1.x: the compiled solver behind osqp.OSQP. Its update and solve are what
         # OSQP.update and OSQP.solve call, without the wrapper's per-call bookkeeping
         # (derivative caches, a namespace of every info field), which costs more than the

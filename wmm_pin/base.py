@@ -5,7 +5,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from wmm_pin.errors import InvalidParameter
 from wmm_pin.geometry import require_positive
+
+#: Smallest wheel radius [m]: below it the wheel speeds (v / r) of any motion overflow the
+#: trackers' QPs.
+MIN_WHEEL_RADIUS = 1e-6
 
 
 @dataclass(frozen=True)
@@ -21,7 +26,7 @@ class DiffDriveBase:
     Wheel pairs are ordered (left, right) everywhere.
 
     Attributes:
-        wheel_radius: Wheel radius r [m].
+        wheel_radius: Wheel radius r, at least :data:`MIN_WHEEL_RADIUS` [m].
         half_track: Half the distance between the wheels b [m].
         max_wheel_speed: Largest wheel angular speed [rad/s]; ``inf`` for none.
     """
@@ -32,9 +37,12 @@ class DiffDriveBase:
 
     def __post_init__(self) -> None:
         """Validate: radius and half track finite and positive, speed limit positive."""
-        object.__setattr__(
-            self, "wheel_radius", require_positive(self.wheel_radius, "wheel_radius")
-        )
+        radius = require_positive(self.wheel_radius, "wheel_radius")
+        if radius < MIN_WHEEL_RADIUS:
+            raise InvalidParameter(
+                "wheel_radius", f"must be at least {MIN_WHEEL_RADIUS:g} m, got {radius:g}"
+            )
+        object.__setattr__(self, "wheel_radius", radius)
         object.__setattr__(self, "half_track", require_positive(self.half_track, "half_track"))
         limit = require_positive(self.max_wheel_speed, "max_wheel_speed", allow_inf=True)
         object.__setattr__(self, "max_wheel_speed", limit)
