@@ -10,8 +10,9 @@ A scene file (TOML) lists its obstacles as an array of tables::
     name = "pillar"          # optional
 
 Every value is checked (unknown keys, missing keys, wrong counts, non-finite or non-positive
-sizes are :class:`~wmm_pin.errors.InvalidParameter` naming ``obstacles[i].key``); a file's text
-is never quoted in an error.
+sizes, sizes or coordinates beyond :data:`MAX_EXTENT` are
+:class:`~wmm_pin.errors.InvalidParameter` naming ``obstacles[i].key``); a file's text is never
+quoted in an error.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ SHAPES = {"box": 3, "cylinder": 2}
 OBSTACLE_KEYS = ("shape", "size", "position", "yaw", "name")
 #: Largest number of obstacles a scene file may hold (a guard against a runaway file).
 MAX_OBSTACLES = 1000
+#: Largest size or coordinate of an obstacle [m].
+MAX_EXTENT = 1e6
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,9 @@ class Obstacle:
             raise InvalidParameter("size", "every size must be positive")
         object.__setattr__(self, "size", size)
         object.__setattr__(self, "position", _numbers(self.position, "position", 3))
+        for name in ("size", "position"):  # beyond it, squared distances overflow
+            if max(abs(v) for v in getattr(self, name)) > MAX_EXTENT:
+                raise InvalidParameter(name, f"must be within {MAX_EXTENT:g} m")
         yaw = _numbers((self.yaw,), "yaw", 1)[0]
         object.__setattr__(self, "yaw", yaw)
         if not isinstance(self.name, str):

@@ -147,7 +147,8 @@ def _clearance(f: dict) -> str:
         )
         if key in f
     ]
-    return f"; min distance to {', '.join(parts)}; collisions {f['collisions']}"
+    distances = f"; min distance to {', '.join(parts)}" if parts else ""  # an empty scene
+    return f"{distances}; collisions {f['collisions']}"
 
 
 def _team_summary(label: str, f: dict) -> str:

@@ -94,6 +94,8 @@ def check_view_arguments(args: argparse.Namespace) -> None:
     check_port(args.port)
     check_fps(args.fps)
     for folder in args.package_dir:
+        if not folder.strip():  # Path("") is the working folder: never a root by accident
+            raise InvalidParameter("--package-dir", "is an empty path")
         if not Path(folder).is_dir():
             raise InvalidParameter("--package-dir", f"{folder} is not a folder")
 
