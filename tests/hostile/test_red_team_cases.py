@@ -1,0 +1,294 @@
+"""The holes a red-team pass over the entry points found (2026-12-20), one test each.
+
+Each test reproduces a case by hand and checks the named error (the field, one line from the
+command line, no traceback) or the right result that replaces the crash, the hang, the
+gigabytes or the silent wrong answer.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import struct
+
+import numpy as np
+import pytest
+from _hostile import no_hang
+
+from wmm_pin import WMM, WmmError, urdf_path
+from wmm_pin.cli import main
+from wmm_pin.errors import InvalidParameter, InvalidURDF, MeshRefused
+
+SECRET = "SECRET-7f3a"
+
+
+def wmm(capsys, *args: str) -> tuple[int, str, str]:
+    try:
+        code = main(list(args))
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def one_error(err: str, start: str) -> None:
+    assert err.count("\n") == 1 and err.startswith("wmm: error: " + start), err
+    assert "Traceback" not in err and SECRET not in err
+
+
+def stl(*triangles: tuple[float, ...]) -> bytes:
+    """A binary STL of the triangles given (nine coordinates each)."""
+    data = b"red team".ljust(80) + struct.pack("<I", len(triangles))
+    for t in triangles:
+        data += struct.pack("<12fH", 0, 0, 1, *t, 0)
+    return data
+
+
+TRIANGLE = (0, 0, 0, 0.1, 0, 0, 0, 0.1, 0)
+
+
+def with_collision(geometry: str, link: str = "link2") -> str:
+    text = urdf_path("paper_wmm").read_text()
+    element = f"<collision><geometry>{geometry}</geometry></collision>"
+    new = re.sub(rf'(<link name="{link}"\s*>)', r"\1" + element, text, count=1)
+    assert new != text
+    return new
+
+
+# ----------------------------------------------------------------------------- perturbations
+def test_a_held_draw_far_shorter_than_the_step_keeps_no_rows_and_is_refused():
+    """``--disturbance-period 1e-9`` stored one row per skipped draw: a MemoryError traceback."""
+    from wmm_pin.perturbations import MAX_DRAWS, disturbance
+
+    signal = disturbance("uniform", [1.0], 1e-9, 1.0, np.random.default_rng(0))
+    with no_hang(10), pytest.raises(InvalidParameter, match="^disturbance_period: 1e-09 s is"):
+        for k in range(100):
+            signal.sample(k * 1e-3, 1e-3)
+    assert MAX_DRAWS * 1e-9 < 99e-3  # refused within the loop, not after it
+
+
+def test_skipped_held_draws_are_the_generator_s_own_in_order():
+    """Draws skipped in bulk are those drawn row by row: the value at t is the t / T-th draw."""
+    from wmm_pin.perturbations import disturbance
+
+    period, dt = 1e-5, 1e-3
+    signal = disturbance("uniform", [2.0], period, 1.0, np.random.default_rng(5))
+    got = [signal.sample(k * dt, dt)[0] for k in range(50)]
+    draws = np.random.default_rng(5).uniform(0.0, 1.0, (50 * 100 + 256, 1))[:, 0]
+    expected = [-2.0 + 4.0 * draws[round(k * dt / period)] for k in range(50)]
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-15)
+
+
+# ----------------------------------------------------------------------------- physics
+def test_a_physics_run_that_blows_up_is_a_named_error_not_a_reset(capfd, tmp_path, monkeypatch):
+    """MuJoCo reset itself every step and the run exited 0 (figures of a robot at its start)."""
+    pytest.importorskip("mujoco")
+    monkeypatch.chdir(tmp_path)
+    code = main(["scenario", "2", "--duration", "0.05", "--plant", "mujoco",
+                 "--wheel-radius", "1e9", "--json", "-"])  # fmt: skip
+    out, err = capfd.readouterr()
+    assert code == 2 and "{" not in out and "WARNING" not in out + err
+    one_error(err, "the physics simulation became unstable")
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+def test_a_settle_time_beyond_two_million_physics_steps_is_refused():
+    """``physics.settle = 1e9`` reached ``mj_step`` as a C int: a TypeError traceback."""
+    from wmm_pin.experiments import experiment_from_dict
+
+    with pytest.raises(InvalidParameter, match="^physics.settle: must be at most 2000000"):
+        experiment_from_dict({"scenario": {"name": "2"}, "physics": {"settle": 1e9}})
+
+
+# ----------------------------------------------------------------------------- files read
+def test_a_fifo_or_device_given_as_a_toml_file_is_refused_unread(tmp_path, capsys):
+    """A fifo hung ``read_bytes`` for ever; ``/dev/zero`` read until a MemoryError."""
+    from wmm_pin.scene import Scene
+
+    fifo = tmp_path / "scene.toml"
+    os.mkfifo(fifo)
+    with no_hang(5), pytest.raises(InvalidParameter, match="^scene: .*is not a regular file"):
+        Scene.from_file(fifo)
+
+
+def test_dev_zero_as_an_experiment_is_one_line(capsys):
+    code, _, err = wmm(capsys, "run", "/dev/zero")
+    assert code == 2
+    one_error(err, "experiment: /dev/zero: is not a regular file")
+
+
+@pytest.mark.parametrize(
+    ("tables", "field"),
+    [
+        ({"sim": {f"dt\n{SECRET}": 1}}, "sim"),
+        ({f"sim\n{SECRET}": {}}, "experiment"),
+        ({"sim": {"k" * 5000: 1}}, "sim"),
+        ({"robot": {"locked": {f"j\n{SECRET}": math.nan}}}, "robot.locked"),
+    ],
+)
+def test_names_from_the_file_that_would_break_the_line_are_not_quoted(tables, field):
+    """A key with a line break made a two-line error; a 200 kB key was printed whole."""
+    from wmm_pin.experiments import experiment_from_dict
+
+    with pytest.raises(InvalidParameter) as info:
+        experiment_from_dict(tables)
+    assert info.value.field == field and SECRET not in str(info.value)
+    assert "\n" not in str(info.value) and len(str(info.value)) < 300
+
+
+def test_sweep_errors_do_not_quote_the_values_of_the_file():
+    """``got 'SECRET...'``: a grid value or range of the file was in the message."""
+    from wmm_pin.experiments.sweep_file import sweep_from_tables
+
+    for tables in ({"grid": {"gains.gamma_y": SECRET}}, {"random": {"sim.slip": [[SECRET]]}},
+                   {"grid": {f"a\n{SECRET}": [1]}}, {"grid": {f"a\n{SECRET}.b": [1]}}):  # fmt: skip
+        with pytest.raises(InvalidParameter) as info:
+            sweep_from_tables({"experiment": {"scenario": {"name": "2"}}, **tables})
+        assert SECRET not in str(info.value) and "\n" not in str(info.value)
+
+
+# ----------------------------------------------------------------------------- URDF values
+def test_urdf_numbers_are_named_not_quoted():
+    """``got '1 1 SECRET'``: the attribute's text was in the message."""
+    text = with_collision(f'<box size="1 1 {SECRET}"/>')
+    with pytest.raises(InvalidURDF, match="collision box size: not a number$") as info:
+        WMM.from_urdf_string(text)
+    assert SECRET not in str(info.value)
+
+
+def test_a_negative_mass_is_refused_at_load():
+    """It loaded; the physics model's servo gains came out negative: a ValueError traceback."""
+    text = urdf_path("paper_wmm").read_text().replace('<mass value="0.6"/>', '<mass value="-1"/>')
+    with pytest.raises(InvalidURDF, match="link 'link2' inertial mass: negative"):
+        WMM.from_urdf_string(text)
+
+
+def test_a_nan_inertial_origin_is_refused_without_cxx_noise(capfd):
+    text = urdf_path("paper_wmm").read_text()
+    text = text.replace('<origin xyz="0.20 0 0"/>\n      <mass', '<origin xyz="nan 0 0"/>\n<mass')
+    assert 'xyz="nan 0 0"' in text
+    with pytest.raises(InvalidURDF, match="link 'link2' inertial origin xyz: not finite"):
+        WMM.from_urdf_string(text)
+    assert capfd.readouterr().err == ""
+
+
+# ----------------------------------------------------------------------------- collision shapes
+@pytest.mark.parametrize(
+    "geometry",
+    ['<box size="-1 0.1 0.1"/>', '<cylinder radius="-0.1" length="0.2"/>',
+     '<sphere radius="-0.05"/>', '<box size="1e300 1 1"/>'],
+)  # fmt: skip
+def test_collision_primitives_of_negative_or_absurd_size_are_refused(geometry):
+    """A negative box gave wrong distances with exit 0; 1e300 made the QP fail."""
+    from wmm_pin.collision_model import CollisionModel
+
+    robot = WMM.from_urdf_string(with_collision(geometry))
+    with pytest.raises(InvalidURDF, match="^collision shape 'link2_0': "):
+        CollisionModel(robot)
+
+
+def mesh_robot(tmp_path, data: bytes, scale: str = "1 1 1", name: str = "part.stl") -> WMM:
+    (tmp_path / name).write_bytes(data)
+    text = with_collision(f'<mesh filename="{name}" scale="{scale}"/>')
+    (tmp_path / "robot.urdf").write_text(text)
+    return WMM.from_urdf(tmp_path / "robot.urdf")
+
+
+def test_a_mesh_without_a_hull_is_kept_as_its_triangles(tmp_path):
+    """A one-triangle (or flat) mesh raised coal's ValueError: 'less than 4 points'."""
+    import coal
+
+    from wmm_pin.collision_model import CollisionModel
+
+    model = CollisionModel(mesh_robot(tmp_path, stl(TRIANGLE)))
+    shape = model.shapes[model.names.index("link2_0")]
+    assert isinstance(shape, coal.BVHModelBase) and shape.num_vertices == 3
+    box = coal.Box(0.2, 0.2, 0.2)  # the triangle's nearest point to a box 1 m along x
+    result = coal.DistanceResult()
+    far = coal.Transform3s(np.eye(3), np.array([1.1, 0.0, 0.0]))
+    distance = coal.distance(shape, coal.Transform3s(), box, far, coal.DistanceRequest(), result)
+    assert distance == pytest.approx(1.1 - 0.1 - 0.1, abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("triangle", "scale"), [((math.nan,) * 9, "1 1 1"), (TRIANGLE, "1e300 1 1")]
+)
+def test_a_mesh_of_non_finite_or_huge_vertices_is_refused(tmp_path, triangle, scale):
+    from wmm_pin.collision_model import CollisionModel
+
+    robot = mesh_robot(tmp_path, stl(triangle), scale)
+    with pytest.raises(InvalidURDF, match="^collision shape 'link2_0': "):
+        CollisionModel(robot)
+
+
+def test_a_mesh_the_loader_cannot_read_is_one_line_naming_it(tmp_path, capsys):
+    """The message was the loader's seven lines: C++ file, function, assimp's words."""
+    from wmm_pin.collision_model import CollisionModel
+
+    robot = mesh_robot(tmp_path, b"", name="empty.stl")
+    with pytest.raises(InvalidURDF, match="cannot read the mesh 'empty.stl'\\)$") as info:
+        CollisionModel(robot)
+    assert "\n" not in str(info.value) and "assimp" not in str(info.value)
+
+
+def test_ply_meshes_are_refused_unread(tmp_path):
+    """assimp's PLY reader hangs on a 70-byte header and segfaults on a face index too large."""
+    from wmm_pin.meshes import mesh_file
+
+    (tmp_path / "bomb.ply").write_text(
+        "ply\nformat ascii 1.0\nelement vertex 99999999999\nend_header\n"
+    )
+    with pytest.raises(MeshRefused, match="PLY meshes are not read"):
+        mesh_file("bomb.ply", [tmp_path])
+
+
+# ----------------------------------------------------------------------------- robots, QP, scene
+def test_a_wheel_radius_that_overflows_the_qp_is_refused_by_name(capsys):
+    """``--wheel-radius 1e-300``: an OSQPException traceback from the tracker's set-up."""
+    from wmm_pin import DiffDriveBase
+
+    with pytest.raises(InvalidParameter, match="^wheel_radius: must be at least 1e-06 m"):
+        DiffDriveBase(1e-300, 0.1)
+    code, _, err = wmm(capsys, "track", "--arm", "compact_arm", "--duration", "0.05",
+                       "--wheel-radius", "1e-300")  # fmt: skip
+    assert code == 2
+    one_error(err, "robot.wheel_radius: must be at least 1e-06 m")
+
+
+def test_a_qp_of_non_finite_data_is_refused_before_osqp_sees_it():
+    import scipy.sparse as sparse
+
+    from controllers.qp import FixedPatternQP
+
+    P, A = sparse.csc_matrix(np.array([[math.inf]])), sparse.csc_matrix(np.array([[1.0]]))
+    with pytest.raises(InvalidParameter, match="^qp: has non-finite entries"):
+        FixedPatternQP(P, np.zeros(1), A, np.array([-1.0]), np.array([1.0]), {"verbose": False})
+
+
+def test_obstacles_beyond_a_million_metres_are_refused():
+    """A position of 1e300 overflowed the distances: RuntimeWarning, then non-finite figures."""
+    from wmm_pin.scene import Scene
+
+    table = {"shape": "box", "size": [0.4, 0.4, 1.0], "position": [1e300, 0.0, 0.5]}
+    with pytest.raises(InvalidParameter, match=r"^obstacles\[0\].position: must be within 1e\+06"):
+        Scene.from_tables([table])
+
+
+def test_an_empty_package_dir_is_not_the_working_folder(capsys):
+    code, out, err = wmm(capsys, "scenario", "2", "--duration", "0.05", "--package-dir", "")
+    assert code == 2 and out == ""
+    one_error(err, "--package-dir: is an empty path")
+
+
+def test_the_summary_of_an_empty_scene_names_no_distance():
+    """``min distance to ; collisions 0`` with one robot and no obstacle."""
+    from wmm_pin.cli._report import _clearance
+
+    assert _clearance({"collisions": 0}) == "; collisions 0"
+    both = {"collisions": 1, "min_obstacle_distance_m": 0.5}
+    assert _clearance(both) == "; min distance to obstacles 0.500 m; collisions 1"
+
+
+def test_every_case_here_is_a_wmm_error():
+    assert all(issubclass(e, WmmError) for e in (InvalidParameter, InvalidURDF, MeshRefused))
