@@ -20,6 +20,7 @@ MUJOCO_MODULES = {
     "wmm_pin/physics/model.py",
     "wmm_pin/physics/world.py",
     "wmm_pin/physics/plant.py",
+    "wmm_pin/physics/warnings_log.py",  # MuJoCo's warning handler, shared by model and world
 }
 
 
