@@ -206,12 +206,7 @@ class World:
                 acceleration and put every body back where the compiled model has it, which a
                 run must not carry on from.
         """
-        previous = mujoco.get_mju_user_warning()
-        mujoco.set_mju_user_warning(_log_warning)
-        try:
-            mujoco.mj_step(self.model, self.data, steps)
-        finally:
-            mujoco.set_mju_user_warning(previous)
+        quietly(mujoco.mj_step, self.model, self.data, steps)
         if self._warnings[_BAD_ACCELERATION]:
             raise PhysicsModelError(
                 "the physics simulation became unstable (a huge or non-finite acceleration)"
@@ -278,10 +273,6 @@ class World:
         """The model's size, JSON-serialisable."""
         m = self.model
         return {"nbody": int(m.nbody), "nq": int(m.nq), "nv": int(m.nv), "nu": int(m.nu)}
-
-
-def _log_warning(message: str) -> None:
-    logger.debug("MuJoCo: %s", message)
 
 
 def _add_object(
