@@ -6,6 +6,7 @@ import math
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 import pytest
 from _robots import shifted_paper_robot
 
@@ -177,3 +178,22 @@ def test_mujoco_s_warnings_go_to_the_log_not_to_a_file(tmp_path, monkeypatch, ca
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
     assert any("equal lower and upper limits" in r.getMessage() for r in caplog.records)
     assert mujoco.get_mju_user_warning() is previous
+
+
+def test_a_link_that_shares_its_name_with_a_joint_is_placed_as_the_link():
+    """URDF names joints and links apart: the Husky + UR5 file has a fixed joint and a link both
+    named ``ur5_arm_base``, and Pinocchio refuses the bare name (a ValueError the command line
+    printed as a traceback). The link is UR's ``base``, ``ur5_arm_base_link`` turned by pi about
+    z (the file's fixed joint); the Husky, which has no caster, is then refused by name."""
+    from real_robots import FIXTURES
+
+    husky = WMM.from_urdf(FIXTURES / "husky_ur5" / "husky_ur5.urdf", track_multiplier=1.875)
+    assert husky.full_model.existFrame("ur5_arm_base", pin.FrameType.FIXED_JOINT)
+    placements = support.neutral_placements(husky)
+    turned = pin.SE3(pin.utils.rotate("z", math.pi), np.zeros(3))
+    expected = placements["ur5_arm_base_link"] * turned
+    np.testing.assert_allclose(
+        placements["ur5_arm_base"].homogeneous, expected.homogeneous, atol=1e-12
+    )
+    with pytest.raises(PhysicsModelError, match="no caster to stand on"):
+        MujocoPlant(husky)

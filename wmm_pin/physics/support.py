@@ -100,13 +100,17 @@ def added_casters(robot: WMM) -> list[Caster]:
 
 
 def neutral_placements(robot: WMM) -> dict[str, pin.SE3]:
-    """Every link's placement in the base frame (the ground is z = 0), the robot at neutral."""
+    """Every link's placement in the base frame (the ground is z = 0), the robot at neutral.
+
+    A link's frame is looked up as a body: a joint may carry the same name (the Husky + UR5's
+    fixed joint ``ur5_arm_base`` and its link), and Pinocchio refuses an ambiguous name.
+    """
     model, data = robot.full_model, robot.full_model.createData()
     pin.framesForwardKinematics(model, data, pin.neutral(model))
     return {
-        link: data.oMf[model.getFrameId(link)].copy()
+        link: data.oMf[model.getFrameId(link, pin.FrameType.BODY)].copy()
         for link in robot.info.links
-        if model.existFrame(link)
+        if model.existFrame(link, pin.FrameType.BODY)
     }
 
 
