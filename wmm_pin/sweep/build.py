@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wmm_pin.errors import InvalidParameter
+from wmm_pin.experiments.values import kind_of
 
 #: Largest number of runs of one sweep.
 MAX_RUNS = 1_000_000
@@ -44,17 +45,6 @@ def _shown(path: str) -> str:
     if not path:
         return "(empty)"
     return path if len(path) <= 100 and path.isprintable() else f"(a key of {len(path)} characters)"
-
-
-def _kind(value: object) -> str:
-    """What ``value`` is, in words that never quote a string or list of the file."""
-    if isinstance(value, str):
-        return "a string"
-    if isinstance(value, Mapping):
-        return "a table"
-    if isinstance(value, list | tuple):
-        return f"a list of {len(value)}"
-    return f"a {type(value).__name__}"
 
 
 def set_path(tables: dict, path: str, value: object) -> None:
@@ -99,7 +89,7 @@ def _draw(spec: object, path: str, rng: np.random.Generator) -> float | list[flo
         bounds = [_bounds(s, f"{path}[{i}]") for i, s in enumerate(spec)]
         return [float(rng.uniform(lo, hi)) for lo, hi in bounds]
     raise InvalidParameter(
-        _shown(path), f"expected [low, high] or a list of them, got {_kind(spec)}"
+        _shown(path), f"expected [low, high] or a list of them, got {kind_of(spec)}"
     )
 
 
@@ -165,7 +155,7 @@ class Sweep:
         for path, values in grid.items():
             if not isinstance(values, list | tuple) or not values:
                 raise InvalidParameter(
-                    _shown(path), f"expected a non-empty list of values, got {_kind(values)}"
+                    _shown(path), f"expected a non-empty list of values, got {kind_of(values)}"
                 )
         count = samples * math.prod(len(v) for v in grid.values())
         if count > MAX_RUNS:
