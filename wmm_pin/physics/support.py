@@ -112,7 +112,7 @@ def added_casters(
             radius = float(sphere.get("radius", "0"))
             if len(xyz) == 3 and radius > 0 and math.isfinite(radius):
                 if abs(xyz[2] - radius) < GROUND_TOLERANCE:
-                    casters.append(Caster(xyz[0], xyz[1], radius, xyz[2]))
+                    casters.append(Caster(xyz[0], xyz[1], radius, radius))  # on the ground
     return casters
 
 
