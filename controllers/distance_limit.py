@@ -229,13 +229,17 @@ class CollisionAvoidance:
         self.model.update(state)
         return True
 
-    def contacts_at(self, state: State, peers: Sequence[CollisionModel] | None = None) -> Contacts:
+    def contacts_at(
+        self, state: State, peers: Sequence[CollisionModel] | None = None,
+        placed: bool | None = None,
+    ) -> Contacts:  # fmt: skip
         """The closest pairs within d_i at ``state`` (peers placed already), in :attr:`contacts`.
 
-        The robot is placed first (:meth:`place`: not when nothing is within reach).
+        The robot is placed first (:meth:`place`: not when nothing is within reach), unless
+        ``placed`` is what a :meth:`place` of this state just returned.
         """
         g, found = self.gains, self.contacts
-        if not self.place(state, peers):
+        if not (self.place(state, peers) if placed is None else placed):
             found.clear()
             return found
         group = self.peers if peers is None else peers
@@ -251,6 +255,7 @@ class CollisionAvoidance:
         lower: np.ndarray,
         upper: np.ndarray,
         gradient: np.ndarray | None = None,
+        placed: bool | None = None,
     ) -> None:
         r"""Write the damper rows of ``state`` into a QP's row block (views), in place.
 
@@ -267,11 +272,12 @@ class CollisionAvoidance:
             lower: Its lower bounds, shape (max_pairs,).
             upper: Its upper bounds, shape (max_pairs,).
             gradient: The cost gradient to add the repulsion to, shape (n_inputs,).
+            placed: What :meth:`place` of ``state`` just returned (``None``: placed here).
 
         Raises:
             CollisionError: A pair already overlaps (negative distance).
         """
-        contacts = self.contacts_at(state)
+        contacts = self.contacts_at(state, placed=placed)
         m = contacts.count
         if m and contacts.writes == self._written and rows is self._block:
             # the block as the last fill read it (the same pairs of shapes, which have not

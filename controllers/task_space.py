@@ -258,8 +258,9 @@ class TaskSpaceTracker:
             The problem, also kept as :attr:`problem`.
         """
         avoidance = self.avoidance
+        placed = None
         if avoidance is not None and avoidance.enabled:
-            avoidance.place(state)  # its pass gives the kinematics below (when it places)
+            placed = avoidance.place(state)  # its pass gives the kinematics below (if placed)
         position, rotation, jac = ee_frame_state(self.robot, state)
         t_prev = self._t_prev
         dt = self.period if t_prev is None else t - t_prev
@@ -271,7 +272,7 @@ class TaskSpaceTracker:
         if self._accel_max is not None:
             self._accel_bounds(self._accel_max, dt)
         if avoidance is not None and avoidance.enabled:
-            avoidance.fill(t, state, *self._pair_rows, self._q)
+            avoidance.fill(t, state, *self._pair_rows, self._q, placed)
             # the rows after the pairs found are zero and unbounded: the exact solve skips
             # them (and reads the pairs' rows from the limit's C-ordered copy)
             self._active_rows = avoidance.written_rows

@@ -312,7 +312,8 @@ def _wheel_actuators(
     omega = physics.wheel_bandwidth
     kp, kv = moment * (0.5 * omega) ** 2, moment * omega
     efforts = []
-    for name, count in zip(support.drive_pair(robot), support.side_counts(robot), strict=True):
+    for side in support.sides(robot):
+        name, count = side[0].joint, len(side)
         joint = spec.joint(name)
         effort = (physics.wheel_effort or _urdf_effort(joint)) * count  # a side's wheels
         efforts.append(effort)

@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from wmm_pin.robot import WMM
+from wmm_pin.wheels import Wheel
 
 logger = logging.getLogger(__name__)
 
@@ -165,21 +166,20 @@ def wheel_inertia(robot: WMM, inertia: np.ndarray) -> float:
     return max(values)
 
 
+def sides(robot: WMM) -> tuple[tuple[Wheel, ...], tuple[Wheel, ...]]:
+    """The (left, right) sides' wheels, each front to back (``robot.wheels``' order)."""
+    left = tuple(w for w in robot.wheels if w.side == "left")
+    return left, tuple(w for w in robot.wheels if w.side == "right")
+
+
 def drive_pair(robot: WMM) -> tuple[str, str]:
     """The (left, right) wheel joints the physics model drives: each side's first (its front).
 
     A differential drive has one wheel a side; on a skid-steer base (several a side, driven
     alike) every other wheel is tied to its side's first (:func:`wheel_ties`).
     """
-    left = next(w.joint for w in robot.wheels if w.side == "left")
-    right = next(w.joint for w in robot.wheels if w.side == "right")
-    return left, right
-
-
-def side_counts(robot: WMM) -> tuple[int, int]:
-    """How many wheels each side (left, right) has."""
-    sides = [w.side for w in robot.wheels]
-    return sides.count("left"), sides.count("right")
+    left, right = sides(robot)
+    return left[0].joint, right[0].joint
 
 
 def wheel_ties(robot: WMM) -> list[tuple[str, str, float]]:
@@ -189,12 +189,8 @@ def wheel_ties(robot: WMM) -> list[tuple[str, str, float]]:
     tied wheel's angle is the ratio times the driven one's, as a skid-steer drive's chain or
     gears make it.
     """
-    driven = {w.joint: w for w in robot.wheels if w.joint in drive_pair(robot)}
-    first = {w.side: w for w in driven.values()}
     return [
-        (w.joint, first[w.side].joint, w.sign / first[w.side].sign)
-        for w in robot.wheels
-        if w.joint not in driven
+        (w.joint, side[0].joint, w.sign / side[0].sign) for side in sides(robot) for w in side[1:]
     ]
 
 
