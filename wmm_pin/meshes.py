@@ -21,6 +21,7 @@ inside ``root/pkg``. Anything else is
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import stat
@@ -54,14 +55,20 @@ def package_roots(extra: Iterable[str | Path] = ()) -> list[Path]:
     """
     roots = [Path(p) for p in extra] + [Path(p) for p in PACKAGE_ROOTS]
     roots += [Path(e) for e in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep) if e]
+    share = _robot_data_share()
+    return roots if share is None else [*roots, share]
+
+
+@functools.lru_cache(maxsize=1)
+def _robot_data_share() -> Path | None:
+    """example-robot-data's ``share`` folder, or ``None`` (looked up once: a search of disk)."""
     try:
         import example_robot_data
 
         robots = Path(example_robot_data.getModelPath("panda_description/urdf/panda.urdf"))
-        roots.append(robots.resolve().parents[1])  # .../share, holding example-robot-data
+        return robots.resolve().parents[1]  # .../share, holding example-robot-data
     except (ImportError, OSError, ValueError, IndexError):  # example-robot-data is optional
-        pass
-    return roots
+        return None
 
 
 def mesh_candidates(
@@ -112,8 +119,9 @@ def mesh_file(
             too large, has an unknown format, or names a texture that is refused.
     """
     folder_paths = [Path(f) for f in folders]
+    roots = package_roots(package_dirs)
     found = False
-    for candidate, inside in mesh_candidates(uri, folder_paths, package_roots(package_dirs)):
+    for candidate, inside in mesh_candidates(uri, folder_paths, roots):
         try:
             if not os.path.lexists(candidate):
                 continue
@@ -121,7 +129,7 @@ def mesh_file(
             resolved = candidate.resolve()
             if resolved.is_relative_to(inside.resolve()):
                 _check_file(resolved, uri, "mesh")
-                _check_textures(resolved, uri, [*folder_paths, *package_roots(package_dirs)])
+                _check_textures(resolved, uri, [*folder_paths, *roots])
                 return resolved
         except (OSError, ValueError, RuntimeError):  # a name too long, a symbolic link loop
             found = True
@@ -162,17 +170,11 @@ def _check_textures(mesh: Path, uri: str, allowed: Sequence[Path]) -> None:
     """
     suffix = mesh.suffix.lower()
     if suffix == ".dae":
-        try:
-            tree = ET.parse(mesh)
-        except ET.ParseError:
-            raise MeshRefused(f"mesh {_shown(uri)}: is not well-formed COLLADA XML") from None
-        names = [
-            (element.text or "").strip()
-            for images in tree.iter()
-            if _local(images.tag) == "library_images"
-            for element in images.iter()
-            if "init_from" in _local(element.tag) or _local(element.tag) == "ref"
-        ]
+        info = mesh.stat()
+        images = _collada_images(str(mesh), info.st_ino, info.st_size, info.st_mtime_ns)
+        if images is None:
+            raise MeshRefused(f"mesh {_shown(uri)}: is not well-formed COLLADA XML")
+        names: Sequence[str] = images
     elif suffix == ".obj":
         names = _obj_references(mesh, allowed, uri)
     else:
@@ -180,6 +182,25 @@ def _check_textures(mesh: Path, uri: str, allowed: Sequence[Path]) -> None:
     for name in names:
         if name:
             _check_reference(mesh.parent, name, uri, allowed)
+
+
+@functools.lru_cache(maxsize=256)
+def _collada_images(path: str, inode: int, size: int, mtime_ns: int) -> tuple[str, ...] | None:
+    """The image files a ``.dae`` names, or ``None`` when it is not XML.
+
+    Kept per file version (inode, size, time): a team of sixteen Pandas parses each mesh once.
+    """
+    try:
+        tree = ET.parse(path)
+    except ET.ParseError:
+        return None
+    return tuple(
+        (element.text or "").strip()
+        for images in tree.iter()
+        if _local(images.tag) == "library_images"
+        for element in images.iter()
+        if "init_from" in _local(element.tag) or _local(element.tag) == "ref"
+    )
 
 
 def _obj_references(mesh: Path, allowed: Sequence[Path], uri: str) -> list[str]:

@@ -218,6 +218,34 @@ def test_a_package_root_named_by_the_user_is_read(tmp_path):
         mesh_file(str(tmp_path / "robot_secret.stl"), [urdf_folder], [tmp_path / "share"])
 
 
+def test_a_dae_rewritten_after_a_check_is_checked_again(tmp_path):
+    """The texture names of a .dae are kept per file version: a rewrite is read afresh."""
+    from wmm_pin.errors import MeshRefused
+    from wmm_pin.meshes import mesh_file
+
+    (tmp_path / "tex.png").write_bytes(BENIGN)
+    (tmp_path / "secret.png").write_bytes(SECRET)
+    robot = tmp_path / "robot"
+    robot.mkdir()
+    part = robot / "part.dae"
+    image = '<library_images><image id="t"><init_from>{}</init_from></image></library_images>'
+    part.write_text(DAE.format(images=""))
+    for _ in range(2):  # the second lookup is answered from what the first read
+        assert mesh_file("part.dae", [robot]) == part.resolve()
+    renamed = _written(tmp_path / "new.dae", DAE.format(images=image.format("../secret.png")))
+    os.replace(renamed, part)  # a new inode
+    with pytest.raises(MeshRefused, match="names a texture"):
+        mesh_file("part.dae", [robot])
+    part.write_text(DAE.format(images="<library_images>"))  # same inode, new size
+    with pytest.raises(MeshRefused, match="not well-formed COLLADA"):
+        mesh_file("part.dae", [robot])
+
+
+def _written(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
 def test_a_mesh_over_the_size_cap_is_refused_unread(tmp_path, monkeypatch):
     from wmm_pin import meshes
     from wmm_pin.errors import MeshRefused
