@@ -115,7 +115,7 @@ class QuinticPath:
                 "the base path has a cusp (its tangent vanishes): the headings at start and goal "
                 "cannot be joined by a forward-driving curve of this family"
             )
-        pieces = np.array([self._arc(a, b) for a, b in zip(self._u[:-1], self._u[1:], strict=True)])
+        pieces = self._arc(self._u[:-1], self._u[1:])  # the table's intervals at once
         self._s = np.concatenate([[0.0], np.cumsum(pieces)])
         self.length = float(self._s[-1])
         x1, y1 = self.d1(self._u)
