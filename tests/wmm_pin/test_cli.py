@@ -34,3 +34,31 @@ def test_inspect_of_a_broken_file_is_one_line_without_traceback(tmp_path):
 def test_inspect_of_a_missing_file(tmp_path):
     result = run_wmm("inspect", str(tmp_path / "none.urdf"))
     assert result.returncode == 2 and "not found" in result.stderr
+
+
+def test_a_reader_that_leaves_early_ends_the_command_quietly():
+    """``wmm inspect ... | head``: the pipe's reader is gone; no message, SIGPIPE's status."""
+    import os
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        result = subprocess.run(
+            [sys.executable, "-m", "wmm_pin.cli", "inspect", str(urdf_path("spatial_wmm"))],
+            stdout=write_end, stderr=subprocess.PIPE, text=True, timeout=120, check=False,
+        )  # fmt: skip
+    finally:
+        os.close(write_end)
+    assert (result.returncode, result.stderr) == (141, "")
+
+
+def test_a_broken_pipe_elsewhere_is_an_error(monkeypatch, capsys):
+    """A pipe or socket other than standard output (a server's) breaking is reported."""
+    from wmm_pin.cli import inspect, main
+
+    def broken(args):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(inspect, "run", broken)
+    assert main(["inspect", str(urdf_path("paper_wmm"))]) == 2
+    assert capsys.readouterr().err == "wmm: error: Broken pipe\n"

@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
+import select
 import sys
 from collections.abc import Sequence
 
@@ -37,17 +39,45 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING)
     try:
-        return args.func(args)
+        status = args.func(args)
+        sys.stdout.flush()  # a reader gone shows here, not as a traceback at exit
+        return status
+    except BrokenPipeError as exc:
+        if not _reader_gone():  # another pipe or socket (a server's): an error like any
+            return _os_error(exc)
+        _discard_stdout()  # ``wmm inspect ... | head``: the reader has what it wanted
+        return 141  # as a command killed by SIGPIPE
     except WmmError as exc:
         print(f"wmm: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # a last resort: the commands check their paths before they run
-        where = f"{exc.filename}: " if exc.filename else ""
-        print(f"wmm: error: {where}{exc.strerror or type(exc).__name__}", file=sys.stderr)
-        return 2
+        return _os_error(exc)
     except RecursionError:
         print("wmm: error: an input is nested too deeply", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("wmm: interrupted", file=sys.stderr)
         return 130
+
+
+def _os_error(exc: OSError) -> int:
+    where = f"{exc.filename}: " if exc.filename else ""
+    print(f"wmm: error: {where}{exc.strerror or type(exc).__name__}", file=sys.stderr)
+    return 2
+
+
+def _reader_gone() -> bool:
+    """Whether standard output is a pipe whose reading end is closed (poll's POLLERR)."""
+    try:
+        poller = select.poll()
+        poller.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(events & select.POLLERR for _, events in poller.poll(0))
+    except (OSError, ValueError):  # no file descriptor (a test's capture)
+        return False
+
+
+def _discard_stdout() -> None:
+    """Point standard output at the null device, so that nothing is written to the closed pipe."""
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, sys.stdout.fileno())
+    os.close(null)
