@@ -198,6 +198,33 @@ def test_summary_distributions_are_over_the_successful_runs():
     assert summary["tv_w_over_tv_wd"] is None  # no run recorded it
 
 
+def failing_above_five(experiment):
+    """A run that fails for gamma_y > 5 (valid in a file: the failure comes at run time)."""
+    if experiment["gains"]["gamma_y"] > 5:
+        raise RuntimeError("diverged")
+    return {"time_to_1mm_s": 1.0, "time_to_1cm_s": 1.0}
+
+
+def test_a_sweep_with_failed_runs_exits_nonzero(tmp_path, monkeypatch, capsys):
+    """The results keep every run; the exit status tells a script that some failed."""
+    import wmm_pin.experiments
+    from wmm_pin.cli import main
+
+    monkeypatch.setattr(wmm_pin.experiments, "run_point", failing_above_five)  # forked workers
+    path = tmp_path / "sweep.toml"
+    path.write_text(
+        '[sweep]\nsamples = 1\n[experiment.scenario]\nname = "2"\n'
+        '[grid]\n"gains.gamma_y" = [4.0, 6.0, 7.0]\n'
+    )
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "sweep: 2 of 3 runs failed" in err, err
+    records = lines(tmp_path / "out")
+    assert sorted(r["status"] for r in records) == ["failed", "failed", "ok"]
+    path.write_text(path.read_text().replace("6.0, 7.0", "3.0"))  # only runs that succeed
+    assert main(["sweep", str(path), "--out", str(tmp_path / "ok"), "--workers", "1"]) == 0
+
+
 # ----------------------------------------------------------------------------- real runs
 def test_run_point_is_a_scenario_run():
     metrics = run_point({"scenario": {"name": "2"}, "sim": {"dt": 0.002, "duration": 1.0}})

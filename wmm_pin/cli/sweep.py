@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 import signal
+import sys
 from pathlib import Path
 
 from wmm_pin.cli._output import ProgressBar, report_stream, write_json
@@ -142,6 +143,13 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         f"sweep: {outcome.total} runs, {outcome.skipped} already done, {outcome.ran} run now "
         f"({outcome.failed} failed) -> {outcome.results}"
     )
+    if outcome.failed:  # the records keep each error; a script must not take this for success
+        print(
+            f"wmm: error: sweep: {outcome.failed} of {outcome.ran} runs failed (their errors are "
+            "in the results; --retry-failed runs them again)",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 
