@@ -14,6 +14,7 @@ from wmm_pin import WMM, Command, State, urdf_path
 from wmm_pin.errors import InvalidParameter, PhysicsModelError
 from wmm_pin.kinematics import ee_position
 from wmm_pin.physics import MujocoPlant, PhysicsOptions, support
+from wmm_pin.physics.member import TIPPED_DEG
 from wmm_pin.physics.model import MIN_INERTIA, MIN_MASS, robot_spec
 from wmm_pin.physics.world import World
 
@@ -75,18 +76,18 @@ def test_casters_come_from_the_urdf_or_the_paper_robot_s_support():
 
 
 def test_the_paper_robot_tips_on_its_one_caster_and_stands_on_two(monkeypatch):
-    """Arm out to the side: on one caster (the drawn one) the 8 cm track tips over."""
+    """Arm out to the side: on one caster (the drawn one) the 8 cm track tips over while it
+    settles, which is refused (MuJoCo's own orientation of the base says how far it leans)."""
     robot = WMM.paper()
     sideways = State(0.0, 0.0, 0.0, [math.pi / 2, 0.0])
-    tilts = {}
-    for casters in ("two", "one"):
-        if casters == "one":
-            monkeypatch.setattr(support, "SUPPORT", {})
-        plant = MujocoPlant(robot, PhysicsOptions(settle=1.0))
+    plant = MujocoPlant(robot, PhysicsOptions(settle=1.0))
+    plant.reset(sideways)
+    assert plant.tilt() < 0.01
+    monkeypatch.setattr(support, "SUPPORT", {})
+    plant = MujocoPlant(robot, PhysicsOptions(settle=1.0))
+    with pytest.raises(PhysicsModelError, match=r"paper_wmm tipped over: its base leans \d+ deg"):
         plant.reset(sideways)
-        tilts[casters] = plant.tilt()
-    assert tilts["two"] < 0.01
-    assert tilts["one"] > 0.2  # lying on its side
+    assert plant.tilt() > math.radians(TIPPED_DEG)  # as MuJoCo left it: on its side
 
 
 INERTIAL = (
@@ -233,16 +234,15 @@ def test_bad_casters_are_named(casters, field):
     assert error.value.field == field
 
 
-def test_an_unstable_simulation_is_a_named_error_and_prints_nothing(capfd, tmp_path, monkeypatch):
-    """A caster 1e308 m ahead makes MuJoCo's accelerations blow up; MuJoCo then resets the
-    simulation (every body back where the model has it) and prints a warning: the plant stops
-    with a named error instead of carrying on from there, and the terminal stays clean."""
+def test_an_absurd_caster_is_a_named_error_and_prints_nothing(capfd, tmp_path, monkeypatch):
+    """A caster 1e308 m ahead: the base tips over before MuJoCo's accelerations blow up (the
+    red team's ``--wheel-radius 1e9`` is the case of MuJoCo's own reset and warning)."""
     from real_robots import FIXTURES
 
     monkeypatch.chdir(tmp_path)
     fetch = WMM.from_urdf(FIXTURES / "fetch" / "fetch.urdf")
     plant = MujocoPlant(fetch, PhysicsOptions(casters=((1e308, 0.0, 0.03),)))
-    with pytest.raises(PhysicsModelError, match="unstable"):
+    with pytest.raises(PhysicsModelError, match="fetch tipped over"):
         plant.reset(fetch.ready_state())
         for _ in range(300):
             plant.step(Command(0.1, 0.0, np.zeros(fetch.n_arm)), 0.01)
@@ -282,3 +282,19 @@ def test_a_link_that_shares_its_name_with_a_joint_is_placed_as_the_link():
         placements["ur5_arm_base"].homogeneous, expected.homogeneous, atol=1e-12
     )
     assert MujocoPlant(husky).describe()["casters"] == "none: 4 wheels, skid steer"
+
+
+def test_a_base_pushed_over_mid_run_is_refused_when_it_leans_past_the_limit():
+    """A roll torque on the standing base (MuJoCo's applied force, held): the step at which
+    MuJoCo's base leans past the limit raises, the steps before do not."""
+    robot = WMM.paper()
+    plant = MujocoPlant(robot, PhysicsOptions(settle=0.2))
+    plant.reset(robot.neutral_state())
+    world = plant.world
+    world.data.xfrc_applied[world.robots[0].body, 3] = 20.0  # [N m] about x (5 holds)
+    tilts = []
+    with pytest.raises(PhysicsModelError, match="paper_wmm tipped over"):
+        for _ in range(500):
+            plant.step(Command(0.0, 0.0, np.zeros(robot.n_arm)), 0.01)
+            tilts.append(plant.tilt())
+    assert tilts and max(tilts) <= math.radians(TIPPED_DEG) < plant.tilt()

@@ -15,7 +15,9 @@ MuJoCo plant (a world of several robots and their object). Per command:
 Per step, the true state is read off the free base (position and yaw of the base link) and the
 arm joints; the wheel angles from the wheel joints feed the same
 :class:`~wmm_pin.sensing.Sensors` as the kinematic plant (odometry, noise, delay), so the
-odometry sees what the wheels did, slip included. The kinematic plant's invented perturbations
+odometry sees what the wheels did, slip included. A base leaning more than :data:`TIPPED_DEG`
+(after settling, or at any step) has tipped over: a ``PhysicsModelError``, not a run on its side.
+The kinematic plant's invented perturbations
 (``slip``, ``slip_spread``, ``disturbance``, ``joint_disturbance``) have no place here: the
 floor's friction is :attr:`~wmm_pin.physics.PhysicsOptions.friction`, and asking for them is
 an error.
@@ -41,6 +43,10 @@ from wmm_pin.state import Command, State
 
 if TYPE_CHECKING:
     from wmm_pin.physics.world import World
+
+#: A base leaning more than this from the vertical has tipped over (the floor is flat) [deg].
+TIPPED_DEG = 30.0
+COS_TIPPED = math.cos(math.radians(TIPPED_DEG))
 
 
 def _weighs(member: WorldRobot, robot: WMM) -> bool:
@@ -283,12 +289,22 @@ class WorldRobot:
             x, y = x - (c * ox - s * oy), y - (s * ox + c * oy)
         if not math.isfinite(x + y + phi + left + right + sum(arm)):
             raise PhysicsModelError("the physics simulation became non-finite")
+        if 1.0 - 2.0 * (qx * qx + qy * qy) < COS_TIPPED:  # the base z axis's vertical part
+            self._tipped(qx, qy)
         values.setflags(write=False)  # the state's q is a view of it
         self._joint_values = floats[6:]
         self._wheel_joints = (left, right)
         zero, signs = self._wheel_zero, self._signs
         self.wheel_angles = ((left - zero[0]) * signs[0], (right - zero[1]) * signs[1])
         return State.trusted(x, y, phi, values[8:])
+
+    def _tipped(self, qx: float, qy: float) -> None:
+        tilt = math.degrees(math.acos(max(-1.0, 1.0 - 2.0 * (qx * qx + qy * qy))))
+        raise PhysicsModelError(
+            f"{self.robot.name} tipped over: its base leans {tilt:.0f} deg from the vertical "
+            f"(more than {TIPPED_DEG:.0f}); the controllers need it upright. Support it "
+            "better ([physics] casters) or load it less"
+        )
 
     def _gravity_torques(self, q: np.ndarray) -> np.ndarray:
         """The arm joints' gravity torques at ``q`` (zero when compensation is off)."""
