@@ -15,7 +15,7 @@ from functools import cached_property
 from pathlib import Path
 
 from wmm_pin.errors import InvalidURDF, URDFNotFound
-from wmm_pin.urdf_limits import check_inertial, check_links, check_size, check_tree
+from wmm_pin.urdf_limits import check_inertial, check_links, check_size, check_tree, readable_xml
 
 MOVABLE_TYPES = frozenset({"revolute", "continuous", "prismatic"})
 JOINT_TYPES = MOVABLE_TYPES | {"fixed", "floating", "planar"}
@@ -195,6 +195,7 @@ def parse_urdf_string(xml: str, source: str = "<string>") -> URDFInfo:
     if root_el.tag != "robot":
         raise InvalidURDF(f"{source}: the root element is <{root_el.tag}>, expected <robot>")
     name = root_el.get("name") or "robot"
+    xml = readable_xml(root_el, xml, source)
 
     links, geometry = _parse_links(root_el, source)
     joints: dict[str, JointInfo] = {}

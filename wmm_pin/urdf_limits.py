@@ -4,16 +4,20 @@ Pinocchio's URDF parser recurses once per link of a chain (a chain of a few thou
 overflows the C++ stack and kills the interpreter), and a model's memory grows with the square
 of its joint count. A wheeled mobile manipulator has a few dozen links; these limits leave a
 wide margin above the largest real robot and refuse anything that would crash or exhaust memory.
+Shapes urdfdom cannot read are taken out first (:func:`readable_xml`).
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from typing import Protocol
 
 from wmm_pin.errors import InvalidURDF
+
+logger = logging.getLogger(__name__)
 
 #: Largest URDF text [characters].
 MAX_URDF_CHARS = 16 * 1024 * 1024
@@ -99,3 +103,35 @@ def check_inertial(link_el: ET.Element, where: str) -> None:
             raise InvalidURDF(f"{where} inertial {el.tag} {attr}: not finite")
         if el.tag == "mass" and numbers[0] < 0.0:
             raise InvalidURDF(f"{where} inertial mass: negative")
+
+
+#: What a URDF shape needs to be read by urdfdom (Pinocchio's URDF parser): its attributes.
+READABLE_SHAPES = {
+    "box": ("size",),
+    "cylinder": ("radius", "length"),
+    "sphere": ("radius",),
+    "mesh": ("filename",),
+}
+
+
+def readable_xml(root: ET.Element, xml: str, source: str) -> str:
+    """``xml`` without the ``<collision>`` and ``<visual>`` elements urdfdom cannot read.
+
+    An element without ``<geometry>``, a geometry without a shape, a shape URDF does not define
+    (``<capsule>``, say) or one without an attribute it needs: urdfdom prints an error line to
+    the terminal for each and Pinocchio loads none of the link's shapes; left out here (from
+    ``root``, the parsed ``xml``, too, with a warning), the link's other shapes load. ``xml``
+    itself is returned when there is none.
+    """
+    removed = 0
+    for link in root.iter("link"):
+        for element in [*link.findall("collision"), *link.findall("visual")]:
+            shape = element.find("geometry/*")
+            needs = None if shape is None else READABLE_SHAPES.get(str(shape.tag))
+            if shape is None or needs is None or not all(shape.get(a) for a in needs):
+                link.remove(element)
+                removed += 1
+    if not removed:
+        return xml
+    logger.warning("%s: %d shape(s) that URDF cannot describe are left out", source, removed)
+    return ET.tostring(root, encoding="unicode")

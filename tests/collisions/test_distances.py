@@ -48,6 +48,33 @@ def test_geometry_comes_from_the_urdf_collision_elements(model):
     assert {"left_wheel_0", "right_wheel_0"} <= set(model.names)
 
 
+UNREADABLE = (
+    '<collision><geometry><capsule radius="0.05" length="0.2"/></geometry></collision>'
+    "<collision><geometry/></collision>"
+    "<visual><geometry><sphere/></geometry></visual>"
+    "<collision><origin xyz='0 0 0'/></collision>"
+)
+
+
+def test_shapes_urdf_cannot_describe_are_left_out_and_the_others_load(tmp_path):
+    """urdfdom printed an error line per link for them and Pinocchio loaded no shape at all."""
+    import re
+    import subprocess
+    import sys
+
+    text = urdf_path("paper_wmm").read_text()
+    hostile = re.sub(r"(<link name=\"[^\"]+\"\s*>)", r"\1" + UNREADABLE, text)
+    assert hostile.count("<capsule") == text.count("<link ")
+    path = tmp_path / "robot.urdf"
+    path.write_text(hostile)
+    loaded, plain = CollisionModel(WMM.from_urdf(path)), CollisionModel(WMM.paper())
+    assert not loaded.fallback and loaded.names == plain.names
+    command = [sys.executable, "-m", "wmm_pin.cli", "inspect", str(path)]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=60, check=False)
+    assert done.returncode == 0 and "Error" not in done.stderr, done.stderr
+    assert done.stderr.count("shape(s) that URDF cannot describe are left out") == 1
+
+
 @pytest.mark.parametrize("phi", [0.0, 0.5 * math.pi, 2.0])
 def test_box_behind_the_base_closed_form(compact, model, phi):
     # a 0.4 m box whose near face is parallel to the chassis' rear face, 1 m behind its centre
