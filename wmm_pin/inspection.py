@@ -49,7 +49,7 @@ def describe(robot: WMM) -> str:
         lines.append(f"  {name:<{width}} {kind:<10} [{lo:g}, {hi:g}]  |qdot| <= {vmax:g}")
     if robot.locked:
         lines.append("locked      " + ", ".join(f"{k}={v:g}" for k, v in robot.locked.items()))
-    lines.append(f"physics     {support.standing(robot)}")
+    lines.append(f"physics     {support.support_of(robot).describe()}")
     return "\n".join(lines)
 
 

@@ -200,7 +200,8 @@ def _collisions(
 ) -> str:
     """Keep the wheels', casters' and chassis' shapes (see the module docstring); describe them."""
     wheel_bodies = {robot.info.joints[w.joint].child: w.joint for w in robot.wheels}
-    casters = set(support.caster_links(robot)) if physics.casters is None else set()
+    stands_on = support.support_of(robot, physics.casters)
+    casters = set(stands_on.links)
     root = robot.info.root
     for geom in list(spec.geoms):
         body = geom.parent.name
@@ -232,9 +233,9 @@ def _collisions(
             _caster_geom(geom, physics)
     if casters:
         return f"{len(casters)} caster links of the URDF, frictionless"
-    added = support.added_casters(robot, physics.casters)
-    if not added and len(robot.wheels) > 2:
-        return f"none: {len(robot.wheels)} wheels, skid steer"
+    added = stands_on.spheres
+    if stands_on.skid_wheels:
+        return f"none: {stands_on.skid_wheels} wheels, skid steer"
     if not added:
         raise PhysicsModelError(
             f"{robot.source}: no caster to stand on (no link named 'caster' with collision "

@@ -21,9 +21,10 @@ of a free swivel caster. Where a robot's casters come from, in this order:
    the two casters sit where the drawn one is, 0.12 m to each side. Its kinematics (and its
    URDF) are unchanged: this is part of its physics model only.
 
-A robot with none of these stands on its wheels alone and tips: the plant refuses it with a
-named error (``PhysicsModelError``, which says how to give them) rather than simulate a robot
-lying on its chassis.
+A skid-steer base (more than two wheels) with none of these stands on its wheels. Any other
+robot would stand on two wheels alone and tip: the plant refuses it with a named error
+(``PhysicsModelError``, which says how to give them) rather than simulate a robot lying on its
+chassis. :func:`support_of` makes this choice, for the physics model and for ``wmm inspect``.
 """
 
 from __future__ import annotations
@@ -76,14 +77,48 @@ def caster_links(robot: WMM) -> list[str]:
     return found
 
 
+class Support(NamedTuple):
+    """What the physics model stands a robot on besides its driven wheels: one of these.
+
+    Attributes:
+        links: The URDF's caster links whose collision shapes are kept.
+        spheres: Caster spheres added to the base link.
+        skid_wheels: The wheel count of a skid-steer base standing on its wheels alone, else 0.
+    """
+
+    links: tuple[str, ...]
+    spheres: tuple[Caster, ...]
+    skid_wheels: int
+
+    def describe(self) -> str:
+        """In words, for ``wmm inspect``."""
+        if self.links:
+            return f"stands on its {len(self.links)} caster links ({', '.join(self.links)})"
+        if self.spheres:
+            return f"stands on {len(self.spheres)} caster spheres"
+        if self.skid_wheels:
+            return f"stands on its {self.skid_wheels} wheels (skid steer: a side's wheels alike)"
+        return "no caster in the file: give physics.casters, (x, y, radius) [m], for MuJoCo"
+
+
+def support_of(robot: WMM, given: tuple[tuple[float, float, float], ...] | None = None) -> Support:
+    """What ``robot`` stands on in physics, chosen in the module docstring's order.
+
+    ``given``: :attr:`PhysicsOptions.casters`. Nothing at all when every field is empty.
+    """
+    links = () if given is not None else tuple(caster_links(robot))
+    spheres = () if links else tuple(added_casters(robot, given))
+    wheels = len(robot.wheels)
+    return Support(links, spheres, wheels if wheels > 2 and not (links or spheres) else 0)
+
+
 def added_casters(
     robot: WMM, given: tuple[tuple[float, float, float], ...] | None = None
 ) -> list[Caster]:
-    """The casters the physics model adds to ``robot`` (none when it has caster links).
+    """Caster spheres for the base link (caster links come first: :func:`support_of`).
 
-    See the module docstring: those ``given`` (:attr:`PhysicsOptions.casters`), else the
-    paper's robot's from :data:`SUPPORT`, else the base link's drawn spheres that touch the
-    ground.
+    Those ``given``, else the paper's robot's from :data:`SUPPORT`, else the base link's drawn
+    spheres that touch the ground.
     """
     if given is not None:  # in the base frame, on the ground: in the base link's frame
         to_root = np.linalg.inv(robot.root_to_base)
@@ -92,8 +127,6 @@ def added_casters(
             cx, cy, cz = (to_root[:3, :3] @ (x, y, r) + to_root[:3, 3]).tolist()
             casters.append(Caster(cx, cy, r, cz))
         return casters
-    if caster_links(robot):
-        return []
     if robot.name in SUPPORT:
         return [Caster(x, y, r, r) for x, y, r in SUPPORT[robot.name]]
     root = ET.fromstring(robot.info.xml)
@@ -192,16 +225,3 @@ def wheel_ties(robot: WMM) -> list[tuple[str, str, float]]:
     return [
         (w.joint, side[0].joint, w.sign / side[0].sign) for side in sides(robot) for w in side[1:]
     ]
-
-
-def standing(robot: WMM) -> str:
-    """What the physics model stands ``robot`` on besides its driven wheels, in words."""
-    links = caster_links(robot)
-    if links:
-        return f"stands on its {len(links)} caster links ({', '.join(links)})"
-    added = added_casters(robot)
-    if added:
-        return f"stands on {len(added)} caster spheres (drawn on its base, or the paper robot's)"
-    if len(robot.wheels) > 2:
-        return f"stands on its {len(robot.wheels)} wheels (skid steer: a side's wheels alike)"
-    return "no caster in the file: give physics.casters, (x, y, radius) [m], for MuJoCo"
