@@ -34,6 +34,8 @@ logger = logging.getLogger(__name__)
 
 #: Largest end-effector height error [m] accepted by :func:`posture_at_height`.
 HEIGHT_TOLERANCE = 1e-7
+#: Least horizontal spread [m] of the grasps held: closer, they do not fix the object's heading.
+MIN_GRASP_SPREAD = 1e-3
 
 
 def start_posture(robot: WMM) -> np.ndarray:
@@ -110,7 +112,8 @@ class Team:
         """Validate the team and place every robot.
 
         Args:
-            robots: The robots (at least one).
+            robots: The robots (at least two, on grasps apart: one ball grasp, or several at one
+                horizontal point, leave the object's heading free).
             payload: The object.
             trajectory: Its desired motion; its height is where the object's origin is carried.
             assignment: The grasp (index or name) each robot holds; the first N by default.
@@ -126,7 +129,8 @@ class Team:
             DuplicateGrasp: Two robots on one grasp (field ``assignment``).
             GraspOutOfReach: A grasp its robot cannot reach at the start (field
                 ``grasps[<name>]``).
-            InvalidTeam: More robots than grasps, an unknown grasp, sizes that do not match.
+            InvalidTeam: More robots than grasps, an unknown grasp, sizes that do not match,
+                grasps that do not fix the object's heading (field ``robots``).
         """
         robots = tuple(robots)
         if not robots:
@@ -155,11 +159,19 @@ class Team:
                     f"{grasps[grasp_i].name!r}",
                 )
             holders[grasp_i] = robot_i
+        offsets = payload.grasp_positions[np.array(index, dtype=int)]
+        if float(np.ptp(offsets[:, :2], axis=0).max()) < MIN_GRASP_SPREAD:
+            raise InvalidTeam(
+                "robots",
+                f"{n} robot(s) on grasps at one horizontal point: ball grasps there leave the "
+                "object free to turn about them (its heading unknown); a team needs two or more "
+                "robots on grasps apart",
+            )
         self.robots = robots
         self.payload = payload
         self.trajectory = trajectory
         self.grasp_index = np.array(index, dtype=int)
-        self.offsets = payload.grasp_positions[self.grasp_index]
+        self.offsets = offsets
         self.springs = GraspSprings(self.offsets, stiffness_array(stiffness, n))
         self.start = self._place(headings, postures, initial_states)
 

@@ -128,5 +128,5 @@ def test_a_team_of_too_many_robots(tmp_path):
 
     path = tmp_path / "team.toml"
     path.write_text("[team]\nrobots = 99999999999999999999\n")
-    with pytest.raises(InvalidTeam, match=f"^team.robots: must be from 1 to {MAX_ROBOTS}, got 1e"):
+    with pytest.raises(InvalidTeam, match=f"^team.robots: must be from 2 to {MAX_ROBOTS}, got 1e"):
         load_experiment(path)

@@ -66,7 +66,7 @@ def test_html_export_draws_the_payload_and_grasps(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv,message",
     [
-        (["--robots", "0"], "--robots: must be from 1 to 64, got 0"),
+        (["--robots", "0"], "--robots: must be from 2 to 64, got 0"),
         (["--payload", "sphere"], "--payload: not one of bar, plate, table"),
         (["--robots", "3", "--payload", "bar"], "3 robots but the payload has only 2 grasps"),
         (["--robots", "2", "--arm", "panda,ur5,panda"], "--arm: 3 values listed for 2 robots"),

@@ -92,3 +92,18 @@ def test_displaced_start_moves_the_bases(mixed):
         assert a.phi == pytest.approx(math.pi / 2)
         shift = ee_position(robot, b) - ee_position(robot, a)
         assert np.linalg.norm(shift) == pytest.approx(0.02)
+
+
+def test_grasps_that_leave_the_heading_free_are_refused(mixed):
+    """One ball grasp, or two above one another, let the object turn about them: the object's
+    pose estimate (the springs' fit) has no heading, and a run drifted by the radius times the
+    path's turn (0.849 m for one robot on the 0.6 m plate through the S-curve's 90 degrees)."""
+    from multi import Grasp
+
+    with pytest.raises(InvalidTeam, match="heading unknown") as info:
+        Team(mixed[:1], Payload.plate(0.6, 3), _trajectory(0.5))
+    assert info.value.field == "robots"
+    stacked = Payload("box", (0.2, 0.2, 0.4), (Grasp("low", (0.1, 0.0, -0.1)),
+                                              Grasp("high", (0.1, 0.0, 0.1))))  # fmt: skip
+    with pytest.raises(InvalidTeam, match="heading unknown"):
+        Team(mixed[:2], stacked, _trajectory(0.5))

@@ -145,7 +145,7 @@ def test_ranges_and_cross_checks_name_the_key(sim, message):
         ({"limits": {"wheel_speed_fraction": 2.0}}, "limits.wheel_speed_fraction: must be at"),
         ({"kind": "track", "gains": {"surface": 0.0}}, "gains.surface: must be a positive"),
         ({"kind": "track", "path": {"speed": 0}}, "path.speed: must be positive, got 0"),
-        ({"team": {"robots": 65}}, "team.robots: must be from 1 to 64, got 65"),
+        ({"team": {"robots": 65}}, "team.robots: must be from 2 to 64, got 65"),
         ({"team": {"arm": ["panda", "ur5"]}}, "team.arm: 2 values listed for 3 robots"),
         ({"coordinator": {"consistency": 1.0}}, "coordinator.consistency: must be >= 0 and < 1"),
         ({"kind": "robot"}, "kind: not one of scenario, track, team"),

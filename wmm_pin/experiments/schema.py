@@ -266,7 +266,7 @@ TEAM = Schema(
     (
         TEAM_ROBOT,
         Section("team", (
-            Key("robots", Integer(low=1, high=MAX_ROBOTS), 3, "How many robots."),
+            Key("robots", Integer(low=2, high=MAX_ROBOTS), 3, "How many robots (two or more)."),
             Key("arm", Text(file=True), "panda", "Arm of each robot, mounted on `robot.base` "
                 '(`"paper"`: the paper\'s robot; not with `robot.urdf`).', "", True),
             Key("max_wheel_speed", POSITIVE, None, "Wheel speed limit of each robot (unset: "
