@@ -170,8 +170,7 @@ def _check_textures(mesh: Path, uri: str, allowed: Sequence[Path]) -> None:
     """
     suffix = mesh.suffix.lower()
     if suffix == ".dae":
-        info = mesh.stat()
-        images = _collada_images(str(mesh), info.st_ino, info.st_size, info.st_mtime_ns)
+        images = _collada_images(mesh)
         if images is None:
             raise MeshRefused(f"mesh {_shown(uri)}: is not well-formed COLLADA XML")
         names: Sequence[str] = images
@@ -184,23 +183,42 @@ def _check_textures(mesh: Path, uri: str, allowed: Sequence[Path]) -> None:
             _check_reference(mesh.parent, name, uri, allowed)
 
 
-@functools.lru_cache(maxsize=256)
-def _collada_images(path: str, inode: int, size: int, mtime_ns: int) -> tuple[str, ...] | None:
+#: The image names of the ``.dae`` files read so far, by file version (see _collada_images).
+_COLLADA_IMAGES: dict[tuple[int, ...], tuple[str, ...] | None] = {}
+#: Most file versions kept, and most names a kept entry may hold.
+_KEPT_VERSIONS, _KEPT_NAMES = 256, 64
+
+
+def _collada_images(mesh: Path) -> tuple[str, ...] | None:
     """The image files a ``.dae`` names, or ``None`` when it is not XML.
 
-    Kept per file version (inode, size, time): a team of sixteen Pandas parses each mesh once.
+    Kept per file version, so that a team of sixteen Pandas parses each mesh once: the file is
+    opened once, and its version is the open file's device, inode, size and modification and
+    change times (a rewrite changes the change time, which no user can set), parsed from that
+    same open file.
     """
-    try:
-        tree = ET.parse(path)
-    except ET.ParseError:
-        return None
-    return tuple(
-        (element.text or "").strip()
-        for images in tree.iter()
-        if _local(images.tag) == "library_images"
-        for element in images.iter()
-        if "init_from" in _local(element.tag) or _local(element.tag) == "ref"
-    )
+    with open(mesh, "rb") as file:
+        info = os.fstat(file.fileno())
+        version = (info.st_dev, info.st_ino, info.st_size, info.st_mtime_ns, info.st_ctime_ns)
+        if version in _COLLADA_IMAGES:
+            return _COLLADA_IMAGES[version]
+        try:
+            tree = ET.parse(file)
+        except ET.ParseError:
+            names = None
+        else:
+            names = tuple(
+                (element.text or "").strip()
+                for images in tree.iter()
+                if _local(images.tag) == "library_images"
+                for element in images.iter()
+                if "init_from" in _local(element.tag) or _local(element.tag) == "ref"
+            )
+    if names is None or len(names) <= _KEPT_NAMES:
+        if len(_COLLADA_IMAGES) >= _KEPT_VERSIONS:
+            _COLLADA_IMAGES.pop(next(iter(_COLLADA_IMAGES)))  # the oldest
+        _COLLADA_IMAGES[version] = names
+    return names
 
 
 def _obj_references(mesh: Path, allowed: Sequence[Path], uri: str) -> list[str]:

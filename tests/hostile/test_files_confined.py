@@ -219,31 +219,40 @@ def test_a_package_root_named_by_the_user_is_read(tmp_path):
 
 
 def test_a_dae_rewritten_after_a_check_is_checked_again(tmp_path):
-    """The texture names of a .dae are kept per file version: a rewrite is read afresh."""
+    """The texture names of a .dae are kept per file version: a rewrite is read afresh, even
+    in place, of the same size and with its modification time set back (the review's case)."""
     from wmm_pin.errors import MeshRefused
     from wmm_pin.meshes import mesh_file
 
-    (tmp_path / "tex.png").write_bytes(BENIGN)
     (tmp_path / "secret.png").write_bytes(SECRET)
     robot = tmp_path / "robot"
     robot.mkdir()
     part = robot / "part.dae"
     image = '<library_images><image id="t"><init_from>{}</init_from></image></library_images>'
-    part.write_text(DAE.format(images=""))
+    hostile = DAE.format(images=image.format("../secret.png"))
+    clean = DAE.format(
+        images="<!--" + "x" * (len(hostile) - len(DAE.format(images="")) - 7) + "-->"
+    )
+    assert len(clean) == len(hostile)
+    part.write_text(clean)
     for _ in range(2):  # the second lookup is answered from what the first read
         assert mesh_file("part.dae", [robot]) == part.resolve()
-    renamed = _written(tmp_path / "new.dae", DAE.format(images=image.format("../secret.png")))
-    os.replace(renamed, part)  # a new inode
+    before = part.stat()
+    with open(part, "r+b") as file:  # in place: the same inode and size
+        file.write(hostile.encode())
+    os.utime(part, ns=(before.st_atime_ns, before.st_mtime_ns))
+    assert (part.stat().st_ino, part.stat().st_size, part.stat().st_mtime_ns) == (
+        before.st_ino, before.st_size, before.st_mtime_ns,
+    )  # fmt: skip
     with pytest.raises(MeshRefused, match="names a texture"):
         mesh_file("part.dae", [robot])
+    renamed = robot / "new.dae"
+    renamed.write_text(clean)
+    os.replace(renamed, part)  # a new inode, clean again
+    assert mesh_file("part.dae", [robot]) == part.resolve()
     part.write_text(DAE.format(images="<library_images>"))  # same inode, new size
     with pytest.raises(MeshRefused, match="not well-formed COLLADA"):
         mesh_file("part.dae", [robot])
-
-
-def _written(path: Path, text: str) -> Path:
-    path.write_text(text)
-    return path
 
 
 def test_a_mesh_over_the_size_cap_is_refused_unread(tmp_path, monkeypatch):

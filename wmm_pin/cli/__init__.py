@@ -40,7 +40,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING)
     try:
         status = args.func(args)
-        sys.stdout.flush()  # a reader gone shows here, not as a traceback at exit
+        if sys.stdout is not None:  # (None: started with standard output closed)
+            sys.stdout.flush()  # a reader gone shows here, not as a traceback at exit
         return status
     except BrokenPipeError as exc:
         if not _reader_gone():  # another pipe or socket (a server's): an error like any
@@ -58,6 +59,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("wmm: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if _reader_gone():  # an error after some output: nothing more to write to that pipe
+            _discard_stdout()
 
 
 def _os_error(exc: OSError) -> int:
@@ -72,7 +76,7 @@ def _reader_gone() -> bool:
         poller = select.poll()
         poller.register(sys.stdout.fileno(), select.POLLOUT)
         return any(events & select.POLLERR for _, events in poller.poll(0))
-    except (OSError, ValueError):  # no file descriptor (a test's capture)
+    except (AttributeError, OSError, ValueError):  # no file descriptor (None, a test's capture)
         return False
 
 
