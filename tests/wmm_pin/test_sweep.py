@@ -221,6 +221,9 @@ def test_a_sweep_with_failed_runs_exits_nonzero(tmp_path, monkeypatch, capsys):
     assert "sweep: 2 of 3 runs failed" in err, err
     records = lines(tmp_path / "out")
     assert sorted(r["status"] for r in records) == ["failed", "failed", "ok"]
+    # resumed: nothing to run, the failures are still there (the review's case)
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 1
+    assert "sweep: 2 of 3 runs failed" in capsys.readouterr().err
     path.write_text(path.read_text().replace("6.0, 7.0", "3.0"))  # only runs that succeed
     assert main(["sweep", str(path), "--out", str(tmp_path / "ok"), "--workers", "1"]) == 0
 

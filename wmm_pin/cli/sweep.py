@@ -99,7 +99,7 @@ def executor_for(address: str, timeout: float = 15.0):
 def run_sweep_command(args: argparse.Namespace) -> int:
     """Build the sweep from the file or the flags, run it, print a summary."""
     from wmm_pin.experiments import run_point
-    from wmm_pin.sweep import run_sweep
+    from wmm_pin.sweep import read_results, run_sweep
 
     if args.sweep_file and args.scenario:
         raise InvalidParameter("--scenario", "give a sweep file or --scenario, not both")
@@ -143,10 +143,13 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         f"sweep: {outcome.total} runs, {outcome.skipped} already done, {outcome.ran} run now "
         f"({outcome.failed} failed) -> {outcome.results}"
     )
-    if outcome.failed:  # the records keep each error; a script must not take this for success
+    # the folder's runs, those of earlier calls included (a resumed sweep skips its failures)
+    latest = {record["id"]: record["status"] for record in read_results(outcome.results.parent)}
+    failed = sum(status != "ok" for status in latest.values())
+    if failed:  # the records keep each error; a script must not take this for success
         print(
-            f"wmm: error: sweep: {outcome.failed} of {outcome.ran} runs failed (their errors are "
-            "in the results; --retry-failed runs them again)",
+            f"wmm: error: sweep: {failed} of {len(latest)} runs failed (their errors are in "
+            "the results; --retry-failed runs them again)",
             file=sys.stderr,
         )
         return 1
