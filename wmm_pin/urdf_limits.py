@@ -4,7 +4,7 @@ Pinocchio's URDF parser recurses once per link of a chain (a chain of a few thou
 overflows the C++ stack and kills the interpreter), and a model's memory grows with the square
 of its joint count. A wheeled mobile manipulator has a few dozen links; these limits leave a
 wide margin above the largest real robot and refuse anything that would crash or exhaust memory.
-Shapes urdfdom cannot read are taken out first (:func:`readable_xml`).
+What urdfdom cannot read (shapes, materials) is taken out first (:func:`readable_xml`).
 """
 
 from __future__ import annotations
@@ -115,14 +115,27 @@ READABLE_SHAPES = {
 
 
 def readable_xml(root: ET.Element, xml: str, source: str) -> str:
-    """``xml`` without the ``<collision>`` and ``<visual>`` elements urdfdom cannot read.
+    """``xml`` without what urdfdom (Pinocchio's URDF parser) cannot read, with a warning.
 
-    An element without ``<geometry>``, a geometry without a shape, a shape URDF does not define
-    (``<capsule>``, say) or one without an attribute it needs: urdfdom prints an error line to
-    the terminal for each and Pinocchio loads none of the link's shapes; left out here (from
-    ``root``, the parsed ``xml``, too, with a warning), the link's other shapes load. ``xml``
-    itself is returned when there is none.
+    For each of these urdfdom prints error lines to the terminal (naming what the file holds),
+    and it drops the link's shapes from the bad one on, or the whole model:
+
+    - a ``<collision>`` or ``<visual>`` without ``<geometry>``, a geometry without a shape, a
+      shape URDF does not define (``<capsule>``, say) or one without an attribute it needs:
+      the element is left out, and the link's other shapes load;
+    - a ``<material>`` without a name attribute (an empty name is one), or with a ``<color>``
+      that is not 3 or 4 numbers; at the top level also one with neither colour nor texture,
+      or a second of one name: the material is left out (a visual keeps its shape, uncoloured).
+
+    They are removed from ``root`` (the parsed ``xml``) too. ``xml`` itself is returned when
+    there is none.
+
+    Raises:
+        InvalidURDF: The robot's ``version`` is not 1.0 to 1.2, the versions urdfdom reads.
     """
+    version = root.get("version")
+    if version is not None and version.strip() not in ("1.0", "1.1", "1.2"):
+        raise InvalidURDF(f"{source}: the robot's version must be 1.0, 1.1 or 1.2 (URDF's)")
     removed = 0
     for link in root.iter("link"):
         for element in [*link.findall("collision"), *link.findall("visual")]:
@@ -131,7 +144,35 @@ def readable_xml(root: ET.Element, xml: str, source: str) -> str:
             if shape is None or needs is None or not all(shape.get(a) for a in needs):
                 link.remove(element)
                 removed += 1
+            elif element.tag == "visual":
+                for material in element.findall("material"):
+                    if not _readable_material(material, top=False):
+                        element.remove(material)
+                        removed += 1
+    names: set[str] = set()
+    for material in root.findall("material"):
+        name = material.get("name", "")
+        if name in names or not _readable_material(material, top=True):
+            root.remove(material)
+            removed += 1
+        names.add(name)
     if not removed:
         return xml
-    logger.warning("%s: %d shape(s) that URDF cannot describe are left out", source, removed)
+    logger.warning("%s: %d element(s) that URDF cannot describe are left out", source, removed)
     return ET.tostring(root, encoding="unicode")
+
+
+def _readable_material(material: ET.Element, top: bool) -> bool:
+    """Whether urdfdom reads ``material``; ``top``: one of the robot's, not a visual's."""
+    if material.get("name") is None:  # (an empty name is one: makers' files have them)
+        return False
+    color, texture = material.find("color"), material.find("texture")
+    if color is not None:
+        try:
+            rgba = [float(v) for v in (color.get("rgba") or "").split()]
+        except ValueError:
+            return False
+        if len(rgba) not in (3, 4):
+            return False
+    has_texture = texture is not None and bool(texture.get("filename"))
+    return not top or color is not None or has_texture

@@ -15,7 +15,7 @@ import pytest
 
 from controllers.distance_limit import AvoidanceGains, CollisionAvoidance, point_rows
 from wmm_pin.collision_model import CollisionModel
-from wmm_pin.errors import CollisionError, InvalidParameter
+from wmm_pin.errors import CollisionError, InvalidParameter, InvalidURDF
 from wmm_pin.kinematics import body_velocity
 from wmm_pin.proximity import Obstacles, closest_distances, near_contacts, shape_distance
 from wmm_pin.resources import urdf_path
@@ -49,10 +49,21 @@ def test_geometry_comes_from_the_urdf_collision_elements(model):
 
 
 UNREADABLE = (
+    # first, as urdfdom stops reading a link's shapes at the first it cannot read: a visual
+    # whose material has no name, then one whose colour is not numbers
+    "<visual><geometry><box size='0.01 0.01 0.01'/></geometry><material/></visual>"
+    "<visual><geometry><box size='0.01 0.01 0.01'/></geometry>"
+    "<material name='m'><color rgba='a b c d'/></material></visual>"
     '<collision><geometry><capsule radius="0.05" length="0.2"/></geometry></collision>'
     "<collision><geometry/></collision>"
     "<visual><geometry><sphere/></geometry></visual>"
     "<collision><origin xyz='0 0 0'/></collision>"
+)
+#: The robot's own materials urdfdom cannot read: no name, no colour nor texture, one twice.
+UNREADABLE_MATERIALS = (
+    "<material><color rgba='1 0 0 1'/></material><material name='bare'/>"
+    "<material name='twice'><color rgba='1 0 0 1'/></material>"
+    "<material name='twice'><color rgba='0 1 0 1'/></material>"
 )
 
 
@@ -65,6 +76,10 @@ def test_shapes_urdf_cannot_describe_are_left_out_and_the_others_load(tmp_path):
     text = urdf_path("paper_wmm").read_text()
     hostile = re.sub(r"(<link name=\"[^\"]+\"\s*>)", r"\1" + UNREADABLE, text)
     assert hostile.count("<capsule") == text.count("<link ")
+    hostile = hostile.replace(
+        '<robot name="paper_wmm">', '<robot name="paper_wmm">' + UNREADABLE_MATERIALS
+    )
+    assert UNREADABLE_MATERIALS in hostile
     path = tmp_path / "robot.urdf"
     path.write_text(hostile)
     loaded, plain = CollisionModel(WMM.from_urdf(path)), CollisionModel(WMM.paper())
@@ -72,7 +87,12 @@ def test_shapes_urdf_cannot_describe_are_left_out_and_the_others_load(tmp_path):
     command = [sys.executable, "-m", "wmm_pin.cli", "inspect", str(path)]
     done = subprocess.run(command, capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 0 and "Error" not in done.stderr, done.stderr
-    assert done.stderr.count("shape(s) that URDF cannot describe are left out") == 1
+    assert done.stderr.count("element(s) that URDF cannot describe are left out") == 1
+    path.write_text(
+        text.replace('<robot name="paper_wmm">', '<robot name="paper_wmm" version="2.0">')
+    )
+    with pytest.raises(InvalidURDF, match="version must be 1.0, 1.1 or 1.2"):
+        WMM.from_urdf(path)
 
 
 @pytest.mark.parametrize("phi", [0.0, 0.5 * math.pi, 2.0])
