@@ -25,6 +25,8 @@ MAX_URDF_CHARS = 16 * 1024 * 1024
 MAX_LINKS = 1000
 #: Deepest chain of joints from the root link to a leaf.
 MAX_DEPTH = 200
+#: Longest robot name [characters].
+MAX_NAME_CHARS = 200
 #: Most movable (revolute, continuous, prismatic) joints.
 MAX_MOVABLE = 64
 
@@ -131,8 +133,16 @@ def readable_xml(root: ET.Element, xml: str, source: str) -> str:
     there is none.
 
     Raises:
-        InvalidURDF: The robot's ``version`` is not 1.0 to 1.2, the versions urdfdom reads.
+        InvalidURDF: The robot's ``version`` is not 1.0 to 1.2, the versions urdfdom reads, or
+            its ``name`` (which messages and the viewer show) is not one printable line of at
+            most :data:`MAX_NAME_CHARS` characters.
     """
+    name = root.get("name") or ""
+    if len(name) > MAX_NAME_CHARS or not name.isprintable():
+        raise InvalidURDF(
+            f"{source}: the robot's name must be one printable line of at most "
+            f"{MAX_NAME_CHARS} characters"
+        )
     version = root.get("version")
     if version is not None and version.strip() not in ("1.0", "1.1", "1.2"):
         raise InvalidURDF(f"{source}: the robot's version must be 1.0, 1.1 or 1.2 (URDF's)")

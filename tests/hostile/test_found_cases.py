@@ -130,3 +130,15 @@ def test_a_team_of_too_many_robots(tmp_path):
     path.write_text("[team]\nrobots = 99999999999999999999\n")
     with pytest.raises(InvalidTeam, match=f"^team.robots: must be from 2 to {MAX_ROBOTS}, got 1e"):
         load_experiment(path)
+
+
+@pytest.mark.parametrize("name", ["two&#10;lines", "x" * 201, "tab&#9;bed"])
+def test_a_robot_name_of_several_lines_or_too_long_is_refused(name):
+    """Messages and the viewer show the robot's name unquoted: one printable line only."""
+    from wmm_pin import WMM, urdf_path
+    from wmm_pin.errors import InvalidURDF
+
+    text = urdf_path("paper_wmm").read_text().replace('name="paper_wmm"', f'name="{name}"', 1)
+    with pytest.raises(InvalidURDF, match="the robot's name must be one printable line") as error:
+        WMM.from_urdf_string(text, "ee_link")
+    assert "two" not in str(error.value) and "xxx" not in str(error.value)

@@ -85,7 +85,7 @@ def test_the_paper_robot_tips_on_its_one_caster_and_stands_on_two(monkeypatch):
     assert plant.tilt() < 0.01
     monkeypatch.setattr(support, "SUPPORT", {})
     plant = MujocoPlant(robot, PhysicsOptions(settle=1.0))
-    with pytest.raises(PhysicsModelError, match=r"paper_wmm tipped over: its base leans \d+ deg"):
+    with pytest.raises(PhysicsModelError, match=r"'paper_wmm' tipped over: its base leans \d+ deg"):
         plant.reset(sideways)
     assert plant.tilt() > math.radians(TIPPED_DEG)  # as MuJoCo left it: on its side
 
@@ -242,7 +242,7 @@ def test_an_absurd_caster_is_a_named_error_and_prints_nothing(capfd, tmp_path, m
     monkeypatch.chdir(tmp_path)
     fetch = WMM.from_urdf(FIXTURES / "fetch" / "fetch.urdf")
     plant = MujocoPlant(fetch, PhysicsOptions(casters=((1e308, 0.0, 0.03),)))
-    with pytest.raises(PhysicsModelError, match="fetch tipped over"):
+    with pytest.raises(PhysicsModelError, match="'fetch' tipped over"):
         plant.reset(fetch.ready_state())
         for _ in range(300):
             plant.step(Command(0.1, 0.0, np.zeros(fetch.n_arm)), 0.01)
@@ -293,7 +293,7 @@ def test_a_base_pushed_over_mid_run_is_refused_when_it_leans_past_the_limit():
     world = plant.world
     world.data.xfrc_applied[world.robots[0].body, 3] = 20.0  # [N m] about x (5 holds)
     tilts = []
-    with pytest.raises(PhysicsModelError, match="paper_wmm tipped over"):
+    with pytest.raises(PhysicsModelError, match="'paper_wmm' tipped over"):
         for _ in range(500):
             plant.step(Command(0.0, 0.0, np.zeros(robot.n_arm)), 0.01)
             tilts.append(plant.tilt())

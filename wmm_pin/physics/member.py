@@ -301,7 +301,7 @@ class WorldRobot:
     def _tipped(self, qx: float, qy: float) -> None:
         tilt = math.degrees(math.acos(max(-1.0, 1.0 - 2.0 * (qx * qx + qy * qy))))
         raise PhysicsModelError(
-            f"{self.robot.name} tipped over: its base leans {tilt:.0f} deg from the vertical "
+            f"{self.robot.name!r} tipped over: its base leans {tilt:.0f} deg from the vertical "
             f"(more than {TIPPED_DEG:.0f}); the controllers need it upright. Support it "
             "better ([physics] casters) or load it less"
         )
