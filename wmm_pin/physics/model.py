@@ -248,7 +248,7 @@ def _collisions(
             pos=[caster.x, caster.y, caster.z],
         )  # fmt: skip
         _caster_geom(geom, physics)
-    origin = "given" if physics.casters else "drawn on the base or the paper's"
+    origin = "given" if stands_on.given else "drawn on the base or the paper's"
     return f"{len(added)} frictionless caster spheres added ({origin})"
 
 

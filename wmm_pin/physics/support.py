@@ -84,18 +84,21 @@ class Support(NamedTuple):
         links: The URDF's caster links whose collision shapes are kept.
         spheres: Caster spheres added to the base link.
         skid_wheels: The wheel count of a skid-steer base standing on its wheels alone, else 0.
+        given: Whether the spheres are the user's (:attr:`PhysicsOptions.casters`).
     """
 
     links: tuple[str, ...]
     spheres: tuple[Caster, ...]
     skid_wheels: int
+    given: bool = False
 
     def describe(self) -> str:
         """In words, for ``wmm inspect``."""
         if self.links:
             return f"stands on its {len(self.links)} caster links ({', '.join(self.links)})"
         if self.spheres:
-            return f"stands on {len(self.spheres)} caster spheres"
+            origin = "given" if self.given else "drawn on its base, or the paper robot's"
+            return f"stands on {len(self.spheres)} caster spheres ({origin})"
         if self.skid_wheels:
             return f"stands on its {self.skid_wheels} wheels (skid steer: a side's wheels alike)"
         return "no caster in the file: give physics.casters, (x, y, radius) [m], for MuJoCo"
@@ -109,7 +112,8 @@ def support_of(robot: WMM, given: tuple[tuple[float, float, float], ...] | None 
     links = () if given is not None else tuple(caster_links(robot))
     spheres = () if links else tuple(added_casters(robot, given))
     wheels = len(robot.wheels)
-    return Support(links, spheres, wheels if wheels > 2 and not (links or spheres) else 0)
+    skid = wheels if wheels > 2 and not (links or spheres) else 0
+    return Support(links, spheres, skid, given is not None)
 
 
 def added_casters(
