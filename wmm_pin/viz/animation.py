@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -11,8 +12,10 @@ import pinocchio as pin
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.log import Log
 from wmm_pin.robot import WMM
-from wmm_pin.viz.drawn_robot import DrawnRobot
 from wmm_pin.viz.meshcat_scene import f32
+
+if TYPE_CHECKING:  # (the viewer's modules load only for a view: a run checks --fps here)
+    from wmm_pin.viz.drawn_robot import DrawnRobot
 
 #: Largest error [m] of a position interpolated between kept keyframes.
 POSITION_TOL = 1e-3
