@@ -33,6 +33,13 @@ _LABELS = {
 }
 
 
+#: Columns of the two-dimensional fields (-1: any number); the others are one-dimensional.
+_COLUMNS: dict[str, Any] = {
+    "q": -1, "qdot": -1, "q_d": -1, "diagnostics": -1, "est": 3, "wheel_speeds": 2,
+    "wheel_angles": 2, "ee": 3, "ee_d": 3,
+}  # fmt: skip
+
+
 @dataclass
 class Log:
     """Every signal of a run, one row per sample k = 0..N (time t_k = k dt).
@@ -198,8 +205,16 @@ class Log:
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, np.ndarray) and f.name != "diagnostic_names":
-                if value.shape[:1] != (n,) or value.dtype.kind not in "fbiu":
+                columns = _COLUMNS.get(f.name, ())
+                if (
+                    value.shape[:1] != (n,)
+                    or value.dtype.kind not in "fbiu"
+                    or value.ndim != 1 + (columns != ())
+                    or (columns not in ((), -1) and value.shape[1] != columns)
+                ):
                     raise InvalidParameter(source, f"array {f.name!r} has the wrong shape or type")
+        if not np.all(np.diff(self.t) > 0):  # also false for a NaN time
+            raise InvalidParameter(source, "its times do not increase")
 
     def save_npz(self, path: str | Path) -> Path:
         """Write every array (and ``meta`` as JSON) to a compressed ``.npz`` at ``path``."""

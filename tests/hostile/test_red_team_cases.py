@@ -290,5 +290,40 @@ def test_the_summary_of_an_empty_scene_names_no_distance():
     assert _clearance(both) == "; min distance to obstacles 0.500 m; collisions 1"
 
 
+# ----------------------------------------------------------------------------- logs (red team 2)
+def saved_log(tmp_path, capsys) -> dict[str, np.ndarray]:
+    code, _, _ = wmm(capsys, "track", "--arm", "compact_arm", "--duration", "0.05",
+                     "--log", str(tmp_path / "run.npz"))  # fmt: skip
+    assert code == 0
+    with np.load(tmp_path / "run.npz") as data:
+        return {name: data[name] for name in data.files}
+
+
+@pytest.mark.parametrize(
+    ("case", "message"),
+    [
+        ("x", "array 'x' has the wrong shape or type"),
+        ("wheel_angles", "array 'wheel_angles' has the wrong shape or type"),
+        ("t", "its times do not increase"),
+    ],
+)
+def test_a_log_of_wrong_columns_or_times_is_refused(tmp_path, capsys, case, message):
+    """A 2-D ``x`` (ValueError) or a one-column ``wheel_angles`` (IndexError) were tracebacks
+    of ``wmm view``; times running backwards or standing still animated with exit 0."""
+    arrays = saved_log(tmp_path, capsys)
+    if case == "t":
+        arrays["t"] = arrays["t"][::-1].copy()
+    elif case == "x":
+        arrays["x"] = np.stack([arrays["x"], arrays["x"]], axis=1)
+    else:
+        arrays[case] = arrays[case][:, :1]
+    np.savez(tmp_path / "bad.npz", **arrays)
+    code, out, err = wmm(capsys, "view", str(tmp_path / "bad.npz"), "--html",
+                         str(tmp_path / "bad.html"))  # fmt: skip
+    assert code == 2 and out == "" and not (tmp_path / "bad.html").exists()
+    one_error(err, "log: ")
+    assert message in err
+
+
 def test_every_case_here_is_a_wmm_error():
     assert all(issubclass(e, WmmError) for e in (InvalidParameter, InvalidURDF, MeshRefused))
