@@ -86,11 +86,11 @@ def resolve_robot(robot: str | os.PathLike) -> Path:
 
     text = os.fspath(robot)
     path = Path(text).expanduser()
-    if path.is_file():
+    if os.path.isfile(path):  # False, not OSError, for a name too long
         return path.resolve()
     separated = os.sep in text or "/" in text
     shipped = urdf_dir() / (text if path.suffix == ".urdf" else f"{text}.urdf")
-    if not separated and shipped.is_file():
+    if not separated and os.path.isfile(shipped):
         return shipped.resolve()
     if separated or path.suffix == ".urdf":
         raise URDFNotFound(f"URDF file not found: {path}")
@@ -141,7 +141,7 @@ def resolve_arm(arm: str | os.PathLike) -> ArmSource:
 
     text = os.fspath(arm)
     path = Path(text).expanduser()
-    if path.is_file():
+    if os.path.isfile(path):
         path = path.resolve()
         shipped = path.parent == urdf_dir().resolve() and path.stem in KNOWN_ARMS
         return ArmSource(path, known=KNOWN_ARMS.get(path.stem) if shipped else None)

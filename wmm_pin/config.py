@@ -28,6 +28,8 @@ def read_toml(
             byte order mark is skipped.
     """
     path = Path(path)
+    if "\0" in str(path):  # stat raises ValueError
+        raise error(field, "the file name holds a NUL character")
     try:
         info = path.stat()
         if stat.S_ISDIR(info.st_mode):

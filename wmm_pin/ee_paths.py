@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -236,7 +237,7 @@ def read_waypoints(path: str | Path) -> np.ndarray:
         InvalidParameter: Missing file, a row that is not three numbers (field ``waypoints``).
     """
     file = Path(path)
-    if not file.is_file():
+    if not os.path.isfile(file):  # False, not OSError, for a name too long
         raise InvalidParameter("waypoints", f"file not found: {file}")
     rows: list[list[float]] = []
     try:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import struct
 import zipfile
 import zlib
@@ -275,7 +276,7 @@ def read_npz(path: str | Path, field: str = "log") -> dict[str, np.ndarray]:
         InvalidParameter: Missing, unreadable, truncated or not an ``.npz`` (naming ``field``).
     """
     path = Path(path)
-    if not path.is_file():
+    if not os.path.isfile(path):  # False, not OSError, for a name too long
         raise InvalidParameter(field, f"file not found: {path}")
     try:
         with zipfile.ZipFile(path) as archive:

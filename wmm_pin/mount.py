@@ -317,7 +317,7 @@ def mount_arm(
 
     source = resolve_arm(arm)
     base_file = Path(base) if base is not None else urdf_path(DEFAULT_BASE)
-    if not base_file.is_file():
+    if not os.path.isfile(base_file):  # False, not OSError, for a name too long
         raise URDFNotFound(f"base URDF file not found: {base_file}")
     combined = combine(
         base_file,

@@ -9,6 +9,7 @@ finite numbers) and returns a :class:`URDFInfo` with what the rest of the librar
 from __future__ import annotations
 
 import math
+import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -161,7 +162,7 @@ def read_urdf(path: str | Path) -> URDFInfo:
         InvalidURDF: The file is not well-formed XML or not a valid robot tree.
     """
     path = Path(path)
-    if not path.is_file():
+    if not os.path.isfile(path):  # False, not OSError, for a name too long
         raise URDFNotFound(f"URDF file not found: {path}")
     try:
         check_size(path.stat().st_size, str(path))

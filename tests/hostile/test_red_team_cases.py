@@ -325,5 +325,43 @@ def test_a_log_of_wrong_columns_or_times_is_refused(tmp_path, capsys, case, mess
     assert message in err
 
 
+# ----------------------------------------------------------------------------- paths (red team 2)
+def test_a_nul_in_a_file_name_of_a_toml_file_is_named(tmp_path, capsys):
+    """``[collisions] scene = "a\\u0000b.toml"``: a ``ValueError`` traceback from ``stat``."""
+    (tmp_path / "run.toml").write_text(
+        '[path]\nkind = "line"\n[collisions]\nscene = "a\\u0000b.toml"\n', encoding="utf-8"
+    )
+    code, out, err = wmm(capsys, "run", str(tmp_path / "run.toml"))
+    assert code == 2 and out == ""
+    one_error(err, "collisions.scene: the file name holds a NUL character")
+
+
+def test_a_line_break_in_a_path_does_not_break_the_error_line(capsys):
+    """``--package-dir $'a\\nb'`` printed a two-line error (so did --config, --arm...)."""
+    code, _, err = wmm(capsys, "scenario", "2", "--duration", "0.05", "--package-dir", "a\nb")
+    assert code == 2
+    one_error(err, "--package-dir: a\\nb is not a folder")
+
+
+def test_a_name_too_long_for_the_system_is_not_found_not_an_os_error(capsys):
+    """Path.is_file raised ``OSError: File name too long``: from the API an OSError, from the
+    command line a message that named no field (``wmm: error: aaa...: File name too long``)."""
+    from wmm_pin.errors import URDFNotFound
+    from wmm_pin.log import Log
+
+    long = "a" * 5000
+    with pytest.raises(URDFNotFound):
+        WMM.from_urdf(long)
+    with pytest.raises(InvalidParameter, match="^log: file not found"):
+        Log.load_npz(long)
+    for flag, start in (("--package-dir", "--package-dir: aaa"),
+                        ("--base", "base URDF file not found: aaa"),
+                        ("--path", "path.kind: file not found: aaa")):  # fmt: skip
+        code, _, err = wmm(capsys, "track", "--arm", "compact_arm", "--duration", "0.05",
+                           flag, long)  # fmt: skip
+        assert code == 2
+        one_error(err, start)
+
+
 def test_every_case_here_is_a_wmm_error():
     assert all(issubclass(e, WmmError) for e in (InvalidParameter, InvalidURDF, MeshRefused))

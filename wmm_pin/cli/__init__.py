@@ -49,7 +49,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _discard_stdout()  # ``wmm inspect ... | head``: the reader has what it wanted
         return 141  # as a command killed by SIGPIPE
     except WmmError as exc:
-        print(f"wmm: error: {exc}", file=sys.stderr)
+        print(f"wmm: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:  # a last resort: the commands check their paths before they run
         return _os_error(exc)
@@ -66,8 +66,15 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _os_error(exc: OSError) -> int:
     where = f"{exc.filename}: " if exc.filename else ""
-    print(f"wmm: error: {where}{exc.strerror or type(exc).__name__}", file=sys.stderr)
+    print(f"wmm: error: {_one_line(where)}{exc.strerror or type(exc).__name__}", file=sys.stderr)
     return 2
+
+
+def _one_line(text: str) -> str:
+    """``text`` with its line breaks and other unprintable characters escaped, as repr does."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def _reader_gone() -> bool:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import signal
 import sys
 import time
@@ -96,7 +97,7 @@ def check_view_arguments(args: argparse.Namespace) -> None:
     for folder in args.package_dir:
         if not folder.strip():  # Path("") is the working folder: never a root by accident
             raise InvalidParameter("--package-dir", "is an empty path")
-        if not Path(folder).is_dir():
+        if not os.path.isdir(folder):  # False, not OSError, for a name too long
             raise InvalidParameter("--package-dir", f"{folder} is not a folder")
 
 

@@ -30,6 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the log and its robot, then view and/or export."""
+    import os
     from pathlib import Path
 
     from wmm_pin.cli._output import check_output
@@ -39,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     check_output("--html", args.html)
     check_view_arguments(args)
     path = Path(args.log)
-    if not path.is_file():
+    if not os.path.isfile(path):  # False, not OSError, for a name too long
         raise InvalidParameter("log", f"no such file: {path}")
     try:
         log = Log.load_npz(path)
