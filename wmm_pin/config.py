@@ -43,7 +43,7 @@ def read_toml(
         if len(data) > MAX_TOML_BYTES:
             raise error(field, f"{path}: larger than {MAX_TOML_BYTES} bytes")
         text = data.decode("utf-8").removeprefix("\ufeff")  # a BOM is no error
-        return tomllib.loads(text)
+        return _loads(text)
     except FileNotFoundError:
         raise error(field, f"file not found: {path}") from None
     except UnicodeDecodeError:
@@ -54,3 +54,19 @@ def read_toml(
         raise error(field, f"{path}: cannot read ({exc.strerror or type(exc).__name__})") from None
     except tomllib.TOMLDecodeError as exc:  # its message gives a line and column, no text
         raise error(field, f"{path}: not valid TOML ({exc})") from None
+    except _TooManyDigits:
+        raise error(field, f"{path}: an integer of too many digits to read") from None
+
+
+class _TooManyDigits(Exception):
+    """An integer of the file has more digits than ``int()`` converts (a ``ValueError``)."""
+
+
+def _loads(text: str) -> dict:
+    """``tomllib.loads``, its ``ValueError`` for an integer too long as :class:`_TooManyDigits`."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError:
+        raise
+    except ValueError:
+        raise _TooManyDigits from None

@@ -363,5 +363,26 @@ def test_a_name_too_long_for_the_system_is_not_found_not_an_os_error(capsys):
         one_error(err, start)
 
 
+# ------------------------------------------------------------------- long integers (red team 2)
+def test_an_integer_of_thousands_of_digits_in_a_toml_file_is_named(tmp_path, capsys):
+    """``seed = 111...1`` (5000 digits): int()'s ValueError traceback, in every TOML file."""
+    (tmp_path / "run.toml").write_text("[sim]\nseed = " + "1" * 5000 + "\n", encoding="utf-8")
+    code, out, err = wmm(capsys, "run", str(tmp_path / "run.toml"))
+    assert code == 2 and out == ""
+    one_error(err, "experiment: ")
+    assert err.endswith(": an integer of too many digits to read\n")
+
+
+def test_a_results_line_of_a_huge_integer_is_skipped(tmp_path, capsys):
+    """``wmm sweep-report`` of a results.jsonl line with a 5000-digit index: a traceback."""
+    from wmm_pin.sweep.results import read_results
+
+    good = '{"id": "a", "status": "failed", "index": 0}\n'
+    (tmp_path / "results.jsonl").write_text(
+        good + '{"id": "b", "status": "ok", "index": ' + "1" * 5000 + "}\n", encoding="utf-8"
+    )
+    assert [r["id"] for r in read_results(tmp_path)] == ["a"]
+
+
 def test_every_case_here_is_a_wmm_error():
     assert all(issubclass(e, WmmError) for e in (InvalidParameter, InvalidURDF, MeshRefused))

@@ -183,7 +183,7 @@ def _claim(folder: Path, sweep: Sweep) -> None:
         return
     try:
         previous = json.loads(description.read_text(encoding="utf-8")).get("digest")
-    except (json.JSONDecodeError, AttributeError):
+    except (ValueError, AttributeError):  # not JSON (or an integer too long), not a table
         previous = None
     if previous != sweep.digest():
         raise InvalidParameter(

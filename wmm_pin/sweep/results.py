@@ -47,7 +47,7 @@ def read_results(folder: str | Path, *, repair: bool = False) -> list[dict]:
             continue
         try:
             record = json.loads(line)
-        except json.JSONDecodeError:
+        except ValueError:  # not JSON, or an integer of more than 4300 digits
             logger.warning("%s:%d: not a JSON line, skipped", path, number)
             continue
         if is_record(record):
