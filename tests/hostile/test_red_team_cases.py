@@ -384,5 +384,16 @@ def test_a_results_line_of_a_huge_integer_is_skipped(tmp_path, capsys):
     assert [r["id"] for r in read_results(tmp_path)] == ["a"]
 
 
+# ----------------------------------------------------------------------------- physics (red team 2)
+def test_tens_of_thousands_of_casters_are_refused():
+    """``[physics] casters`` of 20,000 spheres (a 440 kB file): 6.8 s for 0.11 s simulated, each
+    sphere a floor contact MuJoCo checks every step; a few minutes of duration would run hours."""
+    from wmm_pin.physics.options import PhysicsOptions
+
+    assert len(PhysicsOptions(casters=[[0.2, 0.0, 0.03]] * 64).casters) == 64
+    with pytest.raises(InvalidParameter, match="^casters: 65 given, at most 64"):
+        PhysicsOptions(casters=[[0.2, 0.0, 0.03]] * 65)
+
+
 def test_every_case_here_is_a_wmm_error():
     assert all(issubclass(e, WmmError) for e in (InvalidParameter, InvalidURDF, MeshRefused))

@@ -23,6 +23,8 @@ ARM_SERVOS = ("position", "velocity")
 WHEEL_SHAPES = ("sphere", "cylinder")
 #: Longest physics step the plant takes [s].
 MAX_TIMESTEP = 1e-3
+#: Most caster spheres a robot is given (each is a floor contact MuJoCo checks every step).
+MAX_CASTERS = 64
 
 
 @dataclass(frozen=True)
@@ -54,9 +56,9 @@ class PhysicsOptions:
         settle: Time the robot is left to settle on its wheels at a reset, before t = 0, at
             most 2,000,000 physics steps [s].
         casters: Frictionless caster spheres (x, y, radius) in the base frame (on the ground
-            under the axle centre), each touching the floor, instead of those the robot's file
-            gives (unset: the file's; a robot whose file has none, such as Fetch's, needs
-            them; in a team every robot gets them) [m].
+            under the axle centre), each touching the floor, at most 64, instead of those the
+            robot's file gives (unset: the file's; a robot whose file has none, such as
+            Fetch's, needs them; in a team every robot gets them) [m].
     """
 
     timestep: float = 1e-3
@@ -127,6 +129,8 @@ def _casters(given: object) -> tuple[tuple[float, float, float], ...]:
     """
     if isinstance(given, str | bytes) or not isinstance(given, list | tuple) or not given:
         raise InvalidParameter("casters", "expected a non-empty list of (x, y, radius) [m]")
+    if len(given) > MAX_CASTERS:
+        raise InvalidParameter("casters", f"{len(given)} given, at most {MAX_CASTERS}")
     casters = []
     for i, caster in enumerate(given):
         field = f"casters[{i}]"
