@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import struct
 import zipfile
@@ -281,10 +282,26 @@ def read_npz(path: str | Path, field: str = "log") -> dict[str, np.ndarray]:
     try:
         with zipfile.ZipFile(path) as archive:
             size = sum(info.file_size for info in archive.infolist())
-        if size > MAX_NPZ_BYTES:
-            raise InvalidParameter(field, f"{path} holds {size} bytes, over {MAX_NPZ_BYTES}")
+            if size > MAX_NPZ_BYTES:
+                raise InvalidParameter(field, f"{path} holds {size} bytes, over {MAX_NPZ_BYTES}")
+            for info in archive.infolist():  # numpy allocates what a header states, then reads
+                if info.filename.endswith(".npy") and _stated_bytes(archive, info) > info.file_size:
+                    raise InvalidParameter(field, f"{path}: an array states more than it holds")
         with np.load(path, allow_pickle=False) as data:
             return {name: data[name] for name in data.files}
     except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error,
             NotImplementedError, struct.error):  # fmt: skip
         raise InvalidParameter(field, f"{path} is not a readable .npz log") from None
+
+
+def _stated_bytes(archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> int:
+    """The bytes of data the ``.npy`` header of ``info`` states (its shape times item size)."""
+    with archive.open(info) as member:
+        version = np.lib.format.read_magic(member)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(member)
+        elif version == (2, 0):
+            shape, _, dtype = np.lib.format.read_array_header_2_0(member)
+        else:  # 3.0 only for structured types with non-Latin-1 names, which no log has
+            raise ValueError(f"npy format {version}")
+    return math.prod(shape) * dtype.itemsize

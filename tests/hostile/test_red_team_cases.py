@@ -325,6 +325,31 @@ def test_a_log_of_wrong_columns_or_times_is_refused(tmp_path, capsys, case, mess
     assert message in err
 
 
+def test_an_array_header_stating_more_than_the_file_holds_is_refused(tmp_path, capsys):
+    """A 23 kB ``.npz`` whose ``x.npy`` header states 1e11 floats: numpy allocated 745 GiB before
+    reading (a MemoryError traceback; a smaller claim took the memory on an overcommitting host).
+    """
+    import io
+    import zipfile
+
+    arrays = saved_log(tmp_path, capsys)
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (10**11,)}
+    )
+    with zipfile.ZipFile(tmp_path / "bad.npz", "w") as archive:
+        for name, value in arrays.items():
+            data = io.BytesIO()
+            np.save(data, value)
+            archive.writestr(f"{name}.npy", header.getvalue() + bytes(64) if name == "x" else
+                             data.getvalue())  # fmt: skip
+    code, out, err = wmm(capsys, "view", str(tmp_path / "bad.npz"), "--html",
+                         str(tmp_path / "bad.html"))  # fmt: skip
+    assert code == 2 and out == ""
+    one_error(err, "log: ")
+    assert "is not a readable .npz log" in err
+
+
 # ----------------------------------------------------------------------------- paths (red team 2)
 def test_a_nul_in_a_file_name_of_a_toml_file_is_named(tmp_path, capsys):
     """``[collisions] scene = "a\\u0000b.toml"``: a ``ValueError`` traceback from ``stat``."""
