@@ -388,6 +388,17 @@ def test_a_name_too_long_for_the_system_is_not_found_not_an_os_error(capsys):
         one_error(err, start)
 
 
+def test_a_file_name_too_long_in_an_experiment_file_is_named(tmp_path, capsys):
+    """Finding a relative file name beside the experiment raised ``OSError`` (Path.is_file)."""
+    from wmm_pin.experiments import load_experiment
+
+    (tmp_path / "run.toml").write_text(f'[path]\nkind = "{"a" * 5000}.csv"\n', encoding="utf-8")
+    assert load_experiment(tmp_path / "run.toml").get("path.kind").endswith(".csv")
+    code, out, err = wmm(capsys, "run", str(tmp_path / "run.toml"))
+    assert code == 2 and out == ""
+    one_error(err, "path.kind: file not found: aaa")
+
+
 # ------------------------------------------------------------------- long integers (red team 2)
 def test_an_integer_of_thousands_of_digits_in_a_toml_file_is_named(tmp_path, capsys):
     """``seed = 111...1`` (5000 digits): int()'s ValueError traceback, in every TOML file."""

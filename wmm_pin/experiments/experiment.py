@@ -14,6 +14,7 @@ neither of those a track, anything else a scenario.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -252,6 +253,7 @@ def resolve_file(key: Key, value: object, folder: Path | None) -> object:
     assert isinstance(value, str)
     name = Path(value)
     candidate = folder / name
-    if not name.is_absolute() and candidate.is_file() and not name.is_file():
+    # os.path.isfile: False, not OSError, for a name too long
+    if not name.is_absolute() and os.path.isfile(candidate) and not os.path.isfile(name):
         return str(candidate)
     return value
