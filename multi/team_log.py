@@ -143,7 +143,31 @@ class TeamLog:
             meta = json.loads(str(arrays.get("meta", "{}")))
         except ValueError:
             raise InvalidParameter("log", "its meta is not JSON") from None
+        if not isinstance(meta, dict):
+            raise InvalidParameter("log", "its meta is not a table")
+        _check_parts(arrays, robots[0].t, count)
         return cls(arrays["t"], robots, parts[0], parts[1], meta)  # type: ignore[arg-type]
+
+
+#: Shape of each object and coordinator array after its row (``n``: one per robot).
+_PART_SHAPES = {
+    "object/pose": (4,), "object/pose_d": (4,), "object/forces": ("n", 3),
+    "object/stretch": ("n",), "object/grasp_distance_deviation": (),
+    "object/spring_forces": ("n", 3), "object/grasp_forces": ("n", 3), "coordinator/tau": (),
+    "coordinator/time_scale": (), "coordinator/rate_use": ("n",),
+    "coordinator/position_use": ("n",),
+}  # fmt: skip
+
+
+def _check_parts(arrays: dict[str, np.ndarray], t: np.ndarray, count: int) -> None:
+    """Refuse a team log whose times or object and coordinator arrays do not fit its robots'."""
+    if arrays["t"].shape != t.shape or not np.array_equal(arrays["t"], t):
+        raise InvalidParameter("log", "its times are not its robots' times")
+    for key, shape in _PART_SHAPES.items():
+        value = arrays[key]
+        expected = (t.shape[0], *(count if d == "n" else d for d in shape))
+        if value.shape != expected or value.dtype.kind not in "fiu":
+            raise InvalidParameter("log", f"array {key!r} has the wrong shape or type")
 
 
 #: Keys of :func:`team_metrics`, in the order ``wmm team`` writes them.

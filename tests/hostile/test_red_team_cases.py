@@ -350,6 +350,23 @@ def test_an_array_header_stating_more_than_the_file_holds_is_refused(tmp_path, c
     assert "is not a readable .npz log" in err
 
 
+@pytest.mark.parametrize("key", ["object/pose", "object/forces", "meta"])
+def test_a_team_log_of_wrong_object_arrays_or_meta_is_refused(tmp_path, capsys, key):
+    """TeamLog.load_npz checked only the robots' logs: a two-column ``object/pose`` or a 2-D
+    ``object/forces`` loaded and made team_metrics raise ValueError / AxisError, a list as
+    meta an AttributeError."""
+    from multi.team_log import TeamLog
+
+    code, _, _ = wmm(capsys, "team", "--duration", "0.05", "--log", str(tmp_path / "team.npz"))
+    assert code == 0
+    with np.load(tmp_path / "team.npz") as data:
+        arrays = {name: data[name] for name in data.files}
+    arrays[key] = np.array("[1]") if key == "meta" else arrays[key][..., :2]
+    np.savez(tmp_path / "bad.npz", **arrays)
+    with pytest.raises(InvalidParameter, match="^log: "):
+        TeamLog.load_npz(tmp_path / "bad.npz")
+
+
 # ----------------------------------------------------------------------------- paths (red team 2)
 def test_a_nul_in_a_file_name_of_a_toml_file_is_named(tmp_path, capsys):
     """``[collisions] scene = "a\\u0000b.toml"``: a ``ValueError`` traceback from ``stat``."""
