@@ -437,6 +437,17 @@ def test_a_results_line_of_a_huge_integer_is_skipped(tmp_path, capsys):
     assert [r["id"] for r in read_results(tmp_path)] == ["a"]
 
 
+# ----------------------------------------------------------------------------- robots (red team 2)
+def test_a_locked_wheel_joint_is_refused_not_ignored(capsys):
+    """``--lock left_wheel_joint=0``: exit 0 with the figures of the unlocked run, the wheel
+    turning 3.4 rad in 3 s; the lock held it in the drawing's model only. (The API keeps
+    taking ``robot.locked``, which lists the wheels, to load a written URDF back.)"""
+    code, out, err = wmm(capsys, "track", "--arm", "compact_arm", "--duration", "0.05",
+                         "--lock", "left_wheel_joint=0")  # fmt: skip
+    assert code == 2 and out == ""
+    one_error(err, "robot.locked['left_wheel_joint']: is a wheel joint: the base drives it")
+
+
 # ----------------------------------------------------------------------------- physics (red team 2)
 def test_tens_of_thousands_of_casters_are_refused():
     """``[physics] casters`` of 20,000 spheres (a 440 kB file): 6.8 s for 0.11 s simulated, each

@@ -67,6 +67,12 @@ def build_robot(exp: Experiment, arm: str | None = None, **extra: Any) -> WMM:
         if exc.field.split("[")[0] in (*OVERRIDES, "ee_frame"):
             raise exc.renamed(f"robot.{exc.field}") from None
         raise
+    locked = options.get("locked") or {}
+    for wheel in robot.wheels:  # the wheels are held in the drawing's model only: no lock
+        if wheel.joint in locked:
+            raise InvalidParameter(
+                f"robot.locked[{wheel.joint!r}]", "is a wheel joint: the base drives it"
+            )
     posture = exp.get("robot.posture") if exp.kind != "team" else None
     if posture is not None:
         try:
