@@ -325,6 +325,18 @@ def test_a_log_of_wrong_columns_or_times_is_refused(tmp_path, capsys, case, mess
     assert message in err
 
 
+def test_a_log_beyond_the_viewers_float32_is_refused(tmp_path, capsys):
+    """``x`` of 1e200 m: exit 0, a RuntimeWarning (overflow in the float32 cast) and a page whose
+    robot stands at infinity."""
+    arrays = saved_log(tmp_path, capsys)
+    arrays["x"] = arrays["x"] + 1e200
+    np.savez(tmp_path / "far.npz", **arrays)
+    code, out, err = wmm(capsys, "view", str(tmp_path / "far.npz"), "--html",
+                         str(tmp_path / "far.html"))  # fmt: skip
+    assert code == 2 and out == "" and not (tmp_path / "far.html").exists()
+    one_error(err, "logs[0]: has poses or joint positions beyond 1e+06 (m or rad)")
+
+
 def test_an_array_header_stating_more_than_the_file_holds_is_refused(tmp_path, capsys):
     """A 23 kB ``.npz`` whose ``x.npy`` header states 1e11 floats: numpy allocated 745 GiB before
     reading (a MemoryError traceback; a smaller claim took the memory on an overcommitting host).

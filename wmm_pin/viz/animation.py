@@ -308,6 +308,10 @@ def check_logs(robots: list[WMM], logs: list[Log]) -> None:
         poses = (log.t, log.x, log.y, log.phi, log.q)
         if not all(np.all(np.isfinite(np.asarray(a, dtype=float))) for a in poses):
             raise InvalidParameter(field, "has non-finite times, poses or joint positions")
+        if max(np.abs(np.asarray(a, dtype=float)).max(initial=0.0) for a in poses[1:]) > 1e6:
+            raise InvalidParameter(  # the viewers draw in float32: beyond, poses are coarse or inf
+                field, "has poses or joint positions beyond 1e+06 (m or rad)"
+            )
         name = log.meta.get("robot")
         if name is not None and name != robot.name:
             raise InvalidParameter(field, f"is a run of {name!r}, not of {robot.name!r}")
