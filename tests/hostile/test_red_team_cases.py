@@ -337,6 +337,15 @@ def test_a_log_beyond_the_viewers_float32_is_refused(tmp_path, capsys):
     one_error(err, "logs[0]: has poses or joint positions beyond 1e+06 (m or rad)")
 
 
+def test_a_fixed_camera_beyond_float32_is_refused(tmp_path, capsys):
+    """``--camera fixed 1e300 0 0 0 0 0``: exit 0 and a page seen from infinity."""
+    camera = ["--camera", "fixed", "1e300", "0", "0", "0", "0", "0"]
+    code, _, err = wmm(capsys, "track", "--arm", "compact_arm", "--duration", "0.05", *camera,
+                       "--html", str(tmp_path / "far.html"))  # fmt: skip
+    assert code == 2 and not (tmp_path / "far.html").exists()
+    one_error(err, "camera: fixed: X Y Z TX TY TZ must be within 1e+06 m")
+
+
 def test_an_array_header_stating_more_than_the_file_holds_is_refused(tmp_path, capsys):
     """A 23 kB ``.npz`` whose ``x.npy`` header states 1e11 floats: numpy allocated 745 GiB before
     reading (a MemoryError traceback; a smaller claim took the memory on an overcommitting host).

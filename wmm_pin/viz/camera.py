@@ -69,6 +69,8 @@ class Camera:
         points = [self.position, self.target]
         if any(p is None or len(p) != 3 or not np.all(np.isfinite(p)) for p in points):
             raise InvalidParameter("camera", "fixed needs a position and a target: X Y Z TX TY TZ")
+        if np.abs(np.asarray(points, dtype=float)).max() > 1e6:  # float32 in the viewers
+            raise InvalidParameter("camera", "fixed: X Y Z TX TY TZ must be within 1e+06 m")
         if np.allclose(self.position, self.target):  # type: ignore[arg-type]
             raise InvalidParameter("camera", "fixed: the position and the target coincide")
 
