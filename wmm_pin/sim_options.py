@@ -119,12 +119,17 @@ class SimOptions:
         return data
 
 
-def whole_steps(value: float, dt: float, name: str, max_steps: int = MAX_STEPS) -> int:
-    """``value`` [s] as a whole number of steps of ``dt`` [s], else raise naming ``name``."""
+def whole_steps(
+    value: float, dt: float, name: str, max_steps: int = MAX_STEPS, step: str = "dt"
+) -> int:
+    """``value`` [s] as a whole number of steps of ``dt`` [s], else raise naming ``name``.
+
+    ``step`` is what the messages call ``dt`` (``"physics.timestep"`` for the physics step).
+    """
     ratio = value / dt
     if not math.isfinite(ratio) or ratio > max_steps:
-        raise InvalidParameter(name, f"{value} s is more than {max_steps} steps of dt = {dt} s")
+        raise InvalidParameter(name, f"{value} s is more than {max_steps} steps of {step} = {dt} s")
     count = round(ratio)
     if abs(count * dt - value) > 1e-9 * max(1.0, value):
-        raise InvalidParameter(name, f"{value} s is not a whole number of steps of dt = {dt} s")
+        raise InvalidParameter(name, f"{value} s is not a whole number of steps of {step} = {dt} s")
     return count

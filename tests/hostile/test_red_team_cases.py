@@ -290,6 +290,15 @@ def test_the_summary_of_an_empty_scene_names_no_distance():
     assert _clearance(both) == "; min distance to obstacles 0.500 m; collisions 1"
 
 
+def test_a_control_step_off_the_physics_step_names_the_physics_step(capsys):
+    """``--plant mujoco --dt 0.0005`` said ``not a whole number of steps of dt = 0.001 s``: the
+    0.001 s is the physics step, not dt."""
+    code, _, err = wmm(capsys, "track", "--arm", "compact_arm", "--plant", "mujoco",
+                       "--duration", "0.05", "--dt", "0.0005")  # fmt: skip
+    assert code == 2
+    one_error(err, "--dt: 0.0005 s is not a whole number of steps of physics.timestep = 0.001 s")
+
+
 # ----------------------------------------------------------------------------- logs (red team 2)
 def saved_log(tmp_path, capsys) -> dict[str, np.ndarray]:
     code, _, _ = wmm(capsys, "track", "--arm", "compact_arm", "--duration", "0.05",

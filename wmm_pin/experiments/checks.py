@@ -65,7 +65,7 @@ def _check_physics(exp: Experiment, options: list[SimOptions]) -> None:
     """What the MuJoCo plant needs: whole physics steps, no kinematic-only perturbation."""
     timestep = section_object(exp, "physics", PhysicsOptions).timestep
     dt = exp.get("sim.dt")
-    if whole_steps(dt, timestep, "sim.dt") < 1:
+    if whole_steps(dt, timestep, "sim.dt", step="physics.timestep") < 1:
         raise InvalidParameter("sim.dt", f"is shorter than the physics step {timestep} s")
     for index, each in enumerate(options):
         try:

@@ -31,7 +31,7 @@ def substeps(dt: float, timestep: float) -> int:
     Raises:
         InvalidParameter: ``dt`` is not a whole number (at least 1) of physics steps.
     """
-    count = whole_steps(dt, timestep, "dt")
+    count = whole_steps(dt, timestep, "dt", step="physics.timestep")
     if count < 1:
         raise InvalidParameter("dt", f"{dt} s is shorter than the physics step {timestep} s")
     return count
