@@ -159,7 +159,8 @@ class Team:
                     f"{grasps[grasp_i].name!r}",
                 )
             holders[grasp_i] = robot_i
-        offsets = payload.grasp_positions[np.array(index, dtype=int)]
+        grasp_index = np.array(index, dtype=int)
+        offsets = payload.grasp_positions[grasp_index]
         if float(np.ptp(offsets[:, :2], axis=0).max()) < MIN_GRASP_SPREAD:
             raise InvalidTeam(
                 "robots",
@@ -170,7 +171,7 @@ class Team:
         self.robots = robots
         self.payload = payload
         self.trajectory = trajectory
-        self.grasp_index = np.array(index, dtype=int)
+        self.grasp_index = grasp_index
         self.offsets = offsets
         self.springs = GraspSprings(self.offsets, stiffness_array(stiffness, n))
         self.start = self._place(headings, postures, initial_states)

@@ -159,13 +159,13 @@ def readable_xml(root: ET.Element, xml: str, source: str) -> str:
                     if not _readable_material(material, top=False):
                         element.remove(material)
                         removed += 1
-    names: set[str] = set()
+    materials: set[str] = set()
     for material in root.findall("material"):
-        name = material.get("name", "")
-        if name in names or not _readable_material(material, top=True):
+        label = material.get("name", "")
+        if label in materials or not _readable_material(material, top=True):
             root.remove(material)
             removed += 1
-        names.add(name)
+        materials.add(label)
     if not removed:
         return xml
     logger.warning("%s: %d element(s) that URDF cannot describe are left out", source, removed)

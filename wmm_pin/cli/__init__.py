@@ -46,8 +46,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError as exc:
         if not _reader_gone():  # another pipe or socket (a server's): an error like any
             return _os_error(exc)
-        _discard_stdout()  # ``wmm inspect ... | head``: the reader has what it wanted
-        return 141  # as a command killed by SIGPIPE
+        return 141  # ``wmm inspect ... | head``, as a command killed by SIGPIPE (see finally)
     except WmmError as exc:
         print(f"wmm: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
@@ -60,7 +59,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("wmm: interrupted", file=sys.stderr)
         return 130
     finally:
-        if _reader_gone():  # an error after some output: nothing more to write to that pipe
+        if _reader_gone():  # the reader has what it wanted: nothing more to write to that pipe
             _discard_stdout()
 
 

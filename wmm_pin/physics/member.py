@@ -289,8 +289,9 @@ class WorldRobot:
             x, y = x - (c * ox - s * oy), y - (s * ox + c * oy)
         if not math.isfinite(x + y + phi + left + right + sum(arm)):
             raise PhysicsModelError("the physics simulation became non-finite")
-        if 1.0 - 2.0 * (qx * qx + qy * qy) < COS_TIPPED:  # the base z axis's vertical part
-            self._tipped(qx, qy)
+        upright = 1.0 - 2.0 * (qx * qx + qy * qy)  # the base z axis's vertical part
+        if upright < COS_TIPPED:
+            self._tipped(upright)
         values.setflags(write=False)  # the state's q is a view of it
         self._joint_values = floats[6:]
         self._wheel_joints = (left, right)
@@ -298,8 +299,8 @@ class WorldRobot:
         self.wheel_angles = ((left - zero[0]) * signs[0], (right - zero[1]) * signs[1])
         return State.trusted(x, y, phi, values[8:])
 
-    def _tipped(self, qx: float, qy: float) -> None:
-        tilt = math.degrees(math.acos(max(-1.0, 1.0 - 2.0 * (qx * qx + qy * qy))))
+    def _tipped(self, upright: float) -> None:
+        tilt = math.degrees(math.acos(max(-1.0, upright)))
         raise PhysicsModelError(
             f"{self.robot.name!r} tipped over: its base leans {tilt:.0f} deg from the vertical "
             f"(more than {TIPPED_DEG:.0f}); the controllers need it upright. Support it "
