@@ -478,6 +478,20 @@ def test_a_locked_wheel_joint_is_refused_not_ignored(capsys):
     one_error(err, "robot.locked['left_wheel_joint']: is a wheel joint: the base drives it")
 
 
+def test_view_refuses_a_locked_wheel_joint_as_the_runs_do(tmp_path, capsys):
+    """``wmm view LOG --urdf ROBOT --lock left_wheel_joint=0`` drew the run with exit 0: the
+    replay takes its wheels' angles from the log, so the lock asked for nothing it did."""
+    log = str(tmp_path / "run.npz")
+    code, _, _ = wmm(capsys, "scenario", "1", "--duration", "0.05", "--log", log)
+    assert code == 0
+    page = tmp_path / "run.html"
+    args = ("view", log, "--html", str(page), "--urdf", "paper_wmm")
+    code, out, err = wmm(capsys, *args, "--lock", "left_wheel_joint=0")
+    assert code == 2 and out == "" and not page.exists()
+    one_error(err, "--lock['left_wheel_joint']: is a wheel joint: the base drives it")
+    assert wmm(capsys, *args)[0] == 0 and page.exists()  # the same without the lock
+
+
 # ----------------------------------------------------------------------------- physics (red team 2)
 def test_tens_of_thousands_of_casters_are_refused():
     """``[physics] casters`` of 20,000 spheres (a 440 kB file): 6.8 s for 0.11 s simulated, each

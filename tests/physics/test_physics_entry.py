@@ -119,5 +119,29 @@ def test_the_physics_table_is_the_options_dataclass():
     assert PHYSICS.names == tuple(f.name for f in fields(PhysicsOptions))
     for key in PHYSICS.keys:
         assert key.default == getattr(PhysicsOptions(), key.name)
-    exp = experiment_from_dict({"physics": {"casters": [[0.2, 0.1, 0.03], [-0.2, 0, 0.03]]}})
+    casters = [[0.2, 0.1, 0.03], [-0.2, 0, 0.03]]
+    exp = experiment_from_dict({"sim": {"plant": "mujoco"}, "physics": {"casters": casters}})
     assert physics_options(exp).casters == ((0.2, 0.1, 0.03), (-0.2, 0.0, 0.03))
+
+
+def test_a_physics_table_without_the_mujoco_plant_is_refused_not_ignored(tmp_path, capsys):
+    """A ``[physics]`` table in a kinematic run changed nothing and said nothing. It is refused
+    in a file; a plant chosen by ``--plant`` or varied by a sweep leaves it out of the runs that
+    do not use it."""
+    from wmm_pin.cli import main
+    from wmm_pin.experiments.sweep_file import sweep_from_tables
+
+    tables = {"scenario": {"name": "2"}, "sim": {"duration": 0.05}, "physics": {"friction": 0.7}}
+    with pytest.raises(InvalidParameter) as caught:
+        experiment_from_dict(tables, "scenario")
+    assert caught.value.field == "physics" and "'kinematic'" in caught.value.reason
+    path = tmp_path / "run.toml"
+    path.write_text('[sim]\nplant = "mujoco"\nduration = 0.05\n[physics]\nfriction = 0.7\n')
+    assert main(["run", str(path), "--plant", "kinematic", "--json", str(tmp_path / "k.json")]) == 0
+    assert "peak_wheel_torque_nm" not in (tmp_path / "k.json").read_text()
+    grid = {"sim.plant": ["kinematic", "mujoco"]}
+    sweep = sweep_from_tables({"experiment": tables, "grid": grid})
+    plants = {run.experiment["sim"]["plant"]: run.experiment for run in sweep.runs}
+    assert "physics" not in plants["kinematic"] and plants["mujoco"]["physics"] == {"friction": 0.7}
+    with pytest.raises(InvalidParameter, match="physics"):  # the plant not varied: the file's error
+        sweep_from_tables({"experiment": tables, "grid": {"sim.dt": [0.001, 0.002]}})

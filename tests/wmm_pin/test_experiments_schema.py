@@ -55,6 +55,8 @@ def tables_with(kind: str, section: str, key: str, value: object) -> dict:
         posture = {"ee": [0.9, 0.0], "phi": 0.0, "q": [0.3, 0.2]}
         tables["start"] = {**posture, **tables.get("start", {})}
         tables["goal"] = {**posture, **tables.get("goal", {})}
+    if section == "physics":  # a [physics] table sets up the MuJoCo plant, refused without it
+        tables["sim"] = {"plant": "mujoco"}
     return tables
 
 

@@ -23,5 +23,8 @@ def run_file(args: argparse.Namespace) -> int:
 
     exp = load_experiment(args.experiment)
     if args.plant is not None:
-        exp = exp.updated({"sim.plant": args.plant}, {"sim.plant": "--plant"})
+        changes: dict[str, object] = {"sim.plant": args.plant}
+        if args.plant != "mujoco":  # the file's [physics] sets up a plant not run
+            changes.update((key, None) for key in exp.values if key.startswith("physics."))
+        exp = exp.updated(changes, {"sim.plant": "--plant"})
     return execute(exp, args, label_of(exp, args.experiment))

@@ -59,17 +59,19 @@ def _robot(args: argparse.Namespace, log, path):
     """``--urdf`` with the robot flags, else the robot of the log's experiment or URDF."""
     from wmm_pin.arms import resolve_robot
     from wmm_pin.errors import InvalidParameter
+    from wmm_pin.experiments.robots import build_robot, refuse_wheel_locks
     from wmm_pin.robot import WMM
 
     options = from_urdf_options(args)
     experiment = log.meta.get("experiment")
     if args.urdf is None and not options and isinstance(experiment, dict):
         from wmm_pin.experiments import experiment_from_dict
-        from wmm_pin.experiments.robots import build_robot
 
         if experiment.get("kind") in ("scenario", "track"):
             return build_robot(experiment_from_dict(experiment))
     urdf = args.urdf or log.meta.get("urdf")
     if not urdf:
         raise InvalidParameter("urdf", f"{path} does not name its robot's URDF; pass --urdf")
-    return WMM.from_urdf(resolve_robot(urdf), **options)
+    robot = WMM.from_urdf(resolve_robot(urdf), **options)
+    refuse_wheel_locks(robot, options.get("locked"), "--lock")
+    return robot

@@ -59,6 +59,12 @@ def check_experiment(exp: Experiment) -> None:
     options = robot_options(exp, robots)
     if exp.get("sim.plant") == "mujoco":
         _check_physics(exp, options)
+    elif exp.has_section("physics"):
+        raise InvalidParameter(
+            "physics",
+            f"sets up the MuJoCo plant, which this experiment does not run (sim.plant "
+            f'is {exp.get("sim.plant")!r}): give sim.plant = "mujoco" or leave the table out',
+        )
 
 
 def _check_physics(exp: Experiment, options: list[SimOptions]) -> None:

@@ -145,7 +145,9 @@ PLANT = Key("plant", Choice(PLANTS), "kinematic", "The plant: the exact kinemati
             "robot (team and object) in MuJoCo, set up by `[physics]` (needs the `physics` "
             "extra).")  # fmt: skip
 #: The ``[physics]`` table: the fields of :class:`~wmm_pin.physics.PhysicsOptions`.
-PHYSICS = dataclass_section("physics", PhysicsOptions, 'The MuJoCo plant (`sim.plant = "mujoco"`)')
+PHYSICS = dataclass_section(
+    "physics", PhysicsOptions, 'The MuJoCo plant (`sim.plant = "mujoco"`, refused with another)'
+)
 #: Perturbation and sensing keys of ``[sim]``, the :class:`~wmm_pin.sim_options.SimOptions`
 #: fields (``odometry_ticks`` builds its encoder). The same in every kind of file; in a team
 #: file each may be one value or one per robot, except the team-wide ``control_period``, ``seed``.

@@ -201,6 +201,10 @@ def _make_run(base: Mapping, params: Mapping, seed: int, index: int) -> SweepRun
     experiment = copy.deepcopy(dict(base))
     for path, value in params.items():
         set_path(experiment, path, value)
+    if params.get("sim.plant", "mujoco") != "mujoco":
+        # a sweep across plants sets up MuJoCo for its MuJoCo runs only (an experiment of
+        # another plant refuses a [physics] table it would ignore)
+        experiment.pop("physics", None)
     set_path(experiment, "sim.seed", seed)
     check_json(experiment)
     return SweepRun(index, dict(params), seed, experiment, run_id(experiment))
