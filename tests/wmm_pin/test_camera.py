@@ -165,7 +165,7 @@ def uv_sphere(radius: float, rings: int, segments: int) -> tuple[np.ndarray, np.
 def test_clustering_keeps_a_sphere_round_under_the_budget():
     vertices, faces = uv_sphere(0.1, 100, 120)
     assert len(faces) > 20000
-    light, light_faces = cluster(vertices, faces, 1500)
+    light, light_faces, origin = cluster(vertices, faces, 1500)
     assert 300 < len(light_faces) <= 1500
     radii = np.linalg.norm(light, axis=1)
     cell = 0.2 / (4 * math.sqrt(1500))  # the finest grid tried; coarser ones merge more
@@ -174,6 +174,8 @@ def test_clustering_keeps_a_sphere_round_under_the_budget():
     outward = np.einsum("ij,ij->i", normals, light / radii[:, None])
     assert np.median(outward) > 0.95  # the faces kept their orientation
     assert cluster(vertices, faces, len(faces))[1] is faces  # light enough: left as it is
+    # each kept triangle comes from a triangle of the sphere whose corners merged into its own
+    assert np.all(np.linalg.norm(light[light_faces] - vertices[faces[origin]], axis=2) < 0.1 * 0.15)
 
 
 # ---------------------------------------------------------------------------- keyframes

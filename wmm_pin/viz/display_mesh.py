@@ -5,7 +5,9 @@ a browser drawing three such robots in software stalls. :func:`display_mesh` kee
 :data:`DISPLAY_TRIANGLES` by clustering its vertices on a regular grid (each cell's vertices
 merged into their mean, triangles that collapse dropped), the grid coarsened until the budget
 holds. Kinematics and collision never see these copies: they come from the geometry Pinocchio
-already loaded (the mesh file named by the URDF, read once), mesh scale included.
+already loaded (the mesh file named by the URDF, read once), mesh scale included. A ``.dae``'s
+colours are kept: each triangle kept has the colour of its material in the file
+(:mod:`wmm_pin.viz.collada_colours`), drawn as vertex colours.
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 
+from wmm_pin.viz.collada_colours import triangle_colours
+
 #: Largest number of triangles a mesh is drawn with; heavier meshes are clustered down.
 DISPLAY_TRIANGLES = 2000
 #: Edges sharper than this [rad] are drawn sharp (their vertices get the faces' normals).
@@ -26,33 +30,41 @@ _CACHE: dict[tuple, DisplayMesh] = {}
 
 
 class DisplayMesh(mg.Geometry):
-    """A triangle mesh with per-vertex normals (three.js ``BufferGeometry``).
+    """A triangle mesh with per-vertex normals, and colours if any (three.js ``BufferGeometry``).
 
     Args:
         vertices: Shape (N, 3) [m].
         faces: Shape (M, 3), indices into ``vertices``.
         normals: Shape (N, 3), unit vectors.
+        colours: RGB in [0, 1] per vertex, shape (N, 3), or ``None`` (the material's colour).
     """
 
-    def __init__(self, vertices: np.ndarray, faces: np.ndarray, normals: np.ndarray) -> None:
-        """Keep float32 vertices and normals, uint32 faces."""
+    def __init__(
+        self,
+        vertices: np.ndarray,
+        faces: np.ndarray,
+        normals: np.ndarray,
+        colours: np.ndarray | None = None,
+    ) -> None:
+        """Keep float32 vertices, normals and colours, uint32 faces."""
         super().__init__()
         self.vertices = np.ascontiguousarray(vertices, dtype=np.float32)
         self.faces = np.ascontiguousarray(faces, dtype=np.uint32)
         self.normals = np.ascontiguousarray(normals, dtype=np.float32)
+        self.colours = None if colours is None else np.ascontiguousarray(colours, np.float32)
 
     def lower(self, object_data: object) -> dict:
         """The three.js JSON of the geometry."""
+        attributes = {
+            "position": mg.pack_numpy_array(self.vertices.T),
+            "normal": mg.pack_numpy_array(self.normals.T),
+        }
+        if self.colours is not None:
+            attributes["color"] = mg.pack_numpy_array(self.colours.T)
         return {
             "uuid": self.uuid,
             "type": "BufferGeometry",
-            "data": {
-                "attributes": {
-                    "position": mg.pack_numpy_array(self.vertices.T),
-                    "normal": mg.pack_numpy_array(self.normals.T),
-                },
-                "index": mg.pack_numpy_array(self.faces.T),
-            },
+            "data": {"attributes": attributes, "index": mg.pack_numpy_array(self.faces.T)},
         }
 
 
@@ -68,50 +80,69 @@ def mesh_arrays(geometry: Any) -> tuple[np.ndarray, np.ndarray] | None:
     return vertices, faces
 
 
-def cluster(vertices: np.ndarray, faces: np.ndarray, budget: int) -> tuple[np.ndarray, np.ndarray]:
+def cluster(
+    vertices: np.ndarray, faces: np.ndarray, budget: int, groups: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Merge vertices on a grid until at most ``budget`` triangles remain.
 
     Args:
         vertices: Shape (N, 3) [m].
         faces: Shape (M, 3).
         budget: Largest number of triangles kept (at least 4).
+        groups: A group per face (its colour), shape (M,): each group is merged on its own
+            (a cell holds a vertex per group), so no kept triangle mixes groups' corners.
 
     Returns:
-        (vertices (n, 3), faces (m, 3)) with m <= ``budget`` (unless the coarsest grid,
-        four cells a side, still has more).
+        (vertices (n, 3), faces (m, 3), the index in ``faces`` each kept triangle comes from
+        (m,)) with m <= ``budget`` (unless the coarsest grid, four cells a side, still has more).
     """
     lo = vertices.min(axis=0)
     extent = float(np.max(vertices.max(axis=0) - lo))
     if extent <= 0 or len(faces) <= budget:
-        return vertices, faces
+        return vertices, faces, np.arange(len(faces))
+    label = np.zeros(len(vertices), dtype=np.int64)
+    if groups is not None:  # a vertex of each group its faces belong to
+        split, faces = np.unique(
+            faces * (int(groups.max()) + 1) + groups[:, None], return_inverse=True
+        )
+        faces = faces.reshape(-1, 3)
+        vertices, label = (
+            vertices[split // (int(groups.max()) + 1)],
+            split % (int(groups.max()) + 1),
+        )
     cells = 4.0 * math.sqrt(budget)
     for _ in range(12):
-        merged, kept = _cluster_once(vertices, faces, lo, extent / cells)
+        merged, kept, origin = _cluster_once(vertices, faces, label, lo, extent / cells)
         if len(kept) <= budget or cells <= 4:
-            return merged, kept
+            break
         cells = max(4.0, cells * 0.95 * math.sqrt(budget / len(kept)))
-    return merged, kept
+    return merged, kept, origin
 
 
 def _cluster_once(
-    vertices: np.ndarray, faces: np.ndarray, lo: np.ndarray, size: float
-) -> tuple[np.ndarray, np.ndarray]:
+    vertices: np.ndarray, faces: np.ndarray, label: np.ndarray, lo: np.ndarray, size: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     cell = np.floor((vertices - lo) / size).astype(np.int64)
     side = int(cell.max()) + 1
-    _, index = np.unique((cell[:, 0] * side + cell[:, 1]) * side + cell[:, 2], return_inverse=True)
+    key = ((cell[:, 0] * side + cell[:, 1]) * side + cell[:, 2]) * (int(label.max()) + 1) + label
+    _, index = np.unique(key, return_inverse=True)
     index = index.reshape(-1)
     count = np.bincount(index)
     merged = np.column_stack([np.bincount(index, weights=vertices[:, k]) / count for k in range(3)])
     tri = index[faces]
-    tri = tri[(tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])]
+    origin = np.flatnonzero(
+        (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 0] != tri[:, 2])
+    )
+    tri = tri[origin]
     ordered = np.sort(tri, axis=1)
     n = len(merged)
     _, first = np.unique((ordered[:, 0] * n + ordered[:, 1]) * n + ordered[:, 2], return_index=True)
-    tri = tri[np.sort(first)]
+    first = np.sort(first)
+    tri, origin = tri[first], origin[first]
     used = np.unique(tri)
     remap = np.full(len(merged), -1, dtype=np.int64)
     remap[used] = np.arange(len(used))
-    return merged[used], remap[tri]
+    return merged[used], remap[tri], origin
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -128,12 +159,17 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def creased(
-    vertices: np.ndarray, faces: np.ndarray, crease: float = CREASE_ANGLE
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    crease: float = CREASE_ANGLE,
+    groups: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Vertices, faces and normals where edges sharper than ``crease`` [rad] stay sharp.
 
     A face corner takes its vertex's smooth normal (:func:`vertex_normals`) when that is within
-    ``crease`` of the face's own normal, else the face normal on a vertex of its own.
+    ``crease`` of the face's own normal, else the face normal on a vertex of its own. With
+    ``groups`` (an integer per face, shape (M,)), faces of different groups share no vertex (a
+    vertex has one colour).
     """
     smooth = vertex_normals(vertices, faces)
     a, b, c = (vertices[faces[:, k]] for k in range(3))
@@ -142,8 +178,14 @@ def creased(
     sharp = np.einsum("fkj,fj->fk", smooth[faces], flat) < math.cos(crease)
     corner_ids = len(vertices) + np.arange(faces.size).reshape(faces.shape)
     keys = np.where(sharp, corner_ids, faces)
+    span = len(vertices) + faces.size  # every key is below it
+    if groups is not None:  # a corner's key is its own; a shared vertex's splits by group
+        keys = np.where(
+            sharp, keys, keys + span * (1 + np.asarray(groups, dtype=np.int64)[:, None])
+        )
     used, new_faces = np.unique(keys, return_inverse=True)
     new_faces = new_faces.reshape(faces.shape)
+    used = used % span
     is_corner = used >= len(vertices)
     corner = np.clip(used - len(vertices), 0, faces.size - 1)
     source = np.where(is_corner, faces.reshape(-1)[corner], used)
@@ -168,7 +210,18 @@ def display_mesh(obj: pin.GeometryObject, budget: int = DISPLAY_TRIANGLES) -> Di
     arrays = mesh_arrays(geometry)
     if arrays is None:
         return None
-    vertices, faces = cluster(*arrays, budget)
-    mesh = DisplayMesh(*creased(vertices, faces))
+    coloured = None
+    if str(obj.meshPath).lower().endswith(".dae"):
+        coloured = triangle_colours(obj.meshPath, obj.meshScale, *arrays)
+    if coloured is None:
+        mesh = DisplayMesh(*creased(*cluster(*arrays, budget)[:2]))
+    else:
+        palette, groups = coloured
+        vertices, faces, origin = cluster(*arrays, budget, groups)
+        group = groups[origin]
+        vertices, faces, normals = creased(vertices, faces, groups=group)
+        per_vertex = np.ones((len(vertices), 3))
+        per_vertex[faces] = palette[group][:, None, :]  # the corners of a face share its colour
+        mesh = DisplayMesh(vertices, faces, normals, per_vertex)
     _CACHE[key] = mesh
     return mesh

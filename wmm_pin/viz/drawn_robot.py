@@ -80,7 +80,9 @@ class DrawnRobot:
                 command = dict(loaded["lowered"], path=path)
                 matrix[:3, :3] *= np.asarray(obj.meshScale, dtype=float)
             else:
-                command = SetObject(lighter, mesh_material(obj)).lower()
+                command = SetObject(
+                    lighter, mesh_material(obj, lighter.colours is not None)
+                ).lower()
                 command["path"] = path
             vis.window.send(command)
             vis.window.send(set_transform_command(path, matrix))
@@ -155,12 +157,21 @@ def bounding_spheres(
     )
 
 
-def mesh_material(obj: pin.GeometryObject) -> mg.MeshPhongMaterial:
-    """The Phong material of a geometry object's colour (``meshColor``, alpha as opacity)."""
+def mesh_material(obj: pin.GeometryObject, vertex_colours: bool = False) -> mg.MeshPhongMaterial:
+    """The Phong material of a geometry object's colour (``meshColor``, alpha as opacity).
+
+    With ``vertex_colours`` the mesh's own colours are drawn (the material white, its opacity
+    kept).
+    """
     rgba = np.clip(np.asarray(obj.meshColor, dtype=float), 0.0, 1.0)
     colour = int(rgba[0] * 255) << 16 | int(rgba[1] * 255) << 8 | int(rgba[2] * 255)
     opacity = float(rgba[3])
-    return mg.MeshPhongMaterial(color=colour, opacity=opacity, transparent=opacity < 1.0)
+    return mg.MeshPhongMaterial(
+        color=0xFFFFFF if vertex_colours else colour,
+        opacity=opacity,
+        transparent=opacity < 1.0,
+        vertexColors=vertex_colours,
+    )
 
 
 def visual_geometry(robot: WMM, package_dirs: Sequence[str | Path]) -> pin.GeometryModel:

@@ -1,0 +1,295 @@
+"""The colour of each triangle of a COLLADA (``.dae``) mesh, for the lighter display copies.
+
+A maker's ``.dae`` colours its parts by material (a Panda link: white shells, dark grey rings,
+a red or black cap), and the browser draws a light mesh straight from the file with them. The
+clustered copies of :mod:`wmm_pin.viz.display_mesh` are made from the triangles coal loaded,
+which carry no colour, so they came out in one colour. This module reads each triangle of the
+file with its material's diffuse colour, places it as the file's node tree does, and gives each
+coal triangle the colour of the file triangle with the same centroid. Coal does not always keep
+a file's triangles (the UR5's shoulder: 135 of its 13,488 join corners of other triangles), so
+a triangle without a twin takes a colour that all three of its corners have in the file, or
+its nearest file triangle's. The placement is checked: when fewer than half of coal's triangles
+have a twin (a unit or an axis convention this reader does not apply), no colours are given,
+and the copy keeps the one colour of the URDF.
+
+Only what the colours need is read: ``<triangles>``, ``<polylist>`` and ``<polygons>`` (cut into
+fans), node ``<matrix>``, ``<translate>``, ``<rotate>`` and ``<scale>``, and the materials'
+``<diffuse><color>`` (a textured diffuse reads as white). The file is one the mesh checks of
+:mod:`wmm_pin.meshes` let through, and coal has already read it; anything this reader does not
+understand, or finds inconsistent, gives ``None``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+#: Most triangles read from one file (the heaviest makers' meshes have about 10^5).
+MAX_TRIANGLES = 2_000_000
+#: How far a coal triangle's centroid may lie from its file triangle's, as a share of the
+#: mesh's extent (both are the same floats in float32 and float64).
+MATCH_TOLERANCE = 1e-5
+#: Share of coal's triangles that must have a twin in the file (same centroid) for the file to
+#: count as placed as coal placed it.
+MIN_TWINS = 0.5
+#: Largest polygon whose every corner triple is a candidate triangle (56 for an octagon).
+MAX_CORNERS = 8
+
+
+def triangle_colours(path: str | Path, scale: np.ndarray, vertices: np.ndarray,
+                     faces: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:  # fmt: skip
+    """The colour of each of coal's triangles of the mesh file ``path``, or ``None``.
+
+    Args:
+        path: The ``.dae`` file.
+        scale: The URDF's mesh scale, shape (3,).
+        vertices: Coal's vertices of the mesh, scale applied, shape (N, 3) [m].
+        faces: Coal's triangles, shape (M, 3).
+
+    Returns:
+        The file's colours (P, 3), RGB in [0, 1], and the index of each triangle's in them (M,);
+        ``None`` when the file cannot be read or coal placed it otherwise.
+    """
+    read = file_triangles(path)
+    if read is None or len(faces) == 0:
+        return None
+    corners, code, palette = read
+    corners = corners * np.asarray(scale, dtype=float)
+    extent = float(np.max(np.ptp(vertices, axis=0))) if len(vertices) else 0.0
+    tolerance = MATCH_TOLERANCE * max(extent, 1e-9)
+    distance, index = cKDTree(corners.mean(axis=1)).query(vertices[faces].mean(axis=1))
+    twins = distance <= tolerance
+    if twins.mean() < MIN_TWINS:
+        return None  # placed otherwise than coal placed them
+    found = code[index]
+    odd = np.flatnonzero(~twins)
+    if len(odd) and len(palette) <= 62:
+        # the colours each corner of an odd triangle has in the file, as bits
+        bits = np.left_shift(np.int64(1), code)
+        points = cKDTree(corners.reshape(-1, 3))
+        near = points.query_ball_point(vertices[faces[odd]].reshape(-1, 3), tolerance)
+        masks = np.array(
+            [np.bitwise_or.reduce(bits[np.asarray(n, dtype=np.int64) // 3]) for n in near]
+        )
+        shared = np.bitwise_and.reduce(masks.reshape(-1, 3), axis=1)
+        hit = shared > 0
+        lowest = np.log2((shared & -shared)[hit]).astype(np.int64)  # a colour all three have
+        found[odd[hit]] = lowest
+    return palette, found
+
+
+def file_triangles(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Every triangle of the file's scene, placed, and its colour.
+
+    Returns:
+        Corners (K, 3, 3), each triangle's index in the colours (K,), the colours (P, 3).
+    """
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError, ValueError):
+        return None
+    ns = root.tag[: root.tag.index("}") + 1] if root.tag.startswith("{") else ""
+    try:
+        return _Reader(root, ns).scene()
+    except (ValueError, KeyError, IndexError, TypeError):
+        return None
+
+
+class _Reader:
+    """One parsed file: its materials, geometries and scene (see the module docstring)."""
+
+    def __init__(self, root: ET.Element, ns: str) -> None:
+        self.root, self.ns = root, ns
+        self.ids = {e.get("id"): e for e in root.iter() if e.get("id")}
+        self.corners: list[np.ndarray] = []
+        self.codes: list[np.ndarray] = []
+        self.palette: dict[tuple[float, ...], int] = {}
+        self.count = 0
+
+    def tag(self, name: str) -> str:
+        return self.ns + name
+
+    def scene(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        scenes = self.root.find(f"{self.tag('library_visual_scenes')}")
+        if scenes is None:
+            return None
+        chosen = self.root.find(f"{self.tag('scene')}/{self.tag('instance_visual_scene')}")
+        scene = self.ids.get(_local_url(chosen.get("url"))) if chosen is not None else None
+        if scene is None:
+            scene = scenes.find(self.tag("visual_scene"))
+        if scene is None:
+            return None
+        for node in scene.findall(self.tag("node")):
+            self.node(node, np.eye(4), depth=0)
+        if not self.corners:
+            return None
+        palette = np.array(list(self.palette), dtype=float).reshape(-1, 3)
+        return np.concatenate(self.corners), np.concatenate(self.codes), palette
+
+    def node(self, node: ET.Element, parent: np.ndarray, depth: int) -> None:
+        if depth > 64:
+            raise ValueError("nodes nested too deep")
+        matrix = parent @ self.transform(node)
+        for instance in node.findall(self.tag("instance_geometry")):
+            geometry = self.ids[_local_url(instance.get("url"))]
+            bound = {
+                m.get("symbol"): _local_url(m.get("target"))
+                for m in instance.iter(self.tag("instance_material"))
+            }
+            for symbol, corners in self.primitives(geometry):
+                placed = corners @ matrix[:3, :3].T + matrix[:3, 3]
+                self.corners.append(placed)
+                colour = tuple(self.material_colour(bound.get(symbol, symbol)).tolist())
+                code = self.palette.setdefault(colour, len(self.palette))
+                self.codes.append(np.full(len(placed), code, dtype=np.int64))
+        for child in node.findall(self.tag("node")):
+            self.node(child, matrix, depth + 1)
+
+    def transform(self, node: ET.Element) -> np.ndarray:
+        """The node's own transform: its transform elements multiplied in order."""
+        matrix = np.eye(4)
+        for element in node:
+            name = element.tag[len(self.ns) :]
+            if name not in ("matrix", "translate", "rotate", "scale"):
+                continue
+            values = _floats(element.text)
+            local = np.eye(4)
+            if name == "matrix":
+                local = values.reshape(4, 4)
+            elif name == "translate":
+                local[:3, 3] = values.reshape(3)
+            elif name == "scale":
+                local[:3, :3] = np.diag(values.reshape(3))
+            else:
+                local[:3, :3] = _rotation(values.reshape(4))
+            matrix = matrix @ local
+        if not np.all(np.isfinite(matrix)):
+            raise ValueError("a non-finite transform")
+        return matrix
+
+    def primitives(self, geometry: ET.Element) -> list[tuple[str | None, np.ndarray]]:
+        """(material symbol, corners (K, 3, 3)) of each primitive of a ``<geometry>``."""
+        mesh = geometry.find(self.tag("mesh"))
+        if mesh is None:
+            return []
+        found = []
+        for primitive in mesh:
+            kind = primitive.tag[len(self.ns) :]
+            if kind not in ("triangles", "polylist", "polygons"):
+                continue
+            positions, offset, stride = self.vertex_input(primitive)
+            if kind == "polygons":
+                rings = [_ints(p.text)[offset::stride] for p in primitive.findall(self.tag("p"))]
+                indices = np.concatenate(rings) if rings else np.zeros(0, dtype=np.int64)
+                counts = np.array([len(r) for r in rings], dtype=np.int64)
+            else:
+                indices = _ints(primitive.findtext(self.tag("p")))[offset::stride]
+                counts = (
+                    _ints(primitive.findtext(self.tag("vcount")))
+                    if kind == "polylist"
+                    else np.full(len(indices) // 3, 3)
+                )
+            triangles = _fans(indices, counts)
+            self.count += len(triangles)
+            if self.count > MAX_TRIANGLES:
+                raise ValueError("too many triangles")
+            found.append((primitive.get("material"), positions[triangles]))
+        return found
+
+    def vertex_input(self, primitive: ET.Element) -> tuple[np.ndarray, int, int]:
+        """The positions a primitive indexes, its VERTEX input's offset and its index stride."""
+        inputs = primitive.findall(self.tag("input"))
+        stride = 1 + max(int(i.get("offset", "0")) for i in inputs)
+        vertex = next(i for i in inputs if i.get("semantic") == "VERTEX")
+        vertices = self.ids[_local_url(vertex.get("source"))]
+        position = next(
+            i for i in vertices.findall(self.tag("input")) if i.get("semantic") == "POSITION"
+        )
+        source = self.ids[_local_url(position.get("source"))]
+        values = _floats(source.findtext(self.tag("float_array")))
+        accessor = source.find(f"{self.tag('technique_common')}/{self.tag('accessor')}")
+        step = int(accessor.get("stride", "3")) if accessor is not None else 3
+        if step < 3 or len(values) % step:
+            raise ValueError("positions of another stride")
+        positions = values.reshape(-1, step)[:, :3]
+        return positions, int(vertex.get("offset", "0")), stride
+
+    def material_colour(self, material_id: str | None) -> np.ndarray:
+        """The diffuse RGB of a material (white when it has none, or a texture)."""
+        white = np.ones(3)
+        material = self.ids.get(material_id)
+        if material is None:
+            return white
+        effect_ref = material.find(self.tag("instance_effect"))
+        effect = self.ids.get(_local_url(effect_ref.get("url"))) if effect_ref is not None else None
+        if effect is None:
+            return white
+        colour = effect.find(f".//{self.tag('diffuse')}/{self.tag('color')}")
+        if colour is None:
+            return white
+        rgba = _floats(colour.text)
+        if len(rgba) < 3:
+            return white
+        return np.clip(rgba[:3], 0.0, 1.0)
+
+
+def _local_url(url: str | None) -> str | None:
+    """The id a ``#id`` reference names (other references name nothing here)."""
+    return url[1:] if url and url.startswith("#") else None
+
+
+def _floats(text: str | None) -> np.ndarray:
+    values = np.array((text or "").split(), dtype=float)
+    if not np.all(np.isfinite(values)):
+        raise ValueError("a non-finite number")
+    return values
+
+
+def _ints(text: str | None) -> np.ndarray:
+    values = np.array((text or "").split(), dtype=np.int64)
+    if np.any(values < 0):
+        raise ValueError("a negative index")
+    return values
+
+
+def _fans(indices: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Candidate triangles (K, 3) of polygons of ``counts`` corners each.
+
+    ``indices`` holds the polygons' corners one after the other. A triangle is itself; a
+    polygon of up to :data:`MAX_CORNERS` corners gives every triple of its corners, so the
+    triangles coal cut it into are among them whichever diagonals it chose; a larger one gives
+    its fan from the first corner only.
+    """
+    if int(counts.sum()) != len(indices):
+        raise ValueError("polygon sizes that do not add up to the indices")
+    starts = np.cumsum(counts) - counts
+    found = [np.zeros((0, 3), dtype=np.int64)]
+    for n in np.unique(counts):
+        first = starts[counts == n]
+        if n < 3:
+            continue
+        if n <= MAX_CORNERS:
+            triples = np.array(list(itertools.combinations(range(int(n)), 3)), dtype=np.int64)
+        else:
+            triples = np.column_stack(
+                [np.zeros(n - 2, np.int64), np.arange(1, n - 1), np.arange(2, n)]
+            )
+        found.append(indices[(first[:, None, None] + triples[None]).reshape(-1, 3)])
+    return np.concatenate(found)
+
+
+def _rotation(axis_angle: np.ndarray) -> np.ndarray:
+    """The rotation of a ``<rotate>`` element: an axis and an angle in degrees."""
+    axis, angle = axis_angle[:3], math.radians(float(axis_angle[3]))
+    norm = float(np.linalg.norm(axis))
+    if norm == 0.0:
+        return np.eye(3)
+    x, y, z = axis / norm
+    c, s = math.cos(angle), math.sin(angle)
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
