@@ -145,6 +145,7 @@ def test_a_file_placed_otherwise_than_coal_placed_it_gives_no_colours(tmp_path):
         lambda t: t.replace("0.05 0.05 0.05", "nan 0.05 0.05"),
         lambda t: t.replace("<p>1 5 7 3", "<p>1 5 7 -3"),
         lambda t: t.replace("<p>1 5 7 3", "<p>1 5 7 99"),  # no such vertex
+        lambda t: t.replace("<p>1 5 7 3", "<p>1 5 7 99999999999999999999"),
         lambda t: t.replace("<vcount>4 4</vcount>", "<vcount>4 40</vcount>"),
         lambda t: t.replace('stride="3"><param name="X"', 'stride="2"><param name="X"'),
         lambda t: t.replace("<rotate>1 0 0 0</rotate>", "<matrix>1 0 0</matrix>"),
@@ -221,3 +222,22 @@ def test_triangles_coal_reads_otherwise_take_a_colour_their_corners_share():
         near = points.query_ball_point(vertices[face], tolerance)
         shared = set.intersection(*({int(code[i // 3]) for i in n} for n in near))
         assert colour in shared
+
+
+def test_a_file_of_too_many_candidate_triangles_is_refused_before_they_are_made(tmp_path):
+    """300 000 octagons (a 5 MB file) are 16.8 million corner triples: 1.2 GB of corners, made
+    in full before the count was checked."""
+    import tracemalloc
+
+    counts = "<vcount>" + "8 " * 300_000 + "</vcount>"
+    corners = "<p>" + "0 1 2 3 4 5 6 7 " * 300_000 + "</p>"
+    text = box_dae().replace("<vcount>4 4</vcount>", counts)
+    path = tmp_path / "octagons.dae"
+    path.write_text(text.replace("<p>1 5 7 3 0 2 6 4</p>", corners))
+    tracemalloc.start()
+    try:
+        assert file_triangles(path) is None
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 200e6  # the parsed text and its indices, no triangle

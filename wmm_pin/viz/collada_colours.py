@@ -96,7 +96,7 @@ def file_triangles(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray
     ns = root.tag[: root.tag.index("}") + 1] if root.tag.startswith("{") else ""
     try:
         return _Reader(root, ns).scene()
-    except (ValueError, KeyError, IndexError, TypeError):
+    except (ValueError, KeyError, IndexError, TypeError, OverflowError):
         return None
 
 
@@ -194,10 +194,8 @@ class _Reader:
                     if kind == "polylist"
                     else np.full(len(indices) // 3, 3)
                 )
-            triangles = _fans(indices, counts)
+            triangles = _fans(indices, counts, MAX_TRIANGLES - self.count)
             self.count += len(triangles)
-            if self.count > MAX_TRIANGLES:
-                raise ValueError("too many triangles")
             found.append((primitive.get("material"), positions[triangles]))
         return found
 
@@ -257,13 +255,14 @@ def _ints(text: str | None) -> np.ndarray:
     return values
 
 
-def _fans(indices: np.ndarray, counts: np.ndarray) -> np.ndarray:
+def _fans(indices: np.ndarray, counts: np.ndarray, room: int) -> np.ndarray:
     """Candidate triangles (K, 3) of polygons of ``counts`` corners each.
 
     ``indices`` holds the polygons' corners one after the other. A triangle is itself; a
     polygon of up to :data:`MAX_CORNERS` corners gives every triple of its corners, so the
     triangles coal cut it into are among them whichever diagonals it chose; a larger one gives
-    its fan from the first corner only.
+    its fan from the first corner only. More than ``room`` candidates is a ``ValueError``,
+    raised before they are made.
     """
     if int(counts.sum()) != len(indices):
         raise ValueError("polygon sizes that do not add up to the indices")
@@ -273,6 +272,10 @@ def _fans(indices: np.ndarray, counts: np.ndarray) -> np.ndarray:
         first = starts[counts == n]
         if n < 3:
             continue
+        each = math.comb(int(n), 3) if n <= MAX_CORNERS else int(n) - 2
+        room -= each * len(first)
+        if room < 0:
+            raise ValueError("too many triangles")
         if n <= MAX_CORNERS:
             triples = np.array(list(itertools.combinations(range(int(n)), 3)), dtype=np.int64)
         else:
