@@ -225,12 +225,12 @@ def test_triangles_coal_reads_otherwise_take_a_colour_their_corners_share():
 
 
 def test_a_file_of_too_many_candidate_triangles_is_refused_before_they_are_made(tmp_path):
-    """300 000 octagons (a 5 MB file) are 16.8 million corner triples: 1.2 GB of corners, made
-    in full before the count was checked."""
+    """100 000 octagons (a 1.7 MB file) are 5.6 million corner triples, past the 2 million
+    allowed: 280 MB of corners were made before the count was checked (838 MB for 300 000)."""
     import tracemalloc
 
-    counts = "<vcount>" + "8 " * 300_000 + "</vcount>"
-    corners = "<p>" + "0 1 2 3 4 5 6 7 " * 300_000 + "</p>"
+    counts = "<vcount>" + "8 " * 100_000 + "</vcount>"
+    corners = "<p>" + "0 1 2 3 4 5 6 7 " * 100_000 + "</p>"
     text = box_dae().replace("<vcount>4 4</vcount>", counts)
     path = tmp_path / "octagons.dae"
     path.write_text(text.replace("<p>1 5 7 3 0 2 6 4</p>", corners))
@@ -240,4 +240,4 @@ def test_a_file_of_too_many_candidate_triangles_is_refused_before_they_are_made(
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
-    assert peak < 200e6  # the parsed text and its indices, no triangle
+    assert peak < 100e6  # the parsed text and its indices (15 MB), no triangle
