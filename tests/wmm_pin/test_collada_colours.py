@@ -13,7 +13,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from wmm_pin import WMM
-from wmm_pin.viz.collada_colours import file_triangles, triangle_colours
+from wmm_pin.viz.collada_colours import coloured_mesh, file_triangles
 from wmm_pin.viz.display_mesh import DISPLAY_TRIANGLES, display_mesh, mesh_arrays
 from wmm_pin.viz.drawn_robot import mesh_material, visual_geometry
 
@@ -113,8 +113,9 @@ def test_each_of_coals_triangles_gets_its_faces_colour(tmp_path, kind, transform
     vertices, faces = coal_mesh(path, scale)
     assert len(vertices) == 16
     assert len(faces) == 12
-    palette, code = triangle_colours(path, np.array(scale, dtype=float), vertices, faces)
-    colours = palette[code]
+    mesh = coloured_mesh(path, np.array(scale, dtype=float), vertices, faces)
+    assert mesh.vertices is vertices and mesh.faces is faces  # coal's, every triangle a twin
+    colours = mesh.palette[mesh.groups]
     a, b, c = (vertices[faces[:, k]] for k in range(3))
     normal = np.cross(b - a, c - a)
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
@@ -132,10 +133,10 @@ def test_a_file_placed_otherwise_than_coal_placed_it_gives_no_colours(tmp_path):
     path = tmp_path / "box.dae"
     path.write_text(box_dae())
     vertices, faces = coal_mesh(path, (2, 1, 1))
-    assert triangle_colours(path, np.array([1.0, 1.0, 1.0]), vertices, faces) is None
-    assert triangle_colours(path, np.array([2.0, 1.0, 1.0]), vertices, faces) is not None
+    assert coloured_mesh(path, np.array([1.0, 1.0, 1.0]), vertices, faces) is None
+    assert coloured_mesh(path, np.array([2.0, 1.0, 1.0]), vertices, faces) is not None
     moved = vertices + np.array([0.03, 0.0, 0.0])
-    assert triangle_colours(path, np.array([2.0, 1.0, 1.0]), moved, faces) is None
+    assert coloured_mesh(path, np.array([2.0, 1.0, 1.0]), moved, faces) is None
 
 
 @pytest.mark.parametrize(
@@ -160,12 +161,12 @@ def test_a_broken_file_gives_no_colours_and_no_error(tmp_path, change):
     path.write_text(change(box_dae()))
     vertices = np.array(CORNERS, dtype=float)
     faces = np.array([[0, 1, 3]])
-    assert triangle_colours(path, np.ones(3), vertices, faces) is None
+    assert coloured_mesh(path, np.ones(3), vertices, faces) is None
 
 
 def _material_areas(path, scale) -> dict[tuple, float]:
     """Each colour's share of the file's area, summed from the file alone."""
-    corners, code, palette = file_triangles(path)
+    corners, code, palette, _ = file_triangles(path)
     corners = corners * scale
     area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0],
                                          corners[:, 2] - corners[:, 0]), axis=1)  # fmt: skip
@@ -201,27 +202,27 @@ def test_a_makers_mesh_keeps_its_colours_shares_on_the_lighter_copy(link):
     assert mesh_material(obj, True).lower({})["vertexColors"]
 
 
-def test_triangles_coal_reads_otherwise_take_a_colour_their_corners_share():
-    """Coal's mesh of the UR5's shoulder: the second primitive of its first geometry (136
-    triangles) comes out on other corners (135 triangles of coal's have no twin in the file).
-    Each twin takes its twin's colour; each other triangle a colour its three corners have."""
+@pytest.mark.parametrize("link", ["shoulder_link_0", "wrist_1_link_0"])
+def test_where_coal_misreads_a_mesh_the_copy_is_made_of_the_files_triangles(link):
+    """Coal 3.0.3's mesh of the UR5's shoulder and wrists: the second primitive of a geometry
+    indexes the first one's vertices (135 and 2,919 triangles of coal's have no twin in the
+    file). The copy is made of the file's triangles, each with its own material's colour."""
     geometry = visual_geometry(WMM.mount("ur5"), [])
-    obj = next(o for o in geometry.geometryObjects if o.name == "shoulder_link_0")
+    obj = next(o for o in geometry.geometryObjects if o.name == link)
     vertices, faces = mesh_arrays(obj.geometry)
-    corners, code, palette = file_triangles(obj.meshPath)
+    corners, code, palette, only_triangles = file_triangles(obj.meshPath)
+    assert only_triangles
     corners = corners * np.asarray(obj.meshScale, dtype=float)
-    found_palette, found = triangle_colours(obj.meshPath, obj.meshScale, vertices, faces)
-    np.testing.assert_array_equal(found_palette, palette)
     tolerance = 1e-6  # [m]: float32 round-off of a 0.1 m part is below 1e-8
-    distance, twin = cKDTree(corners.mean(axis=1)).query(vertices[faces].mean(axis=1))
-    has_twin = distance < tolerance
-    assert 100 < (~has_twin).sum() < 0.02 * len(faces)
-    np.testing.assert_array_equal(found[has_twin], code[twin[has_twin]])
-    points = cKDTree(corners.reshape(-1, 3))
-    for face, colour in zip(faces[~has_twin], found[~has_twin], strict=True):
-        near = points.query_ball_point(vertices[face], tolerance)
-        shared = set.intersection(*({int(code[i // 3]) for i in n} for n in near))
-        assert colour in shared
+    distance, _ = cKDTree(corners.mean(axis=1)).query(vertices[faces].mean(axis=1))
+    assert 100 < (distance > tolerance).sum() < 0.25 * len(faces)  # coal's misread triangles
+    mesh = coloured_mesh(obj.meshPath, obj.meshScale, vertices, faces)
+    assert len(mesh.faces) == len(corners)
+    np.testing.assert_allclose(mesh.vertices[mesh.faces], corners, atol=1e-12)
+    np.testing.assert_array_equal(mesh.groups, code)
+    np.testing.assert_array_equal(mesh.palette, palette)
+    copy = display_mesh(obj)
+    assert copy is not None and copy.colours is not None and len(copy.faces) <= DISPLAY_TRIANGLES
 
 
 def test_a_file_of_too_many_candidate_triangles_is_refused_before_they_are_made(tmp_path):

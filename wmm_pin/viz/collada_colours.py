@@ -1,16 +1,20 @@
-"""The colour of each triangle of a COLLADA (``.dae``) mesh, for the lighter display copies.
+"""A COLLADA (``.dae``) mesh with the colour of each triangle, for the lighter display copies.
 
 A maker's ``.dae`` colours its parts by material (a Panda link: white shells, dark grey rings,
 a red or black cap), and the browser draws a light mesh straight from the file with them. The
 clustered copies of :mod:`wmm_pin.viz.display_mesh` are made from the triangles coal loaded,
 which carry no colour, so they came out in one colour. This module reads each triangle of the
 file with its material's diffuse colour, places it as the file's node tree does, and gives each
-coal triangle the colour of the file triangle with the same centroid. Coal does not always keep
-a file's triangles (the UR5's shoulder: 135 of its 13,488 join corners of other triangles), so
-a triangle without a twin takes a colour that all three of its corners have in the file, or
-its nearest file triangle's. The placement is checked: when fewer than half of coal's triangles
-have a twin (a unit or an axis convention this reader does not apply), no colours are given,
-and the copy keeps the one colour of the URDF.
+of coal's triangles the colour of the file triangle with the same centroid.
+
+Coal 3.0.3 misreads a geometry of several primitives: the triangles of the second and later
+index the first one's vertices (the UR5's wrists: 2,919 of 14,072 triangles cut across the
+part; the shoulder: 135 of 13,488). When some of coal's triangles have no twin in the file,
+every vertex of coal's is a corner of the file's, and the file holds triangles only, the copy
+is made from the file's own triangles instead. Otherwise a triangle without a twin takes its
+nearest file triangle's colour. The placement is checked: when fewer than half of coal's
+triangles have a twin (a unit or an axis convention this reader does not apply), nothing is
+given, and the copy is coal's mesh in the one colour of the URDF.
 
 Only what the colours need is read: ``<triangles>``, ``<polylist>`` and ``<polygons>`` (cut into
 fans), node ``<matrix>``, ``<translate>``, ``<rotate>`` and ``<scale>``, and the materials'
@@ -25,6 +29,7 @@ import itertools
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -41,9 +46,25 @@ MIN_TWINS = 0.5
 MAX_CORNERS = 8
 
 
-def triangle_colours(path: str | Path, scale: np.ndarray, vertices: np.ndarray,
-                     faces: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:  # fmt: skip
-    """The colour of each of coal's triangles of the mesh file ``path``, or ``None``.
+class ColouredMesh(NamedTuple):
+    """A triangle mesh with a colour per triangle.
+
+    Attributes:
+        vertices: Shape (N, 3) [m].
+        faces: Shape (M, 3), indices into ``vertices``.
+        groups: Each triangle's index into ``palette``, shape (M,).
+        palette: RGB colours in [0, 1], shape (P, 3).
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    groups: np.ndarray
+    palette: np.ndarray
+
+
+def coloured_mesh(path: str | Path, scale: np.ndarray, vertices: np.ndarray,
+                  faces: np.ndarray) -> ColouredMesh | None:  # fmt: skip
+    """Coal's mesh of the file ``path`` with its triangles' colours (or the file's triangles).
 
     Args:
         path: The ``.dae`` file.
@@ -52,13 +73,13 @@ def triangle_colours(path: str | Path, scale: np.ndarray, vertices: np.ndarray,
         faces: Coal's triangles, shape (M, 3).
 
     Returns:
-        The file's colours (P, 3), RGB in [0, 1], and the index of each triangle's in them (M,);
-        ``None`` when the file cannot be read or coal placed it otherwise.
+        Coal's vertices and faces with their colours, or the file's when coal misread some (see
+        the module docstring); ``None`` when the file cannot be read or coal placed it otherwise.
     """
     read = file_triangles(path)
     if read is None or len(faces) == 0:
         return None
-    corners, code, palette = read
+    corners, code, palette, only_triangles = read
     corners = corners * np.asarray(scale, dtype=float)
     extent = float(np.max(np.ptp(vertices, axis=0))) if len(vertices) else 0.0
     tolerance = MATCH_TOLERANCE * max(extent, 1e-9)
@@ -66,28 +87,23 @@ def triangle_colours(path: str | Path, scale: np.ndarray, vertices: np.ndarray,
     twins = distance <= tolerance
     if twins.mean() < MIN_TWINS:
         return None  # placed otherwise than coal placed them
-    found = code[index]
-    odd = np.flatnonzero(~twins)
-    if len(odd) and len(palette) <= 62:
-        # the colours each corner of an odd triangle has in the file, as bits
-        bits = np.left_shift(np.int64(1), code)
-        points = cKDTree(corners.reshape(-1, 3))
-        near = points.query_ball_point(vertices[faces[odd]].reshape(-1, 3), tolerance)
-        masks = np.array(
-            [np.bitwise_or.reduce(bits[np.asarray(n, dtype=np.int64) // 3]) for n in near]
-        )
-        shared = np.bitwise_and.reduce(masks.reshape(-1, 3), axis=1)
-        hit = shared > 0
-        lowest = np.log2((shared & -shared)[hit]).astype(np.int64)  # a colour all three have
-        found[odd[hit]] = lowest
-    return palette, found
+    if not twins.all() and only_triangles:
+        on_corners = cKDTree(corners.reshape(-1, 3)).query(vertices)[0] <= tolerance
+        if on_corners.all():  # the file holds all of coal's mesh: draw the file's triangles
+            own, welded = np.unique(corners.reshape(-1, 3), axis=0, return_inverse=True)
+            return ColouredMesh(own, welded.reshape(-1, 3), code, palette)
+    return ColouredMesh(vertices, faces, code[index], palette)
 
 
-def file_triangles(path: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def file_triangles(
+    path: str | Path,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool] | None:
     """Every triangle of the file's scene, placed, and its colour.
 
     Returns:
-        Corners (K, 3, 3), each triangle's index in the colours (K,), the colours (P, 3).
+        Corners (K, 3, 3), each triangle's index in the colours (K,), the colours (P, 3), and
+        whether the file held triangles only (a larger polygon gives every triple of its
+        corners, a candidate for how coal cut it, not a mesh to draw).
     """
     try:
         root = ET.parse(path).getroot()
@@ -110,11 +126,12 @@ class _Reader:
         self.codes: list[np.ndarray] = []
         self.palette: dict[tuple[float, ...], int] = {}
         self.count = 0
+        self.only_triangles = True
 
     def tag(self, name: str) -> str:
         return self.ns + name
 
-    def scene(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    def scene(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool] | None:
         scenes = self.root.find(f"{self.tag('library_visual_scenes')}")
         if scenes is None:
             return None
@@ -129,7 +146,8 @@ class _Reader:
         if not self.corners:
             return None
         palette = np.array(list(self.palette), dtype=float).reshape(-1, 3)
-        return np.concatenate(self.corners), np.concatenate(self.codes), palette
+        corners, codes = np.concatenate(self.corners), np.concatenate(self.codes)
+        return corners, codes, palette, self.only_triangles
 
     def node(self, node: ET.Element, parent: np.ndarray, depth: int) -> None:
         if depth > 64:
@@ -194,6 +212,7 @@ class _Reader:
                     if kind == "polylist"
                     else np.full(len(indices) // 3, 3)
                 )
+            self.only_triangles &= bool(np.all(counts == 3))
             triangles = _fans(indices, counts, MAX_TRIANGLES - self.count)
             self.count += len(triangles)
             found.append((primitive.get("material"), positions[triangles]))

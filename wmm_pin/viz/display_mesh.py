@@ -6,8 +6,9 @@ a browser drawing three such robots in software stalls. :func:`display_mesh` kee
 merged into their mean, triangles that collapse dropped), the grid coarsened until the budget
 holds. Kinematics and collision never see these copies: they come from the geometry Pinocchio
 already loaded (the mesh file named by the URDF, read once), mesh scale included. A ``.dae``'s
-colours are kept: each triangle kept has the colour of its material in the file
-(:mod:`wmm_pin.viz.collada_colours`), drawn as vertex colours.
+colours are kept: each triangle kept has the colour of its material in the file, drawn as
+vertex colours (:mod:`wmm_pin.viz.collada_colours`, which also gives the file's own triangles
+where coal misread some).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 
-from wmm_pin.viz.collada_colours import triangle_colours
+from wmm_pin.viz.collada_colours import coloured_mesh
 
 #: Largest number of triangles a mesh is drawn with; heavier meshes are clustered down.
 DISPLAY_TRIANGLES = 2000
@@ -212,12 +213,12 @@ def display_mesh(obj: pin.GeometryObject, budget: int = DISPLAY_TRIANGLES) -> Di
         return None
     coloured = None
     if str(obj.meshPath).lower().endswith(".dae"):
-        coloured = triangle_colours(obj.meshPath, obj.meshScale, *arrays)
+        coloured = coloured_mesh(obj.meshPath, obj.meshScale, *arrays)
     if coloured is None:
         mesh = DisplayMesh(*creased(*cluster(*arrays, budget)[:2]))
     else:
-        palette, groups = coloured
-        vertices, faces, origin = cluster(*arrays, budget, groups)
+        groups, palette = coloured.groups, coloured.palette
+        vertices, faces, origin = cluster(coloured.vertices, coloured.faces, budget, groups)
         group = groups[origin]
         vertices, faces, normals = creased(vertices, faces, groups=group)
         per_vertex = np.ones((len(vertices), 3))
