@@ -20,6 +20,7 @@ from wmm_pin.models import planar_model
 from wmm_pin.physics import support
 from wmm_pin.robot import WMM
 from wmm_pin.urdf_io import JointInfo, URDFInfo, read_urdf
+from wmm_pin.wheels import refuse_wheel_locks
 
 #: End-effector candidates listed by :func:`inspect_urdf`.
 MAX_EE_CANDIDATES = 8
@@ -78,6 +79,7 @@ def inspect_urdf(path: str | Path, **options: Any) -> str:
     if not missing:
         try:
             robot = WMM(info, **options)
+            refuse_wheel_locks(robot.wheels, options.get("locked"), "locked")
         except WmmError as exc:  # what detection could not foresee (Pinocchio's reduction)
             missing.append(Missing(None, exc))
         else:

@@ -226,3 +226,21 @@ def _shared_axle(
             f"diagonal pair?); {hint}"
         )
     return 0.5 * (a + b)
+
+
+def refuse_wheel_locks(
+    wheels: Sequence[Wheel], locked: Mapping[str, float] | None, key: str
+) -> None:
+    """Refuse a lock of one of ``wheels`` asked for by a user (``key``: the option, named).
+
+    The wheels are held in the drawing's model only, so such a lock would change nothing the
+    run computes. (:meth:`WMM.from_urdf` itself takes them: a written URDF is loaded back with
+    the robot's ``locked``, which lists the wheels.)
+
+    Raises:
+        InvalidParameter: Field ``KEY[NAME]``.
+    """
+    for wheel in wheels:
+        if wheel.joint in (locked or {}):
+            reason = "is a wheel joint: the base drives it"
+            raise InvalidParameter(f"{key}[{wheel.joint!r}]", reason)

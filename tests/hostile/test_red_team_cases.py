@@ -490,6 +490,10 @@ def test_view_refuses_a_locked_wheel_joint_as_the_runs_do(tmp_path, capsys):
     assert code == 2 and out == "" and not page.exists()
     one_error(err, "--lock['left_wheel_joint']: is a wheel joint: the base drives it")
     assert wmm(capsys, *args)[0] == 0 and page.exists()  # the same without the lock
+    # and wmm inspect (found by the review) says the robot is not usable so
+    code, out, _ = wmm(capsys, "inspect", "paper_wmm", "--lock", "left_wheel_joint=0.3")
+    assert "locked['left_wheel_joint']: is a wheel joint: the base drives it" in out
+    assert "status      not yet a usable WMM" in out
 
 
 # ----------------------------------------------------------------------------- physics (red team 2)

@@ -145,3 +145,47 @@ def test_a_physics_table_without_the_mujoco_plant_is_refused_not_ignored(tmp_pat
     assert "physics" not in plants["kinematic"] and plants["mujoco"]["physics"] == {"friction": 0.7}
     with pytest.raises(InvalidParameter, match="physics"):  # the plant not varied: the file's error
         sweep_from_tables({"experiment": tables, "grid": {"sim.dt": [0.001, 0.002]}})
+
+
+def test_a_plant_chosen_by_flag_or_sweep_applies_before_the_check(tmp_path, capsys):
+    """Found by the review: ``wmm track --config F --plant kinematic`` and ``wmm team`` refused
+    the file's [physics] (only ``wmm run`` dropped it); ``wmm run F --plant mujoco`` refused a
+    file of [physics] without a plant; a sweep across plants no longer found relative file names
+    (the base failed its check) and kept physics values among its kinematic runs' parameters."""
+    from wmm_pin.cli import main
+    from wmm_pin.experiments import load_experiment
+    from wmm_pin.experiments.sweep_file import load_sweep
+
+    track = tmp_path / "track.toml"
+    track.write_text('[sim]\nplant = "mujoco"\nduration = 0.05\n[physics]\nfriction = 0.7\n')
+    code = main(
+        [
+            "track",
+            "--config",
+            str(track),
+            "--plant",
+            "kinematic",
+            "--json",
+            str(tmp_path / "t.json"),
+        ]
+    )
+    assert code == 0 and "peak_wheel_torque_nm" not in (tmp_path / "t.json").read_text()
+    bare = tmp_path / "bare.toml"
+    bare.write_text('[scenario]\nname = "2"\n[physics]\nfriction = 0.7\n')
+    with pytest.raises(InvalidParameter, match="^physics: "):
+        load_experiment(bare)
+    exp = load_experiment(bare, plant="mujoco")
+    assert exp.get("sim.plant") == "mujoco" and physics_options(exp).friction == 0.7
+    assert load_experiment(bare, plant="kinematic").has_section("physics") is False
+    (tmp_path / "myrobot.urdf").write_text("<robot/>")
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(
+        '[experiment]\nkind = "track"\n[experiment.robot]\nurdf = "myrobot.urdf"\n'
+        "[experiment.physics]\nfriction = 0.7\n"
+        '[grid]\n"sim.plant" = ["kinematic", "mujoco"]\n"physics.friction" = [0.5, 0.9]\n'
+    )
+    runs = load_sweep(sweep).runs
+    assert {r.experiment["robot"]["urdf"] for r in runs} == {str(tmp_path / "myrobot.urdf")}
+    kinematic = [r for r in runs if r.experiment["sim"]["plant"] == "kinematic"]
+    assert len(kinematic) == 2 and all("physics.friction" not in r.params for r in kinematic)
+    assert all("physics" not in r.experiment for r in kinematic)

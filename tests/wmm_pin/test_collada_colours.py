@@ -166,7 +166,8 @@ def test_a_broken_file_gives_no_colours_and_no_error(tmp_path, change):
 
 def _material_areas(path, scale) -> dict[tuple, float]:
     """Each colour's share of the file's area, summed from the file alone."""
-    corners, code, palette, _ = file_triangles(path)
+    read = file_triangles(path)
+    corners, code, palette = read.triangles, read.groups, read.palette
     corners = corners * scale
     area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0],
                                          corners[:, 2] - corners[:, 0]), axis=1)  # fmt: skip
@@ -210,8 +211,9 @@ def test_where_coal_misreads_a_mesh_the_copy_is_made_of_the_files_triangles(link
     geometry = visual_geometry(WMM.mount("ur5"), [])
     obj = next(o for o in geometry.geometryObjects if o.name == link)
     vertices, faces = mesh_arrays(obj.geometry)
-    corners, code, palette, only_triangles = file_triangles(obj.meshPath)
-    assert only_triangles
+    read = file_triangles(obj.meshPath)
+    corners, code, palette = read.triangles, read.groups, read.palette
+    assert read.candidates is read.triangles or np.array_equal(read.candidates, read.triangles)
     corners = corners * np.asarray(obj.meshScale, dtype=float)
     tolerance = 1e-6  # [m]: float32 round-off of a 0.1 m part is below 1e-8
     distance, _ = cKDTree(corners.mean(axis=1)).query(vertices[faces].mean(axis=1))
@@ -242,3 +244,102 @@ def test_a_file_of_too_many_candidate_triangles_is_refused_before_they_are_made(
     finally:
         tracemalloc.stop()
     assert peak < 100e6  # the parsed text and its indices (15 MB), no triangle
+
+
+def test_a_mesh_coal_misread_in_most_places_is_drawn_from_the_file():
+    """The Go2's hip (example-robot-data): 57 % of coal's triangles have no twin in the file,
+    yet every vertex of coal's is a corner of the file's: the file's triangles are drawn."""
+    from example_robot_data import getModelPath
+
+    path = f"{getModelPath('go2_description/urdf/go2.urdf')}/go2_description/visuals/hip.dae"
+    vertices, faces = coal_mesh(path)
+    corners = file_triangles(path).triangles
+    distance, _ = cKDTree(corners.mean(axis=1)).query(vertices[faces].mean(axis=1))
+    assert (distance > 1e-6).mean() > 0.5
+    mesh = coloured_mesh(path, np.ones(3), vertices, faces)
+    assert len(mesh.faces) == len(corners) and len(mesh.palette) >= 2
+    np.testing.assert_allclose(mesh.vertices[mesh.faces], corners, atol=1e-12)
+
+
+def test_a_urdf_material_replaces_the_files_colours_as_on_the_light_meshes():
+    """Pinocchio's viewer draws a light ``.dae`` in the URDF's colour when the visual names a
+    material (``overrideMaterial``); a heavy one's copy does the same."""
+    geometry = visual_geometry(WMM.mount("panda"), [])
+    obj = next(o for o in geometry.geometryObjects if o.name == "panda_link6_0").copy()
+    assert display_mesh(obj).colours is not None
+    obj.overrideMaterial = True
+    obj.meshColor = np.array([1.0, 0.5, 0.0, 1.0])
+    assert display_mesh(obj).colours is None
+    assert mesh_material(obj).lower({})["color"] == 0xFF7F00
+
+
+def test_a_primitive_without_positions_is_skipped(tmp_path):
+    """A ``<triangles count="0">`` with a normal input only (coal loads the file): the reader
+    stopped on a bare ``StopIteration``, a traceback of ``wmm track --html``."""
+    empty = (
+        '<triangles count="0"><input semantic="NORMAL" source="#caps-n" offset="0"/></triangles>'
+    )
+    path = tmp_path / "box.dae"
+    path.write_text(box_dae().replace("</mesh></geometry>", empty + "</mesh></geometry>", 1))
+    vertices, faces = coal_mesh(path)
+    mesh = coloured_mesh(path, np.ones(3), vertices, faces)
+    red = normals_z(vertices, faces) > 0.99
+    np.testing.assert_allclose(mesh.palette[mesh.groups][red], np.tile(RED, (4, 1)))
+
+
+def test_parts_this_reader_does_not_read_leave_the_copy_in_one_colour(tmp_path):
+    """The caps as ``<tristrips>`` (coal reads them): the sides alone were read and the caps
+    took the sides' colour. A vertex of coal's that is no corner of the file's now gives none."""
+    strips = (
+        '<tristrips material="red-sym" count="2"><input semantic="VERTEX" source="#caps-v" '
+        'offset="0"/><p>1 5 3 7</p><p>0 2 4 6</p></tristrips>'
+    )
+    text = box_dae()
+    start = text.index('<polylist material="red-sym"')
+    end = text.index("</polylist>", start) + len("</polylist>")
+    path = tmp_path / "strips.dae"
+    path.write_text(text[:start] + strips + text[end:])
+    vertices, faces = coal_mesh(path)
+    assert len(faces) == 12  # coal has the caps
+    assert coloured_mesh(path, np.ones(3), vertices, faces) is None
+
+
+def test_an_accessor_offset_and_a_small_part_far_out_are_read(tmp_path):
+    """Positions that start 3 floats into their array, and a 1 mm box 0.3 m from its origin
+    (assimp's float32 round-off, 1.9e-8 m, was over the tolerance of 1e-8 m: no colours)."""
+    text = box_dae(transform="<translate>0.3 0 0</translate><scale>0.01 0.01 0.01</scale>")
+    text = text.replace('count="24">', 'count="27">9 9 9 ').replace(
+        'count="8" stride="3">', 'offset="3" count="8" stride="3">'
+    )
+    path = tmp_path / "offset.dae"
+    path.write_text(text)
+    vertices, faces = coal_mesh(path)
+    mesh = coloured_mesh(path, np.ones(3), vertices, faces)
+    red = normals_z(vertices, faces) > 0.99
+    np.testing.assert_allclose(mesh.palette[mesh.groups][red], np.tile(RED, (4, 1)))
+    np.testing.assert_allclose(mesh.palette[mesh.groups][~red], np.tile(GREY, (8, 1)))
+
+
+def test_clustering_by_colour_keeps_each_colours_vertices_on_its_side():
+    """A sphere red above z = 3 cm and grey below: clustered together, a cell across the line
+    merges vertices of both, and red corners reach 3.8 mm below the lowest red vertex;
+    clustered by colour, each corner is a mean of its own colour's vertices."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_camera import uv_sphere
+
+    from wmm_pin.viz.display_mesh import cluster
+
+    vertices, faces = uv_sphere(0.1, 100, 120)
+    groups = (vertices[faces].mean(axis=1)[:, 2] < 0.031).astype(np.int64)  # 0 red, 1 grey
+    lowest_red = vertices[faces[groups == 0]][..., 2].min()
+    highest_grey = vertices[faces[groups == 1]][..., 2].max()
+    together, kept, origin = cluster(vertices, faces, 1500)
+    assert together[kept[groups[origin] == 0]][..., 2].min() < lowest_red - 1e-3
+    apart, kept, origin = cluster(vertices, faces, 1500, groups)
+    assert len(kept) <= 1500
+    red = groups[origin] == 0
+    assert apart[kept[red]][..., 2].min() >= lowest_red - 1e-12
+    assert apart[kept[~red]][..., 2].max() <= highest_grey + 1e-12

@@ -21,10 +21,5 @@ def run_file(args: argparse.Namespace) -> int:
     """Read the experiment file and run it."""
     from wmm_pin.experiments import load_experiment
 
-    exp = load_experiment(args.experiment)
-    if args.plant is not None:
-        changes: dict[str, object] = {"sim.plant": args.plant}
-        if args.plant != "mujoco":  # the file's [physics] sets up a plant not run
-            changes.update((key, None) for key in exp.values if key.startswith("physics."))
-        exp = exp.updated(changes, {"sim.plant": "--plant"})
+    exp = load_experiment(args.experiment, plant=args.plant)
     return execute(exp, args, label_of(exp, args.experiment))

@@ -73,7 +73,7 @@ def experiment_from_args(args: argparse.Namespace):
     from wmm_pin.experiments import experiment_from_dict, load_experiment
 
     if args.config:
-        exp = load_experiment(args.config, "team")
+        exp = load_experiment(args.config, "team", plant=args.plant)
     else:
         exp = experiment_from_dict({}, "team")
     values, labels = flag_values(args, FLAGS + COLLISION_FLAGS)

@@ -76,7 +76,7 @@ def experiment_from_args(args: argparse.Namespace):
     from wmm_pin.experiments import experiment_from_dict, load_experiment
 
     if args.config:
-        exp = load_experiment(args.config, "track")
+        exp = load_experiment(args.config, "track", plant=args.plant)
     else:
         exp = experiment_from_dict({}, "track")
     values, labels = flag_values(args, FLAGS + COLLISION_FLAGS)

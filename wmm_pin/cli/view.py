@@ -59,8 +59,9 @@ def _robot(args: argparse.Namespace, log, path):
     """``--urdf`` with the robot flags, else the robot of the log's experiment or URDF."""
     from wmm_pin.arms import resolve_robot
     from wmm_pin.errors import InvalidParameter
-    from wmm_pin.experiments.robots import build_robot, refuse_wheel_locks
+    from wmm_pin.experiments.robots import build_robot
     from wmm_pin.robot import WMM
+    from wmm_pin.wheels import refuse_wheel_locks
 
     options = from_urdf_options(args)
     experiment = log.meta.get("experiment")
@@ -73,5 +74,5 @@ def _robot(args: argparse.Namespace, log, path):
     if not urdf:
         raise InvalidParameter("urdf", f"{path} does not name its robot's URDF; pass --urdf")
     robot = WMM.from_urdf(resolve_robot(urdf), **options)
-    refuse_wheel_locks(robot, options.get("locked"), "--lock")
+    refuse_wheel_locks(robot.wheels, options.get("locked"), "--lock")
     return robot

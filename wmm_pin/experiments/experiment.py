@@ -103,6 +103,9 @@ class Experiment:
     ) -> Experiment:
         """A new experiment with ``values`` set (``None`` unsets a key), checked again.
 
+        A ``sim.plant`` set to another plant than MuJoCo leaves the ``[physics]`` table out
+        (:func:`with_plant`).
+
         Args:
             values: New values by dotted key.
             labels: What to call a key in an error about it (a command-line flag).
@@ -112,6 +115,8 @@ class Experiment:
                 when it has one.
         """
         tables = self.tables()
+        if values.get("sim.plant") is not None:
+            tables = with_plant(tables, values["sim.plant"])
         for key, value in values.items():
             self.schema.key(key)
             section, _, name = key.partition(".")
@@ -129,6 +134,20 @@ class Experiment:
             raise exc.renamed(label + exc.field[len(exc.field.split("[")[0]) :]) from None
 
 
+def with_plant(tables: Mapping[str, Any], plant: object) -> dict[str, Any]:
+    """The tables with ``sim.plant`` set to ``plant`` (a flag's or a sweep's choice).
+
+    A ``[physics]`` table sets up the MuJoCo plant only: it is left out for another plant
+    (an experiment of another plant refuses it), kept for MuJoCo.
+    """
+    tables = {name: dict(t) if isinstance(t, Mapping) else t for name, t in tables.items()}
+    sim = tables.get("sim")
+    tables["sim"] = {**(sim if isinstance(sim, Mapping) else {}), "plant": plant}
+    if plant != "mujoco":
+        tables.pop("physics", None)
+    return tables
+
+
 def _plain(value: object) -> object:
     if isinstance(value, tuple):
         return [_plain(v) for v in value]
@@ -138,12 +157,16 @@ def _plain(value: object) -> object:
 
 
 # ----------------------------------------------------------------------------- reading
-def load_experiment(path: str | Path, kind: str | None = None) -> Experiment:
+def load_experiment(
+    path: str | Path, kind: str | None = None, plant: str | None = None
+) -> Experiment:
     """Read an experiment file (see the module docstring and ``docs/experiments.md``).
 
     Args:
         path: The TOML file; relative file names in it are found in its folder.
         kind: The kind the caller expects (``None``: any); a file of another kind is refused.
+        plant: A ``sim.plant`` that replaces the file's (:func:`with_plant`), ``None``: the
+            file's.
 
     Raises:
         InvalidParameter: The file is missing or not TOML, or a section, key or value is wrong
@@ -152,6 +175,8 @@ def load_experiment(path: str | Path, kind: str | None = None) -> Experiment:
     path = Path(path)
     error = InvalidTeam if kind == "team" else InvalidParameter
     data = read_toml(path, "experiment", error)
+    if plant is not None:
+        data = with_plant(data, plant)
     return experiment_from_dict(data, kind, folder=path.parent)
 
 
@@ -183,6 +208,15 @@ def experiment_from_dict(
             raise InvalidTeam(exc.field, exc.reason) from None
         raise
     return experiment
+
+
+def experiment_kind(data: Mapping[str, object]) -> str:
+    """The kind of an experiment's tables (given, or detected from its sections), unchecked.
+
+    Raises:
+        InvalidParameter: A ``kind`` that is not one of the kinds, or sections of two kinds.
+    """
+    return _kind({k: v for k, v in data.items() if k != "kind"}, data.get("kind"), None)
 
 
 def _kind(tables: Mapping[str, object], declared: object, expected: str | None) -> str:

@@ -20,6 +20,7 @@ from wmm_pin.experiments.experiment import Experiment
 from wmm_pin.experiments.schema import ROBOT_OPTIONS
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
+from wmm_pin.wheels import refuse_wheel_locks
 
 #: ``[robot]`` keys passed to :meth:`WMM.from_urdf` as they are (``ee_frame`` is positional).
 OVERRIDES = tuple(k.name for k in ROBOT_OPTIONS if k.name != "ee_frame")
@@ -67,7 +68,7 @@ def build_robot(exp: Experiment, arm: str | None = None, **extra: Any) -> WMM:
         if exc.field.split("[")[0] in (*OVERRIDES, "ee_frame"):
             raise exc.renamed(f"robot.{exc.field}") from None
         raise
-    refuse_wheel_locks(robot, options.get("locked"), "robot.locked")
+    refuse_wheel_locks(robot.wheels, options.get("locked"), "robot.locked")
     posture = exp.get("robot.posture") if exp.kind != "team" else None
     if posture is not None:
         try:
@@ -75,22 +76,6 @@ def build_robot(exp: Experiment, arm: str | None = None, **extra: Any) -> WMM:
         except InvalidParameter as exc:
             raise exc.renamed("robot.posture") from None
     return robot
-
-
-def refuse_wheel_locks(robot: WMM, locked: dict[str, float] | None, key: str) -> None:
-    """Refuse a lock of a driven wheel asked for by a user (``key``: the option, for the message).
-
-    The wheels are held in the drawing's model only, so such a lock would change nothing the
-    run computes. (:meth:`WMM.from_urdf` itself takes them: a written URDF is loaded back with
-    the robot's ``locked``, which lists the wheels.)
-
-    Raises:
-        InvalidParameter: Field ``KEY[NAME]``.
-    """
-    for wheel in robot.wheels:
-        if wheel.joint in (locked or {}):
-            reason = "is a wheel joint: the base drives it"
-            raise InvalidParameter(f"{key}[{wheel.joint!r}]", reason)
 
 
 def _resolved(exp: Experiment) -> Any:

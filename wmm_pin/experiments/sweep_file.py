@@ -33,7 +33,7 @@ from typing import Any
 
 from wmm_pin.config import read_toml
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.experiments.experiment import experiment_from_dict, resolve_file
+from wmm_pin.experiments.experiment import experiment_from_dict, experiment_kind, resolve_file
 from wmm_pin.experiments.keys import Schema
 from wmm_pin.experiments.schema import NON_NEGATIVE, SCHEMAS, SWEEP, SWEEP_SECTIONS
 from wmm_pin.sweep.build import Sweep
@@ -83,7 +83,7 @@ def sweep_from_tables(data: Mapping[str, Any], *, folder: Path | None = None) ->
 def _resolve_files(base: dict[str, Any], grid: dict[str, Any], folder: Path) -> None:
     """File names in the base experiment and on the grid, found in ``folder`` first."""
     try:
-        schema = SCHEMAS[experiment_from_dict(base).kind]
+        schema = SCHEMAS[experiment_kind(base)]
     except InvalidParameter:
         return  # reported, naming the key, when the runs are checked
     for section, table in base.items():

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wmm_pin.errors import InvalidParameter
+from wmm_pin.experiments.experiment import with_plant
 from wmm_pin.experiments.values import kind_of
 
 #: Largest number of runs of one sweep.
@@ -201,10 +202,10 @@ def _make_run(base: Mapping, params: Mapping, seed: int, index: int) -> SweepRun
     experiment = copy.deepcopy(dict(base))
     for path, value in params.items():
         set_path(experiment, path, value)
-    if params.get("sim.plant", "mujoco") != "mujoco":
-        # a sweep across plants sets up MuJoCo for its MuJoCo runs only (an experiment of
-        # another plant refuses a [physics] table it would ignore)
-        experiment.pop("physics", None)
+    if "sim.plant" in params:  # a sweep across plants: [physics] for its MuJoCo runs only
+        experiment = with_plant(experiment, params["sim.plant"])
+        if params["sim.plant"] != "mujoco":  # nor a physics value among the run's parameters
+            params = {k: v for k, v in params.items() if not k.startswith("physics.")}
     set_path(experiment, "sim.seed", seed)
     check_json(experiment)
     return SweepRun(index, dict(params), seed, experiment, run_id(experiment))

@@ -204,7 +204,8 @@ def display_mesh(obj: pin.GeometryObject, budget: int = DISPLAY_TRIANGLES) -> Di
     geometry = obj.geometry
     if int(getattr(geometry, "num_tris", 0) or 0) <= budget:
         return None
-    key = (obj.meshPath, tuple(np.round(obj.meshScale, 9)), int(geometry.num_tris), budget)
+    key = (obj.meshPath, tuple(np.round(obj.meshScale, 9)), int(geometry.num_tris), budget,
+           bool(obj.overrideMaterial))  # fmt: skip
     cached = _CACHE.get(key)
     if cached is not None:
         return cached
@@ -212,7 +213,8 @@ def display_mesh(obj: pin.GeometryObject, budget: int = DISPLAY_TRIANGLES) -> Di
     if arrays is None:
         return None
     coloured = None
-    if str(obj.meshPath).lower().endswith(".dae"):
+    if str(obj.meshPath).lower().endswith(".dae") and not obj.overrideMaterial:
+        # (a URDF material replaces the file's, as on the meshes the browser draws)
         coloured = coloured_mesh(obj.meshPath, obj.meshScale, *arrays)
     if coloured is None:
         mesh = DisplayMesh(*creased(*cluster(*arrays, budget)[:2]))
