@@ -503,5 +503,51 @@ def test_tens_of_thousands_of_casters_are_refused():
         PhysicsOptions(casters=[[0.2, 0.0, 0.03]] * 65)
 
 
+# ============================================================================= red team 3
+# ----------------------------------------------------------------------------- sweeps
+def test_a_table_on_the_grid_is_each_run_s_own():
+    """``[grid] sim = [{dt = 0.002}]`` with ``samples = 3``: the three runs shared the one table,
+    so each run's ``sim.seed`` overwrote the others' and all three ran with the last seed while
+    their ids and records named three (the same run three times, silently)."""
+    from wmm_pin.experiments.sweep_file import sweep_from_tables
+    from wmm_pin.sweep import run_id
+
+    tables = {"experiment": {"scenario": {"name": "2"}}, "grid": {"sim": [{"dt": 0.002}]}}
+    sweep = sweep_from_tables({**tables, "sweep": {"samples": 3}})
+    rng = np.random.default_rng(0)  # the sweep's seed: one draw per run
+    drawn = [int(rng.integers(0, 2**31 - 1)) for _ in range(3)]
+    expected = [{"dt": 0.002, "seed": seed} for seed in drawn]
+    assert [run.experiment["sim"] for run in sweep.runs] == expected
+    assert [run.seed for run in sweep.runs] == drawn
+    assert all(run.run_id == run_id(run.experiment) for run in sweep.runs)
+    assert all(run.params == {"sim": {"dt": 0.002}} for run in sweep.runs)
+
+
+@pytest.mark.parametrize(
+    ("tables", "field", "reason"),
+    [
+        ({"grid": {"sim.seed": [1, 2, 3]}}, "sim.seed", "is set for each run by the sweep"),
+        ({"random": {"sim.seed": [1, 2]}}, "sim.seed", "is set for each run by the sweep"),
+        ({"grid": {"sim": [{"seed": 4}]}}, "sim.seed", "is set for each run by the sweep"),
+        ({"experiment": {"scenario": {"name": "2"}, "sim": {"seed": 4}}}, "sim.seed",
+         "is set for each run by the sweep"),
+        ({"grid": {"sim.dt": [0.001, 0.002], "sim": [{"dt": 0.005}]}}, "sim.dt",
+         "lies inside sim, which is varied too"),
+        ({"grid": {"sim": [{"dt": 0.005}]}, "random": {"sim.slip": [0.0, 0.1]}}, "sim.slip",
+         "lies inside sim, which is varied too"),
+    ],
+)  # fmt: skip
+def test_sweep_values_the_runs_would_not_use_are_refused(tables, field, reason):
+    """A ``sim.seed`` on the grid (or drawn, or in the base) was overwritten by each run's own
+    seed: the records listed seeds 1, 2, 3 that no run used. A key inside a varied table
+    (``sim.dt`` with ``sim``) was undone by it: two runs recorded dt 0.001 and 0.002 and both
+    ran at 0.005 s."""
+    from wmm_pin.experiments.sweep_file import sweep_from_tables
+
+    with pytest.raises(InvalidParameter) as info:
+        sweep_from_tables({"experiment": {"scenario": {"name": "2"}}, **tables})
+    assert info.value.field == field and info.value.reason.startswith(reason)
+
+
 def test_every_case_here_is_a_wmm_error():
     assert all(issubclass(e, WmmError) for e in (InvalidParameter, InvalidURDF, MeshRefused))

@@ -53,8 +53,9 @@ SWEEP_TEXT = """\
 `wmm sweep SWEEP.toml --out DIR` runs many experiments: `[experiment]` holds the tables of one
 experiment file (its `kind` too), `[grid]` lists values by dotted key (every combination is
 run), `[random]` gives `[low, high]` ranges (or a list of pairs for a list-valued key) drawn
-uniformly, each run with its own `sim.seed`. Every run's experiment is checked as a file would
-be when the sweep is read.
+uniformly, each run with its own `sim.seed` (drawn from `sweep.seed`: a `sim.seed` in the
+file is refused). A key inside another varied one (`sim` and `sim.dt`) is refused. Every run's
+experiment is checked as a file would be when the sweep is read.
 
 ```toml
 [sweep]

@@ -144,7 +144,8 @@ class Sweep:
             seed: Seed of the draws and of the runs' seeds.
 
         Raises:
-            InvalidParameter: A malformed path, range or value list, or ``samples`` < 1.
+            InvalidParameter: A malformed path, range or value list, ``samples`` < 1, a
+                varied path inside another, or a ``sim.seed`` (each run's is the sweep's).
         """
         grid = dict(grid or {})
         ranges = dict(ranges or {})
@@ -165,6 +166,7 @@ class Sweep:
         both = set(grid) & set(ranges)
         if both:
             raise InvalidParameter(sorted(both)[0], "is both on the grid and drawn at random")
+        _check_nesting([*grid, *ranges])
         rng = np.random.default_rng(seed)
         runs: list[SweepRun] = []
         points = itertools.product(*grid.values()) if grid else [()]
@@ -197,17 +199,34 @@ class Sweep:
         }
 
 
+def _check_nesting(paths: Sequence[str]) -> None:
+    """Refuse a varied path inside another (``"sim"`` and ``"sim.dt"``): one undoes the other."""
+    for outer in paths:
+        for inner in paths:
+            if inner.startswith(outer + "."):
+                raise InvalidParameter(
+                    _shown(inner), f"lies inside {_shown(outer)}, which is varied too"
+                )
+
+
 def _make_run(base: Mapping, params: Mapping, seed: int, index: int) -> SweepRun:
     experiment = copy.deepcopy(dict(base))
     for path, value in params.items():
-        set_path(experiment, path, value)
+        # a copy: a table on the grid is shared by its grid point's runs, and each run's
+        # sim.seed is set below
+        set_path(experiment, path, copy.deepcopy(value))
     if params.get("sim.plant", "mujoco") != "mujoco":
         # a sweep across plants sets up MuJoCo for its MuJoCo runs only (an experiment of
         # another plant refuses a [physics] table it would ignore)
         experiment.pop("physics", None)
+    sim = experiment.get("sim")
+    if isinstance(sim, dict) and "seed" in sim:
+        raise InvalidParameter(
+            "sim.seed", "is set for each run by the sweep (sweep.seed seeds them); leave it out"
+        )
     set_path(experiment, "sim.seed", seed)
     check_json(experiment)
-    return SweepRun(index, dict(params), seed, experiment, run_id(experiment))
+    return SweepRun(index, copy.deepcopy(dict(params)), seed, experiment, run_id(experiment))
 
 
 def check_json(value: object, path: str = "") -> None:
