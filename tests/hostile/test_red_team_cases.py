@@ -549,5 +549,58 @@ def test_sweep_values_the_runs_would_not_use_are_refused(tables, field, reason):
     assert info.value.field == field and info.value.reason.startswith(reason)
 
 
+# ----------------------------------------------------------------------------- EE paths
+@pytest.mark.parametrize("back", [0.0, 0.1])
+def test_a_waypoint_path_that_turns_back_on_itself_is_refused(back):
+    """Waypoints A, B, A (or back part of the way): the spline's tangent reverses at B, a cusp.
+    ``wmm track --path`` of it ran with exit 0, the reference velocity flipping from +0.2 to
+    -0.2 m/s in no time with zero acceleration; the API's sample at the cusp was a
+    ZeroDivisionError traceback (or a NaN reference, 0 / 0 for the tangent)."""
+    from scipy.interpolate import CubicSpline
+
+    from wmm_pin.ee_paths import SplinePath
+
+    points = [[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [back, 0.0, 0.0]]
+    knots = [0.0, 0.3, 0.6 - back]  # chord lengths
+    rates = CubicSpline(knots, points, bc_type="natural").derivative()(np.linspace(*knots[::2]))
+    assert np.min(rates[:, 0]) < 0.0 < np.max(rates[:, 0])  # dx/du changes sign, y and z
+    assert not np.any(rates[:, 1:])  # stay 0: the velocity passes through zero, a cusp
+    with pytest.raises(InvalidParameter, match="^waypoints: the path turns back on itself near "
+                       "waypoint 1 "):  # fmt: skip
+        SplinePath(points)
+
+
+def test_a_hairpin_that_does_not_turn_back_is_kept():
+    from wmm_pin.ee_paths import SplinePath
+
+    path = SplinePath([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0, 0.1, 0.0]])
+    polyline = np.array([path.point(s)[0] for s in np.linspace(0.0, path.length, 20001)])
+    assert np.linalg.norm(np.diff(polyline, axis=0), axis=1).sum() == pytest.approx(path.length)
+
+
+def test_a_waypoint_file_that_turns_back_is_one_line(tmp_path, capsys):
+    (tmp_path / "back.csv").write_text("x,y,z\n0,0,0\n0.3,0,0\n0,0,0\n", encoding="utf-8")
+    code, out, err = wmm(capsys, "track", "--arm", "compact_arm", "--duration", "0.05",
+                         "--path", str(tmp_path / "back.csv"))  # fmt: skip
+    assert code == 2 and out == ""
+    one_error(err, "path.kind: ")
+    assert "back.csv: the path turns back on itself near waypoint 1" in err
+
+
+def test_more_waypoints_than_a_path_holds_are_refused(tmp_path):
+    """1.3 million waypoints (a 16 MB file) took 40 s and 7.6 GB to build the spline's
+    arc-length table, before the run."""
+    from wmm_pin.ee_paths import MAX_WAYPOINTS, SplinePath, read_waypoints
+
+    rows = "".join(f"{0.01 * i},{0.01 * (i % 2)},0\n" for i in range(MAX_WAYPOINTS + 1))
+    (tmp_path / "many.csv").write_text(rows, encoding="utf-8")
+    with pytest.raises(InvalidParameter, match=f"^waypoints: .*more than {MAX_WAYPOINTS} points"):
+        read_waypoints(tmp_path / "many.csv")
+    points = np.zeros((MAX_WAYPOINTS + 1, 3))
+    points[:, 0] = np.arange(MAX_WAYPOINTS + 1)
+    with pytest.raises(InvalidParameter, match=f"^waypoints: {MAX_WAYPOINTS + 1} points, more"):
+        SplinePath(points)
+
+
 def test_every_case_here_is_a_wmm_error():
     assert all(issubclass(e, WmmError) for e in (InvalidParameter, InvalidURDF, MeshRefused))
