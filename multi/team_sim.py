@@ -139,7 +139,8 @@ def simulate_team(
 
     Raises:
         InvalidParameter: A non-positive ``dt`` or ``duration``, a coordinator of another
-            period, options given with a plant, the wrong number of states.
+            period or built for another team, options given with a plant, the wrong number of
+            states.
         SimulationError: A non-finite state or a solver failure; its ``log`` holds the run.
     """
     plant = chosen_plant(
@@ -149,6 +150,9 @@ def simulate_team(
         lambda p: p.team is team,
         InvalidTeam,
     )
+    if getattr(coordinator, "team", team) is not team:
+        # it would carry the object along its own team's path, the log measured against it
+        raise InvalidTeam("coordinator", "is built for another team")
     dt = require_positive(dt, "dt", error=InvalidTeam)
     every = control_steps(plant.control_period, dt, coordinator)
     whole_steps(plant.sensing_delay, dt, "sensing_delay")

@@ -19,7 +19,7 @@ from typing import Any, NamedTuple, Protocol, TypeVar
 import numpy as np
 
 from wmm_pin.errors import InvalidParameter, SimulationError, WmmError
-from wmm_pin.geometry import require_positive
+from wmm_pin.geometry import require_non_negative, require_positive
 from wmm_pin.log import Log
 from wmm_pin.plant import KinematicPlant, Plant, unapplied
 from wmm_pin.recorder import Recorder
@@ -164,10 +164,11 @@ def simulate(
         The log, with ``meta`` holding the parameters, the plant, the seed and the wall time.
 
     Raises:
-        InvalidParameter: A non-positive or non-finite ``dt`` or ``duration``, more steps than
-            ``max_steps``, a controller whose period differs from the control period, a control
-            period or delay that is not a whole number of steps, options given with a plant, or
-            no initial state for a reference without a base pose.
+        InvalidParameter: A non-positive or non-finite ``dt`` or ``duration``, a negative
+            ``settle`` (without ``duration``), more steps than ``max_steps``, a controller whose
+            period differs from the control period, a control period or delay that is not a
+            whole number of steps, options given with a plant, or no initial state for a
+            reference without a base pose.
         SimulationError: A non-finite command or state; its ``log`` holds the run until then.
     """
     plant = chosen_plant(
@@ -177,7 +178,7 @@ def simulate(
     every = control_steps(plant.options.control_period, dt, controller)
     whole_steps(plant.options.sensing_delay, dt, "sensing_delay")
     if duration is None:
-        duration = trajectory.duration + settle
+        duration = trajectory.duration + require_non_negative(settle, "settle")
     steps = step_count(require_positive(duration, "duration"), dt, max_steps)
     wall_start = time.perf_counter()
     times = np.arange(steps + 1) * dt

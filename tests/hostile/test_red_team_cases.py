@@ -602,5 +602,43 @@ def test_more_waypoints_than_a_path_holds_are_refused(tmp_path):
         SplinePath(points)
 
 
+# ----------------------------------------------------------------------------- the loops (API)
+def test_a_negative_settle_is_refused_not_a_run_cut_short(paper_robot):
+    """``simulate(..., settle=-5)`` ran 5 s less than the manoeuvre (5.69 s of its 10.69 s) and
+    returned the log of a run stopped half-way, with no word."""
+    from controllers.sliding_mode import SlidingModeTracker
+    from wmm_pin.scenarios import scenario
+    from wmm_pin.sim import simulate
+    from wmm_pin.trajectory import PostureTrajectory
+
+    table = scenario("2")
+    trajectory = PostureTrajectory(paper_robot, table.start, table.goal)
+    tracker = SlidingModeTracker(paper_robot)
+    with pytest.raises(InvalidParameter, match="^settle: must be >= 0, got -5.0"):
+        simulate(paper_robot, tracker, trajectory, settle=-5.0)
+    log = simulate(paper_robot, tracker, trajectory, settle=0.0)
+    assert log.t[-1] == pytest.approx(round(trajectory.duration / 1e-3) * 1e-3)
+
+
+def test_a_coordinator_of_another_team_is_refused():
+    """``simulate_team(team, DecentralisedCoordinator(other))`` carried the bar along the other
+    team's path (to y = -1.44 m, unturned, where the team's own path ends at y = +1.44 m,
+    turned by 90 degrees) and reported object errors of 0.1 mm against that path."""
+    from multi import DecentralisedCoordinator, ObjectTrajectory, Payload, SCurvePath, Team
+    from multi.team_sim import simulate_team
+    from wmm_pin.errors import InvalidTeam
+    from wmm_pin.kinematics import ee_position
+
+    robots = [WMM.mount("compact_arm") for _ in range(2)]
+    height = float(ee_position(robots[0], robots[0].ready_state())[2])
+    teams = [Team(robots, Payload.bar(1.2), ObjectTrajectory(SCurvePath(5.0, bend), height,
+                                                             turn=turn)) for bend, turn in
+             ((0.6, math.pi / 2), (-0.6, 0.0))]  # fmt: skip
+    with pytest.raises(InvalidTeam, match="^coordinator: is built for another team"):
+        simulate_team(teams[0], DecentralisedCoordinator(teams[1]), duration=0.05)
+    log = simulate_team(teams[0], DecentralisedCoordinator(teams[0]), duration=0.05)
+    assert log.t[-1] == pytest.approx(0.05)
+
+
 def test_every_case_here_is_a_wmm_error():
     assert all(issubclass(e, WmmError) for e in (InvalidParameter, InvalidURDF, MeshRefused))
