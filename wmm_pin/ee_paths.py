@@ -218,6 +218,20 @@ class TimingLaw:
         return self._profile.evaluate(times)  # type: ignore[attr-defined]
 
 
+def _rotation(value: npt.ArrayLike, field: str) -> np.ndarray:
+    """``value`` as a rotation matrix (3 x 3, orthonormal, determinant +1), read-only."""
+    try:
+        matrix = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidParameter(field, "expected a 3 x 3 rotation matrix") from None
+    if matrix.shape != (3, 3) or not np.all(np.isfinite(matrix)):
+        raise InvalidParameter(field, "expected a 3 x 3 rotation matrix of finite numbers")
+    if np.abs(matrix.T @ matrix - np.eye(3)).max() > 1e-6 or np.linalg.det(matrix) < 0.0:
+        raise InvalidParameter(field, "is not a rotation (orthonormal, determinant +1)")
+    matrix.flags.writeable = False
+    return matrix
+
+
 class EETrajectory:
     """An end-effector trajectory: a path timed by a rest-to-rest law (a ``Trajectory``).
 
@@ -237,11 +251,16 @@ class EETrajectory:
         jerk: float = 1.0,
         ee_rot: npt.ArrayLike | None = None,
     ) -> None:
-        """Time ``path`` at cruise ``speed`` [m/s], peak ``accel`` [m/s^2] and ``jerk`` [m/s^3]."""
+        """Time ``path`` at cruise ``speed`` [m/s], peak ``accel`` [m/s^2] and ``jerk`` [m/s^3].
+
+        Raises:
+            InvalidParameter: A speed, acceleration or jerk that is not positive, or an
+                ``ee_rot`` that is not a rotation matrix (field ``ee_rot``).
+        """
         self.path = path
         self.timing = TimingLaw(path.length, speed, accel, jerk)
         self.duration = self.timing.duration
-        self.ee_rot = None if ee_rot is None else np.array(ee_rot, dtype=float).reshape(3, 3)
+        self.ee_rot = None if ee_rot is None else _rotation(ee_rot, "ee_rot")
 
     def at(self, t: float) -> EEReference:
         """The reference at ``t`` [s]."""

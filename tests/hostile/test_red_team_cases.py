@@ -549,6 +549,33 @@ def test_sweep_values_the_runs_would_not_use_are_refused(tables, field, reason):
     assert info.value.field == field and info.value.reason.startswith(reason)
 
 
+def _fake_metrics(experiment):
+    return {"time_to_1mm_s": 1.0, "time_to_1cm_s": 0.5}
+
+
+def test_a_results_folder_of_an_unknown_sweep_is_refused(tmp_path, capsys):
+    """A folder holding another sweep's ``results.jsonl`` but no ``sweep.json`` was taken: the
+    new sweep's records went after the old ones and ``wmm sweep-report`` counted both sweeps
+    as one (4 runs here for a sweep of 2)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from wmm_pin.sweep import Sweep, read_results, run_sweep
+
+    first, second = (Sweep.build({"scenario": {"name": name}}, grid={"gains.gamma_y": [4.0, 6.0]})
+                     for name in ("1", "2"))  # fmt: skip
+    with ThreadPoolExecutor(1) as pool:
+        run_sweep(first, _fake_metrics, tmp_path, executor=pool)
+        (tmp_path / "sweep.json").unlink()
+        with pytest.raises(InvalidParameter, match="^out: .* holds results.jsonl records of 2 "
+                           "runs not in this sweep, and no sweep.json"):  # fmt: skip
+            run_sweep(second, _fake_metrics, tmp_path, executor=pool)
+        assert [r["id"] for r in read_results(tmp_path)] == [r.run_id for r in first.runs]
+        again = run_sweep(first, _fake_metrics, tmp_path, executor=pool)  # its own: resumed
+    assert (again.skipped, again.ran) == (2, 0) and (tmp_path / "sweep.json").is_file()
+    code, out, _ = wmm(capsys, "sweep-report", str(tmp_path), "--no-plots")
+    assert code == 0 and out.startswith("runs 2  ok 2  failed 0")
+
+
 # ----------------------------------------------------------------------------- EE paths
 @pytest.mark.parametrize("back", [0.0, 0.1])
 def test_a_waypoint_path_that_turns_back_on_itself_is_refused(back):
@@ -600,6 +627,22 @@ def test_more_waypoints_than_a_path_holds_are_refused(tmp_path):
     points[:, 0] = np.arange(MAX_WAYPOINTS + 1)
     with pytest.raises(InvalidParameter, match=f"^waypoints: {MAX_WAYPOINTS + 1} points, more"):
         SplinePath(points)
+
+
+@pytest.mark.parametrize(
+    "rotation", [2.0 * np.eye(3), np.diag([1.0, 1.0, -1.0]), np.zeros((3, 3)), np.eye(2)]
+)
+def test_an_end_effector_orientation_that_is_not_a_rotation_is_refused(rotation):
+    """``line(..., ee_rot=2 * I)`` or a reflection ran: with an orientation weight the tracker
+    turned a Panda joint to 2.99 rad chasing an orientation no rotation has; zeros made the QP
+    fail (a message about osqp); a 2 x 2 matrix was a ValueError traceback."""
+    from wmm_pin.ee_paths import line
+
+    with pytest.raises(InvalidParameter, match="^ee_rot: "):
+        line([0.0, 0.0, 0.5], [0.3, 0.0, 0.5], ee_rot=rotation)
+    c, s = math.cos(0.3), math.sin(0.3)  # a turn about z is kept, as given
+    kept = line([0.0, 0.0, 0.5], [0.3, 0.0, 0.5], ee_rot=[[c, -s, 0.0], [s, c, 0.0], [0, 0, 1]])
+    assert math.atan2(kept.at(1.0).rotation[1, 0], kept.at(1.0).rotation[0, 0]) == 0.3
 
 
 # ----------------------------------------------------------------------------- the loops (API)

@@ -127,8 +127,10 @@ def run_sweep(
         The counts of runs skipped, run and failed.
 
     Raises:
-        InvalidParameter: ``folder`` holds the results of a different sweep or another sweep is
-            running on it (field ``out``), or ``workers`` is not an integer from 1 to 4 per core.
+        InvalidParameter: ``folder`` holds the results of a different sweep (its
+            ``sweep.json`` says so, or without one, records of runs not in ``sweep``) or another
+            sweep is running on it (field ``out``), or ``workers`` is not an integer from 1 to 4
+            per core.
     """
     folder = Path(folder)
     with hold_lock(folder):
@@ -179,6 +181,16 @@ def _claim(folder: Path, sweep: Sweep) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     description = folder / SWEEP_FILE
     if not description.is_file():
+        # results without their description: this sweep's own (resumed), or another's that
+        # the new records would be appended to (and a report would count with them)
+        ours = {run.run_id for run in sweep.runs}
+        foreign = sum(record["id"] not in ours for record in read_results(folder))
+        if foreign:
+            raise InvalidParameter(
+                "out",
+                f"{folder} holds {RESULTS_FILE} records of {foreign} runs not in this sweep, "
+                f"and no {SWEEP_FILE}; give another folder",
+            )
         description.write_text(json.dumps(sweep.describe(), indent=1) + "\n", encoding="utf-8")
         return
     try:
