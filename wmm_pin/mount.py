@@ -78,8 +78,8 @@ def placement(mount: object) -> pin.SE3:
     """
     if mount is None:
         return pin.SE3.Identity()
-    if isinstance(mount, pin.SE3):
-        return pin.SE3(mount)
+    if isinstance(mount, pin.SE3):  # checked as its matrix: pin.SE3 takes any 3 x 3 one
+        mount = mount.homogeneous
     try:
         values = np.asarray(mount, dtype=float)
     except (TypeError, ValueError):
@@ -93,7 +93,11 @@ def placement(mount: object) -> pin.SE3:
     if values.shape == (4, 4):
         rot = values[:3, :3]
         if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-9) or np.linalg.det(rot) < 0:
-            raise InvalidParameter("mount", "the 4 x 4 matrix's rotation is not a rotation")
+            raise InvalidParameter(
+                "mount", "its rotation is not a rotation (orthonormal, determinant +1)"
+            )
+        if not np.array_equal(values[3], [0.0, 0.0, 0.0, 1.0]):
+            raise InvalidParameter("mount", "the 4 x 4 matrix's last row is not 0, 0, 0, 1")
         return pin.SE3(rot, values[:3, 3])
     raise InvalidParameter("mount", f"expected 6 numbers (x y z roll pitch yaw), got {values}")
 

@@ -645,6 +645,27 @@ def test_an_end_effector_orientation_that_is_not_a_rotation_is_refused(rotation)
     assert math.atan2(kept.at(1.0).rotation[1, 0], kept.at(1.0).rotation[0, 0]) == 0.3
 
 
+# ----------------------------------------------------------------------------- robots (API)
+@pytest.mark.parametrize(
+    ("kind", "message"),
+    [("reflection", "its rotation is not a rotation"), ("scaled", "its rotation is not a rotation"),
+     ("last row", "the 4 x 4 matrix's last row is not 0, 0, 0, 1")],
+)  # fmt: skip
+def test_a_mount_placement_that_is_no_rigid_motion_is_refused(kind, message):
+    """``WMM.mount(arm, mount=pin.SE3(diag(1, 1, -1), 0))`` mounted the arm as the identity did
+    (the same end-effector point, the mirror dropped), with no word; a 4 x 4 matrix's last row
+    was never read (``[5, 5, 5, 5]`` passed). A 4 x 4 matrix was checked, an SE3 was not."""
+    import pinocchio as pin
+
+    given = {"reflection": pin.SE3(np.diag([1.0, 1.0, -1.0]), np.zeros(3)),
+             "scaled": pin.SE3(2.0 * np.eye(3), np.zeros(3)),
+             "last row": np.vstack([np.eye(4)[:3], [5.0, 5.0, 5.0, 5.0]])}[kind]  # fmt: skip
+    with pytest.raises(InvalidParameter, match=f"^mount: {message}"):
+        WMM.mount("compact_arm", mount=given)
+    turn = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.5), np.array([0.1, 0.0, 0.0]))
+    assert WMM.mount("compact_arm", mount=turn).n_arm == 6  # a rigid motion is taken
+
+
 # ----------------------------------------------------------------------------- the loops (API)
 def test_a_negative_settle_is_refused_not_a_run_cut_short(paper_robot):
     """``simulate(..., settle=-5)`` ran 5 s less than the manoeuvre (5.69 s of its 10.69 s) and
