@@ -704,5 +704,24 @@ def test_a_coordinator_of_another_team_is_refused():
     assert log.t[-1] == pytest.approx(0.05)
 
 
+# ----------------------------------------------------------------------------- viewer
+@pytest.mark.parametrize("host", ["a b", "-x", ""])
+def test_a_bad_meshcat_host_is_refused_before_the_run(capsys, host):
+    """``wmm track --view --host 'a b'`` ran the whole simulation and printed its figures, then
+    failed; ``--host=-x`` reached the server's own argument parser as an option (its error,
+    after the run)."""
+    code, out, err = wmm(capsys, "track", "--arm", "compact_arm", "--duration", "0.05",
+                         "--view", f"--host={host}")  # fmt: skip
+    assert code == 2 and out == ""
+    one_error(err, "--host: expected an interface address")
+
+
+def test_a_meshcat_host_like_an_option_starts_no_server():
+    from wmm_pin.viz.meshcat_server import MeshcatServer
+
+    with pytest.raises(InvalidParameter, match="^host: expected an interface address"):
+        MeshcatServer(host="--port=1")
+
+
 def test_every_case_here_is_a_wmm_error():
     assert all(issubclass(e, WmmError) for e in (InvalidParameter, InvalidURDF, MeshRefused))

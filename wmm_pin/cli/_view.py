@@ -87,12 +87,16 @@ def check_view_arguments(args: argparse.Namespace) -> None:
     """Refuse bad viewing options before anything runs (``--fps``, ``--port``, ``--camera``...)."""
     from wmm_pin.viz.animation import check_fps
     from wmm_pin.viz.camera import Camera
-    from wmm_pin.viz.meshcat_server import check_port
+    from wmm_pin.viz.meshcat_server import check_host, check_port
 
     Camera.parse(args.camera)
     if not (math.isfinite(args.replay_speed) and args.replay_speed > 0):
         raise InvalidParameter("replay_speed", f"must be positive, got {args.replay_speed}")
     check_port(args.port)
+    try:
+        check_host(args.host)
+    except InvalidParameter as exc:
+        raise exc.renamed("--host") from None
     check_fps(args.fps)
     for folder in args.package_dir:
         if not folder.strip():  # Path("") is the working folder: never a root by accident

@@ -55,6 +55,19 @@ def check_port(port: object) -> int | None:
     return port
 
 
+def check_host(host: object) -> str:
+    """Validate an interface address: a non-empty string of no spaces, not starting with ``-``.
+
+    Raises:
+        InvalidParameter: Anything else, naming ``host``.
+    """
+    if not isinstance(host, str) or not host or host.startswith("-"):
+        raise InvalidParameter("host", "expected an interface address such as 127.0.0.1")
+    if not host.isprintable() or any(c.isspace() for c in host):
+        raise InvalidParameter("host", "expected an interface address such as 127.0.0.1")
+    return host
+
+
 class MeshcatServer:
     """A Meshcat web server in a child process, stopped by :meth:`close` or on leaving a ``with``.
 
@@ -82,16 +95,16 @@ class MeshcatServer:
                 every machine that can reach this one.
 
         Raises:
-            InvalidParameter: ``port`` is not an integer in [1, 65535].
+            InvalidParameter: ``port`` is not an integer in [1, 65535], or ``host`` not an
+                address (see :func:`check_host`).
             ViewerError: The server did not start (the port is taken, meshcat is broken...).
         """
         port = check_port(port)
-        if not isinstance(host, str) or not host or any(c.isspace() for c in host):
-            raise InvalidParameter("host", f"expected an interface address, got {host!r}")
+        host = check_host(host)
         if host not in LOOPBACK:
             logger.warning("the meshcat server listens on %s: anyone who can reach it sees", host)
         self._stderr = tempfile.TemporaryFile()
-        args = [sys.executable, "-u", "-m", "wmm_pin.viz.meshcat_server", "--host", host]
+        args = [sys.executable, "-u", "-m", "wmm_pin.viz.meshcat_server", f"--host={host}"]
         args += ["--parent", str(os.getpid())]
         if port is not None:
             args += ["--port", str(port)]
