@@ -704,6 +704,51 @@ def test_a_coordinator_of_another_team_is_refused():
     assert log.t[-1] == pytest.approx(0.05)
 
 
+# ----------------------------------------------------------------------------- outputs
+def test_an_output_that_is_the_run_s_own_input_is_refused(tmp_path, capsys):
+    """``wmm run exp.toml --json exp.toml`` replaced the experiment with its metrics, ``wmm view
+    run.npz --html run.npz`` the log with the page, ``--json`` over the waypoint file the path
+    (all with exit 0); ``--log X --json X`` kept one of the two."""
+    (tmp_path / "exp.toml").write_text('[scenario]\nname = "1"\n[sim]\nduration = 0.05\n')
+    (tmp_path / "path.csv").write_text("0,0,0\n0.1,0,0\n")
+    exp, path, log = (str(tmp_path / name) for name in ("exp.toml", "path.csv", "run.npz"))
+    assert wmm(capsys, "scenario", "1", "--duration", "0.05", "--log", log)[0] == 0
+    cases = [
+        (("run", exp, "--json", exp), f"--json: {exp} is the experiment file"),
+        (("view", log, "--html", log), f"--html: {log} is the log file"),
+        (("track", "--arm", "compact_arm", "--duration", "0.05", "--path", path, "--json", path),
+         f"--json: {path} is the path.kind file"),
+        (("run", exp, "--json", str(tmp_path / "a.npz"), "--log", str(tmp_path / "a")),
+         f"--log: {tmp_path / 'a.npz'} is written by --json too"),
+    ]  # fmt: skip
+    before = {name: (tmp_path / name).read_bytes() for name in ("exp.toml", "path.csv", "run.npz")}
+    for args, start in cases:
+        code, out, err = wmm(capsys, *args)
+        assert code == 2 and out == ""
+        one_error(err, start)
+    assert {name: (tmp_path / name).read_bytes() for name in before} == before
+    assert not (tmp_path / "a.npz").exists()
+
+
+def test_sweep_report_json_over_the_results_is_refused(tmp_path, capsys):
+    """``wmm sweep-report DIR --json DIR/results.jsonl`` wrote the summary over the results: the
+    next report skipped every line as not JSON, the runs lost."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from wmm_pin.sweep import Sweep, read_results, run_sweep
+
+    sweep = Sweep.build({"scenario": {"name": "2"}}, grid={"gains.gamma_y": [4.0, 6.0]})
+    with ThreadPoolExecutor(1) as pool:
+        run_sweep(sweep, _fake_metrics, tmp_path, executor=pool)
+    for name, what in (("results.jsonl", "the results file"),
+                       ("sweep.json", "the sweep description file")):  # fmt: skip
+        code, out, err = wmm(capsys, "sweep-report", str(tmp_path), "--no-plots", "--json",
+                             str(tmp_path / name))  # fmt: skip
+        assert code == 2 and out == ""
+        one_error(err, f"--json: {tmp_path / name} is {what}")
+    assert len(read_results(tmp_path)) == 2
+
+
 # ----------------------------------------------------------------------------- viewer
 @pytest.mark.parametrize("host", ["a b", "-x", ""])
 def test_a_bad_meshcat_host_is_refused_before_the_run(capsys, host):

@@ -7,6 +7,7 @@ import math
 import os
 import sys
 import time
+from collections.abc import Mapping
 from pathlib import Path
 
 from wmm_pin.errors import InvalidParameter
@@ -48,6 +49,42 @@ def check_output(field: str, target: str | None, *, folder: bool = False) -> Non
             raise InvalidParameter(field, f"{path} cannot be written")
         return
     _check_creatable(field, path, folder)
+
+
+def _identity(target: str | Path) -> tuple[object, ...]:
+    """What names one file: its device and inode when it exists, else its absolute path."""
+    try:
+        status = os.stat(target)
+    except (OSError, ValueError):  # missing (or a name no system takes: refused elsewhere)
+        try:
+            return ("path", os.path.realpath(target))
+        except (OSError, ValueError):
+            return ("path", os.path.abspath(target))
+    return ("inode", status.st_dev, status.st_ino)
+
+
+def check_distinct(outputs: Mapping[str, str | None], inputs: Mapping[str, object]) -> None:
+    """Refuse, before a run, an output that is one of its input files or another output.
+
+    Args:
+        outputs: Output paths by flag (``None`` or ``-``: not a file).
+        inputs: Input files by field (the experiment file, a URDF, a scene, a log...); other
+            values are ignored.
+
+    Raises:
+        InvalidParameter: Naming the output flag and the file it would overwrite.
+    """
+    taken: dict[tuple[object, ...], str] = {}
+    for field, value in inputs.items():
+        if isinstance(value, str | Path) and os.path.isfile(value):
+            taken.setdefault(_identity(value), f"the {field} file: it would be overwritten")
+    for flag, target in outputs.items():
+        if target is None or target in STDOUT_NAMES:
+            continue
+        key = _identity(target)
+        if key in taken:
+            raise InvalidParameter(flag, f"{target} is {taken[key]}")
+        taken[key] = f"written by {flag} too: one would overwrite the other"
 
 
 def _check_creatable(field: str, path: Path, folder: bool) -> None:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from wmm_pin.cli._output import (
     ProgressBar,
+    check_distinct,
     check_output,
     report_stream,
     write_failed,
@@ -63,6 +64,7 @@ def execute(exp, args: argparse.Namespace, label: str) -> int:
     from wmm_pin.experiments.collisions import scene_of
 
     check_outputs(args)
+    check_distinct(run_outputs(args), input_files(exp, args))
     bar = ProgressBar(label)
     try:
         result = run_experiment(exp, progress=bar)
@@ -215,6 +217,28 @@ def check_outputs(args: argparse.Namespace) -> None:
         raise InvalidParameter("--log", "is an empty path")
     check_output("--html", getattr(args, "html", None))
     check_view_arguments(args)
+
+
+def run_outputs(args: argparse.Namespace) -> dict[str, str | None]:
+    """The files a run command writes, by flag."""
+    log = None if args.log is None else log_target(args.log)
+    return {"--json": args.json, "--log": log, "--html": getattr(args, "html", None)}
+
+
+def input_files(exp, args: argparse.Namespace) -> dict[str, object]:
+    """The files a run reads, by field: the experiment file and every file key's value."""
+    files: dict[str, object] = {
+        "experiment": getattr(args, "experiment", None),
+        "--config": getattr(args, "config", None),
+    }
+    for dotted, value in exp.values.items():
+        if not getattr(exp.schema.key(dotted).type, "file", False):
+            continue
+        if isinstance(value, str):
+            files[dotted] = value
+        elif isinstance(value, list | tuple):  # one per robot
+            files.update((f"{dotted}[{i}]", v) for i, v in enumerate(value))
+    return files
 
 
 #: Figures that are infinite by definition in some runs: the ratio of w's total variation to

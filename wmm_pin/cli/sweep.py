@@ -14,7 +14,7 @@ import signal
 import sys
 from pathlib import Path
 
-from wmm_pin.cli._output import ProgressBar, report_stream, write_json
+from wmm_pin.cli._output import ProgressBar, check_distinct, report_stream, write_json
 from wmm_pin.cli._sim_flags import add_sim_flags, sim_values
 from wmm_pin.errors import InvalidParameter
 
@@ -162,11 +162,13 @@ def _interrupt(signum: int, frame: object) -> None:
 
 def report_command(args: argparse.Namespace) -> int:
     """Print the table of a results folder, write its figures and (optionally) its JSON."""
-    from wmm_pin.sweep import RESULTS_FILE, read_results, summarize
+    from wmm_pin.sweep import RESULTS_FILE, SWEEP_FILE, read_results, summarize
 
     folder = Path(args.folder)
     if not (folder / RESULTS_FILE).is_file():
         raise InvalidParameter("folder", f"{folder} has no {RESULTS_FILE}")
+    check_distinct({"--json": args.json}, {"results": folder / RESULTS_FILE,
+                                           "sweep description": folder / SWEEP_FILE})  # fmt: skip
     records = read_results(folder)
     summary = summarize(records)
     out = report_stream(args.json)

@@ -33,11 +33,12 @@ def run(args: argparse.Namespace) -> int:
     import os
     from pathlib import Path
 
-    from wmm_pin.cli._output import check_output
+    from wmm_pin.cli._output import check_distinct, check_output
     from wmm_pin.errors import InvalidParameter
     from wmm_pin.log import Log
 
     check_output("--html", args.html)
+    check_distinct({"--html": args.html}, {"log": args.log, "--urdf": args.urdf})
     check_view_arguments(args)
     path = Path(args.log)
     if not os.path.isfile(path):  # False, not OSError, for a name too long
