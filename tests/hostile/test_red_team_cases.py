@@ -576,6 +576,29 @@ def test_a_results_folder_of_an_unknown_sweep_is_refused(tmp_path, capsys):
     assert code == 0 and out.startswith("runs 2  ok 2  failed 0")
 
 
+@pytest.mark.parametrize("name", ["results.jsonl", "sweep.json"])
+def test_a_results_folder_s_files_must_be_its_own_regular_files(tmp_path, name):
+    """``results.jsonl`` as a link to a file elsewhere: the sweep's repair cut that file's last
+    line (it had no line break) and appended the sweep's records to it; as a fifo (or
+    ``sweep.json`` as one) the sweep hung for ever opening it."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from wmm_pin.sweep import Sweep, run_sweep
+
+    sweep = Sweep.build({"scenario": {"name": "2"}}, grid={"gains.gamma_y": [4.0, 6.0]})
+    precious = tmp_path / "precious.txt"
+    precious.write_text("line 1\nline 2, no line break", encoding="utf-8")
+    linked, piped = tmp_path / "linked", tmp_path / "piped"
+    linked.mkdir(), piped.mkdir()
+    (linked / name).symlink_to(precious)
+    os.mkfifo(piped / name)
+    with ThreadPoolExecutor(1) as pool, no_hang(10):
+        for folder in (linked, piped):
+            with pytest.raises(InvalidParameter, match=f"^out: .*{name} is a link or not a "):
+                run_sweep(sweep, _fake_metrics, folder, executor=pool)
+    assert precious.read_text(encoding="utf-8") == "line 1\nline 2, no line break"
+
+
 # ----------------------------------------------------------------------------- EE paths
 @pytest.mark.parametrize("back", [0.0, 0.1])
 def test_a_waypoint_path_that_turns_back_on_itself_is_refused(back):

@@ -179,6 +179,11 @@ def _run(
 def _claim(folder: Path, sweep: Sweep) -> None:
     """Create ``folder`` with the sweep's description, or check it holds this sweep's results."""
     folder.mkdir(parents=True, exist_ok=True)
+    for name in (SWEEP_FILE, RESULTS_FILE):  # written, appended to, truncated by a repair
+        path = folder / name
+        if path.is_symlink() or (path.exists() and not path.is_file()):
+            # a fifo hangs the sweep; a link points the writes at a file elsewhere
+            raise InvalidParameter("out", f"{path} is a link or not a regular file")
     description = folder / SWEEP_FILE
     if not description.is_file():
         # results without their description: this sweep's own (resumed), or another's that
