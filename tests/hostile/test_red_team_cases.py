@@ -599,6 +599,27 @@ def test_a_results_folder_s_files_must_be_its_own_regular_files(tmp_path, name):
     assert precious.read_text(encoding="utf-8") == "line 1\nline 2, no line break"
 
 
+def test_sweep_report_writes_no_figure_through_a_link(tmp_path, capsys):
+    """``wmm sweep-report DIR`` (its figures go into DIR) of a folder from elsewhere whose
+    ``convergence.png`` was a link wrote the figure over the file it pointed to."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    pytest.importorskip("matplotlib")
+    from wmm_pin.sweep import Sweep, run_sweep
+
+    sweep = Sweep.build({"scenario": {"name": "2"}}, grid={"gains.gamma_y": [4.0, 6.0]})
+    box = tmp_path / "box"
+    with ThreadPoolExecutor(1) as pool:
+        run_sweep(sweep, _fake_metrics, box, executor=pool)
+    precious = tmp_path / "precious.txt"
+    precious.write_text("keep me", encoding="utf-8")
+    (box / "convergence.png").symlink_to(precious)
+    code, out, err = wmm(capsys, "sweep-report", str(box))
+    assert code == 2 and out == ""
+    one_error(err, f"--plots: {box / 'convergence.png'} is a link or not a regular file")
+    assert precious.read_text(encoding="utf-8") == "keep me"
+
+
 # ----------------------------------------------------------------------------- EE paths
 @pytest.mark.parametrize("back", [0.0, 0.1])
 def test_a_waypoint_path_that_turns_back_on_itself_is_refused(back):

@@ -169,13 +169,18 @@ def report_command(args: argparse.Namespace) -> int:
         raise InvalidParameter("folder", f"{folder} has no {RESULTS_FILE}")
     check_distinct({"--json": args.json}, {"results": folder / RESULTS_FILE,
                                            "sweep description": folder / SWEEP_FILE})  # fmt: skip
+    if not args.no_plots:
+        from wmm_pin.viz.sweep_figures import SWEEP_FIGURES, write_sweep_figures
+
+        for name in SWEEP_FIGURES:  # the results folder may come from elsewhere
+            target = Path(args.plots or folder) / name
+            if target.is_symlink() or (target.exists() and not target.is_file()):
+                raise InvalidParameter("--plots", f"{target} is a link or not a regular file")
     records = read_results(folder)
     summary = summarize(records)
     out = report_stream(args.json)
     print(format_summary(summary), file=out)
     if not args.no_plots:
-        from wmm_pin.viz.sweep_figures import write_sweep_figures
-
         latest = {r["id"]: r for r in records}
         for path in write_sweep_figures(summary, list(latest.values()), args.plots or folder):
             print(f"wrote {path}", file=out)

@@ -6,6 +6,9 @@ from pathlib import Path
 
 from wmm_pin.viz.figures import pyplot
 
+#: The files :func:`write_sweep_figures` writes.
+SWEEP_FIGURES = ("convergence.png", "time_to_1mm.png")
+
 
 def write_sweep_figures(summary: dict, records: list[dict], folder: str | Path) -> list[Path]:
     """Write ``convergence.png`` and ``time_to_1mm.png`` into ``folder``.
@@ -37,7 +40,7 @@ def write_sweep_figures(summary: dict, records: list[dict], folder: str | Path) 
     ax.set_title(f"Convergence over {summary['runs']} runs")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    path = folder / "convergence.png"
+    path = folder / SWEEP_FIGURES[0]
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -54,7 +57,7 @@ def write_sweep_figures(summary: dict, records: list[dict], folder: str | Path) 
     ax.set_ylabel("runs")
     ax.set_title(f"Time to 1 mm ({len(times)} of {summary['runs']} runs converged)")
     ax.grid(True, alpha=0.3)
-    path = folder / "time_to_1mm.png"
+    path = folder / SWEEP_FIGURES[1]
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
