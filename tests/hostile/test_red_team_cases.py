@@ -654,8 +654,7 @@ def test_a_waypoint_file_that_turns_back_is_one_line(tmp_path, capsys):
     code, out, err = wmm(capsys, "track", "--arm", "compact_arm", "--duration", "0.05",
                          "--path", str(tmp_path / "back.csv"))  # fmt: skip
     assert code == 2 and out == ""
-    one_error(err, "path.kind: ")
-    assert "back.csv: the path turns back on itself near waypoint 1" in err
+    one_error(err, "waypoints: the path turns back on itself near waypoint 1 ")
 
 
 def test_more_waypoints_than_a_path_holds_are_refused(tmp_path):

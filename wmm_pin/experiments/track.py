@@ -45,8 +45,9 @@ def ee_path(exp: Experiment, robot: WMM, state: State) -> ee_paths.EETrajectory:
     """The end-effector path of ``exp`` from ``state`` (see the module docstring).
 
     Raises:
-        InvalidParameter: A waypoint file that is missing, malformed, holds fewer than two
-            points or points whose spline turns back on itself (field ``path.kind``).
+        InvalidParameter: A waypoint file that is missing, malformed or holds fewer than two
+            points (field ``path.kind``); waypoints whose spline is refused (field
+            ``waypoints``: repeated points, a cusp, see :class:`~wmm_pin.ee_paths.SplinePath`).
     """
     start = ee_position(robot, state) + np.asarray(exp.get("path.initial_error"), dtype=float)
     options = {name: exp.get(f"path.{name}") for name in ("speed", "accel", "jerk")}
@@ -68,12 +69,7 @@ def ee_path(exp: Experiment, robot: WMM, state: State) -> ee_paths.EETrajectory:
         raise exc.renamed("path.kind") from None
     if waypoints.shape[0] < 2:
         raise InvalidParameter("path.kind", "the waypoint file needs at least two points")
-    try:
-        return ee_paths.spline(start + waypoints, **options)
-    except InvalidParameter as exc:  # the waypoints' spline (repeated points, a cusp)
-        if exc.field != "waypoints":
-            raise
-        raise InvalidParameter("path.kind", f"{kind}: {exc.reason}") from None
+    return ee_paths.spline(start + waypoints, **options)
 
 
 def run_track(exp: Experiment, progress: Callable[[int, int], None] | None = None) -> Result:
