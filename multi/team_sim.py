@@ -140,7 +140,7 @@ def simulate_team(
     Raises:
         InvalidParameter: A non-positive ``dt`` or ``duration``, a coordinator of another
             period or built for another team, options given with a plant, the wrong number of
-            states.
+            states or one that is not a :class:`~wmm_pin.state.State`.
         SimulationError: A non-finite state or a solver failure; its ``log`` holds the run.
     """
     plant = chosen_plant(
@@ -165,6 +165,11 @@ def simulate_team(
     states = list(initial_states) if initial_states is not None else list(team.start)
     if len(states) != team.size:
         raise InvalidTeam("initial_states", f"expected {team.size} states, got {len(states)}")
+    for i, state in enumerate(states):  # as simulate() refuses one
+        if not isinstance(state, State):
+            raise InvalidTeam(
+                f"initial_states[{i}]", f"expected a State, got {type(state).__name__}"
+            )
     wall_start = time.perf_counter()
     plant.reset(states)
     rec = _TeamRecorder(team, tuple(coordinator.diagnostic_names))

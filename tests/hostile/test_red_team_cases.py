@@ -727,24 +727,43 @@ def test_a_negative_settle_is_refused_not_a_run_cut_short(paper_robot):
     assert log.t[-1] == pytest.approx(round(trajectory.duration / 1e-3) * 1e-3)
 
 
-def test_a_coordinator_of_another_team_is_refused():
-    """``simulate_team(team, DecentralisedCoordinator(other))`` carried the bar along the other
-    team's path (to y = -1.44 m, unturned, where the team's own path ends at y = +1.44 m,
-    turned by 90 degrees) and reported object errors of 0.1 mm against that path."""
-    from multi import DecentralisedCoordinator, ObjectTrajectory, Payload, SCurvePath, Team
-    from multi.team_sim import simulate_team
-    from wmm_pin.errors import InvalidTeam
+def _bar_teams():
+    """Two teams of the same two robots carrying a bar along mirrored S-curves."""
+    from multi import ObjectTrajectory, Payload, SCurvePath, Team
     from wmm_pin.kinematics import ee_position
 
     robots = [WMM.mount("compact_arm") for _ in range(2)]
     height = float(ee_position(robots[0], robots[0].ready_state())[2])
-    teams = [Team(robots, Payload.bar(1.2), ObjectTrajectory(SCurvePath(5.0, bend), height,
-                                                             turn=turn)) for bend, turn in
-             ((0.6, math.pi / 2), (-0.6, 0.0))]  # fmt: skip
+    return [Team(robots, Payload.bar(1.2), ObjectTrajectory(SCurvePath(5.0, bend), height,
+                                                            turn=turn)) for bend, turn in
+            ((0.6, math.pi / 2), (-0.6, 0.0))]  # fmt: skip
+
+
+def test_a_coordinator_of_another_team_is_refused():
+    """``simulate_team(team, DecentralisedCoordinator(other))`` carried the bar along the other
+    team's path (to y = -1.44 m, unturned, where the team's own path ends at y = +1.44 m,
+    turned by 90 degrees) and reported object errors of 0.1 mm against that path."""
+    from multi import DecentralisedCoordinator
+    from multi.team_sim import simulate_team
+    from wmm_pin.errors import InvalidTeam
+
+    teams = _bar_teams()
     with pytest.raises(InvalidTeam, match="^coordinator: is built for another team"):
         simulate_team(teams[0], DecentralisedCoordinator(teams[1]), duration=0.05)
     log = simulate_team(teams[0], DecentralisedCoordinator(teams[0]), duration=0.05)
     assert log.t[-1] == pytest.approx(0.05)
+
+
+def test_a_team_start_that_is_not_a_state_is_named():
+    """``simulate_team(..., initial_states=[1, 2])``: an AttributeError traceback (``simulate``
+    names the same mistake)."""
+    from multi import DecentralisedCoordinator
+    from multi.team_sim import simulate_team
+    from wmm_pin.errors import InvalidTeam
+
+    team = _bar_teams()[0]
+    with pytest.raises(InvalidTeam, match=r"^initial_states\[1\]: expected a State, got int"):
+        simulate_team(team, DecentralisedCoordinator(team), initial_states=[team.start[0], 2])
 
 
 # ----------------------------------------------------------------------------- outputs
