@@ -162,14 +162,7 @@ def simulate_team(
     else:
         limit = 3.0 * team.trajectory.duration + require_positive(settle, "settle")
         ending = _Ending(None, step_count(limit, dt, max_steps), max(1, round(settle / dt)))
-    states = list(initial_states) if initial_states is not None else list(team.start)
-    if len(states) != team.size:
-        raise InvalidTeam("initial_states", f"expected {team.size} states, got {len(states)}")
-    for i, state in enumerate(states):  # as simulate() refuses one
-        if not isinstance(state, State):
-            raise InvalidTeam(
-                f"initial_states[{i}]", f"expected a State, got {type(state).__name__}"
-            )
+    states = _start_states(team, initial_states)
     wall_start = time.perf_counter()
     plant.reset(states)
     rec = _TeamRecorder(team, tuple(coordinator.diagnostic_names))
@@ -189,6 +182,19 @@ def simulate_team(
         stopped = len(rec) * dt
         raise SimulationError(f"team run stopped at t = {stopped:.6g} s: {exc}", log) from exc
     return _finish(rec, dt, meta, plant, wall_start)
+
+
+def _start_states(team: Team, given: Sequence[State] | None) -> list[State]:
+    """The robots' start: ``given`` (one :class:`State` each), else the team's own."""
+    states = list(given) if given is not None else list(team.start)
+    if len(states) != team.size:
+        raise InvalidTeam("initial_states", f"expected {team.size} states, got {len(states)}")
+    for i, state in enumerate(states):  # as simulate() refuses one
+        if not isinstance(state, State):
+            raise InvalidTeam(
+                f"initial_states[{i}]", f"expected a State, got {type(state).__name__}"
+            )
+    return states
 
 
 class _Ending:
