@@ -139,7 +139,8 @@ def simulate_team(
 
     Raises:
         InvalidParameter: A non-positive ``dt`` or ``duration``, a coordinator of another
-            period, options given with a plant, the wrong number of states.
+            period or built for another team, options given with a plant, the wrong number of
+            states or one that is not a :class:`~wmm_pin.state.State`.
         SimulationError: A non-finite state or a solver failure; its ``log`` holds the run.
     """
     plant = chosen_plant(
@@ -149,6 +150,9 @@ def simulate_team(
         lambda p: p.team is team,
         InvalidTeam,
     )
+    if getattr(coordinator, "team", team) is not team:
+        # it would carry the object along its own team's path, the log measured against it
+        raise InvalidTeam("coordinator", "is built for another team")
     dt = require_positive(dt, "dt", error=InvalidTeam)
     every = control_steps(plant.control_period, dt, coordinator)
     whole_steps(plant.sensing_delay, dt, "sensing_delay")
@@ -158,9 +162,7 @@ def simulate_team(
     else:
         limit = 3.0 * team.trajectory.duration + require_positive(settle, "settle")
         ending = _Ending(None, step_count(limit, dt, max_steps), max(1, round(settle / dt)))
-    states = list(initial_states) if initial_states is not None else list(team.start)
-    if len(states) != team.size:
-        raise InvalidTeam("initial_states", f"expected {team.size} states, got {len(states)}")
+    states = _start_states(team, initial_states)
     wall_start = time.perf_counter()
     plant.reset(states)
     rec = _TeamRecorder(team, tuple(coordinator.diagnostic_names))
@@ -180,6 +182,19 @@ def simulate_team(
         stopped = len(rec) * dt
         raise SimulationError(f"team run stopped at t = {stopped:.6g} s: {exc}", log) from exc
     return _finish(rec, dt, meta, plant, wall_start)
+
+
+def _start_states(team: Team, given: Sequence[State] | None) -> list[State]:
+    """The robots' start: ``given`` (one :class:`State` each), else the team's own."""
+    states = list(given) if given is not None else list(team.start)
+    if len(states) != team.size:
+        raise InvalidTeam("initial_states", f"expected {team.size} states, got {len(states)}")
+    for i, state in enumerate(states):  # as simulate() refuses one
+        if not isinstance(state, State):
+            raise InvalidTeam(
+                f"initial_states[{i}]", f"expected a State, got {type(state).__name__}"
+            )
+    return states
 
 
 class _Ending:

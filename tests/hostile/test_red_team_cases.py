@@ -507,5 +507,332 @@ def test_tens_of_thousands_of_casters_are_refused():
         PhysicsOptions(casters=[[0.2, 0.0, 0.03]] * 65)
 
 
+# ============================================================================= red team 3
+# ----------------------------------------------------------------------------- sweeps
+def test_a_table_on_the_grid_is_each_run_s_own():
+    """``[grid] sim = [{dt = 0.002}]`` with ``samples = 3``: the three runs shared the one table,
+    so each run's ``sim.seed`` overwrote the others' and all three ran with the last seed while
+    their ids and records named three (the same run three times, silently)."""
+    from wmm_pin.experiments.sweep_file import sweep_from_tables
+    from wmm_pin.sweep import run_id
+
+    tables = {"experiment": {"scenario": {"name": "2"}}, "grid": {"sim": [{"dt": 0.002}]}}
+    sweep = sweep_from_tables({**tables, "sweep": {"samples": 3}})
+    rng = np.random.default_rng(0)  # the sweep's seed: one draw per run
+    drawn = [int(rng.integers(0, 2**31 - 1)) for _ in range(3)]
+    expected = [{"dt": 0.002, "seed": seed} for seed in drawn]
+    assert [run.experiment["sim"] for run in sweep.runs] == expected
+    assert [run.seed for run in sweep.runs] == drawn
+    assert all(run.run_id == run_id(run.experiment) for run in sweep.runs)
+    assert all(run.params == {"sim": {"dt": 0.002}} for run in sweep.runs)
+
+
+@pytest.mark.parametrize(
+    ("tables", "field", "reason"),
+    [
+        ({"grid": {"sim.seed": [1, 2, 3]}}, "sim.seed", "is set for each run by the sweep"),
+        ({"random": {"sim.seed": [1, 2]}}, "sim.seed", "is set for each run by the sweep"),
+        ({"grid": {"sim": [{"seed": 4}]}}, "sim.seed", "is set for each run by the sweep"),
+        ({"experiment": {"scenario": {"name": "2"}, "sim": {"seed": 4}}}, "sim.seed",
+         "is set for each run by the sweep"),
+        ({"grid": {"sim.dt": [0.001, 0.002], "sim": [{"dt": 0.005}]}}, "sim.dt",
+         "lies inside sim, which is varied too"),
+        ({"grid": {"sim": [{"dt": 0.005}]}, "random": {"sim.slip": [0.0, 0.1]}}, "sim.slip",
+         "lies inside sim, which is varied too"),
+    ],
+)  # fmt: skip
+def test_sweep_values_the_runs_would_not_use_are_refused(tables, field, reason):
+    """A ``sim.seed`` on the grid (or drawn, or in the base) was overwritten by each run's own
+    seed: the records listed seeds 1, 2, 3 that no run used. A key inside a varied table
+    (``sim.dt`` with ``sim``) was undone by it: two runs recorded dt 0.001 and 0.002 and both
+    ran at 0.005 s."""
+    from wmm_pin.experiments.sweep_file import sweep_from_tables
+
+    with pytest.raises(InvalidParameter) as info:
+        sweep_from_tables({"experiment": {"scenario": {"name": "2"}}, **tables})
+    assert info.value.field == field and info.value.reason.startswith(reason)
+
+
+def _fake_metrics(experiment):
+    return {"time_to_1mm_s": 1.0, "time_to_1cm_s": 0.5}
+
+
+def test_a_results_folder_of_an_unknown_sweep_is_refused(tmp_path, capsys):
+    """A folder holding another sweep's ``results.jsonl`` but no ``sweep.json`` was taken: the
+    new sweep's records went after the old ones and ``wmm sweep-report`` counted both sweeps
+    as one (4 runs here for a sweep of 2)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from wmm_pin.sweep import Sweep, read_results, run_sweep
+
+    first, second = (Sweep.build({"scenario": {"name": name}}, grid={"gains.gamma_y": [4.0, 6.0]})
+                     for name in ("1", "2"))  # fmt: skip
+    with ThreadPoolExecutor(1) as pool:
+        run_sweep(first, _fake_metrics, tmp_path, executor=pool)
+        (tmp_path / "sweep.json").unlink()
+        with pytest.raises(InvalidParameter, match="^out: .* holds results.jsonl records of 2 "
+                           "runs not in this sweep, and no sweep.json"):  # fmt: skip
+            run_sweep(second, _fake_metrics, tmp_path, executor=pool)
+        assert [r["id"] for r in read_results(tmp_path)] == [r.run_id for r in first.runs]
+        again = run_sweep(first, _fake_metrics, tmp_path, executor=pool)  # its own: resumed
+    assert (again.skipped, again.ran) == (2, 0) and (tmp_path / "sweep.json").is_file()
+    code, out, _ = wmm(capsys, "sweep-report", str(tmp_path), "--no-plots")
+    assert code == 0 and out.startswith("runs 2  ok 2  failed 0")
+
+
+@pytest.mark.parametrize("name", ["results.jsonl", "sweep.json"])
+def test_a_results_folder_s_files_must_be_its_own_regular_files(tmp_path, name):
+    """``results.jsonl`` as a link to a file elsewhere: the sweep's repair cut that file's last
+    line (it had no line break) and appended the sweep's records to it; as a fifo (or
+    ``sweep.json`` as one) the sweep hung for ever opening it."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from wmm_pin.sweep import Sweep, run_sweep
+
+    sweep = Sweep.build({"scenario": {"name": "2"}}, grid={"gains.gamma_y": [4.0, 6.0]})
+    precious = tmp_path / "precious.txt"
+    precious.write_text("line 1\nline 2, no line break", encoding="utf-8")
+    linked, piped = tmp_path / "linked", tmp_path / "piped"
+    linked.mkdir(), piped.mkdir()
+    (linked / name).symlink_to(precious)
+    os.mkfifo(piped / name)
+    with ThreadPoolExecutor(1) as pool, no_hang(10):
+        for folder in (linked, piped):
+            with pytest.raises(InvalidParameter, match=f"^out: .*{name} is a link or not a "):
+                run_sweep(sweep, _fake_metrics, folder, executor=pool)
+    assert precious.read_text(encoding="utf-8") == "line 1\nline 2, no line break"
+
+
+def test_sweep_report_writes_no_figure_through_a_link(tmp_path, capsys):
+    """``wmm sweep-report DIR`` (its figures go into DIR) of a folder from elsewhere whose
+    ``convergence.png`` was a link wrote the figure over the file it pointed to."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    pytest.importorskip("matplotlib")
+    from wmm_pin.sweep import Sweep, run_sweep
+
+    sweep = Sweep.build({"scenario": {"name": "2"}}, grid={"gains.gamma_y": [4.0, 6.0]})
+    box = tmp_path / "box"
+    with ThreadPoolExecutor(1) as pool:
+        run_sweep(sweep, _fake_metrics, box, executor=pool)
+    precious = tmp_path / "precious.txt"
+    precious.write_text("keep me", encoding="utf-8")
+    (box / "convergence.png").symlink_to(precious)
+    code, out, err = wmm(capsys, "sweep-report", str(box))
+    assert code == 2 and out == ""
+    one_error(err, f"--plots: {box / 'convergence.png'} is a link or not a regular file")
+    assert precious.read_text(encoding="utf-8") == "keep me"
+
+
+# ----------------------------------------------------------------------------- EE paths
+@pytest.mark.parametrize("back", [0.0, 0.1])
+def test_a_waypoint_path_that_turns_back_on_itself_is_refused(back):
+    """Waypoints A, B, A (or back part of the way): the spline's tangent reverses at B, a cusp.
+    ``wmm track --path`` of it ran with exit 0, the reference velocity flipping from +0.2 to
+    -0.2 m/s in no time with zero acceleration; the API's sample at the cusp was a
+    ZeroDivisionError traceback (or a NaN reference, 0 / 0 for the tangent)."""
+    from scipy.interpolate import CubicSpline
+
+    from wmm_pin.ee_paths import SplinePath
+
+    points = [[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [back, 0.0, 0.0]]
+    knots = [0.0, 0.3, 0.6 - back]  # chord lengths
+    rates = CubicSpline(knots, points, bc_type="natural").derivative()(np.linspace(*knots[::2]))
+    assert np.min(rates[:, 0]) < 0.0 < np.max(rates[:, 0])  # dx/du changes sign, y and z
+    assert not np.any(rates[:, 1:])  # stay 0: the velocity passes through zero, a cusp
+    with pytest.raises(InvalidParameter, match="^waypoints: the path turns back on itself near "
+                       "waypoint 1 "):  # fmt: skip
+        SplinePath(points)
+
+
+def test_a_hairpin_that_does_not_turn_back_is_kept():
+    from wmm_pin.ee_paths import SplinePath
+
+    path = SplinePath([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.0, 0.1, 0.0]])
+    polyline = np.array([path.point(s)[0] for s in np.linspace(0.0, path.length, 20001)])
+    assert np.linalg.norm(np.diff(polyline, axis=0), axis=1).sum() == pytest.approx(path.length)
+
+
+def test_a_waypoint_file_that_turns_back_is_one_line(tmp_path, capsys):
+    (tmp_path / "back.csv").write_text("x,y,z\n0,0,0\n0.3,0,0\n0,0,0\n", encoding="utf-8")
+    code, out, err = wmm(capsys, "track", "--arm", "compact_arm", "--duration", "0.05",
+                         "--path", str(tmp_path / "back.csv"))  # fmt: skip
+    assert code == 2 and out == ""
+    one_error(err, "waypoints: the path turns back on itself near waypoint 1 ")
+
+
+def test_more_waypoints_than_a_path_holds_are_refused(tmp_path):
+    """1.3 million waypoints (a 16 MB file) took 40 s and 7.6 GB to build the spline's
+    arc-length table, before the run."""
+    from wmm_pin.ee_paths import MAX_WAYPOINTS, SplinePath, read_waypoints
+
+    rows = "".join(f"{0.01 * i},{0.01 * (i % 2)},0\n" for i in range(MAX_WAYPOINTS + 1))
+    (tmp_path / "many.csv").write_text(rows, encoding="utf-8")
+    with pytest.raises(InvalidParameter, match=f"^waypoints: .*more than {MAX_WAYPOINTS} points"):
+        read_waypoints(tmp_path / "many.csv")
+    points = np.zeros((MAX_WAYPOINTS + 1, 3))
+    points[:, 0] = np.arange(MAX_WAYPOINTS + 1)
+    with pytest.raises(InvalidParameter, match=f"^waypoints: {MAX_WAYPOINTS + 1} points, more"):
+        SplinePath(points)
+
+
+@pytest.mark.parametrize(
+    "rotation", [2.0 * np.eye(3), np.diag([1.0, 1.0, -1.0]), np.zeros((3, 3)), np.eye(2)]
+)
+def test_an_end_effector_orientation_that_is_not_a_rotation_is_refused(rotation):
+    """``line(..., ee_rot=2 * I)`` or a reflection ran: with an orientation weight the tracker
+    turned a Panda joint to 2.99 rad chasing an orientation no rotation has; zeros made the QP
+    fail (a message about osqp); a 2 x 2 matrix was a ValueError traceback."""
+    from wmm_pin.ee_paths import line
+
+    with pytest.raises(InvalidParameter, match="^ee_rot: "):
+        line([0.0, 0.0, 0.5], [0.3, 0.0, 0.5], ee_rot=rotation)
+    c, s = math.cos(0.3), math.sin(0.3)  # a turn about z is kept, as given
+    kept = line([0.0, 0.0, 0.5], [0.3, 0.0, 0.5], ee_rot=[[c, -s, 0.0], [s, c, 0.0], [0, 0, 1]])
+    assert math.atan2(kept.at(1.0).rotation[1, 0], kept.at(1.0).rotation[0, 0]) == 0.3
+
+
+# ----------------------------------------------------------------------------- robots (API)
+@pytest.mark.parametrize(
+    ("kind", "message"),
+    [("reflection", "its rotation is not a rotation"), ("scaled", "its rotation is not a rotation"),
+     ("last row", "the 4 x 4 matrix's last row is not 0, 0, 0, 1")],
+)  # fmt: skip
+def test_a_mount_placement_that_is_no_rigid_motion_is_refused(kind, message):
+    """``WMM.mount(arm, mount=pin.SE3(diag(1, 1, -1), 0))`` mounted the arm as the identity did
+    (the same end-effector point, the mirror dropped), with no word; a 4 x 4 matrix's last row
+    was never read (``[5, 5, 5, 5]`` passed). A 4 x 4 matrix was checked, an SE3 was not."""
+    import pinocchio as pin
+
+    given = {"reflection": pin.SE3(np.diag([1.0, 1.0, -1.0]), np.zeros(3)),
+             "scaled": pin.SE3(2.0 * np.eye(3), np.zeros(3)),
+             "last row": np.vstack([np.eye(4)[:3], [5.0, 5.0, 5.0, 5.0]])}[kind]  # fmt: skip
+    with pytest.raises(InvalidParameter, match=f"^mount: {message}"):
+        WMM.mount("compact_arm", mount=given)
+    turn = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.5), np.array([0.1, 0.0, 0.0]))
+    assert WMM.mount("compact_arm", mount=turn).n_arm == 6  # a rigid motion is taken
+
+
+# ----------------------------------------------------------------------------- the loops (API)
+def test_a_negative_settle_is_refused_not_a_run_cut_short(paper_robot):
+    """``simulate(..., settle=-5)`` ran 5 s less than the manoeuvre (5.69 s of its 10.69 s) and
+    returned the log of a run stopped half-way, with no word."""
+    from controllers.sliding_mode import SlidingModeTracker
+    from wmm_pin.scenarios import scenario
+    from wmm_pin.sim import simulate
+    from wmm_pin.trajectory import PostureTrajectory
+
+    table = scenario("2")
+    trajectory = PostureTrajectory(paper_robot, table.start, table.goal)
+    tracker = SlidingModeTracker(paper_robot)
+    with pytest.raises(InvalidParameter, match="^settle: must be >= 0, got -5.0"):
+        simulate(paper_robot, tracker, trajectory, settle=-5.0)
+    log = simulate(paper_robot, tracker, trajectory, settle=0.0)
+    assert log.t[-1] == pytest.approx(round(trajectory.duration / 1e-3) * 1e-3)
+
+
+def _bar_teams():
+    """Two teams of the same two robots carrying a bar along mirrored S-curves."""
+    from multi import ObjectTrajectory, Payload, SCurvePath, Team
+    from wmm_pin.kinematics import ee_position
+
+    robots = [WMM.mount("compact_arm") for _ in range(2)]
+    height = float(ee_position(robots[0], robots[0].ready_state())[2])
+    return [Team(robots, Payload.bar(1.2), ObjectTrajectory(SCurvePath(5.0, bend), height,
+                                                            turn=turn)) for bend, turn in
+            ((0.6, math.pi / 2), (-0.6, 0.0))]  # fmt: skip
+
+
+def test_a_coordinator_of_another_team_is_refused():
+    """``simulate_team(team, DecentralisedCoordinator(other))`` carried the bar along the other
+    team's path (to y = -1.44 m, unturned, where the team's own path ends at y = +1.44 m,
+    turned by 90 degrees) and reported object errors of 0.1 mm against that path."""
+    from multi import DecentralisedCoordinator
+    from multi.team_sim import simulate_team
+    from wmm_pin.errors import InvalidTeam
+
+    teams = _bar_teams()
+    with pytest.raises(InvalidTeam, match="^coordinator: is built for another team"):
+        simulate_team(teams[0], DecentralisedCoordinator(teams[1]), duration=0.05)
+    log = simulate_team(teams[0], DecentralisedCoordinator(teams[0]), duration=0.05)
+    assert log.t[-1] == pytest.approx(0.05)
+
+
+def test_a_team_start_that_is_not_a_state_is_named():
+    """``simulate_team(..., initial_states=[1, 2])``: an AttributeError traceback (``simulate``
+    names the same mistake)."""
+    from multi import DecentralisedCoordinator
+    from multi.team_sim import simulate_team
+    from wmm_pin.errors import InvalidTeam
+
+    team = _bar_teams()[0]
+    with pytest.raises(InvalidTeam, match=r"^initial_states\[1\]: expected a State, got int"):
+        simulate_team(team, DecentralisedCoordinator(team), initial_states=[team.start[0], 2])
+
+
+# ----------------------------------------------------------------------------- outputs
+def test_an_output_that_is_the_run_s_own_input_is_refused(tmp_path, capsys):
+    """``wmm run exp.toml --json exp.toml`` replaced the experiment with its metrics, ``wmm view
+    run.npz --html run.npz`` the log with the page, ``--json`` over the waypoint file the path
+    (all with exit 0); ``--log X --json X`` kept one of the two."""
+    (tmp_path / "exp.toml").write_text('[scenario]\nname = "1"\n[sim]\nduration = 0.05\n')
+    (tmp_path / "path.csv").write_text("0,0,0\n0.1,0,0\n")
+    exp, path, log = (str(tmp_path / name) for name in ("exp.toml", "path.csv", "run.npz"))
+    assert wmm(capsys, "scenario", "1", "--duration", "0.05", "--log", log)[0] == 0
+    cases = [
+        (("run", exp, "--json", exp), f"--json: {exp} is the experiment file"),
+        (("view", log, "--html", log), f"--html: {log} is the log file"),
+        (("track", "--arm", "compact_arm", "--duration", "0.05", "--path", path, "--json", path),
+         f"--json: {path} is the path.kind file"),
+        (("run", exp, "--json", str(tmp_path / "a.npz"), "--log", str(tmp_path / "a")),
+         f"--log: {tmp_path / 'a.npz'} is written by --json too"),
+    ]  # fmt: skip
+    before = {name: (tmp_path / name).read_bytes() for name in ("exp.toml", "path.csv", "run.npz")}
+    for args, start in cases:
+        code, out, err = wmm(capsys, *args)
+        assert code == 2 and out == ""
+        one_error(err, start)
+    assert {name: (tmp_path / name).read_bytes() for name in before} == before
+    assert not (tmp_path / "a.npz").exists()
+
+
+def test_sweep_report_json_over_the_results_is_refused(tmp_path, capsys):
+    """``wmm sweep-report DIR --json DIR/results.jsonl`` wrote the summary over the results: the
+    next report skipped every line as not JSON, the runs lost."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from wmm_pin.sweep import Sweep, read_results, run_sweep
+
+    sweep = Sweep.build({"scenario": {"name": "2"}}, grid={"gains.gamma_y": [4.0, 6.0]})
+    with ThreadPoolExecutor(1) as pool:
+        run_sweep(sweep, _fake_metrics, tmp_path, executor=pool)
+    for name, what in (("results.jsonl", "the results file"),
+                       ("sweep.json", "the sweep description file")):  # fmt: skip
+        code, out, err = wmm(capsys, "sweep-report", str(tmp_path), "--no-plots", "--json",
+                             str(tmp_path / name))  # fmt: skip
+        assert code == 2 and out == ""
+        one_error(err, f"--json: {tmp_path / name} is {what}")
+    assert len(read_results(tmp_path)) == 2
+
+
+# ----------------------------------------------------------------------------- viewer
+@pytest.mark.parametrize("host", ["a b", "-x", ""])
+def test_a_bad_meshcat_host_is_refused_before_the_run(capsys, host):
+    """``wmm track --view --host 'a b'`` ran the whole simulation and printed its figures, then
+    failed; ``--host=-x`` reached the server's own argument parser as an option (its error,
+    after the run)."""
+    code, out, err = wmm(capsys, "track", "--arm", "compact_arm", "--duration", "0.05",
+                         "--view", f"--host={host}")  # fmt: skip
+    assert code == 2 and out == ""
+    one_error(err, "--host: expected an interface address")
+
+
+def test_a_meshcat_host_like_an_option_starts_no_server():
+    from wmm_pin.viz.meshcat_server import MeshcatServer
+
+    with pytest.raises(InvalidParameter, match="^host: expected an interface address"):
+        MeshcatServer(host="--port=1")
+
+
 def test_every_case_here_is_a_wmm_error():
     assert all(issubclass(e, WmmError) for e in (InvalidParameter, InvalidURDF, MeshRefused))

@@ -46,7 +46,8 @@ def ee_path(exp: Experiment, robot: WMM, state: State) -> ee_paths.EETrajectory:
 
     Raises:
         InvalidParameter: A waypoint file that is missing, malformed or holds fewer than two
-            points (field ``path.kind``).
+            points (field ``path.kind``); waypoints whose spline is refused (field
+            ``waypoints``: repeated points, a cusp, see :class:`~wmm_pin.ee_paths.SplinePath`).
     """
     start = ee_position(robot, state) + np.asarray(exp.get("path.initial_error"), dtype=float)
     options = {name: exp.get(f"path.{name}") for name in ("speed", "accel", "jerk")}

@@ -127,8 +127,10 @@ def run_sweep(
         The counts of runs skipped, run and failed.
 
     Raises:
-        InvalidParameter: ``folder`` holds the results of a different sweep or another sweep is
-            running on it (field ``out``), or ``workers`` is not an integer from 1 to 4 per core.
+        InvalidParameter: ``folder`` holds the results of a different sweep (its
+            ``sweep.json`` says so, or without one, records of runs not in ``sweep``) or another
+            sweep is running on it (field ``out``), or ``workers`` is not an integer from 1 to 4
+            per core.
     """
     folder = Path(folder)
     with hold_lock(folder):
@@ -177,8 +179,23 @@ def _run(
 def _claim(folder: Path, sweep: Sweep) -> None:
     """Create ``folder`` with the sweep's description, or check it holds this sweep's results."""
     folder.mkdir(parents=True, exist_ok=True)
+    for name in (SWEEP_FILE, RESULTS_FILE):  # written, appended to, truncated by a repair
+        path = folder / name
+        if path.is_symlink() or (path.exists() and not path.is_file()):
+            # a fifo hangs the sweep; a link points the writes at a file elsewhere
+            raise InvalidParameter("out", f"{path} is a link or not a regular file")
     description = folder / SWEEP_FILE
     if not description.is_file():
+        # results without their description: this sweep's own (resumed), or another's that
+        # the new records would be appended to (and a report would count with them)
+        ours = {run.run_id for run in sweep.runs}
+        foreign = sum(record["id"] not in ours for record in read_results(folder))
+        if foreign:
+            raise InvalidParameter(
+                "out",
+                f"{folder} holds {RESULTS_FILE} records of {foreign} runs not in this sweep, "
+                f"and no {SWEEP_FILE}; give another folder",
+            )
         description.write_text(json.dumps(sweep.describe(), indent=1) + "\n", encoding="utf-8")
         return
     try:
