@@ -175,3 +175,30 @@ def test_a_killed_owner_does_not_leave_its_server_behind(log_file):
     while alive(server) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not alive(server) and not listening(port)
+
+
+def test_a_request_addressed_to_another_name_is_refused():
+    """DNS rebinding: a page of evil.example whose name its DNS turns to 127.0.0.1 reaches the
+    loopback port, and tornado's origin check passes it (its Origin and Host both name
+    evil.example). The server now answers loopback names only (found by red team 3)."""
+    import http.client
+
+    with MeshcatServer() as server:
+        port = int(server.web_url.rsplit(":", 1)[1].split("/")[0])
+
+        def status(host: str, upgrade: bool = False) -> int:
+            connection = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+            headers = {"Host": host}
+            if upgrade:
+                headers["Upgrade"], headers["Connection"] = "websocket", "Upgrade"
+                headers["Sec-WebSocket-Key"] = "dGhlIHNhbXBsZSBub25jZQ=="
+                headers["Sec-WebSocket-Version"], headers["Origin"] = "13", f"http://{host}"
+            connection.request("GET", "/" if upgrade else "/static/", headers=headers)
+            code = connection.getresponse().status
+            connection.close()
+            return code
+
+        assert status(f"127.0.0.1:{port}") == 200 and status(f"localhost:{port}") == 200
+        assert status(f"127.0.0.1:{port}", upgrade=True) == 101
+        assert status(f"evil.example:{port}") == 403
+        assert status(f"evil.example:{port}", upgrade=True) == 403

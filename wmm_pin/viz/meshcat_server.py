@@ -11,6 +11,11 @@ host is given), the ZeroMQ port is one the system picks free, the web port can b
 child stops when
 :meth:`MeshcatServer.close` is called (a context manager calls it, Ctrl-C included) and, as a
 last resort, the child stops by itself within half a second once its parent has gone.
+
+On a loopback interface the server answers only requests addressed to a loopback name (the
+``Host`` header: ``127.0.0.1``, ``localhost``, ``::1``): a web page elsewhere whose name its
+DNS turns to 127.0.0.1 (DNS rebinding) reaches the port, but its requests carry its own name,
+and tornado's origin check, which compares that name with the page's, lets them through.
 """
 
 from __future__ import annotations
@@ -275,7 +280,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         """
 
         def make_app(self) -> object:
-            return _BoundApp(super().make_app(), self.host)
+            return _BoundApp(_guarded_app(self), self.host)
 
         def setup_zmq(self, url: str) -> tuple:
             socket, stream, _ = super().setup_zmq(url)
@@ -316,6 +321,32 @@ def main(argv: Sequence[str] | None = None) -> int:
         tornado.ioloop.PeriodicCallback(check_parent, 500).start()
     loop.start()
     return 0
+
+
+def _guarded_app(bridge: object) -> object:
+    """The application of meshcat's bridge (viewer files, socket) for loopback names only.
+
+    Only when the server listens on a loopback interface: a host given to be reached from
+    elsewhere is reached by names this process cannot know.
+    """
+    import tornado.web
+    from meshcat.servers import zmqserver
+
+    host = str(getattr(bridge, "host", "")).strip("[]").lower()
+    if host not in LOOPBACK:
+        return zmqserver.ZMQWebSocketBridge.make_app(bridge)
+
+    def prepare(handler: tornado.web.RequestHandler) -> None:
+        if handler.request.host_name.strip("[]").lower() not in LOOPBACK:
+            raise tornado.web.HTTPError(403)
+
+    files = type("Files", (zmqserver.StaticFileHandlerNoCache,), {"prepare": prepare})
+    socket = type("Socket", (zmqserver.WebSocketHandler,), {"prepare": prepare})
+    return tornado.web.Application([
+        (r"/static/(.*)", files, {"path": zmqserver.VIEWER_ROOT,
+                                  "default_filename": zmqserver.VIEWER_HTML}),
+        (r"/", socket, {"bridge": bridge}),
+    ])  # fmt: skip
 
 
 class _BoundApp:
