@@ -36,6 +36,7 @@ from wmm_pin.errors import InvalidTeam
 from wmm_pin.kinematics import ee_position
 from wmm_pin.physics import PhysicsOptions, require_mujoco
 from wmm_pin.plant import seeded
+from wmm_pin.scene import Scene
 from wmm_pin.sim_options import SimOptions
 from wmm_pin.state import Command, State
 
@@ -84,8 +85,9 @@ class MujocoTeamPlant:
         options: SimOptions | Sequence[SimOptions] | None = None,
         *,
         seed: int | None = None,
+        scene: Scene | None = None,
     ) -> None:
-        """Build and compile the team's world."""
+        """Build and compile the team's world (``scene``: obstacles the bases touch)."""
         require_mujoco()
         from wmm_pin.physics.member import WorldRobot
         from wmm_pin.physics.model import robot_spec
@@ -106,7 +108,8 @@ class MujocoTeamPlant:
         )
         self.team = team
         self.physics = physics
-        self.world = World([robot_spec(r, physics) for r in team.robots], physics, carried)
+        specs = [robot_spec(r, physics) for r in team.robots]
+        self.world = World(specs, physics, carried, scene)
         self.robots = [
             WorldRobot(self.world, i, robot, o)
             for i, (robot, o) in enumerate(zip(team.robots, each, strict=True))

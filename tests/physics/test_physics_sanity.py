@@ -262,3 +262,63 @@ def test_the_servos_mujoco_runs_get_the_commanded_rates_and_a_state_never_change
     np.testing.assert_array_equal(
         plant.state.q, data.qpos[[model.joint(f"r0/{n}").qposadr[0] for n in robot.arm_joints]]
     )
+
+
+def test_a_wall_of_the_scene_stops_the_base_in_mujoco(robots):
+    """Obstacles were no bodies of the MuJoCo world: a base driven at a wall went through it,
+    only the measured clearance saying so (red team 3). Now the wall stops it where its front
+    caster (0.285 m ahead of the axle) meets the face, and MuJoCo's own contact forces show
+    the wall pushing back."""
+    import mujoco
+
+    from wmm_pin.scene import Obstacle, Scene
+
+    robot = robots["paper"]
+    face = 0.9  # the wall's near face [m]; the base starts at x = 0 heading +x
+    wall = Scene((Obstacle("box", (0.2, 2.0, 0.5), (face + 0.1, 0.0, 0.25)),))
+    command = Command(0.3, 0.0, np.zeros(robot.n_arm))
+    free = MujocoPlant(robot)
+    free.reset(robot.ready_state())
+    hold(free, command, 6.0)
+    assert free.state.x > 1.6  # without the wall: 0.3 m/s for 6 s
+    plant = MujocoPlant(robot, scene=wall)
+    plant.reset(robot.ready_state())
+    hold(plant, command, 5.0)
+    model, data = plant.world.model, plant.world.data
+    base = model.body("r0/base_link").id  # the casters are its spheres
+    wall_geom = model.geom("obstacle0").id
+    push, pushes = np.zeros(6), []
+    for _ in range(1000):  # the last second: the caster held at the face
+        plant.step(command, 1e-3)
+        force = 0.0
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            if wall_geom in (contact.geom1, contact.geom2):
+                other = contact.geom2 if contact.geom1 == wall_geom else contact.geom1
+                assert model.geom_bodyid[other] == base
+                mujoco.mj_contactForce(model, data, i, push)
+                force += push[0]
+        pushes.append(force)
+        assert plant.state.x < face - 0.28  # the caster's sphere never through the face
+    assert max(pushes) > 1.0  # [N]: the wall holds the base against its wheels' push
+    assert plant.describe()["model"]["obstacles"] == 1
+
+
+def test_an_experiments_scene_is_in_its_physics_world(tmp_path):
+    from wmm_pin.experiments import experiment_from_dict
+    from wmm_pin.experiments.plants import robot_plant
+    from wmm_pin.sim_options import SimOptions
+
+    scene = tmp_path / "scene.toml"
+    scene.write_text(
+        '[[obstacles]]\nshape = "box"\nsize = [0.2, 0.2, 1.0]\nposition = [2.0, 1.0, 0.5]\n'
+        '[[obstacles]]\nshape = "cylinder"\nsize = [0.1, 1.0]\nposition = [3.0, 0.0, 0.5]\n'
+    )
+    exp = experiment_from_dict(
+        {"sim": {"plant": "mujoco"}, "collisions": {"scene": str(scene)}}, "track"
+    )
+    plant = robot_plant(exp, WMM.paper(), SimOptions())
+    model = plant.world.model
+    np.testing.assert_allclose(model.geom("obstacle0").size, [0.1, 0.1, 0.5])
+    np.testing.assert_allclose(model.geom("obstacle1").size[:2], [0.1, 0.5])
+    np.testing.assert_allclose(model.geom_pos[model.geom("obstacle1").id], [3.0, 0.0, 0.5])

@@ -3,6 +3,7 @@
 The kinematic plant needs nothing beyond the core install; the MuJoCo plant (``sim.plant =
 "mujoco"``) needs the optional extra ``physics`` and is refused with
 :class:`~wmm_pin.errors.PhysicsNotInstalled` (saying how to install it) when MuJoCo is missing.
+Its world holds the scene's obstacles (``collisions.scene``): the bases touch them.
 """
 
 from __future__ import annotations
@@ -11,10 +12,12 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from wmm_pin.experiments.checks import section_object
+from wmm_pin.experiments.collisions import scene_of
 from wmm_pin.experiments.experiment import Experiment
 from wmm_pin.physics.options import PhysicsOptions
 from wmm_pin.plant import KinematicPlant, Plant
 from wmm_pin.robot import WMM
+from wmm_pin.scene import Scene
 from wmm_pin.sim_options import SimOptions
 
 if TYPE_CHECKING:
@@ -36,7 +39,7 @@ def robot_plant(exp: Experiment, robot: WMM, options: SimOptions) -> Plant:
     if exp.get("sim.plant") == "mujoco":
         from wmm_pin import physics
 
-        return physics.MujocoPlant(robot, physics_options(exp), options)
+        return physics.MujocoPlant(robot, physics_options(exp), options, scene=_scene(exp))
     return KinematicPlant(robot, options)
 
 
@@ -49,10 +52,15 @@ def team_plant(exp: Experiment, team: Team, options: Sequence[SimOptions]) -> Te
     if exp.get("sim.plant") == "mujoco":
         from multi.mujoco_team_plant import MujocoTeamPlant
 
-        return MujocoTeamPlant(team, physics_options(exp), options)
+        return MujocoTeamPlant(team, physics_options(exp), options, scene=_scene(exp))
     from multi.team_plant import KinematicTeamPlant
 
     return KinematicTeamPlant(team, options)
+
+
+def _scene(exp: Experiment) -> Scene | None:
+    """The experiment's obstacles (a scenario has none)."""
+    return scene_of(exp) if "collisions" in exp.schema.names else None
 
 
 def physics_figures(plant: object) -> dict[str, Any]:

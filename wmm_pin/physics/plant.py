@@ -21,6 +21,7 @@ from wmm_pin.physics.options import PhysicsOptions
 from wmm_pin.physics.world import World
 from wmm_pin.plant import Applied, seeded
 from wmm_pin.robot import WMM
+from wmm_pin.scene import Scene
 from wmm_pin.sim_options import SimOptions, whole_steps
 from wmm_pin.state import Command, State
 
@@ -45,6 +46,8 @@ class MujocoPlant:
         physics: Floor, contacts, servos and physics step (defaults: :class:`PhysicsOptions`).
         options: Sensing and the wheel and joint-rate limits (the kinematic plant's slip and
             disturbances are refused: the floor and the servos make them).
+        scene: Obstacles in the world (:class:`~wmm_pin.physics.world.World`): the base touches
+            them, the arm passes through.
 
     Raises:
         PhysicsModelError: MuJoCo cannot build the robot's model.
@@ -52,7 +55,11 @@ class MujocoPlant:
     """
 
     def __init__(
-        self, robot: WMM, physics: PhysicsOptions | None = None, options: SimOptions | None = None
+        self,
+        robot: WMM,
+        physics: PhysicsOptions | None = None,
+        options: SimOptions | None = None,
+        scene: Scene | None = None,
     ) -> None:
         """Build and compile the robot's physics model."""
         physics = physics or PhysicsOptions()
@@ -64,7 +71,7 @@ class MujocoPlant:
             if not isinstance(value, kind):
                 raise InvalidParameter(name, f"expected {kind.__name__}, got {value!r}")
         self.physics = physics
-        self.world = World([robot_spec(robot, physics)], physics)
+        self.world = World([robot_spec(robot, physics)], physics, scene=scene)
         self.member = WorldRobot(self.world, 0, robot, options)
         self._settle = round(physics.settle / physics.timestep)
         self._steps: dict[float, int] = {}

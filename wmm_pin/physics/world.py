@@ -24,6 +24,7 @@ from wmm_pin.errors import PhysicsModelError
 from wmm_pin.physics.model import FLOOR_PRIORITY, RobotParts, configure
 from wmm_pin.physics.options import PhysicsOptions
 from wmm_pin.physics.warnings_log import logged_warnings, quietly
+from wmm_pin.scene import Obstacle, Scene
 
 logger = logging.getLogger(__name__)
 
@@ -88,6 +89,8 @@ class World:
         specs: Each robot's spec and parts, from :func:`~wmm_pin.physics.model.robot_spec`.
         physics: The physics options (step, friction, contacts).
         carried: The carried object, if any.
+        scene: Static obstacles, fixed to the floor: the wheels, casters and chassis touch them
+            as they touch the floor (the arm and the object pass through, as elsewhere).
     """
 
     def __init__(
@@ -95,6 +98,7 @@ class World:
         specs: Sequence[tuple[mujoco.MjSpec, RobotParts]],
         physics: PhysicsOptions,
         carried: ObjectSpec | None = None,
+        scene: Scene | None = None,
     ) -> None:
         """Build and compile the world."""
         world = mujoco.MjSpec()
@@ -109,6 +113,9 @@ class World:
             friction=[physics.friction, 0.005, 1e-4], priority=FLOOR_PRIORITY, contype=1,
             conaffinity=2, solref=[physics.contact_time_constant, 1.0],
         )  # fmt: skip
+        for i, obstacle in enumerate(scene.obstacles if scene is not None else ()):
+            _add_obstacle(world, i, obstacle, physics)
+        self.obstacles = len(scene) if scene is not None else 0
         self.parts = [parts for _, parts in specs]
         for i, (spec, _) in enumerate(specs):
             world.attach(spec, frame=world.worldbody.add_frame(), prefix=f"r{i}/")
@@ -272,7 +279,26 @@ class World:
     def describe(self) -> dict:
         """The model's size, JSON-serialisable."""
         m = self.model
-        return {"nbody": int(m.nbody), "nq": int(m.nq), "nv": int(m.nv), "nu": int(m.nu)}
+        return {"nbody": int(m.nbody), "nq": int(m.nq), "nv": int(m.nv), "nu": int(m.nu),
+                "obstacles": self.obstacles}  # fmt: skip
+
+
+def _add_obstacle(
+    world: mujoco.MjSpec, index: int, obstacle: Obstacle, physics: PhysicsOptions
+) -> None:
+    """A static box or upright cylinder, touched as the floor is (its masks and stiffness)."""
+    yaw = 0.5 * obstacle.yaw
+    if obstacle.shape == "box":
+        kind, size = mujoco.mjtGeom.mjGEOM_BOX, [0.5 * v for v in obstacle.size]
+    else:
+        radius, height = obstacle.size
+        kind, size = mujoco.mjtGeom.mjGEOM_CYLINDER, [radius, 0.5 * height, 0.0]
+    world.worldbody.add_geom(
+        name=f"obstacle{index}", type=kind, size=size, pos=list(obstacle.position),
+        quat=[math.cos(yaw), 0.0, 0.0, math.sin(yaw)], friction=[physics.friction, 0.005, 1e-4],
+        priority=FLOOR_PRIORITY, contype=1, conaffinity=2,
+        solref=[physics.contact_time_constant, 1.0],
+    )  # fmt: skip
 
 
 def _add_object(
