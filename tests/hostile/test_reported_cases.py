@@ -312,6 +312,8 @@ def test_a_base_step_that_overflows_is_a_named_error(paper_robot):
         (["track", "--arm", "panda", "--robot", "tiago"], "--robot: give --robot (a whole"),
         (["sweep", "--scenario", "2", "--samples", "1", "--connect-timeout", "-1",
           "--scheduler", "tcp://127.0.0.1:1"], "--connect-timeout: must be a positive"),
+        (["sweep", "--scenario", "2", "--samples", "1", "--connect-timeout", "1e300",
+          "--scheduler", "tcp://127.0.0.1:1"], "--connect-timeout: must be a positive"),
         (["team", "--robots", "0"], "--robots: must be from 2 to 64, got 0"),
         (["scenario", "2", "--package-dir", "/nonexistent/dir"], "--package-dir: /nonexistent"),
     ],

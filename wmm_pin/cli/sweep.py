@@ -9,7 +9,6 @@ A sweep file (``wmm sweep SWEEP.toml``) is read by :mod:`wmm_pin.experiments.swe
 from __future__ import annotations
 
 import argparse
-import math
 import signal
 import sys
 from pathlib import Path
@@ -17,6 +16,9 @@ from pathlib import Path
 from wmm_pin.cli._output import ProgressBar, check_distinct, report_stream, write_json
 from wmm_pin.cli._sim_flags import add_sim_flags, sim_values
 from wmm_pin.errors import InvalidParameter
+
+#: Longest wait for a Dask scheduler [s] (1e300 waited until the command was killed).
+MAX_CONNECT_TIMEOUT = 86_400.0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -114,9 +116,11 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise InvalidParameter("--workers", f"must be at least 1, got {args.workers}")
     executor = client = None
-    if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0):
+    if not 0 < args.connect_timeout <= MAX_CONNECT_TIMEOUT:  # (NaN too)
         raise InvalidParameter(
-            "--connect-timeout", f"must be a positive number of seconds, got {args.connect_timeout}"
+            "--connect-timeout",
+            f"must be a positive number of seconds up to {MAX_CONNECT_TIMEOUT:g} (a day), "
+            f"got {args.connect_timeout}",
         )
     if args.scheduler:
         if args.workers is not None:
