@@ -117,14 +117,22 @@ class SplinePath:
         return self._spline(u), tangent, curvature
 
 
+#: Most local minima of a spline's speed refined when looking for a cusp (the least ones).
+MINIMA_REFINED = 256
+
+
 def _least_speed(d1: Any, grid: np.ndarray, speed: np.ndarray) -> tuple[float, float]:
     """The least |dp/du| of a spline (``d1`` its derivative) and the u where it is.
 
     Each local minimum of ``speed`` (|d1| on ``grid``) is refined by a golden-section search
-    between its neighbours, all at once: a cusp between grid points is found too.
+    between its neighbours, all at once: a cusp between grid points is found too. Only the
+    :data:`MINIMA_REFINED` least are (a straight line at constant speed made every point a
+    minimum: 7 s for 10,000 waypoints), and a plateau counts once (strictly lower on its left).
     """
-    inner = (speed[1:-1] <= speed[:-2]) & (speed[1:-1] <= speed[2:])
-    index = np.concatenate([[0], 1 + np.flatnonzero(inner), [grid.size - 1]])
+    inner = 1 + np.flatnonzero((speed[1:-1] < speed[:-2]) & (speed[1:-1] <= speed[2:]))
+    if inner.size > MINIMA_REFINED:
+        inner = inner[np.argpartition(speed[inner], MINIMA_REFINED)[:MINIMA_REFINED]]
+    index = np.concatenate([[0], inner, [grid.size - 1]])
     lo = grid[np.maximum(index - 1, 0)]
     hi = grid[np.minimum(index + 1, grid.size - 1)]
     ratio = 0.5 * (math.sqrt(5.0) - 1.0)

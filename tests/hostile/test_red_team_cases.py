@@ -786,6 +786,16 @@ def test_an_output_that_is_the_run_s_own_input_is_refused(tmp_path, capsys):
          f"--json: {path} is the path.kind file"),
         (("run", exp, "--json", str(tmp_path / "a.npz"), "--log", str(tmp_path / "a")),
          f"--log: {tmp_path / 'a.npz'} is written by --json too"),
+        # found by the review: through a folder not made yet, the page's own log, a figure
+        (("run", exp, "--json", str(tmp_path / "sub" / ".." / "exp.toml")),
+         f"--json: {tmp_path / 'sub' / '..' / 'exp.toml'} is the experiment file"),
+        (("track", "--arm", "compact_arm", "--duration", "0.05", "--path", path, "--log",
+          str(tmp_path / "new" / ".." / "path.csv")), "--log: "),
+        (("run", exp, "--html", str(tmp_path / "p.html"), "--json", str(tmp_path / "p.npz")),
+         f"--html (its log): {tmp_path / 'p.npz'} is written by --json too"),
+        (("run", exp, "--plots", str(tmp_path / "figs"), "--json",
+          str(tmp_path / "figs" / "fig6.png")), "--json: "),
+        (("run", exp, "--html", "-"), "--html: needs a file name"),
     ]  # fmt: skip
     before = {name: (tmp_path / name).read_bytes() for name in ("exp.toml", "path.csv", "run.npz")}
     for args, start in cases:
@@ -793,7 +803,8 @@ def test_an_output_that_is_the_run_s_own_input_is_refused(tmp_path, capsys):
         assert code == 2 and out == ""
         one_error(err, start)
     assert {name: (tmp_path / name).read_bytes() for name in before} == before
-    assert not (tmp_path / "a.npz").exists()
+    assert not (tmp_path / "a.npz").exists() and not (tmp_path / "p.npz").exists()
+    assert not (tmp_path / "sub").exists() and not (tmp_path / "new").exists()
 
 
 def test_sweep_report_json_over_the_results_is_refused(tmp_path, capsys):
@@ -812,6 +823,11 @@ def test_sweep_report_json_over_the_results_is_refused(tmp_path, capsys):
                              str(tmp_path / name))  # fmt: skip
         assert code == 2 and out == ""
         one_error(err, f"--json: {tmp_path / name} is {what}")
+    # nor over a figure it writes (found by the review)
+    code, out, err = wmm(capsys, "sweep-report", str(tmp_path), "--json",
+                         str(tmp_path / "convergence.png"))  # fmt: skip
+    assert code == 2 and out == ""
+    one_error(err, f"--json: {tmp_path / 'convergence.png'} is written by convergence.png")
     assert len(read_results(tmp_path)) == 2
 
 

@@ -322,3 +322,39 @@ def test_an_experiments_scene_is_in_its_physics_world(tmp_path):
     np.testing.assert_allclose(model.geom("obstacle0").size, [0.1, 0.1, 0.5])
     np.testing.assert_allclose(model.geom("obstacle1").size[:2], [0.1, 0.5])
     np.testing.assert_allclose(model.geom_pos[model.geom("obstacle1").id], [3.0, 0.0, 0.5])
+
+
+def test_a_robot_starting_inside_an_obstacle_is_refused_by_name(robots):
+    """A box over the robot's start: the base sank 4 cm into the floor and stayed jammed, the
+    run reporting a 1.49 m error with exit 0 (found by the review). Now a named error."""
+    from wmm_pin.errors import InvalidParameter, PhysicsModelError
+    from wmm_pin.scene import Obstacle, Scene
+
+    robot = robots["paper"]
+    scene = Scene((Obstacle("box", (0.6, 0.6, 0.5), (0.0, 0.0, 0.25), name="crate"),))
+    plant = MujocoPlant(robot, scene=scene)
+    with pytest.raises(PhysicsModelError, match=r"^'paper_wmm' starts inside 'crate' \(by \d+ mm"):
+        plant.reset(robot.ready_state())
+    clear = Scene((Obstacle("box", (0.6, 0.6, 0.5), (2.0, 0.0, 0.25), name="crate"),))
+    MujocoPlant(robot, scene=clear).reset(robot.ready_state())  # clear of it: no error
+    with pytest.raises(InvalidParameter, match="^scene: expected a Scene, got str"):
+        MujocoPlant(robot, scene="examples/pillar.toml")  # type: ignore[arg-type]
+
+
+def test_a_team_robot_pushed_over_by_an_obstacle_is_named_with_the_cause(tmp_path):
+    """Three Pandas past the wall of examples/team_obstacles.toml without avoidance: one base
+    runs into it and tips over; the message blamed the casters and the load, and named none
+    of the three identically named robots (found by the review)."""
+    from wmm_pin.cli import main
+
+    args = ["team", "--robots", "3", "--payload", "plate", "--path", "s-curve", "--scene",
+            "examples/team_obstacles.toml", "--plant", "mujoco", "--no-avoidance"]  # fmt: skip
+    import contextlib
+    import io
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = main(args)
+    assert code == 2
+    assert re.search(r"robot \d \('mobile_base_panda'\) tipped over: .* it touches 'pillar'",
+                     err.getvalue())  # fmt: skip

@@ -202,3 +202,31 @@ def test_a_request_addressed_to_another_name_is_refused():
         assert status(f"127.0.0.1:{port}", upgrade=True) == 101
         assert status(f"evil.example:{port}") == 403
         assert status(f"evil.example:{port}", upgrade=True) == 403
+        assert status(f"[::1]:{port}") == 200 and status(f"127.0.0.2:{port}") == 200
+
+
+@pytest.mark.parametrize(
+    ("name", "loopback"),
+    [("127.0.0.1", True), ("127.0.0.2", True), ("LOCALHOST", True), ("::1", True),
+     ("[::1]", True), ("0.0.0.0", False), ("10.0.0.5", False), ("evil.example", False),
+     ("localhost.", False)],
+)  # fmt: skip
+def test_loopback_names(name, loopback):
+    """127.0.0.2 is loopback too (it was served unguarded, with the warning of an exposed
+    server), and names are compared whatever their case (found by the review)."""
+    from wmm_pin.viz.meshcat_server import is_loopback
+
+    assert is_loopback(name) is loopback
+
+
+def test_an_ipv6_server_gives_an_address_a_browser_opens():
+    """meshcat's own URL for --host ::1 was http://::1:7000/static/ (found by the review)."""
+    import socket
+
+    try:
+        with socket.socket(socket.AF_INET6) as probe:
+            probe.bind(("::1", 0))
+    except OSError:
+        pytest.skip("no IPv6 loopback here")
+    with MeshcatServer(host="::1") as server:
+        assert server.web_url.startswith("http://[::1]:") and server.web_url.endswith("/static/")

@@ -52,14 +52,20 @@ def check_output(field: str, target: str | None, *, folder: bool = False) -> Non
 
 
 def _identity(target: str | Path) -> tuple[object, ...]:
-    """What names one file: its device and inode when it exists, else its absolute path."""
+    """What names one file: its device and inode when it exists, else its resolved path.
+
+    The path is resolved first: ``sub/../input`` names ``input`` once a writer has made
+    ``sub``, although ``sub`` does not exist yet (the review found a run writing its JSON over its
+    own experiment file so).
+    """
     try:
-        status = os.stat(target)
-    except (OSError, ValueError):  # missing (or a name no system takes: refused elsewhere)
-        try:
-            return ("path", os.path.realpath(target))
-        except (OSError, ValueError):
-            return ("path", os.path.abspath(target))
+        resolved = os.path.realpath(target)
+    except (OSError, ValueError):  # a name no system takes: refused elsewhere
+        return ("path", os.path.abspath(target))
+    try:
+        status = os.stat(resolved)
+    except (OSError, ValueError):  # missing
+        return ("path", resolved)
     return ("inode", status.st_dev, status.st_ino)
 
 
@@ -76,6 +82,7 @@ def check_distinct(outputs: Mapping[str, str | None], inputs: Mapping[str, objec
     """
     taken: dict[tuple[object, ...], str] = {}
     for field, value in inputs.items():
+        # (a file the run writes besides, such as a figure, is given as an input to protect)
         if isinstance(value, str | Path) and os.path.isfile(value):
             taken.setdefault(_identity(value), f"the {field} file: it would be overwritten")
     for flag, target in outputs.items():

@@ -9,10 +9,12 @@ ask for.
 from __future__ import annotations
 
 import argparse
+import os
 from math import isfinite
 from pathlib import Path
 
 from wmm_pin.cli._output import (
+    STDOUT_NAMES,
     ProgressBar,
     check_distinct,
     check_output,
@@ -215,14 +217,33 @@ def check_outputs(args: argparse.Namespace) -> None:
     check_output("--log", None if args.log is None else log_target(args.log))
     if args.log is not None and not args.log.strip():
         raise InvalidParameter("--log", "is an empty path")
-    check_output("--html", getattr(args, "html", None))
+    html = getattr(args, "html", None)
+    if html in STDOUT_NAMES:
+        raise InvalidParameter("--html", "needs a file name (a page and its log are no stream)")
+    check_output("--html", html)
+    if args.plots is not None:
+        _no_figure_over(args)
     check_view_arguments(args)
 
 
+def _no_figure_over(args: argparse.Namespace) -> None:
+    """Refuse an output in the ``--plots`` folder with a figure's suffix (a figure replaces it)."""
+    folder = os.path.realpath(args.plots)
+    for flag, target in run_outputs(args).items():
+        if target is None or target in STDOUT_NAMES:
+            continue
+        path = os.path.realpath(target)
+        if os.path.dirname(path) == folder and path.endswith(".png"):
+            raise InvalidParameter(flag, f"{target} is in the --plots folder, where figures go")
+
+
 def run_outputs(args: argparse.Namespace) -> dict[str, str | None]:
-    """The files a run command writes, by flag."""
+    """The files a run command writes, by flag (``--html`` writes its log beside the page)."""
     log = None if args.log is None else log_target(args.log)
-    return {"--json": args.json, "--log": log, "--html": getattr(args, "html", None)}
+    html = getattr(args, "html", None)
+    beside = None if html is None else str(Path(html).with_suffix(".npz"))
+    return {"--json": args.json, "--log": log, "--html": html, "--html (its log)": beside,
+            "--plots": args.plots}  # fmt: skip
 
 
 def input_files(exp, args: argparse.Namespace) -> dict[str, object]:

@@ -171,11 +171,16 @@ def report_command(args: argparse.Namespace) -> int:
     folder = Path(args.folder)
     if not (folder / RESULTS_FILE).is_file():
         raise InvalidParameter("folder", f"{folder} has no {RESULTS_FILE}")
-    check_distinct({"--json": args.json}, {"results": folder / RESULTS_FILE,
-                                           "sweep description": folder / SWEEP_FILE})  # fmt: skip
+    written: dict[str, str | None] = {}  # the figures, then --json (named if it is one of them)
     if not args.no_plots:
         from wmm_pin.viz.sweep_figures import SWEEP_FIGURES, write_sweep_figures
 
+        written = {
+            f"{name} (a figure)": str(Path(args.plots or folder) / name) for name in SWEEP_FIGURES
+        }
+    read = {"results": folder / RESULTS_FILE, "sweep description": folder / SWEEP_FILE}
+    check_distinct({**written, "--json": args.json}, read)
+    if not args.no_plots:
         for name in SWEEP_FIGURES:  # the results folder may come from elsewhere
             target = Path(args.plots or folder) / name
             if target.is_symlink() or (target.exists() and not target.is_file()):

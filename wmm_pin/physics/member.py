@@ -44,6 +44,8 @@ from wmm_pin.state import Command, State
 if TYPE_CHECKING:
     from wmm_pin.physics.world import World
 
+#: Deepest a robot may start inside an obstacle, after settling, before it is refused [m].
+START_OVERLAP = 0.005
 #: A base leaning more than this from the vertical has tipped over (the floor is flat) [deg].
 TIPPED_DEG = 30.0
 COS_TIPPED = math.cos(math.radians(TIPPED_DEG))
@@ -159,6 +161,12 @@ class WorldRobot:
         self.state = self._read()
         self._targets = list(self._joint_values)
         self.sensors.reset(self.state, rng)
+        inside = self.world.obstacle_contact(self.index, START_OVERLAP)
+        if inside is not None:
+            raise PhysicsModelError(
+                f"{self._called()} starts inside {inside[0]!r} (by {inside[1] * 1e3:.0f} mm "
+                "after settling): place it clear of the scene's obstacles"
+            )
 
     def command(self, command: Command, dt: float) -> None:
         """Set the servos for holding ``command`` over the coming ``dt`` [s].
@@ -301,11 +309,21 @@ class WorldRobot:
 
     def _tipped(self, upright: float) -> None:
         tilt = math.degrees(math.acos(max(-1.0, upright)))
-        raise PhysicsModelError(
-            f"{self.robot.name!r} tipped over: its base leans {tilt:.0f} deg from the vertical "
-            f"(more than {TIPPED_DEG:.0f}); the controllers need it upright. Support it "
-            "better ([physics] casters) or load it less"
+        touching = self.world.obstacle_contact(self.index)
+        cause = (
+            f"it touches {touching[0]!r}: keep it clear (collision avoidance)"
+            if touching is not None
+            else "support it better ([physics] casters) or load it less"
         )
+        raise PhysicsModelError(
+            f"{self._called()} tipped over: its base leans {tilt:.0f} deg from the vertical "
+            f"(more than {TIPPED_DEG:.0f}); the controllers need it upright; {cause}"
+        )
+
+    def _called(self) -> str:
+        """The robot in a message: its name, and its index in a world of several."""
+        name = repr(self.robot.name)
+        return f"robot {self.index} ({name})" if len(self.world.parts) > 1 else name
 
     def _gravity_torques(self, q: np.ndarray) -> np.ndarray:
         """The arm joints' gravity torques at ``q`` (zero when compensation is off)."""

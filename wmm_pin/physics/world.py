@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from wmm_pin.errors import PhysicsModelError
+from wmm_pin.errors import InvalidParameter, PhysicsModelError
 from wmm_pin.physics.model import FLOOR_PRIORITY, RobotParts, configure
 from wmm_pin.physics.options import PhysicsOptions
 from wmm_pin.physics.warnings_log import logged_warnings, quietly
@@ -113,9 +113,13 @@ class World:
             friction=[physics.friction, 0.005, 1e-4], priority=FLOOR_PRIORITY, contype=1,
             conaffinity=2, solref=[physics.contact_time_constant, 1.0],
         )  # fmt: skip
-        for i, obstacle in enumerate(scene.obstacles if scene is not None else ()):
+        if scene is not None and not isinstance(scene, Scene):
+            raise InvalidParameter("scene", f"expected a Scene, got {type(scene).__name__}")
+        obstacles = scene.obstacles if scene is not None else ()
+        for i, obstacle in enumerate(obstacles):
             _add_obstacle(world, i, obstacle, physics)
-        self.obstacles = len(scene) if scene is not None else 0
+        self.obstacles = len(obstacles)
+        self._obstacle_names = [o.name or f"obstacle {i}" for i, o in enumerate(obstacles)]
         self.parts = [parts for _, parts in specs]
         for i, (spec, _) in enumerate(specs):
             world.attach(spec, frame=world.worldbody.add_frame(), prefix=f"r{i}/")
@@ -128,6 +132,16 @@ class World:
             logger.debug("MuJoCo's compiler: %s", exc)
             raise PhysicsModelError("MuJoCo cannot compile the physics model") from None
         self.data = mujoco.MjData(self.model)
+        model = self.model
+        #: The obstacle each geom is (-1: none), and the robot each geom's body belongs to.
+        self._geom_obstacle = np.full(model.ngeom, -1, dtype=int)
+        for i in range(self.obstacles):
+            self._geom_obstacle[model.geom(f"obstacle{i}").id] = i
+        self._geom_robot = np.full(model.ngeom, -1, dtype=int)
+        for g in range(model.ngeom):
+            name = model.body(model.geom_bodyid[g]).name
+            if name.startswith("r") and "/" in name and name[1 : name.index("/")].isdigit():
+                self._geom_robot[g] = int(name[1 : name.index("/")])
         self._warnings = self.data.warning.number  # MuJoCo's counts (a view, kept in place)
         self.robots = [_Indices(self.model, f"r{i}/", p) for i, p in enumerate(self.parts)]
         self.carried = carried
@@ -275,6 +289,23 @@ class World:
             if mine.size == 3:
                 forces[k] = d.efc_force[mine]
         return forces
+
+    def obstacle_contact(self, index: int, depth: float = 0.0) -> tuple[str, float] | None:
+        """The obstacle robot ``index`` touches now, deeper than ``depth`` [m], and how deep.
+
+        ``None`` when it touches none (MuJoCo's contacts of the last step).
+        """
+        data = self.data
+        deepest: tuple[str, float] | None = None
+        for k in range(data.ncon):
+            contact = data.contact[k]
+            g1, g2 = contact.geom1, contact.geom2
+            obstacle = max(self._geom_obstacle[g1], self._geom_obstacle[g2])
+            robot = self._geom_robot[g2] if self._geom_obstacle[g1] >= 0 else self._geom_robot[g1]
+            if obstacle >= 0 and robot == index and -contact.dist > depth:
+                if deepest is None or -contact.dist > deepest[1]:
+                    deepest = (self._obstacle_names[obstacle], float(-contact.dist))
+        return deepest
 
     def describe(self) -> dict:
         """The model's size, JSON-serialisable."""

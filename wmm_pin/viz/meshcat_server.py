@@ -21,6 +21,7 @@ and tornado's origin check, which compares that name with the page's, lets them 
 from __future__ import annotations
 
 import argparse
+import ipaddress
 import logging
 import os
 import selectors
@@ -37,8 +38,21 @@ from wmm_pin.errors import InvalidParameter, ViewerError
 
 logger = logging.getLogger(__name__)
 
-#: Loopback interfaces (anything else is logged as a warning).
-LOOPBACK = ("127.0.0.1", "::1", "localhost")
+#: The loopback name that is no address (any address of 127.0.0.0/8 or ::1 is loopback too).
+LOOPBACK = ("localhost",)
+
+
+def is_loopback(name: str) -> bool:
+    """Whether a host name or address is this machine's loopback (``[::1]`` and case allowed)."""
+    name = name.strip("[]").lower()
+    if name in LOOPBACK:
+        return True
+    try:
+        return ipaddress.ip_address(name).is_loopback
+    except ValueError:
+        return False
+
+
 #: How long the server may take to start and print its URLs [s].
 START_TIMEOUT = 20.0
 #: How long a command may wait for the server's reply before the server is taken as lost [ms].
@@ -106,7 +120,7 @@ class MeshcatServer:
         """
         port = check_port(port)
         host = check_host(host)
-        if host not in LOOPBACK:
+        if not is_loopback(host):
             logger.warning("the meshcat server listens on %s: anyone who can reach it sees", host)
         self._stderr = tempfile.TemporaryFile()
         args = [sys.executable, "-u", "-m", "wmm_pin.viz.meshcat_server", f"--host={host}"]
@@ -304,7 +318,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error=web port {args.port} on {args.host}: {exc.strerror or exc}", flush=True)
         return 1
     print(f"zmq_url={bridge.zmq_url}", flush=True)
-    print(f"web_url={bridge.web_url}", flush=True)
+    # (meshcat writes an IPv6 address bare, http://::1:7000/, which no browser opens)
+    print(f"web_url=http://{host}:{bridge.fileserver_port}/static/", flush=True)
     loop = tornado.ioloop.IOLoop.current()
 
     def stop(*_: object) -> None:
@@ -332,13 +347,18 @@ def _guarded_app(bridge: object) -> object:
     import tornado.web
     from meshcat.servers import zmqserver
 
-    host = str(getattr(bridge, "host", "")).strip("[]").lower()
-    if host not in LOOPBACK:
+    host = str(getattr(bridge, "host", ""))
+    if not is_loopback(host):
         return zmqserver.ZMQWebSocketBridge.make_app(bridge)
 
     def prepare(handler: tornado.web.RequestHandler) -> None:
-        if handler.request.host_name.strip("[]").lower() not in LOOPBACK:
-            raise tornado.web.HTTPError(403)
+        if not is_loopback(handler.request.host_name):
+            handler.set_status(403)
+            handler.set_header("Content-Type", "text/plain; charset=utf-8")
+            handler.finish(  # (no part of the request echoed)
+                "This Meshcat server answers loopback names only: open it as "
+                "http://127.0.0.1:PORT/static/ or http://localhost:PORT/static/\n"
+            )
 
     files = type("Files", (zmqserver.StaticFileHandlerNoCache,), {"prepare": prepare})
     socket = type("Socket", (zmqserver.WebSocketHandler,), {"prepare": prepare})
