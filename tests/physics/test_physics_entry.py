@@ -177,6 +177,10 @@ def test_a_plant_chosen_by_flag_or_sweep_applies_before_the_check(tmp_path, caps
     exp = load_experiment(bare, plant="mujoco")
     assert exp.get("sim.plant") == "mujoco" and physics_options(exp).friction == 0.7
     assert load_experiment(bare, plant="kinematic").has_section("physics") is False
+    bad = tmp_path / "bad.toml"
+    bad.write_text("sim = 3\n")  # a [sim] that is no table is still named, not replaced
+    with pytest.raises(InvalidParameter, match="^sim: expected a table"):
+        load_experiment(bad, plant="kinematic")
     (tmp_path / "myrobot.urdf").write_text("<robot/>")
     sweep = tmp_path / "sweep.toml"
     sweep.write_text(

@@ -141,8 +141,9 @@ def with_plant(tables: Mapping[str, Any], plant: object) -> dict[str, Any]:
     (an experiment of another plant refuses it), kept for MuJoCo.
     """
     tables = {name: dict(t) if isinstance(t, Mapping) else t for name, t in tables.items()}
-    sim = tables.get("sim")
-    tables["sim"] = {**(sim if isinstance(sim, Mapping) else {}), "plant": plant}
+    sim = tables.setdefault("sim", {})
+    if isinstance(sim, dict):  # (a [sim] that is no table is left for the check to name)
+        sim["plant"] = plant
     if plant != "mujoco":
         tables.pop("physics", None)
     return tables
