@@ -64,14 +64,21 @@ integrated, so the feed-forward is exact.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from controllers.sliding_mode_gains import HEADING_TERMS, SOLVES, SlidingModeGains
+from controllers.sliding_mode_law import advance, base_law, joint_rates
 from controllers.sliding_mode_solve import damped_inverse, damped_solve, rows_solve
 from wmm_pin.errors import InvalidParameter
-from wmm_pin.geometry import wrap_angle
-from wmm_pin.reference import PostureReference, Reference, require_posture
+from wmm_pin.reference import (
+    POSTURE_FIELDS,
+    PostureReference,
+    PostureSamples,
+    Reference,
+    require_posture,
+)
 from wmm_pin.robot import WMM
 from wmm_pin.state import Command, State, frozen_floats
 
@@ -86,8 +93,11 @@ __all__ = [
 ]
 
 
-def _clamp(z: float, low: float, high: float) -> float:
-    return low if z < low else (high if z > high else z)
+#: ``law(k, x, y, phi, q) -> (v, w, qdot, diagnostics)``: see :meth:`SlidingModeTracker.float_law`.
+FloatLaw = Callable[
+    [int, float, float, float, Sequence[float]],
+    tuple[float, float, tuple[float, ...], tuple[float, ...]],
+]
 
 
 class SlidingModeTracker:
@@ -180,181 +190,91 @@ class SlidingModeTracker:
 
         Raises:
             WrongReference: ``reference`` is not a :class:`~wmm_pin.reference.PostureReference`.
+            InvalidParameter: The state's or the reference's arm rows are not of the arm's size.
         """
         ref = reference
         if type(ref) is not PostureReference:
             ref = require_posture(reference, "SlidingModeTracker")
-        (gamma_x, gamma_y, gamma_0, sign_width, band, p_x, q_x, boundary, p_y, q_y, authority,
-         damping, accel_max, reverse_max, speed_max, paper_sigma, rows) = self._law  # fmt: skip
         _, x_d, y_d, phi_d, v_d, vd_dot, w_d, wd_dot, q_d, qdot_d, qddot_d = ref
-        # the errors in the desired frame (x_e, y_e, phi_e), phi_e wrapped to [-pi, pi)
-        cd, sd = math.cos(phi_d), math.sin(phi_d)
-        dx, dy = state.x - x_d, state.y - y_d
-        x_e, y_e = cd * dx + sd * dy, -sd * dx + cd * dy
-        phi_e = wrap_angle(state.phi - phi_d)
-        v = v_d + self._dv  # the speed now
-        c, s = math.cos(phi_e), math.sin(phi_e)
-        xe_dot = v * c - v_d + w_d * y_e
-        ye_dot = v * s - w_d * x_e
-        if paper_sigma:
-            z = y_e / sign_width
-            k0 = gamma_0 * (1.0 if z > 1.0 else (-1.0 if z < -1.0 else z))
-        else:
-            k0 = gamma_0
-        if band == math.inf:
-            lateral, gy_dot = y_e, gamma_y
-        else:
-            # gamma_y Y tanh(y_e / Y): gamma_y y_e near the path, bounded far from it; its time
-            # derivative is gy_dot * ye_dot, continuous
-            th = math.tanh(y_e / band)
-            lateral, gy_dot = band * th, gamma_y * (1.0 - th * th)
-        s1 = xe_dot + gamma_x * x_e
-        s2 = ye_dot + gamma_y * lateral + k0 * phi_e
-        z1, z2 = s1 / boundary, s2 / boundary
-        a1 = (
-            -p_x * s1
-            - q_x * (1.0 if z1 > 1.0 else (-1.0 if z1 < -1.0 else z1))
-            - gamma_x * xe_dot
-            - wd_dot * y_e
-            - w_d * ye_dot
-            + vd_dot
-        )
-        a2 = (
-            -p_y * s2
-            - q_y * (1.0 if z2 > 1.0 else (-1.0 if z2 < -1.0 else z2))
-            - gy_dot * ye_dot
-            + wd_dot * x_e
-            + w_d * xe_dot
-        )
-        m22 = v * c + k0
-        if rows:
-            v_dot, dw = rows_solve(c, -v * s, s, m22, a1, a2, self.w - w_d, authority, damping)
-        else:
-            v_dot, dw = damped_solve(c, -v * s, s, m22, a1, a2, authority, damping)
-        h = self.period
-        low = (-reverse_max - v) / h
-        if low < -accel_max:
-            low = -accel_max
-        high = (speed_max - v) / h
-        if high > accel_max:
-            high = accel_max
-        if not low <= v_dot <= high:
-            # saturation-aware: the lateral row with the v' that will be applied
-            v_dot = _clamp(v_dot, low, high)
-            dw = (a2 - s * v_dot) * damped_inverse(m22, authority, damping)
-        v_new, w_new = self._advance(v_d, vd_dot, w_d, wd_dot, v, v_dot, dw)
+        q = state.q
         if self._n_arm:
-            qdot, self.diagnostics = self._joint_rates(state.q, q_d, qdot_d, qddot_d, s1, s2)
-        else:
-            qdot = self._frozen()
-            self.diagnostics = (s1, s2)
-        return Command.trusted(v_new, w_new, qdot)
+            shape = self._arm_shape
+            if not (q_d.shape == shape and qdot_d.shape == shape and qddot_d.shape == shape):
+                raise InvalidParameter(
+                    "reference.q", f"the reference's arm rows must have {shape[0]} entries each"
+                )
+            if q.shape != shape:
+                raise InvalidParameter("state.q", f"has {q.shape[0]} entries, the arm {shape[0]}")
+        v, w, sent, _ = self._step(
+            state.x, state.y, state.phi, q.tolist(), x_d, y_d, phi_d, v_d, vd_dot, w_d, wd_dot,
+            q_d.tolist(), qdot_d.tolist(), qddot_d.tolist(),
+        )  # fmt: skip
+        return Command.trusted(v, w, self._frozen(*sent))
 
-    def _advance(
+    def float_law(self, reference: object, samples: int) -> FloatLaw | None:
+        """The law over floats, for the fused loop of :func:`wmm_pin.sim.simulate`.
+
+        ``law(k, x, y, phi, q)`` is :meth:`command` at the k-th sample of ``reference`` from
+        the pose and the arm's joints as floats: the same arithmetic and the same state
+        afterwards; it returns (v, w, joint rates as a tuple, diagnostics).
+
+        Args:
+            reference: What the run tracks; a law is offered for
+                :class:`~wmm_pin.reference.PostureSamples` only.
+            samples: How many of its samples the run reads.
+
+        Returns:
+            The law, or ``None`` when ``reference`` is not PostureSamples with ``samples`` rows
+            of the arm's size.
+        """
+        if not isinstance(reference, PostureSamples) or len(reference) < samples:
+            return None
+        arrays = reference.arrays
+        arm = [arrays[name][:samples] for name in ("q", "qdot", "qddot")]
+        if any(rows.shape != (samples, self._n_arm) for rows in arm):
+            return None
+        columns = [arrays[name][:samples].tolist() for name in POSTURE_FIELDS[1:8]]
+        # tuples, not lists: the collector untracks them, and the run keeps 12,000 of them
+        rows = list(zip(*columns, *(list(map(tuple, a.tolist())) for a in arm), strict=True))
+        step = self._step
+
+        def law(
+            k: int, x: float, y: float, phi: float, q: Sequence[float]
+        ) -> tuple[float, float, tuple[float, ...], tuple[float, ...]]:
+            return step(x, y, phi, q, *rows[k])
+
+        return law
+
+    def _step(
         self,
+        x: float,
+        y: float,
+        phi: float,
+        q: Sequence[float],
+        x_d: float,
+        y_d: float,
+        phi_d: float,
         v_d: float,
         vd_dot: float,
         w_d: float,
         wd_dot: float,
-        v: float,
-        v_dot: float,
-        dw: float,
-    ) -> tuple[float, float]:
-        """Integrate (v', w') over the period within the limits; the midpoint speeds to send."""
-        yaw_accel_max, half_track, rim_accel, reverse_max, speed_max = self._limits
+        q_d: Sequence[float],
+        qdot_d: Sequence[float],
+        qddot_d: Sequence[float],
+    ) -> tuple[float, float, tuple[float, ...], tuple[float, ...]]:
+        """One period of the law from floats (sizes checked): (v, w, joint rates, diagnostics)."""
         h = self.period
-        # the yaw rate moves towards the law's w_d + dw (reached at the end of the period)
-        w_dot = (w_d + h * wd_dot + dw - self.w) / h
-        w_dot = _clamp(w_dot, -yaw_accel_max, yaw_accel_max)
-        need = abs(v_dot) + half_track * abs(w_dot)
-        if need > rim_accel:  # a wheel would accelerate too fast: scale both down
-            scale = rim_accel / need
-            v_dot *= scale
-            w_dot *= scale
-        feedback = v_dot - vd_dot
-        # held over [t, t + h], the mean of the continuous command is its value at t + h / 2
-        v_new = _clamp(v + 0.5 * h * v_dot, -reverse_max, speed_max)
-        w_new = self.w + 0.5 * h * w_dot
-        self._dv += feedback * h
-        self.w += h * w_dot
-        ratio = self._wheel_speed_ratio(v_new, w_new)
-        self.saturated = ratio > 1.0
-        if self.saturated:
-            # anti-windup: the speeds reached are the ones sent
-            v_new, w_new = v_new / ratio, w_new / ratio
-            self._dv = v_new - (v_d + h * vd_dot)
-            self.w = w_new
-        self.v = v_d + h * vd_dot + self._dv
-        return v_new, w_new
-
-    def _joint_rates(
-        self,
-        q: np.ndarray,
-        ref_q: np.ndarray,
-        ref_qdot: np.ndarray,
-        ref_qddot: np.ndarray,
-        s1: float,
-        s2: float,
-    ) -> tuple[np.ndarray, tuple[float, ...]]:
-        """The joint rates to send and the diagnostics (s1, s2, s_theta...)."""
-        # Plain floats: for a handful of joints this is several times faster than numpy.
-        shape = self._arm_shape
-        if not (ref_q.shape == shape and ref_qdot.shape == shape and ref_qddot.shape == shape):
-            raise InvalidParameter(
-                "reference.q", f"the reference's arm rows must have {shape[0]} entries each"
-            )
-        if q.shape != shape:
-            raise InvalidParameter("state.q", f"has {q.shape[0]} entries, the arm {shape[0]}")
-        h = self.period
-        gt, pt, qt, width = self._joint_gains
-        half_h = 0.5 * h
-        sent: list[float] = []
-        speeds: list[float] = []
-        integrals: list[float] = []
+        v, v_dot, dw, s1, s2 = base_law(
+            self._law, h, x, y, phi, x_d, y_d, phi_d, v_d, vd_dot, w_d, wd_dot, self._dv, self.w
+        )
+        v_new, w_new, self._dv, self.w, self.saturated, self.v = advance(
+            self._limits, self._wheel_speed_ratio, h, v_d, vd_dot, w_d, wd_dot, v, v_dot, dw,
+            self._dv, self.w,
+        )  # fmt: skip
         sliding = [s1, s2]
-        rates_max, lowers, uppers = self._joint_limits
-        # every size checked: a plain zip, cheaper than a strict one
-        for qi, qref, qdi, qddi, now, dq, vmax, lower, upper in zip(
-            q.tolist(),
-            ref_q.tolist(),
-            ref_qdot.tolist(),
-            ref_qddot.tolist(),
-            self._qdot,
-            self._dq,
-            rates_max,
-            lowers,
-            uppers,
-            strict=False,
-        ):
-            e = qi - qref
-            e_dot = now - qdi
-            s = e_dot + gt * e
-            sliding.append(s)
-            # feedback part of the joint acceleration (the feed-forward is qdd_d)
-            z = s / width
-            feedback = -pt * s - qt * (1.0 if z > 1.0 else (-1.0 if z < -1.0 else z)) - gt * e_dot
-            rate = qdi + half_h * (qddi + feedback) + dq  # the midpoint, as for v
-            dq += feedback * h
-            # velocity limit, then do not cross a position limit within the next period
-            if rate > vmax:
-                rate = vmax
-            elif rate < -vmax:
-                rate = -vmax
-            bound = (upper - qi) / h
-            if rate > bound:
-                rate = bound
-            bound = (lower - qi) / h
-            if rate < bound:
-                rate = bound
-            speed = qdi + h * qddi + dq  # the rate at t + h
-            if speed > vmax:  # anti-windup
-                dq -= speed - vmax
-                speed = vmax
-            elif speed < -vmax:
-                dq -= speed + vmax
-                speed = -vmax
-            sent.append(rate)
-            speeds.append(speed)
-            integrals.append(dq)
-        self._qdot, self._dq = speeds, integrals
-        return self._frozen(*sent), tuple(sliding)
+        sent, self._qdot, self._dq = joint_rates(
+            self._joint_gains, self._joint_limits, h, (q, q_d, qdot_d, qddot_d), self._qdot,
+            self._dq, sliding,
+        )  # fmt: skip
+        self.diagnostics = diagnostics = tuple(sliding)
+        return v_new, w_new, sent, diagnostics

@@ -366,3 +366,32 @@ def test_arm_rows_of_the_wrong_size_are_refused_by_name(paper_robot, trajectorie
     with pytest.raises(InvalidParameter, match="state.q"):
         tracker.command(0.5, longer, ref)
     tracker.command(0.5, state, ref)  # the right sizes still pass
+
+
+@pytest.mark.parametrize("gains", [{}, {"solve": "rows", "heading_term": "paper"}])
+def test_the_float_law_is_the_command_bit_for_bit(paper_robot, trajectories, gains):
+    traj = trajectories["2"]
+    refs = traj.sample(np.arange(40) * 1e-3)
+    state = State(refs[0].x + 0.05, refs[0].y - 0.1, refs[0].phi + 0.2, refs[0].q + 0.1)
+    by_command = SlidingModeTracker(paper_robot, SlidingModeGains(**gains))
+    by_floats = SlidingModeTracker(paper_robot, SlidingModeGains(**gains))
+    law = by_floats.float_law(refs, 40)
+    assert law is not None
+    for tracker in (by_command, by_floats):
+        tracker.reset(state, refs[0])
+    for k in range(40):  # the same state each step: the integrators move, the pose does not
+        command = by_command.command(k * 1e-3, state, refs[k])
+        v, w, qdot, diagnostics = law(k, state.x, state.y, state.phi, tuple(state.q.tolist()))
+        assert (command.v, command.w, command.qdot.tolist()) == (v, w, list(qdot))
+        assert diagnostics == by_command.diagnostics == by_floats.diagnostics
+    for name in ("v", "w", "saturated", "_dv", "_qdot", "_dq"):
+        assert getattr(by_command, name) == getattr(by_floats, name)
+
+
+def test_the_float_law_declines_what_it_cannot_read(paper_robot, trajectories):
+    traj = trajectories["2"]
+    tracker = SlidingModeTracker(paper_robot)
+    refs = traj.sample(np.arange(10) * 1e-3)
+    assert tracker.float_law(list(refs), 10) is None  # not PostureSamples
+    assert tracker.float_law(refs, 11) is None  # too few samples
+    assert tracker.float_law(refs, 10) is not None
