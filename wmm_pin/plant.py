@@ -17,7 +17,11 @@ robot's), wheel slip, bounded disturbances on (v, w) and the joint rates, a join
 
 from __future__ import annotations
 
+import functools
+import itertools
 import math
+import operator
+from collections.abc import Callable, Sequence
 from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
@@ -157,7 +161,7 @@ class KinematicPlant:
         self.t = 0.0
         self.state = robot.neutral_state()
         self._arm_shape = (robot.n_arm,)
-        self._q: list[float] = self.state.q.tolist()  # the joints as floats (the hot loop's)
+        self._q: Sequence[float] = self.state.q.tolist()  # the joints as floats (the hot loop's)
         self._frozen = frozen_floats(robot.n_arm)
         self.applied = Applied(0.0, 0.0, 0.0, 0.0, False)
         self.wheel_angles = (0.0, 0.0)
@@ -214,43 +218,57 @@ class KinematicPlant:
             InvalidState: A non-finite command, a command of the wrong size, or a state that
                 became non-finite.
         """
-        v, w, qdot = command.v, command.w, command.qdot
-        state = self.state
+        qdot = command.qdot
         if qdot.shape != self._arm_shape:
             raise InvalidState(
                 "command.qdot",
                 f"has {qdot.shape[0]} entries, the robot has {self._arm_shape[0]} joints",
             )
-        base = self.base
-        left, right = base.wheel_speeds(v, w)
-        saturated = False
-        top = self._saturate_at
-        if not (-top <= left <= top and -top <= right <= top):  # (inf when not saturating)
-            v, w = base.saturate(v, w)
-            left, right = base.wheel_speeds(v, w)
-            saturated = True
-        rates = qdot.tolist()
-        if self._perturbed:
-            ds, dphi, rates = self._perturb(v, w, left, right, rates, dt)
-        else:
-            ds, dphi = v * dt, w * dt
-        # the sizes match (checked above): no strict zip in the hot step
-        q_next = [qi + ri * dt for qi, ri in zip(self._q, rates, strict=False)]
-        if not math.isfinite(ds + dphi):
-            raise InvalidState("command", f"is non-finite or drove the state so: {command}")
-        x, y = arc_step(state.x, state.y, state.phi, ds, dphi)
-        phi = state.phi + dphi
-        if not math.isfinite(x + y + phi + sum(q_next)):
-            raise InvalidState("command", f"is non-finite or drove the state so: {command}")
-        angle_left, angle_right = self.wheel_angles
-        self.wheel_angles = (angle_left + left * dt, angle_right + right * dt)
-        self.applied = tuple.__new__(Applied, (v, w, left, right, saturated))
+        state = self.state
+        x, y, phi, q_next, self.wheel_angles, self.applied = kinematic_step(
+            self.base, self._saturate_at, self._perturb if self._perturbed else None,
+            state.x, state.y, state.phi, self._q, self.wheel_angles, command.v, command.w,
+            qdot.tolist(), dt, command,
+        )  # fmt: skip
         self.t += dt
         self._q = q_next
         self.state = State.trusted(x, y, phi, self._frozen(*q_next))
         if self._sensed:
             self.sensors.sense(self.t, self.state, self.wheel_angles)
         return self.state
+
+    def float_step(self) -> FloatStep | None:
+        """The step over floats, for the fused loop of :func:`wmm_pin.sim.simulate`.
+
+        ``step(x, y, phi, q, wheel_angles, v, w, qdot, dt)`` is :meth:`step` from the state
+        and the command as floats (``q`` and ``qdot`` of the arm's size): it returns
+        ``(x, y, phi, q, wheel_angles, applied)`` at the end and changes nothing; the loop
+        hands the last of them to :meth:`float_settle`.
+
+        Returns:
+            The step, or ``None`` when the plant perturbs the motion or its sensors are not
+            exact (the fused loop gives the controller the true state).
+        """
+        if self._perturbed or self._sensed:
+            return None
+        return functools.partial(kinematic_step, self.base, self._saturate_at, None)
+
+    def float_settle(
+        self,
+        state: tuple[float, float, float, Sequence[float]],
+        wheel_angles: tuple[float, float],
+        applied: Applied,
+        steps: int,
+        dt: float,
+    ) -> None:
+        """Take the state ``steps`` calls of :meth:`float_step`'s step of ``dt`` reached."""
+        x, y, phi, q = state
+        # as many additions as :meth:`step` makes, in order (the same float)
+        self.t = functools.reduce(operator.add, itertools.repeat(dt, steps), self.t)
+        self._q = q
+        self.state = State.trusted(x, y, phi, self._frozen(*q))
+        self.wheel_angles = wheel_angles
+        self.applied = applied
 
     def _perturb(
         self, v: float, w: float, left: float, right: float, rates: list[float], dt: float
@@ -282,3 +300,79 @@ class KinematicPlant:
     def describe(self) -> dict:
         """``{"plant": "kinematic", "options": ...}``."""
         return {"plant": "kinematic", "options": self.options.describe()}
+
+
+#: ``step(x, y, phi, q, wheel_angles, v, w, qdot, dt)``: see :meth:`KinematicPlant.float_step`.
+FloatStep = Callable[
+    ..., tuple[float, float, float, tuple[float, ...], tuple[float, float], Applied]
+]
+
+
+def kinematic_step(
+    base: DiffDriveBase,
+    saturate_at: float,
+    perturb: Callable[..., tuple[float, float, list[float]]] | None,
+    x: float,
+    y: float,
+    phi: float,
+    q: Sequence[float],
+    wheel_angles: tuple[float, float],
+    v: float,
+    w: float,
+    rates: Sequence[float],
+    dt: float,
+    command: Command | None = None,
+) -> tuple[float, float, float, tuple[float, ...], tuple[float, float], Applied]:
+    """One step of :class:`KinematicPlant` over floats; the plant's state is not touched.
+
+    Args:
+        base: The wheels and the limit the plant saturates at.
+        saturate_at: The wheel speed beyond which (v, w) is scaled down (inf: never).
+        perturb: ``(v, w, left, right, rates, dt) -> (ds, dphi, rates)`` (slip, disturbances,
+            joint-rate limit), or ``None`` for none.
+        x: Base x [m].
+        y: Base y [m].
+        phi: Base heading [rad].
+        q: Arm joints, as floats (the size of ``rates``).
+        wheel_angles: (left, right) wheel angles [rad].
+        v: Commanded forward speed [m/s].
+        w: Commanded yaw rate [rad/s].
+        rates: Commanded joint rates.
+        dt: Step length [s].
+        command: The command, for the error's message (else one made of v, w and rates).
+
+    Returns:
+        (x, y, phi, q, wheel_angles, applied) at the end of the step.
+
+    Raises:
+        InvalidState: A non-finite command, or a state that became non-finite.
+    """
+    left, right = base.wheel_speeds(v, w)
+    saturated = False
+    top = saturate_at
+    applied_v, applied_w = v, w
+    if not (-top <= left <= top and -top <= right <= top):  # (inf when not saturating)
+        applied_v, applied_w = base.saturate(v, w)
+        left, right = base.wheel_speeds(applied_v, applied_w)
+        saturated = True
+    moved = rates
+    if perturb is not None:
+        ds, dphi, moved = perturb(applied_v, applied_w, left, right, rates, dt)
+    else:
+        ds, dphi = applied_v * dt, applied_w * dt
+    # the sizes match (checked by the caller): no strict zip in the hot step
+    q_next = tuple([qi + ri * dt for qi, ri in zip(q, moved, strict=False)])
+    finite = math.isfinite(ds + dphi)
+    if finite:
+        x, y = arc_step(x, y, phi, ds, dphi)
+        phi = phi + dphi
+        finite = math.isfinite(x + y + phi + sum(q_next))
+    if not finite:
+        if command is None:
+            command = Command.trusted(v, w, np.array(rates, dtype=float))
+        raise InvalidState("command", f"is non-finite or drove the state so: {command}")
+    angle_left, angle_right = wheel_angles
+    return (
+        x, y, phi, q_next, (angle_left + left * dt, angle_right + right * dt),
+        tuple.__new__(Applied, (applied_v, applied_w, left, right, saturated)),
+    )  # fmt: skip
