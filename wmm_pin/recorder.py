@@ -37,8 +37,9 @@ class Recorder:
         self.poses: list[tuple[float, ...]] = []  # (x, y, phi, measured x, y, phi)
         self.applied: list[Applied] = []
         self.wheel_angles: list[tuple[float, float]] = []
-        self.q: list[np.ndarray] = []
-        self.qdot: list[np.ndarray] = []
+        # arrays, or tuples of floats from the fused loop (wmm_pin.sim_fused)
+        self.q: list[np.ndarray | tuple[float, ...]] = []
+        self.qdot: list[np.ndarray | tuple[float, ...]] = []
         self.diagnostics: list[Sequence[float]] = []
 
     def __len__(self) -> int:
@@ -137,14 +138,17 @@ def _floats(rows: Sequence[Sequence[float]], n: int, width: int) -> np.ndarray:
     return np.frombuffer(bytearray(data)).reshape(n, width)
 
 
-def _vectors(rows: list[np.ndarray], n: int, width: int) -> np.ndarray:
-    """``n`` vectors of ``width`` entries as one new (n, width) float array.
+def _vectors(rows: list[np.ndarray | tuple[float, ...]], n: int, width: int) -> np.ndarray:
+    """``n`` vectors (or tuples of floats) of ``width`` entries as one new (n, width) float array.
 
     The loops record the float64 vectors of :class:`~wmm_pin.state.State` and
     :class:`~wmm_pin.state.Command`: when they are contiguous, their bytes are joined in one
     call (a quarter of the cost of ``np.array`` over the list); otherwise numpy copies them.
     """
-    if n and width and rows[0].dtype == np.float64:
+    first = rows[0] if n else None
+    if width and isinstance(first, tuple):  # the fused loop's floats
+        return _floats(rows, n, width)  # type: ignore[arg-type]  # tuples all
+    if width and isinstance(first, np.ndarray) and first.dtype == np.float64:
         try:
             data = b"".join(rows)  # type: ignore[arg-type]  # numpy arrays are buffers
         except TypeError:  # a strided view has no contiguous buffer

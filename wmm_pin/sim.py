@@ -5,6 +5,9 @@ the reference at t_k; the plant holds the command over the step (zero-order hold
 controller does); the sample is recorded and handed to every observer. The loop knows neither
 the law (any :class:`~wmm_pin.reference.Controller`) nor the physics (any
 :class:`~wmm_pin.plant.Plant`; the exact :class:`~wmm_pin.plant.KinematicPlant` by default).
+
+When the controller and the plant offer float hooks (the paper's tracker on the kinematic
+plant), the loop runs over floats instead (:mod:`wmm_pin.sim_fused`): the same log, bit for bit.
 """
 
 from __future__ import annotations
@@ -32,6 +35,8 @@ from wmm_pin.reference import (
     Trajectory,
 )
 from wmm_pin.robot import WMM
+from wmm_pin.sim_fused import fused_hooks
+from wmm_pin.sim_fused import fused_loop as _fused_loop
 from wmm_pin.sim_options import MAX_STEPS, SimOptions, whole_steps
 from wmm_pin.state import Command, State
 
@@ -142,6 +147,7 @@ def simulate(
     observers: Sequence[Observer] = (),
     progress: Callable[[int, int], None] | None = None,
     max_steps: int = MAX_STEPS,
+    fused: bool = True,
 ) -> Log:
     """Run ``controller`` on ``plant`` tracking ``trajectory``.
 
@@ -159,6 +165,10 @@ def simulate(
         observers: Called with each sample's :class:`StepRecord`.
         progress: Called as ``progress(k, N)`` about a hundred times during the run.
         max_steps: Largest number of steps to run; a longer run is refused.
+        fused: Run the loop over floats when the controller and the plant offer their float
+            hooks and the run allows it (:func:`~wmm_pin.sim_fused.fused_hooks`): the same
+            log, state and errors as the generic loop, bit for bit. ``False``: the generic
+            loop always.
 
     Returns:
         The log, with ``meta`` holding the parameters, the plant, the seed and the wall time.
@@ -183,6 +193,27 @@ def simulate(
     wall_start = time.perf_counter()
     times = np.arange(steps + 1) * dt
     refs = trajectory.sample(times)
+    plant.reset(_start(initial_state, refs))
+    recorder = Recorder(robot, tuple(getattr(controller, "diagnostic_names", ())))
+    control_s: list[float] = []
+    run = (robot, controller, trajectory, plant, refs, dt, recorder, control_s, wall_start)
+    hooks = fused_hooks(controller, plant, refs, every, steps, observers) if fused else None
+    try:
+        if hooks is None:
+            _loop(
+                plant, controller, refs, dt, every, steps, recorder, control_s, observers, progress
+            )
+        else:
+            _fused_loop(plant, controller, hooks, refs, dt, steps, recorder, control_s, progress)
+    except WmmError as exc:
+        log = _finish(*run)
+        stopped = len(recorder) * dt
+        raise SimulationError(f"simulation stopped at t = {stopped:.6g} s: {exc}", log) from exc
+    return _finish(*run)
+
+
+def _start(initial_state: object, refs: Sequence[Reference]) -> State:
+    """The state a run starts from: ``initial_state``, or on the first reference."""
     if initial_state is None:
         first = refs[0]
         if not isinstance(first, PostureReference):
@@ -190,17 +221,7 @@ def simulate(
         initial_state = State(first.x, first.y, first.phi, first.q)
     if not isinstance(initial_state, State):
         raise InvalidParameter("initial_state", f"expected a State, got {initial_state!r}")
-    plant.reset(initial_state)
-    recorder = Recorder(robot, tuple(getattr(controller, "diagnostic_names", ())))
-    control_s: list[float] = []
-    run = (robot, controller, trajectory, plant, refs, dt, recorder, control_s, wall_start)
-    try:
-        _loop(plant, controller, refs, dt, every, steps, recorder, control_s, observers, progress)
-    except WmmError as exc:
-        log = _finish(*run)
-        stopped = len(recorder) * dt
-        raise SimulationError(f"simulation stopped at t = {stopped:.6g} s: {exc}", log) from exc
-    return _finish(*run)
+    return initial_state
 
 
 def _loop(
