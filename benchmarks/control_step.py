@@ -6,8 +6,9 @@ Prints medians of:
   paper robot (what any Jacobian-based controller pays at least once a step);
 - controller: one ``SlidingModeTracker.command``;
 - closed-loop step: the marginal cost of one simulated step (controller, plant, log), from the
-  difference of two run lengths, with the references sampled beforehand; and the same with the
-  reference sampling included;
+  difference of two run lengths, with the references sampled beforehand; the same with the
+  reference sampling included; and the same in the generic loop (``simulate(fused=False)``:
+  the objects and method calls the fused loop over floats leaves out, for the same log);
 - Scenario 2: a whole run at 1 ms, as ``wmm scenario 2`` does it;
 - the Python bytecodes one closed-loop step executes (counted by the interpreter's own trace
   hook over a real run, the same count on every machine), by what the loop called: the
@@ -61,15 +62,15 @@ def bytecodes(run, short: float, long: float, dt: float) -> Counter:
     Each bytecode is charged to the call of the loop it runs under (the controller's
     ``command`` and what it calls, the plant's ``step``, ...), or to the loop.
     """
-    loop_code = sim._loop.__code__
+    loop_codes = (sim._loop.__code__, sim._fused_loop.__code__)  # whichever the run takes
     counts: Counter = Counter()
     under: dict[int, str] = {}  # a live frame's id: the loop call it runs under
 
     def trace(frame, event, arg):
         parent = frame.f_back
-        if frame.f_code is loop_code:
+        if frame.f_code in loop_codes:
             label = "the loop itself"
-        elif parent is not None and parent.f_code is loop_code:
+        elif parent is not None and parent.f_code in loop_codes:
             label = frame.f_code.co_qualname
         else:
             label = under.get(id(parent)) if parent is not None else None
@@ -143,9 +144,14 @@ def main() -> None:
 
     presampled = Presampled()
 
-    def run(duration: float, reference=presampled):
+    def run(duration: float, reference=presampled, fused=True):
         simulate(
-            robot, SlidingModeTracker(robot), reference, duration=duration, initial_state=start
+            robot,
+            SlidingModeTracker(robot),
+            reference,
+            duration=duration,
+            initial_state=start,
+            fused=fused,
         )
 
     short, long = 2.0, 8.0
@@ -159,6 +165,8 @@ def main() -> None:
         "long": (lambda: run(long), 1),
         "short sampled": (lambda: run(short, traj), 1),
         "long sampled": (lambda: run(long, traj), 1),
+        "short generic": (lambda: run(short, fused=False), 1),
+        "long generic": (lambda: run(long, fused=False), 1),
         "scenario": (
             lambda: simulate(robot, SlidingModeTracker(robot), traj, initial_state=start),
             1,
@@ -172,6 +180,7 @@ def main() -> None:
     t_bare, t_control, t_scenario = median["bare"], median["control"], median["scenario"]
     t_step = (median["long"] - median["short"]) / ((long - short) / 1e-3)
     t_step_sampling = (median["long sampled"] - median["short sampled"]) / ((long - short) / 1e-3)
+    t_step_generic = (median["long generic"] - median["short generic"]) / ((long - short) / 1e-3)
 
     print(f"{'measurement':<34}{'median':>12}{'ratio to bare':>16}")
     rows = [
@@ -179,6 +188,7 @@ def main() -> None:
         ("SlidingModeTracker.command", t_control),
         ("closed-loop step", t_step),
         ("  + reference sampling", t_step_sampling),
+        ("closed-loop step, generic loop", t_step_generic),
     ]
     for name, value in rows:
         print(f"{name:<34}{value * 1e6:>10.2f} us{value / t_bare:>15.1f}x")

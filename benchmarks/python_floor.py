@@ -15,7 +15,8 @@ Prints, measured in turn (median of ``--repeat``):
 - what any run adds to it and the floor leaves out: sampling the trajectory once
   (:meth:`PostureTrajectory.sample`) and turning the recorded lists into the log
   (``simulate`` minus its loop, from the library's own run);
-- the library's Scenario 2 (``simulate``, as ``benchmarks/control_step.py`` times it).
+- the library's Scenario 2 (``simulate``, as ``benchmarks/control_step.py`` times it), in
+  whichever loop it takes (the fused loop over floats, for this run).
 
 Usage: ``python benchmarks/python_floor.py [--repeat N]``.
 """
@@ -106,12 +107,15 @@ def main() -> None:
     gains = SlidingModeGains()
 
     loop_time: list[float] = []
-    original = sim._loop
+    loops = {name: getattr(sim, name) for name in ("_loop", "_fused_loop")}
 
-    def timed_loop(*a, **k):
-        t0 = time.perf_counter()
-        original(*a, **k)
-        loop_time.append(time.perf_counter() - t0)
+    def timed(original):
+        def timed_loop(*a, **k):
+            t0 = time.perf_counter()
+            original(*a, **k)
+            loop_time.append(time.perf_counter() - t0)
+
+        return timed_loop
 
     samples: dict[str, list[float]] = {"floor": [], "sample": [], "library": [], "outside": []}
     for _ in range(args.repeat):
@@ -121,13 +125,15 @@ def main() -> None:
         t0 = time.perf_counter()
         traj.sample(times)
         samples["sample"].append(time.perf_counter() - t0)
-        sim._loop = timed_loop
+        for name, original in loops.items():  # whichever loop the run takes
+            setattr(sim, name, timed(original))
         try:
             t0 = time.perf_counter()
             log = sim.simulate(robot, SlidingModeTracker(robot), traj, initial_state=start)
             total = time.perf_counter() - t0
         finally:
-            sim._loop = original
+            for name, original in loops.items():
+                setattr(sim, name, original)
         samples["library"].append(total)
         samples["outside"].append(total - loop_time[-1])
     med = {k: statistics.median(v) for k, v in samples.items()}
