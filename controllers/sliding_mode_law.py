@@ -124,7 +124,10 @@ def advance(
     yaw_accel_max, half_track, rim_accel, reverse_max, speed_max = limits
     # the yaw rate moves towards the law's w_d + dw (reached at the end of the period)
     w_dot = (w_d + h * wd_dot + dw - w) / h
-    w_dot = _clamp(w_dot, -yaw_accel_max, yaw_accel_max)
+    if w_dot < -yaw_accel_max:  # (the clamp written out: this runs every step)
+        w_dot = -yaw_accel_max
+    elif w_dot > yaw_accel_max:
+        w_dot = yaw_accel_max
     need = abs(v_dot) + half_track * abs(w_dot)
     if need > rim_accel:  # a wheel would accelerate too fast: scale both down
         scale = rim_accel / need
@@ -132,7 +135,11 @@ def advance(
         w_dot *= scale
     feedback = v_dot - vd_dot
     # held over [t, t + h], the mean of the continuous command is its value at t + h / 2
-    v_new = _clamp(v + 0.5 * h * v_dot, -reverse_max, speed_max)
+    v_new = v + 0.5 * h * v_dot
+    if v_new < -reverse_max:
+        v_new = -reverse_max
+    elif v_new > speed_max:
+        v_new = speed_max
     w_new = w + 0.5 * h * w_dot
     dv += feedback * h
     w += h * w_dot

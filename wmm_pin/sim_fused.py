@@ -86,7 +86,6 @@ def fused_loop(
     add_qdot, add_diagnostics = recorder.qdot.append, recorder.diagnostics.append
     stride = max(1, steps // 100)
     clock, time_control = time.perf_counter, control_s.append
-    taken = 0
     try:
         for k in range(steps):
             if k % TIMED_EVERY:
@@ -95,15 +94,14 @@ def fused_loop(
                 tick = clock()
                 v, w, qdot, diagnostics = law(k, x, y, phi, q)
                 time_control(clock() - tick)
-            x1, y1, phi1, q1, angles1, applied = move(x, y, phi, q, angles, v, w, qdot, dt)
+            moved = move(x, y, phi, q, angles, v, w, qdot, dt)
             add_pose((x, y, phi, x, y, phi))  # the sensors report the true state
-            add_applied(applied)
             add_angles(angles)
             add_q(q)
             add_qdot(qdot)
             add_diagnostics(() if keep else diagnostics)
-            x, y, phi, q, angles = x1, y1, phi1, q1, angles1
-            taken += 1
+            x, y, phi, q, angles, applied = moved
+            add_applied(applied)
             if progress is not None and k % stride == 0:
                 progress(k, steps)
         v, w, qdot, diagnostics = law(steps, x, y, phi, q)  # computed, not applied
@@ -116,4 +114,6 @@ def fused_loop(
         if progress is not None:
             progress(steps, steps)
     finally:
+        # the steps taken: one sample each (the last sample, when reached, applies nothing)
+        taken = min(len(recorder), steps)
         plant.float_settle((x, y, phi, q), angles, applied, taken, dt)
