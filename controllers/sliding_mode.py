@@ -100,6 +100,13 @@ FloatLaw = Callable[
 ]
 
 
+def _row_tuples(rows: np.ndarray) -> list[tuple[float, ...]]:
+    """The rows of an (N, n) array as N tuples of floats."""
+    if rows.shape[1] == 0:
+        return [()] * rows.shape[0]
+    return list(zip(*rows.T.tolist(), strict=True))
+
+
 class SlidingModeTracker:
     """Sliding-mode tracking of a base + joint reference (see the module docstring).
 
@@ -234,8 +241,9 @@ class SlidingModeTracker:
         if any(rows.shape != (samples, self._n_arm) for rows in arm):
             return None
         columns = [arrays[name][:samples].tolist() for name in POSTURE_FIELDS[1:8]]
-        # tuples, not lists: the collector untracks them, and the run keeps 12,000 of them
-        rows = list(zip(*columns, *(list(map(tuple, a.tolist())) for a in arm), strict=True))
+        # each arm row a tuple (the collector untracks tuples of floats, never lists), made in
+        # C by zipping the joints' columns
+        rows = list(zip(*columns, *(_row_tuples(a) for a in arm), strict=True))
         step = self._step
 
         def law(

@@ -225,11 +225,12 @@ class KinematicPlant:
                 f"has {qdot.shape[0]} entries, the robot has {self._arm_shape[0]} joints",
             )
         state = self.state
-        x, y, phi, q_next, self.wheel_angles, self.applied = kinematic_step(
+        x, y, phi, q_next, self.wheel_angles, applied = kinematic_step(
             self.base, self._saturate_at, self._perturb if self._perturbed else None,
             state.x, state.y, state.phi, self._q, self.wheel_angles, command.v, command.w,
             qdot.tolist(), dt, command,
         )  # fmt: skip
+        self.applied = tuple.__new__(Applied, applied)
         self.t += dt
         self._q = q_next
         self.state = State.trusted(x, y, phi, self._frozen(*q_next))
@@ -257,7 +258,7 @@ class KinematicPlant:
         self,
         state: tuple[float, float, float, Sequence[float]],
         wheel_angles: tuple[float, float],
-        applied: Applied,
+        applied: AppliedFields,
         steps: int,
         dt: float,
     ) -> None:
@@ -268,7 +269,7 @@ class KinematicPlant:
         self._q = q
         self.state = State.trusted(x, y, phi, self._frozen(*q))
         self.wheel_angles = wheel_angles
-        self.applied = applied
+        self.applied = tuple.__new__(Applied, applied)
 
     def _perturb(
         self, v: float, w: float, left: float, right: float, rates: list[float], dt: float
@@ -302,10 +303,12 @@ class KinematicPlant:
         return {"plant": "kinematic", "options": self.options.describe()}
 
 
+#: The fields of :class:`Applied` as a plain tuple (v, w, left, right, saturated).
+AppliedFields = tuple[float, float, float, float, bool]
+#: What :func:`kinematic_step` returns: (x, y, phi, q, wheel_angles, applied).
+Moved = tuple[float, float, float, tuple[float, ...], tuple[float, float], AppliedFields]
 #: ``step(x, y, phi, q, wheel_angles, v, w, qdot, dt)``: see :meth:`KinematicPlant.float_step`.
-FloatStep = Callable[
-    ..., tuple[float, float, float, tuple[float, ...], tuple[float, float], Applied]
-]
+FloatStep = Callable[..., Moved]
 
 
 def kinematic_step(
@@ -322,7 +325,7 @@ def kinematic_step(
     rates: Sequence[float],
     dt: float,
     command: Command | None = None,
-) -> tuple[float, float, float, tuple[float, ...], tuple[float, float], Applied]:
+) -> Moved:
     """One step of :class:`KinematicPlant` over floats; the plant's state is not touched.
 
     Args:
@@ -342,7 +345,9 @@ def kinematic_step(
         command: The command, for the error's message (else one made of v, w and rates).
 
     Returns:
-        (x, y, phi, q, wheel_angles, applied) at the end of the step.
+        (x, y, phi, q, wheel_angles, applied) at the end of the step, ``applied`` the fields
+        of :class:`Applied` as a plain tuple (which the garbage collector stops tracking; a
+        run's log keeps one a step).
 
     Raises:
         InvalidState: A non-finite command, or a state that became non-finite.
@@ -374,5 +379,5 @@ def kinematic_step(
     angle_left, angle_right = wheel_angles
     return (
         x, y, phi, q_next, (angle_left + left * dt, angle_right + right * dt),
-        tuple.__new__(Applied, (applied_v, applied_w, left, right, saturated)),
+        (applied_v, applied_w, left, right, saturated),
     )  # fmt: skip

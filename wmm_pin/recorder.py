@@ -17,7 +17,7 @@ import numpy as np
 
 from wmm_pin.batch_kinematics import FramePositions
 from wmm_pin.log import Log
-from wmm_pin.plant import Applied
+from wmm_pin.plant import Applied, AppliedFields
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
 
@@ -35,7 +35,7 @@ class Recorder:
         self.robot = robot
         self.diagnostic_names = tuple(diagnostic_names)
         self.poses: list[tuple[float, ...]] = []  # (x, y, phi, measured x, y, phi)
-        self.applied: list[Applied] = []
+        self.applied: list[AppliedFields] = []  # Applied, or its fields from the fused loop
         self.wheel_angles: list[tuple[float, float]] = []
         # arrays, or tuples of floats from the fused loop (wmm_pin.sim_fused)
         self.q: list[np.ndarray | tuple[float, ...]] = []
