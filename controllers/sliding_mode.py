@@ -212,10 +212,9 @@ class SlidingModeTracker:
                 )
             if q.shape != shape:
                 raise InvalidParameter("state.q", f"has {q.shape[0]} entries, the arm {shape[0]}")
-        v, w, sent, _ = self._step(
-            state.x, state.y, state.phi, q.tolist(), x_d, y_d, phi_d, v_d, vd_dot, w_d, wd_dot,
-            q_d.tolist(), qdot_d.tolist(), qddot_d.tolist(),
-        )  # fmt: skip
+        row = (x_d, y_d, phi_d, v_d, vd_dot, w_d, wd_dot,
+               q_d.tolist(), qdot_d.tolist(), qddot_d.tolist())  # fmt: skip
+        v, w, sent, _ = self._step(state.x, state.y, state.phi, q.tolist(), row)
         return Command.trusted(v, w, self._frozen(*sent))
 
     def float_law(self, reference: object, samples: int) -> FloatLaw | None:
@@ -249,7 +248,7 @@ class SlidingModeTracker:
         def law(
             k: int, x: float, y: float, phi: float, q: Sequence[float]
         ) -> tuple[float, float, tuple[float, ...], tuple[float, ...]]:
-            return step(x, y, phi, q, *rows[k])
+            return step(x, y, phi, q, rows[k])
 
         return law
 
@@ -259,18 +258,14 @@ class SlidingModeTracker:
         y: float,
         phi: float,
         q: Sequence[float],
-        x_d: float,
-        y_d: float,
-        phi_d: float,
-        v_d: float,
-        vd_dot: float,
-        w_d: float,
-        wd_dot: float,
-        q_d: Sequence[float],
-        qdot_d: Sequence[float],
-        qddot_d: Sequence[float],
+        row: tuple,
     ) -> tuple[float, float, tuple[float, ...], tuple[float, ...]]:
-        """One period of the law from floats (sizes checked): (v, w, joint rates, diagnostics)."""
+        """One period of the law from floats (sizes checked): (v, w, joint rates, diagnostics).
+
+        ``row`` is the reference's fields after t (x_d ... w_d' floats, then the arm's q_d,
+        qdot_d, qddot_d as sequences of floats).
+        """
+        x_d, y_d, phi_d, v_d, vd_dot, w_d, wd_dot, q_d, qdot_d, qddot_d = row
         h = self.period
         v, v_dot, dw, s1, s2 = base_law(
             self._law, h, x, y, phi, x_d, y_d, phi_d, v_d, vd_dot, w_d, wd_dot, self._dv, self.w
