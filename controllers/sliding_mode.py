@@ -231,8 +231,10 @@ class SlidingModeTracker:
 
         Returns:
             The law, or ``None`` when ``reference`` is not PostureSamples with ``samples`` rows
-            of the arm's size.
+            of the arm's size, or a subclass has its own :meth:`command` (the law would skip it).
         """
+        if type(self).command is not SlidingModeTracker.command:
+            return None
         if not isinstance(reference, PostureSamples) or len(reference) < samples:
             return None
         arrays = reference.arrays

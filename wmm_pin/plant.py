@@ -248,8 +248,12 @@ class KinematicPlant:
 
         Returns:
             The step, or ``None`` when the plant perturbs the motion or its sensors are not
-            exact (the fused loop gives the controller the true state).
+            exact (the fused loop gives the controller the true state), or a subclass has its
+            own :meth:`step` or :meth:`measure` (the fused loop would skip them).
         """
+        own = type(self)
+        if own.step is not KinematicPlant.step or own.measure is not KinematicPlant.measure:
+            return None
         if self._perturbed or self._sensed:
             return None
         return functools.partial(kinematic_step, self.base, self._saturate_at, None)

@@ -181,6 +181,32 @@ def test_an_observer_or_a_plain_list_of_references_takes_the_generic_loop(
     assert not fused_calls
 
 
+def test_a_subclass_with_its_own_command_or_step_takes_the_generic_loop(
+    paper_robot, scenarios, fused_calls
+):
+    traj, start = scenarios["1"]
+
+    class Slower(SlidingModeTracker):
+        def command(self, t, state, reference):
+            command = super().command(t, state, reference)
+            return type(command).trusted(0.5 * command.v, command.w, command.qdot)
+
+    class Stuck(KinematicPlant):
+        def step(self, command, dt):
+            return self.state
+
+    def run_with(tracker, plant=None):
+        return simulate(paper_robot, tracker, traj, plant=plant, initial_state=start, duration=0.5)
+
+    slower = run_with(Slower(paper_robot))
+    stuck = run_with(SlidingModeTracker(paper_robot), Stuck(paper_robot))
+    assert not fused_calls
+    assert np.all(stuck.x == start.x)  # the plant's own step ran
+    plain = run_with(SlidingModeTracker(paper_robot))
+    assert len(fused_calls) == 1  # the tracker and the plant as they are
+    assert slower.v[1] == 0.5 * plain.v[1] != 0.0  # the subclass's own command ran
+
+
 def test_progress_is_reported_alike(paper_robot, scenarios, fused_calls):
     traj, start = scenarios["1"]
     reports: dict[bool, list] = {True: [], False: []}
