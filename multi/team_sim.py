@@ -24,7 +24,7 @@ from wmm_pin.errors import InvalidTeam, SimulationError, WmmError
 from wmm_pin.geometry import require_positive
 from wmm_pin.plant import unapplied
 from wmm_pin.recorder import Recorder
-from wmm_pin.sim import chosen_plant, control_steps, step_count
+from wmm_pin.sim import chosen_plant, collector_paused, control_steps, step_count
 from wmm_pin.sim_options import MAX_STEPS, SimOptions, whole_steps
 from wmm_pin.state import Command, State
 
@@ -212,6 +212,7 @@ class _Ending:
             self.last = min(self.cap, k + self.settle)
 
 
+@collector_paused()  # as in wmm_pin.sim.simulate: the records made the collector scan
 def _loop(
     plant: TeamPlant,
     coordinator: Coordinator,

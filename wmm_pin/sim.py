@@ -12,10 +12,12 @@ plant), the loop runs over floats instead (:mod:`wmm_pin.sim_fused`): the same l
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import logging
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict
 from typing import Any, NamedTuple, Protocol, TypeVar
 
@@ -190,26 +192,44 @@ def simulate(
     if duration is None:
         duration = trajectory.duration + require_non_negative(settle, "settle")
     steps = step_count(require_positive(duration, "duration"), dt, max_steps)
-    wall_start = time.perf_counter()
-    times = np.arange(steps + 1) * dt
-    refs = trajectory.sample(times)
-    plant.reset(_start(initial_state, refs))
-    recorder = Recorder(robot, tuple(getattr(controller, "diagnostic_names", ())))
-    control_s: list[float] = []
-    run = (robot, controller, trajectory, plant, refs, dt, recorder, control_s, wall_start)
-    hooks = fused_hooks(controller, plant, refs, every, steps, observers) if fused else None
+    with collector_paused():  # the loop makes no cycle; its records made the collector scan
+        wall_start = time.perf_counter()
+        times = np.arange(steps + 1) * dt
+        refs = trajectory.sample(times)
+        plant.reset(_start(initial_state, refs))
+        recorder = Recorder(robot, tuple(getattr(controller, "diagnostic_names", ())))
+        control_s: list[float] = []
+        run = (robot, controller, trajectory, plant, refs, dt, recorder, control_s, wall_start)
+        hooks = fused_hooks(controller, plant, refs, every, steps, observers) if fused else None
+        try:
+            if hooks is None:
+                _loop(plant, controller, refs, dt, every, steps, recorder, control_s, observers,
+                      progress)  # fmt: skip
+            else:
+                _fused_loop(plant, controller, hooks, refs, dt, steps, recorder, control_s,
+                            progress)  # fmt: skip
+        except WmmError as exc:
+            log = _finish(*run)
+            stopped = len(recorder) * dt
+            raise SimulationError(f"simulation stopped at t = {stopped:.6g} s: {exc}", log) from exc
+        return _finish(*run)
+
+
+@contextlib.contextmanager
+def collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector off for the length of a run, as it was after.
+
+    A run's steps make no reference cycle, but the records they keep (tuples a step) are
+    objects the collector tracks: it scanned them again and again, 0.03-0.2 s of a Scenario 2
+    of 0.3-0.5 s. Reference counting still frees everything a step drops.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
     try:
-        if hooks is None:
-            _loop(
-                plant, controller, refs, dt, every, steps, recorder, control_s, observers, progress
-            )
-        else:
-            _fused_loop(plant, controller, hooks, refs, dt, steps, recorder, control_s, progress)
-    except WmmError as exc:
-        log = _finish(*run)
-        stopped = len(recorder) * dt
-        raise SimulationError(f"simulation stopped at t = {stopped:.6g} s: {exc}", log) from exc
-    return _finish(*run)
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def _start(initial_state: object, refs: Sequence[Reference]) -> State:
