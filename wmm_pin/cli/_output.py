@@ -149,14 +149,16 @@ def report_stream(json_target: str | None):
 class ProgressBar:
     """A progress bar on standard error, shown once a run has taken more than ``delay`` seconds.
 
-    It draws only on a terminal, or when the environment sets ``WMM_PROGRESS=1``.
+    It draws only on a terminal, or when the environment sets ``WMM_PROGRESS=1``, which also
+    draws it from the start (a run shorter than ``delay`` on a fast machine drew nothing).
     """
 
     def __init__(self, label: str, delay: float = 1.0, width: int = 30) -> None:
         """Start the clock."""
-        self.label, self.delay, self.width = label, delay, width
+        forced = os.environ.get("WMM_PROGRESS") == "1"
+        self.label, self.delay, self.width = label, 0.0 if forced else delay, width
         self.start = time.perf_counter()
-        self.enabled = sys.stderr.isatty() or os.environ.get("WMM_PROGRESS") == "1"
+        self.enabled = sys.stderr.isatty() or forced
         self.drawn = False
 
     def __call__(self, done: int, total: int) -> None:
