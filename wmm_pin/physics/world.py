@@ -132,18 +132,16 @@ class World:
             logger.debug("MuJoCo's compiler: %s", exc)
             raise PhysicsModelError("MuJoCo cannot compile the physics model") from None
         self.data = mujoco.MjData(self.model)
+        self._warnings = self.data.warning.number  # MuJoCo's counts (a view, kept in place)
+        self.robots = [_Indices(self.model, f"r{i}/", p) for i, p in enumerate(self.parts)]
         model = self.model
-        #: The obstacle each geom is (-1: none), and the robot each geom's body belongs to.
+        #: The obstacle each geom is (-1: none), and the robot whose body tree holds it.
         self._geom_obstacle = np.full(model.ngeom, -1, dtype=int)
         for i in range(self.obstacles):
             self._geom_obstacle[model.geom(f"obstacle{i}").id] = i
-        self._geom_robot = np.full(model.ngeom, -1, dtype=int)
-        for g in range(model.ngeom):
-            name = model.body(model.geom_bodyid[g]).name
-            if name.startswith("r") and "/" in name and name[1 : name.index("/")].isdigit():
-                self._geom_robot[g] = int(name[1 : name.index("/")])
-        self._warnings = self.data.warning.number  # MuJoCo's counts (a view, kept in place)
-        self.robots = [_Indices(self.model, f"r{i}/", p) for i, p in enumerate(self.parts)]
+        robot_of_root = {r.body: i for i, r in enumerate(self.robots)}
+        roots = model.body_rootid[model.geom_bodyid]
+        self._geom_robot = np.array([robot_of_root.get(int(b), -1) for b in roots], dtype=int)
         self.carried = carried
         self.timestep = physics.timestep
         if carried is not None:

@@ -97,20 +97,16 @@ def cluster(
         (vertices (n, 3), faces (m, 3), the index in ``faces`` each kept triangle comes from
         (m,)) with m <= ``budget`` (unless the coarsest grid, four cells a side, still has more).
     """
+    label = np.zeros(len(vertices), dtype=np.int64)
+    if groups is not None and len(faces):  # a vertex of each group its faces belong to
+        count = int(groups.max()) + 1
+        split, faces = np.unique(faces * count + groups[:, None], return_inverse=True)
+        faces = faces.reshape(-1, 3)
+        vertices, label = vertices[split // count], split % count
     lo = vertices.min(axis=0)
     extent = float(np.max(vertices.max(axis=0) - lo))
     if extent <= 0 or len(faces) <= budget:
         return vertices, faces, np.arange(len(faces))
-    label = np.zeros(len(vertices), dtype=np.int64)
-    if groups is not None:  # a vertex of each group its faces belong to
-        split, faces = np.unique(
-            faces * (int(groups.max()) + 1) + groups[:, None], return_inverse=True
-        )
-        faces = faces.reshape(-1, 3)
-        vertices, label = (
-            vertices[split // (int(groups.max()) + 1)],
-            split % (int(groups.max()) + 1),
-        )
     cells = 4.0 * math.sqrt(budget)
     for _ in range(12):
         merged, kept, origin = _cluster_once(vertices, faces, label, lo, extent / cells)
@@ -160,17 +156,12 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def creased(
-    vertices: np.ndarray,
-    faces: np.ndarray,
-    crease: float = CREASE_ANGLE,
-    groups: np.ndarray | None = None,
+    vertices: np.ndarray, faces: np.ndarray, crease: float = CREASE_ANGLE
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Vertices, faces and normals where edges sharper than ``crease`` [rad] stay sharp.
 
     A face corner takes its vertex's smooth normal (:func:`vertex_normals`) when that is within
-    ``crease`` of the face's own normal, else the face normal on a vertex of its own. With
-    ``groups`` (an integer per face, shape (M,)), faces of different groups share no vertex (a
-    vertex has one colour).
+    ``crease`` of the face's own normal, else the face normal on a vertex of its own.
     """
     smooth = vertex_normals(vertices, faces)
     a, b, c = (vertices[faces[:, k]] for k in range(3))
@@ -179,14 +170,8 @@ def creased(
     sharp = np.einsum("fkj,fj->fk", smooth[faces], flat) < math.cos(crease)
     corner_ids = len(vertices) + np.arange(faces.size).reshape(faces.shape)
     keys = np.where(sharp, corner_ids, faces)
-    span = len(vertices) + faces.size  # every key is below it
-    if groups is not None:  # a corner's key is its own; a shared vertex's splits by group
-        keys = np.where(
-            sharp, keys, keys + span * (1 + np.asarray(groups, dtype=np.int64)[:, None])
-        )
     used, new_faces = np.unique(keys, return_inverse=True)
     new_faces = new_faces.reshape(faces.shape)
-    used = used % span
     is_corner = used >= len(vertices)
     corner = np.clip(used - len(vertices), 0, faces.size - 1)
     source = np.where(is_corner, faces.reshape(-1)[corner], used)
@@ -222,7 +207,7 @@ def display_mesh(obj: pin.GeometryObject, budget: int = DISPLAY_TRIANGLES) -> Di
         groups, palette = coloured.groups, coloured.palette
         vertices, faces, origin = cluster(coloured.vertices, coloured.faces, budget, groups)
         group = groups[origin]
-        vertices, faces, normals = creased(vertices, faces, groups=group)
+        vertices, faces, normals = creased(vertices, faces)  # (cluster split the groups' vertices)
         per_vertex = np.ones((len(vertices), 3))
         per_vertex[faces] = palette[group][:, None, :]  # the corners of a face share its colour
         mesh = DisplayMesh(vertices, faces, normals, per_vertex)
