@@ -63,8 +63,9 @@ integrated, so the feed-forward is exact.
 
 from __future__ import annotations
 
+import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -93,18 +94,22 @@ __all__ = [
 ]
 
 
-#: ``law(k, x, y, phi, q) -> (v, w, qdot, diagnostics)``: see :meth:`SlidingModeTracker.float_law`.
-FloatLaw = Callable[
-    [int, float, float, float, Sequence[float]],
-    tuple[float, float, tuple[float, ...], tuple[float, ...]],
+#: ``(law, rows)``, ``law(x, y, phi, q, row) -> (v, w, qdot, diagnostics)``: see
+#: :meth:`SlidingModeTracker.float_law`.
+FloatLaw = tuple[
+    Callable[
+        [float, float, float, Sequence[float], tuple],
+        tuple[float, float, tuple[float, ...], tuple[float, ...]],
+    ],
+    Iterator[tuple],
 ]
 
 
-def _row_tuples(rows: np.ndarray) -> list[tuple[float, ...]]:
-    """The rows of an (N, n) array as N tuples of floats."""
+def _row_tuples(rows: np.ndarray) -> Iterator[tuple[float, ...]]:
+    """The rows of an (N, n) array as tuples of floats, one at a time (n = 0: empty ones)."""
     if rows.shape[1] == 0:
-        return [()] * rows.shape[0]
-    return list(zip(*rows.T.tolist(), strict=True))
+        return itertools.repeat((), rows.shape[0])
+    return zip(*rows.T.tolist(), strict=True)
 
 
 class SlidingModeTracker:
@@ -220,9 +225,10 @@ class SlidingModeTracker:
     def float_law(self, reference: object, samples: int) -> FloatLaw | None:
         """The law over floats, for the fused loop of :func:`wmm_pin.sim.simulate`.
 
-        ``law(k, x, y, phi, q)`` is :meth:`command` at the k-th sample of ``reference`` from
-        the pose and the arm's joints as floats: the same arithmetic and the same state
-        afterwards; it returns (v, w, joint rates as a tuple, diagnostics).
+        Returns ``(law, rows)``: ``rows`` yields the first ``samples`` samples of ``reference``
+        as rows of floats, one at a time, and ``law(x, y, phi, q, row)`` is :meth:`command` at
+        a row from the pose and the arm's joints as floats: the same arithmetic and the same
+        state afterwards; it returns (v, w, joint rates as a tuple, diagnostics).
 
         Args:
             reference: What the run tracks; a law is offered for
@@ -230,8 +236,9 @@ class SlidingModeTracker:
             samples: How many of its samples the run reads.
 
         Returns:
-            The law, or ``None`` when ``reference`` is not PostureSamples with ``samples`` rows
-            of the arm's size, or a subclass has its own :meth:`command` (the law would skip it).
+            The law and its rows, or ``None`` when ``reference`` is not PostureSamples with
+            ``samples`` rows of the arm's size, or a subclass has its own :meth:`command` (the
+            law would skip it).
         """
         if type(self).command is not SlidingModeTracker.command:
             return None
@@ -242,17 +249,10 @@ class SlidingModeTracker:
         if any(rows.shape != (samples, self._n_arm) for rows in arm):
             return None
         columns = [arrays[name][:samples].tolist() for name in POSTURE_FIELDS[1:8]]
-        # each arm row a tuple (the collector untracks tuples of floats, never lists), made in
-        # C by zipping the joints' columns
-        rows = list(zip(*columns, *(_row_tuples(a) for a in arm), strict=True))
-        step = self._step
-
-        def law(
-            k: int, x: float, y: float, phi: float, q: Sequence[float]
-        ) -> tuple[float, float, tuple[float, ...], tuple[float, ...]]:
-            return step(x, y, phi, q, rows[k])
-
-        return law
+        # a row at a time, made in C by zipping the columns: each lives for its step only (the
+        # arm's rows are tuples, which the collector stops tracking, never lists)
+        rows = zip(*columns, *(_row_tuples(a) for a in arm), strict=True)
+        return self._step, rows
 
     def _step(
         self,

@@ -25,6 +25,24 @@ from wmm_pin.errors import InfeasibleTrajectory
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(6)
 
+
+def _horner(rows: np.ndarray, u: npt.ArrayLike) -> np.ndarray:
+    """Each row's polynomial (coefficients highest power first) at ``u``, shape (rows, ...).
+
+    Horner's rule in place, one buffer per row: the same products and sums, in the same order,
+    as ``np.polyval`` (the same floats), without its temporary arrays.
+    """
+    u = np.asarray(u, dtype=float)
+    flat = u.reshape(-1)
+    out = np.empty((len(rows), flat.shape[0]))
+    for value, coefficients in zip(out, rows, strict=True):  # each a view of a row of out
+        value[:] = coefficients[0]
+        for c in coefficients[1:]:
+            value *= flat
+            value += c
+    return out.reshape(len(rows), *u.shape)
+
+
 #: The quintic Hermite basis H_0 .. H_5 (rows), coefficients highest power first: H_0, H_5 weigh
 #: the end points, H_1, H_4 the end first derivatives, H_2, H_3 the end second derivatives.
 HERMITE_BASIS = np.array(
@@ -139,11 +157,11 @@ class QuinticPath:
 
     def point(self, u: npt.ArrayLike) -> np.ndarray:
         """P(u), shape (2, ...)."""
-        return np.array([np.polyval(c, np.asarray(u, dtype=float)) for c in self._coef])
+        return _horner(self._coef, u)
 
     def d1(self, u: npt.ArrayLike) -> np.ndarray:
         """dP/du, shape (2, ...)."""
-        return np.array([np.polyval(c, np.asarray(u, dtype=float)) for c in self._d1])
+        return _horner(self._d1, u)
 
     def _arc(self, a: float | np.ndarray, b: float | np.ndarray) -> np.ndarray:
         """Arc length from u = a to u = b (Gauss-Legendre), the shape of ``a``."""
@@ -171,8 +189,8 @@ class QuinticPath:
         """
         u = np.asarray(u, dtype=float)
         x, y = self.point(u)
-        (x1, y1), (x2, y2) = self.d1(u), np.array([np.polyval(c, u) for c in self._d2])
-        x3, y3 = np.array([np.polyval(c, u) for c in self._d3])
+        (x1, y1), (x2, y2) = self.d1(u), _horner(self._d2, u)
+        x3, y3 = _horner(self._d3, u)
         speed2 = x1 * x1 + y1 * y1
         speed = np.sqrt(speed2)
         cross = x1 * y2 - y1 * x2

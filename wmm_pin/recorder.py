@@ -11,15 +11,19 @@ from __future__ import annotations
 
 import itertools
 import struct
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from wmm_pin.batch_kinematics import FramePositions
 from wmm_pin.log import Log
-from wmm_pin.plant import Applied, AppliedFields
+from wmm_pin.plant import Applied
 from wmm_pin.robot import WMM
 from wmm_pin.state import State
+
+
+class FlatSeries(list[float]):
+    """One series of a run's samples as a flat list of floats, sample after sample."""
 
 
 class Recorder:
@@ -35,16 +39,38 @@ class Recorder:
         self.robot = robot
         self.diagnostic_names = tuple(diagnostic_names)
         self.poses: list[tuple[float, ...]] = []  # (x, y, phi, measured x, y, phi)
-        self.applied: list[AppliedFields] = []  # Applied, or its fields from the fused loop
+        self.applied: list[Applied] = []
         self.wheel_angles: list[tuple[float, float]] = []
-        # arrays, or tuples of floats from the fused loop (wmm_pin.sim_fused)
-        self.q: list[np.ndarray | tuple[float, ...]] = []
-        self.qdot: list[np.ndarray | tuple[float, ...]] = []
+        self.q: list[np.ndarray] = []
+        self.qdot: list[np.ndarray] = []
         self.diagnostics: list[Sequence[float]] = []
+        #: Whether the series are flat buffers of floats (:meth:`flat`).
+        self.is_flat = False
 
     def __len__(self) -> int:
         """Number of samples recorded."""
-        return len(self.poses)
+        return len(self.poses) // 6 if self.is_flat else len(self.poses)
+
+    def flat(self) -> tuple[Callable[[Sequence[float]], None], ...]:
+        """Keep the series as flat buffers of floats; the ``extend`` of each, for a fused loop.
+
+        Each buffer is one list of floats (:class:`FlatSeries`): a sample adds no container
+        that outlives its step, so the collector has nothing to scan, and the log reads each
+        buffer in one pass (a list's ``extend`` by a tuple costs a sixth of an
+        ``array('d')``'s). A sample extends, in this order, the poses by (x, y, phi,
+        measured x, y, phi), the applied command by (v, w, left, right, saturated), the wheel
+        angles by (left, right), the joints and their commanded rates by the arm's size each,
+        and the diagnostics by as many floats as they have names.
+
+        Raises:
+            ValueError: Samples were recorded already.
+        """
+        if len(self):
+            raise ValueError("the recorder holds samples already")
+        series = [FlatSeries() for _ in range(6)]
+        self.poses, self.applied, self.wheel_angles, self.q, self.qdot, self.diagnostics = series  # type: ignore[assignment]  # the flat buffers replace the lists of rows
+        self.is_flat = True
+        return tuple(buffer.extend for buffer in series)
 
     def add(
         self,
@@ -91,7 +117,7 @@ class Recorder:
                 kinematics).
             ee_d: Desired end-effector positions, shape (N+1, 3) or more rows (cut to N+1).
         """
-        robot, n, arm = self.robot, len(self.poses), self.robot.n_arm
+        robot, n, arm = self.robot, len(self), self.robot.n_arm
         poses = _floats(self.poses, n, 6)
         applied = _floats(self.applied, n, 5)
         x, y, phi = poses[:, 0].copy(), poses[:, 1].copy(), poses[:, 2].copy()
@@ -128,8 +154,13 @@ def _floats(rows: Sequence[Sequence[float]], n: int, width: int) -> np.ndarray:
     """``n`` rows of ``width`` floats (the tuples a loop recorded) as one (n, width) array.
 
     Each row is packed to bytes in C and the bytes joined: about a third of the cost of reading
-    the rows as one stream of floats, a fifth of ``np.array`` over the tuples.
+    the rows as one stream of floats, a fifth of ``np.array`` over the tuples. A flat buffer
+    (:meth:`Recorder.flat`) is copied as it is.
     """
+    if isinstance(rows, FlatSeries):
+        if len(rows) != n * width:
+            raise ValueError(f"a flat series holds {len(rows)} floats, not {n} x {width}")
+        return np.fromiter(rows, float, n * width).reshape(n, width)
     pack = struct.Struct(f"={width}d").pack
     try:
         data = b"".join(itertools.starmap(pack, rows))
@@ -138,16 +169,16 @@ def _floats(rows: Sequence[Sequence[float]], n: int, width: int) -> np.ndarray:
     return np.frombuffer(bytearray(data)).reshape(n, width)
 
 
-def _vectors(rows: list[np.ndarray | tuple[float, ...]], n: int, width: int) -> np.ndarray:
-    """``n`` vectors (or tuples of floats) of ``width`` entries as one new (n, width) float array.
+def _vectors(rows: list[np.ndarray], n: int, width: int) -> np.ndarray:
+    """``n`` vectors of ``width`` entries as one new (n, width) float array.
 
     The loops record the float64 vectors of :class:`~wmm_pin.state.State` and
     :class:`~wmm_pin.state.Command`: when they are contiguous, their bytes are joined in one
     call (a quarter of the cost of ``np.array`` over the list); otherwise numpy copies them.
     """
+    if isinstance(rows, FlatSeries):
+        return _floats(rows, n, width)
     first = rows[0] if n else None
-    if width and isinstance(first, tuple):  # the fused loop's floats
-        return _floats(rows, n, width)  # type: ignore[arg-type]  # tuples all
     if width and isinstance(first, np.ndarray) and first.dtype == np.float64:
         try:
             data = b"".join(rows)  # type: ignore[arg-type]  # numpy arrays are buffers

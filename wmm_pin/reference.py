@@ -8,8 +8,9 @@ and raise :class:`~wmm_pin.errors.WrongReference` for the other.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
-from typing import NamedTuple, Protocol, runtime_checkable
+import operator
+from collections.abc import Iterator, Sequence
+from typing import NamedTuple, Protocol, overload, runtime_checkable
 
 import numpy as np
 
@@ -51,25 +52,68 @@ class PostureReference(NamedTuple):
 POSTURE_FIELDS = PostureReference._fields
 
 
-class PostureSamples(list[PostureReference]):
-    """Posture references at many times that also keep their columns as arrays.
+class PostureSamples(Sequence[PostureReference]):
+    """Posture references at many times, kept as their columns of arrays.
 
-    A list of :class:`PostureReference` (what a simulator's loop indexes) built from arrays keyed
-    by :data:`POSTURE_FIELDS` (``t ... w_dot`` of shape (N,), ``q, qdot, qddot`` of shape
+    A sequence of :class:`PostureReference` (what a simulator's loop reads) over arrays keyed by
+    :data:`POSTURE_FIELDS` (``t ... w_dot`` of shape (N,), ``q, qdot, qddot`` of shape
     (N, n_arm)), which :attr:`arrays` keeps, so a log is written from them without reading the
-    references back one by one. The arm rows of each reference are read-only views of them.
+    references back one by one. A reference is made when it is read (iterating makes them in
+    C, one at a time); the arm rows of each are read-only views of the arrays.
     """
 
     def __init__(self, arrays: dict[str, np.ndarray]) -> None:
-        """References of the arrays' rows."""
+        """References of the arrays' rows (every array of the same length)."""
+        lengths = {arrays[name].shape[0] for name in POSTURE_FIELDS}
+        if len(lengths) != 1:
+            raise ValueError(f"the columns have different lengths: {sorted(lengths)}")
         for name in ("q", "qdot", "qddot"):
             arrays[name].flags.writeable = False
-        columns = [arrays[name].tolist() for name in POSTURE_FIELDS[:8]]
-        rows = zip(*columns, arrays["q"], arrays["qdot"], arrays["qddot"], strict=True)
-        # each row is a reference's 11 fields in order: made in C, no Python frame per row
-        super().__init__(map(tuple.__new__, itertools.repeat(PostureReference), rows))
         #: The columns, keyed by :data:`POSTURE_FIELDS`.
         self.arrays = arrays
+        self._length = lengths.pop()
+        self._columns: list[list[float]] | None = None  # the scalar columns as floats
+
+    def __len__(self) -> int:
+        """How many references."""
+        return self._length
+
+    def _rows(self, start: int, stop: int) -> Iterator[PostureReference]:
+        """References ``start`` .. ``stop - 1``, made in C (no Python frame per row)."""
+        if self._columns is None:
+            self._columns = [self.arrays[name].tolist() for name in POSTURE_FIELDS[:8]]
+        arrays = self.arrays
+        window = slice(start, stop)
+        rows = zip(
+            *(column[window] for column in self._columns),
+            arrays["q"][window], arrays["qdot"][window], arrays["qddot"][window],
+            strict=True,
+        )  # fmt: skip
+        return map(tuple.__new__, itertools.repeat(PostureReference), rows)
+
+    def __iter__(self) -> Iterator[PostureReference]:
+        """Every reference, in order."""
+        return self._rows(0, self._length)
+
+    @overload
+    def __getitem__(self, index: int) -> PostureReference: ...
+
+    @overload
+    def __getitem__(self, index: slice) -> list[PostureReference]: ...
+
+    def __getitem__(self, index: int | slice) -> PostureReference | list[PostureReference]:
+        """Reference ``index`` (negative counts from the end), or a list of a slice's."""
+        if isinstance(index, slice):
+            return [self[k] for k in range(*index.indices(self._length))]
+        k = operator.index(index)
+        if k < 0:
+            k += self._length
+        if not 0 <= k < self._length:
+            raise IndexError(f"reference {index} of {self._length}")
+        a = self.arrays
+        fields = [a[name].item(k) for name in POSTURE_FIELDS[:8]]
+        fields += (a["q"][k], a["qdot"][k], a["qddot"][k])
+        return tuple.__new__(PostureReference, fields)
 
 
 class EEReference(NamedTuple):

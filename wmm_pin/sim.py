@@ -196,6 +196,10 @@ def simulate(
         wall_start = time.perf_counter()
         times = np.arange(steps + 1) * dt
         refs = trajectory.sample(times)
+        if len(refs) < steps + 1:
+            raise InvalidParameter(
+                "trajectory", f"sample gave {len(refs)} references for {steps + 1} times"
+            )
         plant.reset(_start(initial_state, refs))
         recorder = Recorder(robot, tuple(getattr(controller, "diagnostic_names", ())))
         control_s: list[float] = []
@@ -264,14 +268,15 @@ def _loop(
     stride = max(1, steps // 100)
     clock, add = time.perf_counter, recorder.add
     command = Command.trusted(0.0, 0.0, measured.q * 0.0)  # replaced at k = 0
-    for k in range(steps + 1):
+    # simulate checked that refs has steps + 1 references at least (a longer one is read in part)
+    for k, reference in zip(range(steps + 1), refs, strict=False):
         t = k * dt
         state = plant.state
         angles = plant.wheel_angles
         if k % every == 0:
             measured = plant.measure()
             tick = clock()
-            command = controller.command(t, measured, refs[k])
+            command = controller.command(t, measured, reference)
             control_s.append(clock() - tick)
             if type(command) is not Command:
                 _check_command(command)
@@ -284,7 +289,7 @@ def _loop(
             applied = unapplied(plant.robot, command)
         add(state, measured, applied, command.qdot, angles, diagnostics)
         for observer in observers:
-            observer(StepRecord(k, t, state, measured, refs[k], command, angles))
+            observer(StepRecord(k, t, state, measured, reference, command, angles))
         if progress is not None and (k % stride == 0 or k == steps):
             progress(k, steps)
 

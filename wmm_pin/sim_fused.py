@@ -10,8 +10,10 @@ state afterwards and the error on a non-finite state are those of the generic lo
 
 The hooks (any controller and plant may offer them):
 
-- ``controller.float_law(refs, samples)``: ``law(k, x, y, phi, q) -> (v, w, qdot, diagnostics)``
-  at the k-th reference, from the true pose and joints (tuples of floats), or ``None``;
+- ``controller.float_law(refs, samples)``: ``(law, rows)``, ``rows`` the first ``samples``
+  references as rows the law reads (an iterable, read once, in order) and
+  ``law(x, y, phi, q, row) -> (v, w, qdot, diagnostics)`` the law at a row from the true pose
+  and joints (floats, a tuple of floats), or ``None``;
 - ``plant.float_step()``: ``step(x, y, phi, q, wheel_angles, v, w, qdot, dt) -> (x, y, phi, q,
   wheel_angles, applied)``, changing nothing, or ``None`` (the plant perturbs the motion, or
   its sensors are not exact);
@@ -22,7 +24,7 @@ The hooks (any controller and plant may offer them):
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import numpy as np
@@ -43,7 +45,7 @@ def fused_hooks(
     every: int,
     steps: int,
     observers: Sequence[object],
-) -> tuple[Callable[..., Any], Callable[..., Any]] | None:
+) -> tuple[tuple[Callable[..., Any], Iterable[tuple]], Callable[..., Any]] | None:
     """The controller's float law and the plant's float step, when the fused loop applies.
 
     It applies when the controller is called every step, no observer watches, the controller
@@ -66,7 +68,7 @@ def fused_hooks(
 def fused_loop(
     plant: Any,
     controller: Controller,
-    hooks: tuple[Callable[..., Any], Callable[..., Any]],
+    hooks: tuple[tuple[Callable[..., Any], Iterable[tuple]], Callable[..., Any]],
     refs: Sequence[Reference],
     dt: float,
     steps: int,
@@ -74,43 +76,48 @@ def fused_loop(
     control_s: list[float],
     progress: Callable[[int, int], None] | None,
 ) -> None:
-    """Steps 0..N of :func:`~wmm_pin.sim.simulate` over floats (see the module docstring)."""
-    law, move = hooks
+    """Steps 0..N of :func:`~wmm_pin.sim.simulate` over floats (see the module docstring).
+
+    The samples go into the recorder's flat buffers (:meth:`Recorder.flat`), after both the
+    law and the step of a sample returned (so they hold whole samples when either raises).
+    """
+    (law, rows), move = hooks
+    rows = iter(rows)
     controller.reset(plant.measure(), refs[0])
     state = plant.state
     x, y, phi, q = state.x, state.y, state.phi, tuple(state.q.tolist())
     angles, applied = plant.wheel_angles, plant.applied
-    keep = not recorder.diagnostic_names  # no diagnostics logged: an empty row each
-    add_pose, add_applied = recorder.poses.append, recorder.applied.append
-    add_angles, add_q = recorder.wheel_angles.append, recorder.q.append
-    add_qdot, add_diagnostics = recorder.qdot.append, recorder.diagnostics.append
+    keep = bool(recorder.diagnostic_names)  # else no diagnostics are logged
+    add_pose, add_applied, add_angles, add_q, add_qdot, add_diagnostics = recorder.flat()
     stride = max(1, steps // 100)
     clock, time_control = time.perf_counter, control_s.append
     try:
-        for k in range(steps):
+        for k, row in zip(range(steps), rows, strict=False):  # stops before it reads row N
             if k % TIMED_EVERY:
-                v, w, qdot, diagnostics = law(k, x, y, phi, q)
+                v, w, qdot, diagnostics = law(x, y, phi, q, row)
             else:
                 tick = clock()
-                v, w, qdot, diagnostics = law(k, x, y, phi, q)
+                v, w, qdot, diagnostics = law(x, y, phi, q, row)
                 time_control(clock() - tick)
             moved = move(x, y, phi, q, angles, v, w, qdot, dt)
             add_pose((x, y, phi, x, y, phi))  # the sensors report the true state
             add_angles(angles)
             add_q(q)
             add_qdot(qdot)
-            add_diagnostics(() if keep else diagnostics)
+            if keep:
+                add_diagnostics(diagnostics)
             x, y, phi, q, angles, applied = moved
             add_applied(applied)
             if progress is not None and k % stride == 0:
                 progress(k, steps)
-        v, w, qdot, diagnostics = law(steps, x, y, phi, q)  # computed, not applied
+        v, w, qdot, diagnostics = law(x, y, phi, q, next(rows))  # computed, not applied
         add_pose((x, y, phi, x, y, phi))
         add_applied(unapplied(plant.robot, Command.trusted(v, w, np.array(qdot))))
         add_angles(angles)
         add_q(q)
         add_qdot(qdot)
-        add_diagnostics(() if keep else diagnostics)
+        if keep:
+            add_diagnostics(diagnostics)
         if progress is not None:
             progress(steps, steps)
     finally:

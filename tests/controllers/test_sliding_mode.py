@@ -375,15 +375,17 @@ def test_the_float_law_is_the_command_bit_for_bit(paper_robot, trajectories, gai
     state = State(refs[0].x + 0.05, refs[0].y - 0.1, refs[0].phi + 0.2, refs[0].q + 0.1)
     by_command = SlidingModeTracker(paper_robot, SlidingModeGains(**gains))
     by_floats = SlidingModeTracker(paper_robot, SlidingModeGains(**gains))
-    law = by_floats.float_law(refs, 40)
-    assert law is not None
+    offered = by_floats.float_law(refs, 40)
+    assert offered is not None
+    law, rows = offered
     for tracker in (by_command, by_floats):
         tracker.reset(state, refs[0])
-    for k in range(40):  # the same state each step: the integrators move, the pose does not
+    for k, row in enumerate(rows):  # the same state each step: the integrators move, not the pose
         command = by_command.command(k * 1e-3, state, refs[k])
-        v, w, qdot, diagnostics = law(k, state.x, state.y, state.phi, tuple(state.q.tolist()))
+        v, w, qdot, diagnostics = law(state.x, state.y, state.phi, tuple(state.q.tolist()), row)
         assert (command.v, command.w, command.qdot.tolist()) == (v, w, list(qdot))
         assert diagnostics == by_command.diagnostics == by_floats.diagnostics
+    assert k == 39  # every row read, no more
     for name in ("v", "w", "saturated", "_dv", "_qdot", "_dq"):
         assert getattr(by_command, name) == getattr(by_floats, name)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from wmm_pin import WMM
 from wmm_pin.plant import Applied
@@ -47,3 +48,42 @@ def test_a_run_with_no_sample(paper_robot):
     log = Recorder(paper_robot, ("a",)).finish(1e-3, {})
     assert log.q.shape == (0, paper_robot.n_arm) and log.diagnostics.shape == (0, 1)
     assert log.x.shape == (0,)
+
+
+def test_flat_buffers_give_the_log_of_rows(paper_robot):
+    """The same samples recorded as rows (add) and as flat floats (flat) give the same log."""
+    rng = np.random.default_rng(5)
+    n, arm = 6, paper_robot.n_arm
+    qs, qdots = rng.normal(size=(2, n, arm))
+    by_rows = _record(paper_robot, list(qs), list(qdots))
+    flat = Recorder(paper_robot, ("a", "b"))
+    add_pose, add_applied, add_angles, add_q, add_qdot, add_diagnostics = flat.flat()
+    assert flat.is_flat and len(flat) == 0
+    for k in range(n):
+        add_pose((0.1 * k, -0.2 * k, 0.01 * k) * 2)
+        add_applied((0.5, -0.1 * k, 1.0 + k, 2.0 - k, k % 2 == 0))
+        add_angles((0.3 * k, -0.4 * k))
+        add_q(tuple(qs[k].tolist()))
+        add_qdot(tuple(qdots[k].tolist()))
+        add_diagnostics((float(k), -float(k)))
+    assert len(flat) == n
+    a, b = by_rows.finish(1e-3, {}), flat.finish(1e-3, {})
+    for name in ("x", "y", "phi", "q", "est", "v", "w", "qdot", "wheel_speeds",
+                 "wheel_angles", "ee", "saturated", "diagnostics"):  # fmt: skip
+        left, right = getattr(a, name), getattr(b, name)
+        assert left.dtype == right.dtype and np.array_equal(left, right), name
+
+
+def test_flat_buffers_refuse_a_recorder_in_use_and_a_short_series(paper_robot):
+    used = _record(paper_robot, [np.zeros(paper_robot.n_arm)], [np.zeros(paper_robot.n_arm)])
+    with pytest.raises(ValueError, match="holds samples"):
+        used.flat()
+    flat = Recorder(paper_robot, ("a", "b"))
+    add_pose, add_applied, add_angles, add_q, add_qdot, _ = flat.flat()
+    add_pose((0.0,) * 6)
+    add_applied((0.0,) * 5)
+    add_angles((0.0, 0.0))
+    add_q((0.0,) * paper_robot.n_arm)
+    add_qdot((0.0,) * paper_robot.n_arm)  # no diagnostics: the series is short
+    with pytest.raises(ValueError, match="flat series"):
+        flat.finish(1e-3, {})

@@ -129,6 +129,20 @@ def test_non_finite_command_stops_with_the_log_so_far(paper_robot, traj2):
     assert np.all(np.isfinite(info.value.log.x))
 
 
+def test_a_trajectory_that_samples_too_few_references_is_refused(paper_robot, traj2):
+    class Short:
+        duration = traj2.duration
+
+        def at(self, t):
+            return traj2.at(t)
+
+        def sample(self, times):
+            return traj2.sample(times[:-1])
+
+    with pytest.raises(InvalidParameter, match="trajectory"):
+        simulate(paper_robot, SlidingModeTracker(paper_robot, period=2e-3), Short(), dt=2e-3)
+
+
 def test_period_mismatch_and_bad_steps(paper_robot, traj2):
     with pytest.raises(InvalidParameter, match="period"):
         simulate(paper_robot, SlidingModeTracker(paper_robot, period=1e-3), traj2, dt=2e-3)

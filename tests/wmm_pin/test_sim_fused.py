@@ -272,3 +272,29 @@ def test_a_run_pauses_the_garbage_collector_and_restores_it():
     with pytest.raises(RuntimeError), collector_paused():
         raise RuntimeError("in the run")
     assert gc.isenabled()
+
+
+def test_the_fused_loop_keeps_no_container_per_step(paper_robot, scenarios, fused_calls):
+    """Its samples are flat floats and its reference rows live for their step: the objects the
+    collector tracks do not grow with the steps taken (the generic loop's records do)."""
+    import gc
+
+    traj, start = scenarios["1"]
+
+    def growth(duration, fused):
+        """Objects tracked at the last step less those at the first (the collector is paused)."""
+        counts = {}
+
+        def progress(k, steps):
+            if k in (0, steps):
+                counts[k] = len(gc.get_objects())
+
+        simulate(paper_robot, SlidingModeTracker(paper_robot), traj, initial_state=start,
+                 duration=duration, fused=fused, progress=progress)  # fmt: skip
+        return counts[round(duration / 1e-3)] - counts[0]
+
+    fused = growth(1.0, True), growth(4.0, True)
+    assert fused_calls == [1, 1]
+    assert max(fused) < 100, fused  # 1000 and 4000 steps
+    generic = growth(1.0, False), growth(4.0, False)
+    assert generic[0] > 1000 and generic[1] > 4000, generic  # a tuple or more a step

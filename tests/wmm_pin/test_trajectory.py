@@ -245,6 +245,40 @@ def test_sampled_references_and_their_kept_arrays_agree(planned):
         assert not ref.q.flags.writeable and not ref.qddot.flags.writeable
 
 
+def test_sampled_references_index_iterate_and_slice_alike(planned):
+    """Indexing (negative too), iterating and slicing give the same references, made on read."""
+    traj = planned[0]
+    samples = traj.sample(np.linspace(0.0, traj.duration, 7))
+    listed = list(samples)
+    assert len(listed) == 7
+    for k in range(-7, 7):
+        for a, b in zip(samples[k], listed[k], strict=True):
+            assert np.array_equal(a, b)
+    assert [r.t for r in samples[2:5]] == [r.t for r in listed[2:5]]
+    assert [r.t for r in samples[::-3]] == [r.t for r in listed[::-3]]
+    assert isinstance(samples[3].x, float) and type(samples[3]) is PostureReference
+    for k in (7, -8):
+        with pytest.raises(IndexError):
+            samples[k]
+
+
+def test_sampled_references_refuse_columns_of_different_lengths(planned):
+    arrays = planned[0].sample_arrays(np.linspace(0.0, 1.0, 5))
+    arrays["w"] = arrays["w"][:4]
+    with pytest.raises(ValueError, match="different lengths"):
+        PostureSamples(arrays)
+
+
+@pytest.mark.parametrize("shape", [(), (5,), (4, 3)])
+def test_path_polynomials_are_numpys_polyval_bit_for_bit(shape):
+    """The path's in-place Horner evaluation gives np.polyval's floats exactly."""
+    path = QuinticPath((0.0, 0.0, 0.0), (2.0, 1.0, 0.5))
+    u = np.random.default_rng(3).uniform(0.0, 1.0, shape)
+    for rows, got in ((path._coef, path.point(u)), (path._d1, path.d1(u))):
+        expected = np.array([np.polyval(c, u) for c in rows])
+        assert got.shape == expected.shape and np.array_equal(got, expected)
+
+
 @pytest.mark.parametrize("length", [0.0, 0.05, 2.0])
 def test_speed_profile_at_one_time_is_evaluate_at_that_time(length):
     profile = SpeedProfile.fit(length, 0.5, 0.4, 2.0)
