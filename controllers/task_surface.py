@@ -119,7 +119,8 @@ class TaskSurface:
         inv_boundary, windup = 1.0 / g.boundary, self.windup
         half = 0.5 * dt
         errors, slidings, integrated, half_steps, commanded = [], [], [], [], []
-        for p, p_d, v_d, a_d, v_now, v_half, last in zip(
+        # the velocity has six rows, the rest three (no keyword: zip's slow call path)
+        for p, p_d, v_d, a_d, v_now, v_half, last in zip(  # noqa: B905
             position.tolist(),
             reference.position.tolist(),
             reference.velocity.tolist(),
@@ -127,7 +128,6 @@ class TaskSurface:
             velocity.tolist(),
             self._half_step_committed,
             self._xc_committed,
-            strict=False,  # the velocity has six rows
         ):
             # the last command was the midpoint velocity of its step: at its end, the velocity
             # is that plus half a step of its acceleration (e' = J u_{k-1} + dt/2 a_{k-1} - p_d')

@@ -369,8 +369,9 @@ def kinematic_step(
         ds, dphi, moved = perturb(applied_v, applied_w, left, right, rates, dt)
     else:
         ds, dphi = applied_v * dt, applied_w * dt
-    # the sizes match (checked by the caller): no strict zip in the hot step
-    q_next = tuple([qi + ri * dt for qi, ri in zip(q, moved, strict=False)])
+    # q + rate * dt joint by joint, in C (sizes checked by the caller; a comprehension over a
+    # zip costs twice as much)
+    q_next = tuple(map(operator.add, q, map(operator.mul, moved, itertools.repeat(dt))))
     finite = math.isfinite(ds + dphi)
     if finite:
         x, y = arc_step(x, y, phi, ds, dphi)
