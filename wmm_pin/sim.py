@@ -195,11 +195,7 @@ def simulate(
     with collector_paused():  # the loop makes no cycle; its records made the collector scan
         wall_start = time.perf_counter()
         times = np.arange(steps + 1) * dt
-        refs = trajectory.sample(times)
-        if len(refs) < steps + 1:
-            raise InvalidParameter(
-                "trajectory", f"sample gave {len(refs)} references for {steps + 1} times"
-            )
+        refs = _sampled(trajectory, times)
         plant.reset(_start(initial_state, refs))
         recorder = Recorder(robot, tuple(getattr(controller, "diagnostic_names", ())))
         control_s: list[float] = []
@@ -217,6 +213,16 @@ def simulate(
             stopped = len(recorder) * dt
             raise SimulationError(f"simulation stopped at t = {stopped:.6g} s: {exc}", log) from exc
         return _finish(*run)
+
+
+def _sampled(trajectory: Trajectory, times: np.ndarray) -> Sequence[Reference]:
+    """The trajectory's references at ``times``; a named error when it gives fewer."""
+    refs = trajectory.sample(times)
+    if len(refs) < len(times):
+        raise InvalidParameter(
+            "trajectory", f"sample gave {len(refs)} references for {len(times)} times"
+        )
+    return refs
 
 
 @contextlib.contextmanager
