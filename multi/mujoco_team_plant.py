@@ -87,7 +87,7 @@ class MujocoTeamPlant:
         seed: int | None = None,
         scene: Scene | None = None,
     ) -> None:
-        """Build and compile the team's world (``scene``: obstacles the bases touch)."""
+        """Build and compile the team's world (``scene``: obstacles the bases and arms touch)."""
         require_mujoco()
         from wmm_pin.physics.member import WorldRobot
         from wmm_pin.physics.model import robot_spec
@@ -108,7 +108,8 @@ class MujocoTeamPlant:
         )
         self.team = team
         self.physics = physics
-        specs = [robot_spec(r, physics) for r in team.robots]
+        shapes = isinstance(scene, Scene) and len(scene) > 0  # arm shapes: they touch obstacles
+        specs = [robot_spec(r, physics, shapes) for r in team.robots]
         self.world = World(specs, physics, carried, scene)
         self.robots = [
             WorldRobot(self.world, i, robot, o)
@@ -137,6 +138,8 @@ class MujocoTeamPlant:
         self._psi = pose[3]
         world.place_object(pose)
         world.forward()
+        for robot in self.robots:
+            robot.check_clear()
         world.advance(self._settle)
         for robot, child in zip(self.robots, generator.spawn(team.size), strict=True):
             seed, robot_generator = seeded(robot.options, child)

@@ -18,6 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 #: The only library modules that import MuJoCo (the physics plant's own).
 MUJOCO_MODULES = {
     "wmm_pin/physics/model.py",
+    "wmm_pin/physics/arm_shapes.py",  # the arm's collision shapes in the model
     "wmm_pin/physics/world.py",
     "wmm_pin/physics/plant.py",
     "wmm_pin/physics/warnings_log.py",  # MuJoCo's warning handler, shared by model and world

@@ -161,11 +161,22 @@ class WorldRobot:
         self.state = self._read()
         self._targets = list(self._joint_values)
         self.sensors.reset(self.state, rng)
+        self.check_clear("after settling")
+
+    def check_clear(self, when: str = "as placed") -> None:
+        """Refuse a robot inside an obstacle by more than :data:`START_OVERLAP` (its contacts now).
+
+        The plants check once as placed (an arm placed in an obstacle would be pushed out while
+        it settles) and once settled (a base that sank into one).
+
+        Raises:
+            PhysicsModelError: The robot is inside an obstacle, named with its depth.
+        """
         inside = self.world.obstacle_contact(self.index, START_OVERLAP)
         if inside is not None:
             raise PhysicsModelError(
                 f"{self._called()} starts inside {inside[0]!r} (by {inside[1] * 1e3:.0f} mm "
-                "after settling): place it clear of the scene's obstacles"
+                f"{when}): place it clear of the scene's obstacles"
             )
 
     def command(self, command: Command, dt: float) -> None:

@@ -5,12 +5,13 @@ MuJoCo parses the URDF (parsing opens no file); the model is then edited before 
 - **Joints.** The root link gets a free joint (the base floats on the floor). The wheels and the
   arm joints stay; every joint the robot locks (fingers, casters' swivels, a torso) is removed
   and its child link welded at the locked value, as in the robot's reduced Pinocchio model.
-- **Collisions.** Only the wheels, the casters and the base link's primitive collision shapes
-  (a chassis box) touch anything, and only the floor. A wheel collides as a sphere of the wheel
+- **Collisions.** The wheels, the casters and the base link's primitive collision shapes (a
+  chassis box) touch the floor and the obstacles. A wheel collides as a sphere of the wheel
   radius (or the URDF's cylinder, :attr:`PhysicsOptions.wheel_shape`), a caster as a frictionless
-  shape that reaches the floor and no lower (:mod:`wmm_pin.physics.support`). The arm collides
-  with nothing. Every other shape, every mesh, texture and material is deleted before
-  compiling, so MuJoCo opens no file a robot description names.
+  shape that reaches the floor and no lower (:mod:`wmm_pin.physics.support`). Every other shape,
+  every mesh, texture and material is deleted before compiling, so MuJoCo opens no file a robot
+  description names; in a world with obstacles the arm links get their shapes back from the
+  robot's collision model, touching the obstacles only (:mod:`wmm_pin.physics.arm_shapes`).
 - **Inertias** are the URDF's ``<inertial>`` elements only (never computed from shapes). A link
   without one has no mass; MuJoCo needs a positive mass and inertia on a moving link, so every
   link is raised to at least :data:`MIN_MASS` and :data:`MIN_INERTIA` (MuJoCo's ``boundmass``,
@@ -35,6 +36,7 @@ import pinocchio as pin
 
 from wmm_pin.errors import PhysicsModelError
 from wmm_pin.physics import support
+from wmm_pin.physics.arm_shapes import ARM_CONTYPE, add_arm_shapes
 from wmm_pin.physics.options import PhysicsOptions
 from wmm_pin.physics.warnings_log import logged_warnings
 from wmm_pin.robot import WMM
@@ -43,8 +45,11 @@ logger = logging.getLogger(__name__)
 
 #: Lower bounds of every link's mass [kg] and principal inertia [kg m^2] in the physics model.
 MIN_MASS, MIN_INERTIA = 1e-3, 1e-6
-#: Collision groups: robot shapes collide with the floor only (bit 1 and bit 2).
+#: Collision groups: robot shapes collide with the floor and obstacles only (bit 1 and bit 2);
+#: arm shapes (:data:`~wmm_pin.physics.arm_shapes.ARM_CONTYPE`, bit 3) with obstacles only.
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
+#: An obstacle's affinity: the robots' shapes and the arms'.
+OBSTACLE_CONAFFINITY = ROBOT_CONTYPE | ARM_CONTYPE
 #: Contact priorities: the floor's friction decides a wheel contact, a caster's (none) its own.
 FLOOR_PRIORITY, CASTER_PRIORITY = 1, 2
 #: pid actuator inputs: position, velocity and feed-forward setpoints.
@@ -117,8 +122,13 @@ def configure(spec: mujoco.MjSpec) -> None:
     compiler.balanceinertia = True
 
 
-def robot_spec(robot: WMM, physics: PhysicsOptions) -> tuple[mujoco.MjSpec, RobotParts]:
+def robot_spec(
+    robot: WMM, physics: PhysicsOptions, arm_shapes: bool = False
+) -> tuple[mujoco.MjSpec, RobotParts]:
     """The edited (not yet compiled) spec of ``robot`` and the names and gains in it.
+
+    ``arm_shapes``: give the arm links their collision shapes, which touch obstacles only
+    (:mod:`wmm_pin.physics.arm_shapes`; for a world with obstacles).
 
     Raises:
         PhysicsModelError: MuJoCo cannot read the URDF, or the robot has nothing but its wheels
@@ -139,6 +149,8 @@ def robot_spec(robot: WMM, physics: PhysicsOptions) -> tuple[mujoco.MjSpec, Robo
     placements = support.neutral_placements(robot)
     _drop_mass_below_floor(spec, robot, placements)
     casters = _collisions(spec, robot, physics, placements)
+    if arm_shapes:
+        add_arm_shapes(spec, robot)
     for joint, drive, ratio in support.wheel_ties(robot):
         spec.add_equality(
             type=mujoco.mjtEq.mjEQ_JOINT, name1=joint, name2=drive, data=[0.0, ratio] + [0.0] * 10,

@@ -46,8 +46,8 @@ class MujocoPlant:
         physics: Floor, contacts, servos and physics step (defaults: :class:`PhysicsOptions`).
         options: Sensing and the wheel and joint-rate limits (the kinematic plant's slip and
             disturbances are refused: the floor and the servos make them).
-        scene: Obstacles in the world (:class:`~wmm_pin.physics.world.World`): the base touches
-            them, the arm passes through.
+        scene: Obstacles in the world (:class:`~wmm_pin.physics.world.World`): the base and
+            the arm touch them.
 
     Raises:
         PhysicsModelError: MuJoCo cannot build the robot's model.
@@ -71,7 +71,8 @@ class MujocoPlant:
             if not isinstance(value, kind):
                 raise InvalidParameter(name, f"expected {kind.__name__}, got {value!r}")
         self.physics = physics
-        self.world = World([robot_spec(robot, physics)], physics, scene=scene)
+        shapes = isinstance(scene, Scene) and len(scene) > 0  # arm shapes: they touch obstacles
+        self.world = World([robot_spec(robot, physics, shapes)], physics, scene=scene)
         self.member = WorldRobot(self.world, 0, robot, options)
         self._settle = round(physics.settle / physics.timestep)
         self._steps: dict[float, int] = {}
@@ -118,6 +119,7 @@ class MujocoPlant:
         world.reset()
         self.member.place(state)
         world.forward()
+        self.member.check_clear()
         world.advance(self._settle)
         self.member.start(seed, generator.spawn(4)[3])
 

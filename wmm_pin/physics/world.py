@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from wmm_pin.errors import InvalidParameter, PhysicsModelError
-from wmm_pin.physics.model import FLOOR_PRIORITY, RobotParts, configure
+from wmm_pin.physics.model import FLOOR_PRIORITY, OBSTACLE_CONAFFINITY, RobotParts, configure
 from wmm_pin.physics.options import PhysicsOptions
 from wmm_pin.physics.warnings_log import logged_warnings, quietly
 from wmm_pin.scene import Obstacle, Scene
@@ -90,7 +90,8 @@ class World:
         physics: The physics options (step, friction, contacts).
         carried: The carried object, if any.
         scene: Static obstacles, fixed to the floor: the wheels, casters and chassis touch them
-            as they touch the floor (the arm and the object pass through, as elsewhere).
+            as they touch the floor, and so do the arms' shapes when the specs have them
+            (``robot_spec(..., arm_shapes=True)``); the object passes through.
     """
 
     def __init__(
@@ -325,7 +326,7 @@ def _add_obstacle(
     world.worldbody.add_geom(
         name=f"obstacle{index}", type=kind, size=size, pos=list(obstacle.position),
         quat=[math.cos(yaw), 0.0, 0.0, math.sin(yaw)], friction=[physics.friction, 0.005, 1e-4],
-        priority=FLOOR_PRIORITY, contype=1, conaffinity=2,
+        priority=FLOOR_PRIORITY, contype=1, conaffinity=OBSTACLE_CONAFFINITY,
         solref=[physics.contact_time_constant, 1.0],
     )  # fmt: skip
 
