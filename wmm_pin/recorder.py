@@ -68,7 +68,9 @@ class Recorder:
         if len(self):
             raise ValueError("the recorder holds samples already")
         series = [FlatSeries() for _ in range(6)]
-        self.poses, self.applied, self.wheel_angles, self.q, self.qdot, self.diagnostics = series  # type: ignore[assignment]  # the flat buffers replace the lists of rows
+        # the flat buffers replace the lists of rows (of floats, not rows: hence the ignore)
+        (self.poses, self.applied, self.wheel_angles, self.q, self.qdot,
+         self.diagnostics) = series  # type: ignore[assignment]  # fmt: skip
         self.is_flat = True
         return tuple(buffer.extend for buffer in series)
 
@@ -155,7 +157,7 @@ def _floats(rows: Sequence[Sequence[float]], n: int, width: int) -> np.ndarray:
 
     Each row is packed to bytes in C and the bytes joined: about a third of the cost of reading
     the rows as one stream of floats, a fifth of ``np.array`` over the tuples. A flat buffer
-    (:meth:`Recorder.flat`) is copied as it is.
+    (:meth:`Recorder.flat`) is read as one stream of floats.
     """
     if isinstance(rows, FlatSeries):
         if len(rows) != n * width:
