@@ -312,7 +312,8 @@ class CollisionAvoidance:
                 shares = self.repulsion(contacts, contacts.distances).tolist()
             else:  # repulsion's shares, in floats
                 w, a, b = g.repulsion, self._share_slope, self._share_offset
-                shares = [max(min(d * a + b, w), 0.0) for d in distances]
+                # max(min(s, w), 0.0) as comparisons (the same float, -0.0 and ties alike)
+                shares = [w if (s := d * a + b) > w else (0.0 if s < 0.0 else s) for d in distances]
             self._push = own.T.dot(shares)
             gradient -= self._push
         self._written, self._block = contacts.writes, rows

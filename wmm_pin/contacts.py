@@ -67,7 +67,7 @@ class Contacts:
         #: from one left as it was.
         self.writes = 0
         #: (model, coal results of the pairs) of the last write with obstacles only, or None.
-        self.source: tuple[object, list[object]] | None = None
+        self.source: tuple[object, Sequence[object]] | None = None
 
     def clear(self) -> None:
         """Empty the block for a new write."""
@@ -108,6 +108,32 @@ class Contacts:
             self._witness[:, 1] = np.nan
             self._others_read = False
 
+    def write_obstacles(
+        self, model: object, pairs: Sequence[tuple[float, int, Any, int, int]]
+    ) -> None:
+        """Fill the (cleared) block from pairs with obstacles, as :meth:`write` does.
+
+        Each pair (distance, rank, coal's result, the robot's object, the obstacle), closest
+        first, as :func:`wmm_pin.obstacle_pairs.visit_obstacles` gives them; the block is then
+        named by ``model`` and the results (:meth:`holds`).
+        """
+        distances, _, results, owns, others = zip(*pairs, strict=True)
+        self.count = m = len(distances)
+        self.values, self.owners = distances, owns
+        pending: list[tuple[list[float], list[float]]] = []
+        lines: list[float] = []
+        for result in results:
+            px, py, pz = point = result.getNearestPoint1().tolist()
+            nx, ny, nz = normal = result.normal.tolist()
+            pending.append((point, normal))
+            lines += (nx, ny, nz, py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx)
+        self._pending = (pending, distances, owns, (-1,) * m, others)
+        self._lines_flat[: 6 * m] = lines
+        if self._others_read:
+            self._witness[:, 1] = np.nan
+            self._others_read = False
+        self.source = (model, results)
+
     @property
     def _points(self) -> np.ndarray:
         """The witness block (capacity, 3, 3), after :meth:`_arrays`."""
@@ -125,7 +151,7 @@ class Contacts:
             self._witness[:m, ::2] = np.array(witness).reshape(m, 2, 3)
             self._pending = None
 
-    def holds(self, model: object, results: list[object]) -> bool:
+    def holds(self, model: object, results: Sequence[object]) -> bool:
         """Whether the block was last written with these pairs' results of ``model`` (in order)."""
         source = self.source
         return (

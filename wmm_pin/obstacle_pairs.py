@@ -150,6 +150,58 @@ def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
     return table
 
 
+def visit_again(
+    model: CollisionModel, obstacles: Obstacles, pairs: list[int], reach: float, limit: int
+) -> tuple[list[Pair] | None, bool]:
+    """:func:`visit_obstacles`' result when its last result's pairs are the result again.
+
+    The pairs of the last visit (of the same candidates, while it took them first) computed
+    again where their shapes moved (a moving base's every step): when no other candidate can
+    be among the ``limit`` closest (the bound kept of every one left out, less the travel
+    since), those pairs are the result, sorted by (distance, rank): what
+    :func:`visit_obstacles` returns, with no other candidate looked at; else ``None`` (the
+    pairs' distances computed here are kept for it). Also whether any distance was computed.
+    The same distances: each pair's own coal function and result, as :func:`visit_obstacles`.
+    """
+    table = model.pair_table
+    if table is None or table.obstacles is not obstacles or table.candidates is not pairs:
+        return None, False
+    if not table.eager:
+        return None, False
+    functions, distances, steps, travels = (
+        table.functions, table.distances, table.steps, table.travels
+    )  # fmt: skip
+    own_poses, joint_of, moved_at, joint_travel = (
+        model.poses, model.joint_of, model.moved_at, model.joint_travel
+    )  # fmt: skip
+    size, poses, step, request = len(obstacles), obstacles.transforms, model.step, DISTANCE_REQUEST
+    kept: list[Pair] = []
+    computed = False
+    floor, worst = math.inf, -math.inf  # the least distance out of reach; the largest within
+    for _, rank, result, own, other in table.closest:
+        pair = own * size + other
+        joint = joint_of[own]
+        if steps[pair] < moved_at[joint]:  # the object moved since: compute (as _computer)
+            result.clear()  # coal keeps the smallest distance seen in a result: start afresh
+            d = distances[pair] = functions[pair](own_poses[own], poses[other], request, result)
+            steps[pair], travels[pair], computed = step, joint_travel[joint], True
+        else:
+            d = distances[pair]
+        if d < reach:
+            kept.append((d, rank, result, own, other))
+            if d > worst:
+                worst = d
+        elif d < floor:
+            floor = d
+    last, since = table.floor  # every other candidate's bound then, less the travel
+    others = last - (model.travel - since)
+    if not (others >= reach or (len(kept) >= limit and others > worst)):
+        return None, computed
+    kept.sort()  # (distance, rank): ranks differ, so no result is compared
+    _keep(table, kept, size, pairs, min(floor, others), model.travel, True)
+    return kept, computed
+
+
 def visit_obstacles(
     model: CollisionModel, obstacles: Obstacles, bounds: list[float], pairs: list[int],
     delta: float, reach: float, limit: int,

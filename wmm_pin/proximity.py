@@ -24,8 +24,8 @@ from wmm_pin.contacts import Contact, Contacts
 from wmm_pin.obstacle_pairs import (
     COHERENCE_MARGIN,
     DISTANCE_REQUEST,
-    Pair,
     obstacle_pairs,
+    visit_again,
     visit_obstacles,
 )
 from wmm_pin.obstacle_shapes import Obstacles, obstacle_shape, sphere_gaps
@@ -148,14 +148,15 @@ def near_contacts(
     found = out if out is not None else Contacts(limit)
     if obstacles is not None and len(obstacles) and not peers:
         bounds, pairs, delta = obstacle_pairs(model, obstacles, reach)
-        closest, computed = visit_obstacles(model, obstacles, bounds, pairs, delta, reach, limit)
-        results = list(map(_result, closest))
-        if not computed and found.holds(model, results):
+        closest, computed = visit_again(model, obstacles, pairs, reach, limit)
+        if closest is None:  # (its computed distances kept: it tells whether there were any)
+            closest, fresh = visit_obstacles(model, obstacles, bounds, pairs, delta, reach, limit)
+            computed = computed or fresh
+        if not computed and found.holds(model, list(map(_result, closest))):
             return found  # the same pairs, kept from before: nothing to write
         found.clear()
         if closest:
-            _write_obstacles(found, closest)
-            found.source = (model, results)  # each pair has its own result: named by them
+            found.write_obstacles(model, closest)
         return found
     kept = _visit(model, obstacles, peers, reach, limit)
     _closest(kept, limit)
@@ -221,12 +222,6 @@ def _write(found: Contacts, kept: list[tuple[float, coal.DistanceResult, int, in
     """``kept`` into ``found`` (cleared): only their witness points are read."""
     distances, results, group, owns, others = zip(*kept, strict=True)
     found.write(distances, owns, group, others, results)
-
-
-def _write_obstacles(found: Contacts, closest: list[Pair]) -> None:
-    """:func:`visit_obstacles`' pairs into ``found`` (cleared), as :func:`_write` does."""
-    distances, _, results, owns, others = zip(*closest, strict=True)
-    found.write(distances, owns, (-1,) * len(owns), others, results)
 
 
 _first = operator.itemgetter(0)
