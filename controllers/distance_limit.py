@@ -304,19 +304,25 @@ class CollisionAvoidance:
         # d' = n^T (J_b u_b - J_a u_a): the robot's own rate enters with a minus sign
         own = self.written_rows = self._own_rows(contacts)
         rows[:m] = own
-        slope, offset = self._slope, self._offset  # AvoidanceGains.lower, in floats
-        lower[:m] = [d * slope - offset for d in distances]
-        g = self.gains
-        if gradient is not None and g.repulsion > 0.0:
+        lower[:m], shares = self._floats(distances)
+        if gradient is not None and self.gains.repulsion > 0.0:
             if contacts.robots:
                 shares = self.repulsion(contacts, contacts.distances).tolist()
-            else:  # repulsion's shares, in floats
-                w, a, b = g.repulsion, self._share_slope, self._share_offset
-                # max(min(s, w), 0.0) as comparisons (the same float, -0.0 and ties alike)
-                shares = [w if (s := d * a + b) > w else (0.0 if s < 0.0 else s) for d in distances]
             self._push = own.T.dot(shares)
             gradient -= self._push
         self._written, self._block = contacts.writes, rows
+
+    def _floats(self, distances: Sequence[float]) -> tuple[list[float], list[float]]:
+        """The pairs' damper bounds and repulsion shares (with obstacles), in floats."""
+        slope, offset = self._slope, self._offset
+        w, a, b = self.gains.repulsion, self._share_slope, self._share_offset
+        lows: list[float] = []
+        shares: list[float] = []
+        for d in distances:
+            lows.append(d * slope - offset)
+            s = d * a + b
+            shares.append(w if s > w else (0.0 if s < 0.0 else s))  # max(min(s, w), 0.0)
+        return lows, shares
 
     def _own_rows(self, contacts: Contacts) -> np.ndarray:
         """The pairs' rows of the robot's own inputs, shape (count, n_inputs), negated.

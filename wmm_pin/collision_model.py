@@ -59,6 +59,8 @@ from wmm_pin.state import State
 
 logger = logging.getLogger(__name__)
 
+_hypot, _remainder, _TAU = math.hypot, math.remainder, math.tau
+
 #: Height [m] of the fallback box (a robot without collision elements), from the ground.
 FALLBACK_HEIGHT = 0.3
 
@@ -349,20 +351,22 @@ class CollisionModel:
         last_x, last_y, last_phi = last = self._last_base
         q, last_q = state.q.tolist(), self._last_q
         arm = list(map(abs, map(sub, q, last_q)))
-        levers = self._step_levers
+        levers, x, y, phi = self._step_levers, state.x, state.y, state.phi
         if levers is None or last_x != last_x:  # no bound, or the first placement (NaN)
             self.travel = self.centre_travel = math.inf if levers is None else 0.0
             self.joint_travel = [self.travel] * len(self.moved_at)
         else:
             turn_centres, arm_centres, turn_shapes, arm_shapes, turn_base = levers
-            planar = math.hypot(state.x - last_x, state.y - last_y)
-            turn = abs(math.remainder(state.phi - last_phi, math.tau))
+            planar = _hypot(x - last_x, y - last_y)
+            turn = abs(_remainder(phi - last_phi, _TAU))
             self.centre_travel += planar + turn * turn_centres + sum(map(mul, arm, arm_centres))
-            self.travel += planar + turn * turn_shapes + sum(map(mul, arm, arm_shapes))
+            travel = self.travel = self.travel + (
+                planar + turn * turn_shapes + sum(map(mul, arm, arm_shapes))
+            )
             travels = self.joint_travel
             travels[1] += planar + turn * turn_base
-            travels[2:] = [self.travel] * (len(travels) - 2)
-        base = (state.x, state.y, state.phi)
+            travels[2:] = [travel] * (len(travels) - 2)
+        base = (x, y, phi)
         if base != last or not self._chain:
             self._last_base, self._last_q = base, q
             return 1

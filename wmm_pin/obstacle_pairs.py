@@ -11,6 +11,7 @@ import heapq
 import math
 import operator
 from collections.abc import Callable
+from typing import Any
 
 import coal
 import numpy as np
@@ -141,6 +142,10 @@ class _PairTable:
         self.candidates: list[int] | None = None
         self.floor = (-math.inf, 0.0)
         self.eager = True
+        #: What :func:`visit_again` reads of each pair of :attr:`closest` (fixed while they
+        #: are the same pairs), and the :attr:`closest` it was taken from.
+        self.again: list[tuple[Any, ...]] = []
+        self.again_for: list[Pair] | None = None
 
 
 def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
@@ -168,22 +173,21 @@ def visit_again(
         return None, False
     if not table.eager:
         return None, False
-    functions, distances, steps, travels = (
-        table.functions, table.distances, table.steps, table.travels
+    again = table.again
+    if table.again_for is not table.closest:  # the pairs' fixed parts, once per set of pairs
+        again = table.again = _again(model, table)
+        table.again_for = table.closest
+    distances, steps, travels = table.distances, table.steps, table.travels
+    moved_at, joint_travel, step, request = (
+        model.moved_at, model.joint_travel, model.step, DISTANCE_REQUEST
     )  # fmt: skip
-    own_poses, joint_of, moved_at, joint_travel = (
-        model.poses, model.joint_of, model.moved_at, model.joint_travel
-    )  # fmt: skip
-    size, poses, step, request = len(obstacles), obstacles.transforms, model.step, DISTANCE_REQUEST
     kept: list[Pair] = []
     computed = False
     floor, worst = math.inf, -math.inf  # the least distance out of reach; the largest within
-    for _, rank, result, own, other in table.closest:
-        pair = own * size + other
-        joint = joint_of[own]
+    for rank, result, own, other, pair, joint, distance, own_pose, pose in again:
         if steps[pair] < moved_at[joint]:  # the object moved since: compute (as _computer)
             result.clear()  # coal keeps the smallest distance seen in a result: start afresh
-            d = distances[pair] = functions[pair](own_poses[own], poses[other], request, result)
+            d = distances[pair] = distance(own_pose, pose, request, result)
             steps[pair], travels[pair], computed = step, joint_travel[joint], True
         else:
             d = distances[pair]
@@ -198,8 +202,26 @@ def visit_again(
     if not (others >= reach or (len(kept) >= limit and others > worst)):
         return None, computed
     kept.sort()  # (distance, rank): ranks differ, so no result is compared
-    _keep(table, kept, size, pairs, min(floor, others), model.travel, True)
+    _keep(table, kept, len(obstacles.shapes), pairs, min(floor, others), model.travel, True)
+    if len(kept) == len(again):  # the same pairs (in another order): their fixed parts hold
+        table.again_for = kept
     return kept, computed
+
+
+def _again(model: CollisionModel, table: _PairTable) -> list[tuple[Any, ...]]:
+    """Per pair of the last visit's result: what :func:`visit_again` reads that never changes.
+
+    (rank, coal's result, own, obstacle, pair, own's joint, coal's function, own's pose,
+    the obstacle's pose); the poses are the objects placed in place.
+    """
+    size, own_poses, joint_of = len(table.obstacles), model.poses, model.joint_of
+    functions, poses = table.functions, table.obstacles.transforms
+    return [
+        (rank, result, own, other, pair, joint_of[own], functions[pair], own_poses[own],
+         poses[other])
+        for _, rank, result, own, other in table.closest
+        for pair in (own * size + other,)
+    ]  # fmt: skip
 
 
 def visit_obstacles(

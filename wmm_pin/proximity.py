@@ -146,7 +146,7 @@ def near_contacts(
         out: Where to write them (its capacity at least ``limit``); a new block when ``None``.
     """
     found = out if out is not None else Contacts(limit)
-    if obstacles is not None and len(obstacles) and not peers:
+    if obstacles is not None and obstacles.shapes and not peers:
         bounds, pairs, delta = obstacle_pairs(model, obstacles, reach)
         closest, computed = visit_again(model, obstacles, pairs, reach, limit)
         if closest is None:  # (its computed distances kept: it tells whether there were any)
