@@ -2,7 +2,9 @@
 
 :func:`wmm_pin.proximity.near_contacts` with obstacles only visits the pairs :func:`obstacle_pairs`
 gives (the last full broad phase's, while the robot has moved little: :class:`_BroadPhase`) with
-:func:`visit_obstacles`, which keeps each pair's coal result while its shape has not moved.
+:func:`visit_obstacles`, which keeps each pair's coal result while its shape has not moved;
+:func:`visit_again` first, which gives the same result from the last one's pairs alone when no
+other candidate can be among them (a moving base's usual step).
 """
 
 from __future__ import annotations
