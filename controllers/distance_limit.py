@@ -180,10 +180,11 @@ class CollisionAvoidance:
         self.masks = support_columns(robot)
         #: -masks: the robot's own rows enter the distance's rate with a minus sign.
         self.negated_masks = -self.masks
-        # per geometry object: its joint's row of -masks; room for the rows (C-ordered), the
-        # masks of the last pairs' objects, the joint Jacobians' view of the robot's data
+        # per object: its joint's row of -masks; room for the rows (C-ordered) and its first k
+        # rows for each k, the last pairs' masks, the joint Jacobians' view of the robot's data
         self._object_masks = self.negated_masks.take(self.model.joints, axis=0)
         self._rows = np.empty((self.gains.max_pairs, robot.n_inputs))
+        self._row_blocks = [self._rows[:k] for k in range(self.gains.max_pairs + 1)]
         self._owners: Sequence[int] = ()
         self._data, self._jacobians = None, robot.data.J
         self._masks = self._object_masks[:0]
@@ -316,8 +317,7 @@ class CollisionAvoidance:
         """The pairs' damper bounds and repulsion shares (with obstacles), in floats."""
         slope, offset = self._slope, self._offset
         w, a, b = self.gains.repulsion, self._share_slope, self._share_offset
-        lows: list[float] = []
-        shares: list[float] = []
+        lows, shares = [], []  # floats
         for d in distances:
             lows.append(d * slope - offset)
             s = d * a + b
@@ -337,7 +337,7 @@ class CollisionAvoidance:
         if data is not self._data:  # data.J is a view of Pinocchio's own (updated in place)
             self._data, self._jacobians = data, data.J
         joints = self._jacobians.take(self._columns, axis=1)
-        rows = contacts._lines[:m].dot(joints, out=self._rows[:m])
+        rows = contacts._line_blocks[m].dot(joints, out=self._row_blocks[m])
         if contacts.owners != self._owners:  # each row's mask, taken again when they change
             self._owners = contacts.owners
             self._masks = self._object_masks.take(self._owners, axis=0)

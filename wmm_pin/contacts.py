@@ -56,6 +56,7 @@ class Contacts:
         self._others_read = False
         self._lines = np.zeros((self.capacity, 6))
         self._lines_flat = self._lines.reshape(-1)
+        self._line_blocks = [self._lines[:k] for k in range(self.capacity + 1)]  # first k lines
         # the last write's numbers (points and normals, distances, indices) till an array is
         # asked for
         self._pending: tuple[Any, ...] | None = None
@@ -117,7 +118,7 @@ class Contacts:
         first, as :func:`wmm_pin.obstacle_pairs.visit_obstacles` gives them; the block is then
         named by ``model`` and the results (:meth:`holds`).
         """
-        distances, _, results, owns, others = zip(*pairs, strict=True)
+        distances, _, results, owns, others = zip(*pairs)  # noqa: B905 - 5 each (keywords: a slow call)
         self.count = m = len(distances)
         self.values, self.owners = distances, owns
         pending: list[tuple[list[float], list[float]]] = []
