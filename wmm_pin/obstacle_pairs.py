@@ -2,7 +2,9 @@
 
 :func:`wmm_pin.proximity.near_contacts` with obstacles only visits the pairs :func:`obstacle_pairs`
 gives (the last full broad phase's, while the robot has moved little: :class:`_BroadPhase`) with
-:func:`visit_obstacles`, which keeps each pair's coal result while its shape has not moved.
+:func:`visit_obstacles`, which keeps each pair's coal result while its shape has not moved;
+:func:`visit_again` first, which gives the same result from the last one's pairs alone when no
+other candidate can be among them (a moving base's usual step).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import heapq
 import math
 import operator
 from collections.abc import Callable
+from typing import Any
 
 import coal
 import numpy as np
@@ -141,6 +144,10 @@ class _PairTable:
         self.candidates: list[int] | None = None
         self.floor = (-math.inf, 0.0)
         self.eager = True
+        #: What :func:`visit_again` reads of each pair of :attr:`closest` (fixed while they
+        #: are the same pairs), and the :attr:`closest` it was taken from.
+        self.again: list[tuple[Any, ...]] = []
+        self.again_for: list[Pair] | None = None
 
 
 def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
@@ -148,6 +155,75 @@ def _pair_table(model: CollisionModel, obstacles: Obstacles) -> _PairTable:
     if table is None or table.obstacles is not obstacles:
         table = model.pair_table = _PairTable(obstacles, len(model) * len(obstacles))
     return table
+
+
+def visit_again(
+    model: CollisionModel, obstacles: Obstacles, pairs: list[int], reach: float, limit: int
+) -> tuple[list[Pair] | None, bool]:
+    """:func:`visit_obstacles`' result when its last result's pairs are the result again.
+
+    The pairs of the last visit (of the same candidates, while it took them first) computed
+    again where their shapes moved (a moving base's every step): when no other candidate can
+    be among the ``limit`` closest (the bound kept of every one left out, less the travel
+    since), those pairs are the result, sorted by (distance, rank): what
+    :func:`visit_obstacles` returns, with no other candidate looked at; else ``None`` (the
+    pairs' distances computed here are kept for it). Also whether any distance was computed.
+    The same distances: each pair's own coal function and result, as :func:`visit_obstacles`.
+    """
+    table = model.pair_table
+    if table is None or table.obstacles is not obstacles or table.candidates is not pairs:
+        return None, False
+    if not table.eager:
+        return None, False
+    again = table.again
+    if table.again_for is not table.closest:  # the pairs' fixed parts, once per set of pairs
+        again = table.again = _again(model, table)
+        table.again_for = table.closest
+    distances, steps, travels = table.distances, table.steps, table.travels
+    moved_at, joint_travel, step, request = (
+        model.moved_at, model.joint_travel, model.step, DISTANCE_REQUEST
+    )  # fmt: skip
+    kept: list[Pair] = []
+    computed = False
+    floor, worst = math.inf, -math.inf  # the least distance out of reach; the largest within
+    for rank, result, own, other, pair, joint, distance, own_pose, pose in again:
+        if steps[pair] < moved_at[joint]:  # the object moved since: compute (as _computer)
+            result.clear()  # coal keeps the smallest distance seen in a result: start afresh
+            d = distances[pair] = distance(own_pose, pose, request, result)
+            steps[pair], travels[pair], computed = step, joint_travel[joint], True
+        else:
+            d = distances[pair]
+        if d < reach:
+            kept.append((d, rank, result, own, other))
+            if d > worst:
+                worst = d
+        elif d < floor:
+            floor = d
+    last, since = table.floor  # every other candidate's bound then, less the travel
+    others = last - (model.travel - since)
+    if not (others >= reach or (len(kept) >= limit and others > worst)):
+        return None, computed
+    kept.sort()  # (distance, rank): ranks differ, so no result is compared
+    _keep(table, kept, len(obstacles.shapes), pairs, min(floor, others), model.travel, True)
+    if len(kept) == len(again):  # the same pairs (in another order): their fixed parts hold
+        table.again_for = kept
+    return kept, computed
+
+
+def _again(model: CollisionModel, table: _PairTable) -> list[tuple[Any, ...]]:
+    """Per pair of the last visit's result: what :func:`visit_again` reads that never changes.
+
+    (rank, coal's result, own, obstacle, pair, own's joint, coal's function, own's pose,
+    the obstacle's pose); the poses are the objects placed in place.
+    """
+    size, own_poses, joint_of = len(table.obstacles), model.poses, model.joint_of
+    functions, poses = table.functions, table.obstacles.transforms
+    return [
+        (rank, result, own, other, pair, joint_of[own], functions[pair], own_poses[own],
+         poses[other])
+        for _, rank, result, own, other in table.closest
+        for pair in (own * size + other,)
+    ]  # fmt: skip
 
 
 def visit_obstacles(
