@@ -9,7 +9,10 @@ Prints medians of:
   difference of two run lengths, with the references sampled beforehand; the same with the
   reference sampling included; and the same in the generic loop (``simulate(fused=False)``:
   the objects and method calls the fused loop over floats leaves out, for the same log);
-- Scenario 2: a whole run at 1 ms, as ``wmm scenario 2`` does it;
+- Scenario 2: a whole run at 1 ms, as ``wmm scenario 2`` does it, and the same in units of the
+  bare call, scaled to the 1.2 us that call takes on issue 18's quiet machine (the issue's
+  0.25 s is for that machine; on this project's machine on 2026-12-21 the bare call took
+  2.2-2.8 us at low load, and the pure-Python floor of ``python_floor.py`` slowed alike);
 - the Python bytecodes one closed-loop step executes (counted by the interpreter's own trace
   hook over a real run, the same count on every machine), by what the loop called: the
   controller, the plant, the log; and how many of them fit in 10 times the bare call at this
@@ -37,6 +40,9 @@ from wmm_pin import WMM, State, sim
 from wmm_pin.scenarios import SCENARIOS, displaced_start
 from wmm_pin.sim import simulate
 from wmm_pin.trajectory import PostureTrajectory
+
+#: The bare call on issue 18's quiet machine [s] (the issue: "about 1.2 us on a quiet machine").
+QUIET_BARE = 1.2e-6
 
 
 def batch(fn, number: int) -> float:
@@ -194,6 +200,8 @@ def main() -> None:
         print(f"{name:<34}{value * 1e6:>10.2f} us{value / t_bare:>15.1f}x")
     label = f"Scenario 2, {steps} steps at 1 ms"
     print(f"{label:<34}{t_scenario:>10.3f} s {t_scenario / t_bare:>15.0f}x")
+    scaled = t_scenario / t_bare * QUIET_BARE
+    print(f"{'  at a 1.2 us bare call':<34}{scaled:>10.3f} s  (the issue's quiet machine)")
     print(
         f"targets: closed-loop step <= 10x bare ({10 * t_bare * 1e6:.1f} us); "
         "Scenario 2 < 0.25 s on"
