@@ -23,6 +23,9 @@ logger = logging.getLogger(__name__)
 
 #: Largest coordinate of a collision shape in its link's frame [m].
 MAX_SHAPE_EXTENT = 1e6
+#: A mesh whose points lie this close to one plane, relative to their spread, has no hull: coal's
+#: qhull crashes the process (a segmentation fault) on four or more coplanar points.
+FLAT_RATIO = 1e-6
 #: The size attributes of coal's primitive shapes (box, sphere, cylinder, capsule, cone).
 _SIZES = ("halfSide", "radius", "halfLength")
 
@@ -53,12 +56,23 @@ def collision_shape(shape: coal.CollisionGeometry, name: str) -> coal.CollisionG
         )
     if not isinstance(shape, coal.BVHModelBase):
         return shape
+    if _flat(np.asarray(shape.vertices(), dtype=float)):
+        logger.debug("collision mesh %s is flat; its triangles are used", name)
+        return shape
     try:
         shape.buildConvexHull(True, "Qt")
     except (ValueError, RuntimeError):  # under four points, or flat: no hull
         logger.debug("collision mesh %s has no convex hull; its triangles are used", name)
         return shape
     return shape.convex
+
+
+def _flat(points: np.ndarray) -> bool:
+    """Whether ``points`` (n, 3) are under four, or on one plane (see :data:`FLAT_RATIO`)."""
+    if points.shape[0] < 4:
+        return True
+    spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+    return bool(spread[2] <= FLAT_RATIO * spread[0])
 
 
 def loader_failure(exc: Exception) -> str:
