@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from wmm_pin import WMM, Command, State
+from wmm_pin import WMM, Command, State, urdf_path
 from wmm_pin.collision_model import CollisionModel
 from wmm_pin.errors import PhysicsModelError
 from wmm_pin.kinematics import ee_position
@@ -144,3 +144,38 @@ def test_an_arm_that_starts_inside_an_obstacle_is_refused(panda):
     crate = Scene((Obstacle("box", (0.1, 0.1, 0.1), tuple(hand), name="crate"),))
     with pytest.raises(PhysicsModelError, match="starts inside 'crate'"):
         MujocoPlant(panda, scene=crate).reset(panda.ready_state())
+
+
+def _cube_obj(path):
+    """A cube of half-side 1 as an OBJ file (8 vertices, 6 quads)."""
+    corners = [(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]
+    quads = [(1, 3, 4, 2), (5, 6, 8, 7), (1, 2, 6, 5), (3, 7, 8, 4), (1, 5, 7, 3), (2, 4, 8, 6)]
+    lines = [f"v {x} {y} {z}" for x, y, z in corners] + [
+        f"f {a} {b} {c} {d}" for a, b, c, d in quads
+    ]
+    path.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.parametrize(
+    ("scale", "shapes"),
+    [("1e-5 1e-5 1e-5", 0), ("1e-4 1e-4 4e-10", 1)],
+    ids=["a speck, left out", "a sliver under MuJoCo's least volume, kept"],
+)
+def test_a_tiny_or_thin_hull_on_the_arm_compiles(tmp_path, scale, shapes):
+    """MuJoCo refused to compile the world ("mesh volume is too small") with a scene, where the
+    same robot compiled without one: a hull of 2e-5 m, or one of 2e-4 m by 8e-10 m."""
+    _cube_obj(tmp_path / "cube.obj")
+    collision = (
+        f'<collision><geometry><mesh filename="cube.obj" scale="{scale}"/></geometry></collision>'
+    )
+    text = urdf_path("paper_wmm").read_text()
+    new = text.replace('<link name="link2">', '<link name="link2">' + collision, 1)
+    assert new != text
+    (tmp_path / "robot.urdf").write_text(new)
+    robot = WMM.from_urdf(tmp_path / "robot.urdf", "ee_link")
+    plant = MujocoPlant(robot, scene=FAR)
+    plant.reset(State(0.0, 0.0, 0.0, np.zeros(robot.n_arm)))
+    model = plant.world.model
+    arm = [g for g in range(model.ngeom) if model.geom(g).name.startswith("r0/arm_shape_")]
+    assert len(arm) == shapes
+    assert all(model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH for g in arm)

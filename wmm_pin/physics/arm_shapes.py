@@ -22,6 +22,9 @@ from wmm_pin.robot import WMM
 
 #: The arm shapes' collision bit: the obstacles have it in their affinity, nothing else does.
 ARM_CONTYPE = 4
+#: A hull smaller than this along every axis [m] is left out: MuJoCo refuses to compile a mesh
+#: of too small a volume (1e-15 m^3) or surface, and no obstacle is met by such a speck.
+MIN_HULL_EXTENT = 1e-4
 
 
 def add_arm_shapes(spec: mujoco.MjSpec, robot: WMM) -> int:
@@ -54,7 +57,10 @@ def add_arm_shapes(spec: mujoco.MjSpec, robot: WMM) -> int:
 
 
 def _shape(spec: mujoco.MjSpec, geom: mujoco.MjsGeom, shape: object, mesh: str) -> bool:
-    """Give ``geom`` coal's ``shape``; False for a shape MuJoCo has no equal of (a flat mesh)."""
+    """Give ``geom`` coal's ``shape``; False for one MuJoCo has no equal of (a flat mesh, a speck).
+
+    A speck is a hull under :data:`MIN_HULL_EXTENT` along every axis.
+    """
     if isinstance(shape, coal.Box):
         geom.type, geom.size = mujoco.mjtGeom.mjGEOM_BOX, np.asarray(shape.halfSide).tolist()
     elif isinstance(shape, coal.Sphere):
@@ -67,8 +73,15 @@ def _shape(spec: mujoco.MjSpec, geom: mujoco.MjsGeom, shape: object, mesh: str) 
         geom.size = [shape.radius, shape.halfLength, 0.0]
     elif isinstance(shape, coal.ConvexBase):
         points = np.asarray(shape.points(), dtype=float)
-        spec.add_mesh(name=mesh, uservert=points.reshape(-1).tolist())
+        if np.ptp(points, axis=0).max() < MIN_HULL_EXTENT:
+            return False
+        # a thin hull's volume can be under MuJoCo's bound; its inertia is never used (mass 0,
+        # the URDF's inertias): computed from the surface (a shell), it compiles
+        spec.add_mesh(
+            name=mesh, uservert=points.reshape(-1).tolist(),
+            inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL,
+        )  # fmt: skip
         geom.type, geom.meshname = mujoco.mjtGeom.mjGEOM_MESH, mesh
-    else:  # a mesh without a hull (flat, or under four points), a cone, ...
+    else:  # a mesh without a hull (flat, or under four points), a cone, a speck of a hull, ...
         return False
     return True
