@@ -156,6 +156,21 @@ def _cube_obj(path):
     path.write_text("\n".join(lines) + "\n")
 
 
+def _arm_shapes(tmp_path, geometry):
+    """The types of the arm shapes MuJoCo gets, with a scene, for ``geometry`` on link2."""
+    collision = f"<collision><geometry>{geometry}</geometry></collision>"
+    text = urdf_path("paper_wmm").read_text()
+    new = text.replace('<link name="link2">', '<link name="link2">' + collision, 1)
+    assert new != text
+    (tmp_path / "robot.urdf").write_text(new)
+    robot = WMM.from_urdf(tmp_path / "robot.urdf", "ee_link")
+    plant = MujocoPlant(robot, scene=FAR)
+    plant.reset(State(0.0, 0.0, 0.0, np.zeros(robot.n_arm)))
+    model = plant.world.model
+    names = [model.geom(g).name for g in range(model.ngeom)]
+    return [model.geom_type[g] for g, n in enumerate(names) if n.startswith("r0/arm_shape_")]
+
+
 @pytest.mark.parametrize(
     ("scale", "shapes"),
     [("1e-5 1e-5 1e-5", 0), ("1e-4 1e-4 4e-10", 1)],
@@ -165,17 +180,18 @@ def test_a_tiny_or_thin_hull_on_the_arm_compiles(tmp_path, scale, shapes):
     """MuJoCo refused to compile the world ("mesh volume is too small") with a scene, where the
     same robot compiled without one: a hull of 2e-5 m, or one of 2e-4 m by 8e-10 m."""
     _cube_obj(tmp_path / "cube.obj")
-    collision = (
-        f'<collision><geometry><mesh filename="cube.obj" scale="{scale}"/></geometry></collision>'
-    )
-    text = urdf_path("paper_wmm").read_text()
-    new = text.replace('<link name="link2">', '<link name="link2">' + collision, 1)
-    assert new != text
-    (tmp_path / "robot.urdf").write_text(new)
-    robot = WMM.from_urdf(tmp_path / "robot.urdf", "ee_link")
-    plant = MujocoPlant(robot, scene=FAR)
-    plant.reset(State(0.0, 0.0, 0.0, np.zeros(robot.n_arm)))
-    model = plant.world.model
-    arm = [g for g in range(model.ngeom) if model.geom(g).name.startswith("r0/arm_shape_")]
-    assert len(arm) == shapes
-    assert all(model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH for g in arm)
+    kinds = _arm_shapes(tmp_path, f'<mesh filename="cube.obj" scale="{scale}"/>')
+    assert kinds == [mujoco.mjtGeom.mjGEOM_MESH] * shapes
+
+
+@pytest.mark.parametrize(
+    ("geometry", "shapes"),
+    [('<sphere radius="0"/>', 0), ('<box size="0.1 0 0.1"/>', 0),
+     ('<cylinder radius="0.01" length="0"/>', 0), ('<cylinder radius="0" length="0.1"/>', 0),
+     ('<box size="0.1 0.02 0.1"/>', 1)],
+)  # fmt: skip
+def test_a_primitive_of_zero_size_on_the_arm_is_left_out(tmp_path, geometry, shapes):
+    """coal takes a sphere, box or cylinder with a size of zero; MuJoCo refused to compile the
+    world with a scene ("size must be positive"), where the robot compiled without one."""
+    kinds = _arm_shapes(tmp_path, geometry)
+    assert len(kinds) == shapes

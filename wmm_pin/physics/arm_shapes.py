@@ -57,20 +57,20 @@ def add_arm_shapes(spec: mujoco.MjSpec, robot: WMM) -> int:
 
 
 def _shape(spec: mujoco.MjSpec, geom: mujoco.MjsGeom, shape: object, mesh: str) -> bool:
-    """Give ``geom`` coal's ``shape``; False for one MuJoCo has no equal of (a flat mesh, a speck).
+    """Give ``geom`` coal's ``shape``; False for one MuJoCo has no equal of.
 
-    A speck is a hull under :data:`MIN_HULL_EXTENT` along every axis.
+    Those are a mesh without a hull (flat, or under four points), a hull under
+    :data:`MIN_HULL_EXTENT` along every axis, a primitive with a size of zero (a flat box, a
+    point: MuJoCo refuses a size under ``mjMINVAL``), a cone...
     """
     if isinstance(shape, coal.Box):
-        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_BOX, np.asarray(shape.halfSide).tolist()
+        geom.type, sizes = mujoco.mjtGeom.mjGEOM_BOX, np.asarray(shape.halfSide).tolist()
     elif isinstance(shape, coal.Sphere):
-        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_SPHERE, [shape.radius, 0.0, 0.0]
+        geom.type, sizes = mujoco.mjtGeom.mjGEOM_SPHERE, [shape.radius]
     elif isinstance(shape, coal.Cylinder):
-        geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
-        geom.size = [shape.radius, shape.halfLength, 0.0]
+        geom.type, sizes = mujoco.mjtGeom.mjGEOM_CYLINDER, [shape.radius, shape.halfLength]
     elif isinstance(shape, coal.Capsule):
-        geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE
-        geom.size = [shape.radius, shape.halfLength, 0.0]
+        geom.type, sizes = mujoco.mjtGeom.mjGEOM_CAPSULE, [shape.radius, shape.halfLength]
     elif isinstance(shape, coal.ConvexBase):
         points = np.asarray(shape.points(), dtype=float)
         if np.ptp(points, axis=0).max() < MIN_HULL_EXTENT:
@@ -82,6 +82,10 @@ def _shape(spec: mujoco.MjSpec, geom: mujoco.MjsGeom, shape: object, mesh: str) 
             inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL,
         )  # fmt: skip
         geom.type, geom.meshname = mujoco.mjtGeom.mjGEOM_MESH, mesh
-    else:  # a mesh without a hull (flat, or under four points), a cone, a speck of a hull, ...
+        return True
+    else:
         return False
+    if min(sizes) < mujoco.mjMINVAL:
+        return False
+    geom.size = sizes + [0.0] * (3 - len(sizes))
     return True
