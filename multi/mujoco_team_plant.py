@@ -76,6 +76,8 @@ class MujocoTeamPlant:
     Raises:
         PhysicsNotInstalled: MuJoCo is not installed.
         PhysicsModelError: MuJoCo cannot build a robot's model or the world.
+        InvalidURDF: With obstacles, a robot's collision geometry (its arm's shapes) cannot
+            be loaded.
     """
 
     def __init__(

@@ -16,7 +16,7 @@ import pytest
 
 from wmm_pin import WMM, Command, State, urdf_path
 from wmm_pin.collision_model import CollisionModel
-from wmm_pin.errors import PhysicsModelError
+from wmm_pin.errors import InvalidURDF, PhysicsModelError
 from wmm_pin.kinematics import ee_position
 from wmm_pin.physics import MujocoPlant, PhysicsOptions
 from wmm_pin.physics.model import robot_spec
@@ -195,3 +195,14 @@ def test_a_primitive_of_zero_size_on_the_arm_is_left_out(tmp_path, geometry, sha
     world with a scene ("size must be positive"), where the robot compiled without one."""
     kinds = _arm_shapes(tmp_path, geometry)
     assert len(kinds) == shapes
+
+
+def test_a_collision_mesh_that_cannot_load_is_named_with_a_scene_only(tmp_path):
+    """The arm's shapes come from the collision model: with a scene, an unreadable mesh is the
+    collision model's named error (the plant builds without a scene, the arm then touching
+    nothing); not a crash, nor MuJoCo's compiler."""
+    (tmp_path / "broken.stl").write_bytes(b"solid broken\n facet normal 0 0 1\n nonsense\n")
+    with pytest.raises(InvalidURDF, match=r"cannot load the collision geometry .*'broken\.stl'"):
+        _arm_shapes(tmp_path, '<mesh filename="broken.stl"/>')
+    robot = WMM.from_urdf(tmp_path / "robot.urdf", "ee_link")
+    MujocoPlant(robot).reset(State(0.0, 0.0, 0.0, np.zeros(robot.n_arm)))

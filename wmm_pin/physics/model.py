@@ -133,6 +133,7 @@ def robot_spec(
     Raises:
         PhysicsModelError: MuJoCo cannot read the URDF, or the robot has nothing but its wheels
             to stand on.
+        InvalidURDF: ``arm_shapes`` and the robot's collision geometry cannot be loaded.
     """
     try:
         with logged_warnings():

@@ -52,6 +52,8 @@ class MujocoPlant:
     Raises:
         PhysicsModelError: MuJoCo cannot build the robot's model.
         InvalidParameter: Options the physics plant does not take.
+        InvalidURDF: With obstacles, the robot's collision geometry (the arm's shapes) cannot
+            be loaded, as :class:`~wmm_pin.collision_model.CollisionModel` raises it.
     """
 
     def __init__(
