@@ -206,3 +206,26 @@ def test_a_collision_mesh_that_cannot_load_is_named_with_a_scene_only(tmp_path):
         _arm_shapes(tmp_path, '<mesh filename="broken.stl"/>')
     robot = WMM.from_urdf(tmp_path / "robot.urdf", "ee_link")
     MujocoPlant(robot).reset(State(0.0, 0.0, 0.0, np.zeros(robot.n_arm)))
+
+
+def test_a_team_robot_whose_arm_is_placed_in_an_obstacle_is_refused(panda):
+    """The team plant: each robot's arm has its shapes, and each robot is checked as placed
+    (untested before: without that check the crate pushed the arm out while the team settled,
+    and the run started)."""
+    from multi.mujoco_team_plant import MujocoTeamPlant
+    from multi.object_path import LinePath2, ObjectTrajectory
+    from multi.payload import Payload
+    from multi.team import Team
+
+    height = float(ee_position(panda, panda.ready_state())[2])
+    team = Team(
+        [panda, panda], Payload.bar(1.2, mass=2.0), ObjectTrajectory(LinePath2(1.0), height)
+    )
+    model = MujocoTeamPlant(team, scene=FAR).world.model
+    owners = [model.geom(g).name.split("/")[0] for g in range(model.ngeom)
+              if "/arm_shape_" in model.geom(g).name]  # fmt: skip
+    assert owners.count("r0") == owners.count("r1") == 16
+    hand = ee_position(panda, team.start[1])
+    crate = Scene((Obstacle("box", (0.1, 0.1, 0.1), tuple(hand), name="crate"),))
+    with pytest.raises(PhysicsModelError, match=r"^robot 1 .* starts inside 'crate' .* as placed"):
+        MujocoTeamPlant(team, scene=crate).reset(team.start)
