@@ -14,9 +14,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from wmm_pin import WMM, Command, State
+from wmm_pin import WMM, Command, State, urdf_path
 from wmm_pin.collision_model import CollisionModel
-from wmm_pin.errors import PhysicsModelError
+from wmm_pin.errors import InvalidURDF, PhysicsModelError
 from wmm_pin.kinematics import ee_position
 from wmm_pin.physics import MujocoPlant, PhysicsOptions
 from wmm_pin.physics.model import robot_spec
@@ -144,3 +144,105 @@ def test_an_arm_that_starts_inside_an_obstacle_is_refused(panda):
     crate = Scene((Obstacle("box", (0.1, 0.1, 0.1), tuple(hand), name="crate"),))
     with pytest.raises(PhysicsModelError, match="starts inside 'crate'"):
         MujocoPlant(panda, scene=crate).reset(panda.ready_state())
+
+
+def _cube_obj(path):
+    """A cube of half-side 1 as an OBJ file (8 vertices, 6 quads)."""
+    corners = [(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]
+    quads = [(1, 3, 4, 2), (5, 6, 8, 7), (1, 2, 6, 5), (3, 7, 8, 4), (1, 5, 7, 3), (2, 4, 8, 6)]
+    lines = [f"v {x} {y} {z}" for x, y, z in corners] + [
+        f"f {a} {b} {c} {d}" for a, b, c, d in quads
+    ]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _arm_shapes(tmp_path, geometry):
+    """The types of the arm shapes MuJoCo gets, with a scene, for ``geometry`` on link2."""
+    collision = f"<collision><geometry>{geometry}</geometry></collision>"
+    text = urdf_path("paper_wmm").read_text()
+    new = text.replace('<link name="link2">', '<link name="link2">' + collision, 1)
+    assert new != text
+    (tmp_path / "robot.urdf").write_text(new)
+    robot = WMM.from_urdf(tmp_path / "robot.urdf", "ee_link")
+    plant = MujocoPlant(robot, scene=FAR)
+    plant.reset(State(0.0, 0.0, 0.0, np.zeros(robot.n_arm)))
+    model = plant.world.model
+    names = [model.geom(g).name for g in range(model.ngeom)]
+    return [model.geom_type[g] for g, n in enumerate(names) if n.startswith("r0/arm_shape_")]
+
+
+@pytest.mark.parametrize(
+    ("scale", "shapes"),
+    [("1e-5 1e-5 1e-5", 0), ("1e-4 1e-4 4e-10", 1)],
+    ids=["a speck, left out", "a sliver under MuJoCo's least volume, kept"],
+)
+def test_a_tiny_or_thin_hull_on_the_arm_compiles(tmp_path, scale, shapes):
+    """MuJoCo refused to compile the world ("mesh volume is too small") with a scene, where the
+    same robot compiled without one: a hull of 2e-5 m, or one of 2e-4 m by 8e-10 m."""
+    _cube_obj(tmp_path / "cube.obj")
+    kinds = _arm_shapes(tmp_path, f'<mesh filename="cube.obj" scale="{scale}"/>')
+    assert kinds == [mujoco.mjtGeom.mjGEOM_MESH] * shapes
+
+
+@pytest.mark.parametrize(
+    ("geometry", "shapes"),
+    [('<sphere radius="0"/>', 0), ('<box size="0.1 0 0.1"/>', 0),
+     ('<cylinder radius="0.01" length="0"/>', 0), ('<cylinder radius="0" length="0.1"/>', 0),
+     ('<box size="0.1 0.02 0.1"/>', 1)],
+)  # fmt: skip
+def test_a_primitive_of_zero_size_on_the_arm_is_left_out(tmp_path, geometry, shapes):
+    """coal takes a sphere, box or cylinder with a size of zero; MuJoCo refused to compile the
+    world with a scene ("size must be positive"), where the robot compiled without one."""
+    kinds = _arm_shapes(tmp_path, geometry)
+    assert len(kinds) == shapes
+
+
+def test_a_collision_mesh_that_cannot_load_is_named_with_a_scene_only(tmp_path):
+    """The arm's shapes come from the collision model: with a scene, an unreadable mesh is the
+    collision model's named error (the plant builds without a scene, the arm then touching
+    nothing); not a crash, nor MuJoCo's compiler."""
+    (tmp_path / "broken.stl").write_bytes(b"solid broken\n facet normal 0 0 1\n nonsense\n")
+    with pytest.raises(InvalidURDF, match=r"cannot load the collision geometry .*'broken\.stl'"):
+        _arm_shapes(tmp_path, '<mesh filename="broken.stl"/>')
+    robot = WMM.from_urdf(tmp_path / "robot.urdf", "ee_link")
+    MujocoPlant(robot).reset(State(0.0, 0.0, 0.0, np.zeros(robot.n_arm)))
+
+
+def test_a_team_robot_whose_arm_is_placed_in_an_obstacle_is_refused(panda):
+    """The team plant: each robot's arm has its shapes, and each robot is checked as placed
+    (untested before: without that check the crate pushed the arm out while the team settled,
+    and the run started)."""
+    from multi.mujoco_team_plant import MujocoTeamPlant
+    from multi.object_path import LinePath2, ObjectTrajectory
+    from multi.payload import Payload
+    from multi.team import Team
+
+    height = float(ee_position(panda, panda.ready_state())[2])
+    team = Team(
+        [panda, panda], Payload.bar(1.2, mass=2.0), ObjectTrajectory(LinePath2(1.0), height)
+    )
+    model = MujocoTeamPlant(team, scene=FAR).world.model
+    owners = [model.geom(g).name.split("/")[0] for g in range(model.ngeom)
+              if "/arm_shape_" in model.geom(g).name]  # fmt: skip
+    assert owners.count("r0") == owners.count("r1") == 16
+    hand = ee_position(panda, team.start[1])
+    crate = Scene((Obstacle("box", (0.1, 0.1, 0.1), tuple(hand), name="crate"),))
+    with pytest.raises(PhysicsModelError, match=r"^robot 1 .* starts inside 'crate' .* as placed"):
+        MujocoTeamPlant(team, scene=crate).reset(team.start)
+
+
+def test_the_arm_shapes_collision_bits_meet_the_obstacles_only(panda):
+    """MuJoCo's filter (a pair collides when one's contype meets the other's conaffinity) over
+    every arm shape and every other geom of a two-robot world: the obstacle and nothing else.
+    The behavioural test above holds the arm clear of everything, so it passes with any bits."""
+    physics = PhysicsOptions()
+    specs = [robot_spec(panda, physics, arm_shapes=True) for _ in range(2)]
+    model = World(specs, physics, scene=FAR).model
+    names = [model.geom(g).name for g in range(model.ngeom)]
+    arm = [g for g, n in enumerate(names) if "/arm_shape_" in n]
+    assert len(arm) == 32
+    contype, affinity = model.geom_contype, model.geom_conaffinity
+    for a in arm:
+        met = [names[b] for b in range(model.ngeom) if b != a
+               and (contype[a] & affinity[b] or contype[b] & affinity[a])]  # fmt: skip
+        assert met == ["obstacle0"], (names[a], met)

@@ -22,6 +22,9 @@ from wmm_pin.robot import WMM
 
 #: The arm shapes' collision bit: the obstacles have it in their affinity, nothing else does.
 ARM_CONTYPE = 4
+#: A hull smaller than this along every axis [m] is left out: MuJoCo refuses to compile a mesh
+#: of too small a volume (1e-15 m^3) or surface, and no obstacle is met by such a speck.
+MIN_HULL_EXTENT = 1e-4
 
 
 def add_arm_shapes(spec: mujoco.MjSpec, robot: WMM) -> int:
@@ -54,21 +57,35 @@ def add_arm_shapes(spec: mujoco.MjSpec, robot: WMM) -> int:
 
 
 def _shape(spec: mujoco.MjSpec, geom: mujoco.MjsGeom, shape: object, mesh: str) -> bool:
-    """Give ``geom`` coal's ``shape``; False for a shape MuJoCo has no equal of (a flat mesh)."""
+    """Give ``geom`` coal's ``shape``; False for one MuJoCo has no equal of.
+
+    Those are a mesh without a hull (flat, or under four points), a hull under
+    :data:`MIN_HULL_EXTENT` along every axis, a primitive with a size of zero (a flat box, a
+    point: MuJoCo refuses a size under ``mjMINVAL``), a cone...
+    """
     if isinstance(shape, coal.Box):
-        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_BOX, np.asarray(shape.halfSide).tolist()
+        geom.type, sizes = mujoco.mjtGeom.mjGEOM_BOX, np.asarray(shape.halfSide).tolist()
     elif isinstance(shape, coal.Sphere):
-        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_SPHERE, [shape.radius, 0.0, 0.0]
+        geom.type, sizes = mujoco.mjtGeom.mjGEOM_SPHERE, [shape.radius]
     elif isinstance(shape, coal.Cylinder):
-        geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
-        geom.size = [shape.radius, shape.halfLength, 0.0]
+        geom.type, sizes = mujoco.mjtGeom.mjGEOM_CYLINDER, [shape.radius, shape.halfLength]
     elif isinstance(shape, coal.Capsule):
-        geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE
-        geom.size = [shape.radius, shape.halfLength, 0.0]
+        geom.type, sizes = mujoco.mjtGeom.mjGEOM_CAPSULE, [shape.radius, shape.halfLength]
     elif isinstance(shape, coal.ConvexBase):
         points = np.asarray(shape.points(), dtype=float)
-        spec.add_mesh(name=mesh, uservert=points.reshape(-1).tolist())
+        if np.ptp(points, axis=0).max() < MIN_HULL_EXTENT:
+            return False
+        # a thin hull's volume can be under MuJoCo's bound; its inertia is never used (mass 0,
+        # the URDF's inertias): computed from the surface (a shell), it compiles
+        spec.add_mesh(
+            name=mesh, uservert=points.reshape(-1).tolist(),
+            inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_SHELL,
+        )  # fmt: skip
         geom.type, geom.meshname = mujoco.mjtGeom.mjGEOM_MESH, mesh
-    else:  # a mesh without a hull (flat, or under four points), a cone, ...
+        return True
+    else:
         return False
+    if min(sizes) < mujoco.mjMINVAL:
+        return False
+    geom.size = sizes + [0.0] * (3 - len(sizes))
     return True
