@@ -118,6 +118,17 @@ def test_dev_zero_as_an_experiment_is_one_line(capsys):
     one_error(err, "experiment: /dev/zero: is not a regular file")
 
 
+@pytest.mark.parametrize("command", ["run", "track", "team"])
+def test_an_empty_experiment_file_is_refused_not_run_with_the_defaults(tmp_path, capsys, command):
+    """An empty file (the wrong one, a write that failed) ran Scenario 1 with exit 0."""
+    empty = tmp_path / "experiment.toml"
+    empty.write_text("# nothing here\n")
+    args = [command, str(empty)] if command == "run" else [command, "--config", str(empty)]
+    code, out, err = wmm(capsys, *args)
+    assert code == 2 and not out
+    one_error(err, "experiment: the file is empty: give its kind or a section")
+
+
 @pytest.mark.parametrize(
     ("tables", "field"),
     [

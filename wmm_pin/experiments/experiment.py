@@ -170,12 +170,14 @@ def load_experiment(
             file's.
 
     Raises:
-        InvalidParameter: The file is missing or not TOML, or a section, key or value is wrong
-            (the message names it); :class:`~wmm_pin.errors.InvalidTeam` for a team file.
+        InvalidParameter: The file is missing, empty or not TOML, or a section, key or value is
+            wrong (the message names it); :class:`~wmm_pin.errors.InvalidTeam` for a team file.
     """
     path = Path(path)
     error = InvalidTeam if kind == "team" else InvalidParameter
     data = read_toml(path, "experiment", error)
+    if not data:  # more likely a mistake (the wrong file, a failed write) than the defaults
+        raise error("experiment", "the file is empty: give its kind or a section")
     if plant is not None:
         data = with_plant(data, plant)
     return experiment_from_dict(data, kind, folder=path.parent)
