@@ -1,8 +1,10 @@
 """What the simulation loops record of each robot, step by step, and the :class:`Log` it becomes.
 
 One robot's run and every robot of a team are recorded the same way: the loop calls
-:meth:`Recorder.add` once per sample with what the plant did, and :meth:`Recorder.finish` turns
-the lists into arrays (appending to lists is cheaper in the loop than writing numpy rows) and
+:meth:`Recorder.add` once per sample with what the plant did (the fused loop of
+:mod:`wmm_pin.sim_fused` extends flat lists of floats instead, :meth:`Recorder.flat`), and
+:meth:`Recorder.finish` turns the lists into arrays (appending to lists is cheaper in the loop
+than writing numpy rows) and
 computes the end-effector positions by forward kinematics, outside the loop, for all samples at
 once (:mod:`wmm_pin.batch_kinematics`).
 """

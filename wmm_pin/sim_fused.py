@@ -5,8 +5,9 @@ The generic loop hands the controller a :class:`~wmm_pin.state.State` and the pl
 tracker on the kinematic plant goes into building and reading those objects. Here the
 controller's ``float_law`` and the plant's ``float_step`` (the functions their own
 ``command`` and ``step`` call: the law and the integration exist once) are called on the floats
-the loop keeps, and the recorder gets the floats. The log, the controller's and the plant's
-state afterwards and the error on a non-finite state are those of the generic loop, bit for bit.
+the loop keeps, and the recorder gets the floats (its flat buffers, :meth:`Recorder.flat`). The
+log, the controller's and the plant's state afterwards and the error on a non-finite state are
+those of the generic loop, bit for bit.
 
 The hooks (any controller and plant may offer them):
 
