@@ -119,20 +119,7 @@ class Contacts:
         named by ``model`` and the results (:meth:`holds`).
         """
         distances, _, results, owns, others = zip(*pairs)  # noqa: B905 - 5 each (keywords: a slow call)
-        self.count = m = len(distances)
-        self.values, self.owners = distances, owns
-        pending: list[tuple[list[float], list[float]]] = []
-        lines: list[float] = []
-        for result in results:
-            px, py, pz = point = result.getNearestPoint1().tolist()
-            nx, ny, nz = normal = result.normal.tolist()
-            pending.append((point, normal))
-            lines += (nx, ny, nz, py * nz - pz * ny, pz * nx - px * nz, px * ny - py * nx)
-        self._pending = (pending, distances, owns, (-1,) * m, others)
-        self._lines_flat[: 6 * m] = lines
-        if self._others_read:
-            self._witness[:, 1] = np.nan
-            self._others_read = False
+        self.write(distances, owns, (-1,) * len(distances), others, results)
         self.source = (model, results)
 
     @property

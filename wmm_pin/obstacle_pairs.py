@@ -233,7 +233,8 @@ def visit_obstacles(
     """The ``limit`` closest pairs within ``reach``, closest first (ties in candidate order).
 
     Each (distance, rank, coal's result, own, obstacle) (see the module's note); also whether
-    any distance was computed (else every one was kept from a step before).
+    any distance was computed (else every one was kept from a step before). Called when
+    :func:`visit_again` could not decide: the last result's pairs then only seed the bound.
     """
     table = _pair_table(model, obstacles)
     results, distances, steps, travels, ahead = (
@@ -248,7 +249,8 @@ def visit_obstacles(
     floor = math.inf  # a lower bound of the distance of every candidate left out
     kept: list[Pair] = []
     if table.candidates is pairs and table.eager:  # the last result's pairs: ``worst`` tight
-        for _, rank, _, own, other in table.closest:
+        # (when they are the result alone, visit_again, called first, has returned it)
+        for _, _, _, own, other in table.closest:
             pair = own * size + other
             ahead[pair] = visit
             if steps[pair] < moved_at[joint_of[own]]:  # the object moved since: compute
@@ -257,16 +259,8 @@ def visit_obstacles(
                 d = distances[pair]
             if d < reach:
                 heapq.heappush(worst, -d)
-                kept.append((d, rank, results[pair], own, other))
             elif d < floor:
                 floor = d
-        last, since = table.floor  # every other candidate's bound then, less the travel
-        others = last - (travel - since)
-        if others >= reach or (len(worst) >= limit and others > -worst[0]):
-            kept.sort()  # no other candidate can be among them: the result
-            _keep(table, kept, size, pairs, min(floor, others), travel, True)
-            return kept, computed
-        kept = []
     for rank, (bound, pair) in enumerate(zip(bounds, pairs, strict=True)):
         lower = bound - delta
         if lower >= reach or (len(worst) >= limit and lower > -worst[0]):

@@ -350,8 +350,7 @@ def kinematic_step(
 
     Returns:
         (x, y, phi, q, wheel_angles, applied) at the end of the step, ``applied`` the fields
-        of :class:`Applied` as a plain tuple (which the garbage collector stops tracking; a
-        run's log keeps one a step).
+        of :class:`Applied` as a plain tuple.
 
     Raises:
         InvalidState: A non-finite command, or a state that became non-finite.

@@ -46,8 +46,11 @@ class Recorder:
         self.q: list[np.ndarray] = []
         self.qdot: list[np.ndarray] = []
         self.diagnostics: list[Sequence[float]] = []
-        #: Whether the series are flat buffers of floats (:meth:`flat`).
-        self.is_flat = False
+
+    @property
+    def is_flat(self) -> bool:
+        """Whether the series are flat buffers of floats (:meth:`flat`)."""
+        return isinstance(self.poses, FlatSeries)
 
     def __len__(self) -> int:
         """Number of samples recorded."""
@@ -73,7 +76,6 @@ class Recorder:
         # the flat buffers replace the lists of rows (of floats, not rows: hence the ignore)
         (self.poses, self.applied, self.wheel_angles, self.q, self.qdot,
          self.diagnostics) = series  # type: ignore[assignment]  # fmt: skip
-        self.is_flat = True
         return tuple(buffer.extend for buffer in series)
 
     def add(

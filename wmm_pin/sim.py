@@ -229,9 +229,9 @@ def _sampled(trajectory: Trajectory, times: np.ndarray) -> Sequence[Reference]:
 def collector_paused() -> Iterator[None]:
     """Python's cyclic garbage collector off for the length of a run, as it was after.
 
-    A run's steps make no reference cycle, but the records they keep (tuples a step) are
+    A run's steps make no reference cycle, but the generic loop's records (tuples a step) are
     objects the collector tracks: it scanned them again and again, 0.03-0.2 s of a Scenario 2
-    of 0.3-0.5 s. Reference counting still frees everything a step drops.
+    of 0.3-0.5 s (the fused loop keeps none). Reference counting still frees what a step drops.
     """
     enabled = gc.isenabled()
     gc.disable()
