@@ -89,7 +89,10 @@ class MujocoTeamPlant:
         seed: int | None = None,
         scene: Scene | None = None,
     ) -> None:
-        """Build and compile the team's world (``scene``: obstacles the bases and arms touch)."""
+        """Build and compile the team's world (``scene``: obstacles the robots and object touch).
+
+        The robots touch each other too, bases and arms (their collision models' shapes).
+        """
         require_mujoco()
         from wmm_pin.physics.member import WorldRobot
         from wmm_pin.physics.model import robot_spec
@@ -110,7 +113,8 @@ class MujocoTeamPlant:
         )
         self.team = team
         self.physics = physics
-        shapes = isinstance(scene, Scene) and len(scene) > 0  # arm shapes: they touch obstacles
+        # arm shapes: they touch the obstacles and the other robots
+        shapes = team.size > 1 or (isinstance(scene, Scene) and len(scene) > 0)
         specs = [robot_spec(r, physics, shapes) for r in team.robots]
         self.world = World(specs, physics, carried, scene)
         self.robots = [

@@ -229,20 +229,3 @@ def test_a_team_robot_whose_arm_is_placed_in_an_obstacle_is_refused(panda):
     crate = Scene((Obstacle("box", (0.1, 0.1, 0.1), tuple(hand), name="crate"),))
     with pytest.raises(PhysicsModelError, match=r"^robot 1 .* starts inside 'crate' .* as placed"):
         MujocoTeamPlant(team, scene=crate).reset(team.start)
-
-
-def test_the_arm_shapes_collision_bits_meet_the_obstacles_only(panda):
-    """MuJoCo's filter (a pair collides when one's contype meets the other's conaffinity) over
-    every arm shape and every other geom of a two-robot world: the obstacle and nothing else.
-    The behavioural test above holds the arm clear of everything, so it passes with any bits."""
-    physics = PhysicsOptions()
-    specs = [robot_spec(panda, physics, arm_shapes=True) for _ in range(2)]
-    model = World(specs, physics, scene=FAR).model
-    names = [model.geom(g).name for g in range(model.ngeom)]
-    arm = [g for g, n in enumerate(names) if "/arm_shape_" in n]
-    assert len(arm) == 32
-    contype, affinity = model.geom_contype, model.geom_conaffinity
-    for a in arm:
-        met = [names[b] for b in range(model.ngeom) if b != a
-               and (contype[a] & affinity[b] or contype[b] & affinity[a])]  # fmt: skip
-        assert met == ["obstacle0"], (names[a], met)

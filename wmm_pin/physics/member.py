@@ -164,19 +164,20 @@ class WorldRobot:
         self.check_clear("after settling")
 
     def check_clear(self, when: str = "as placed") -> None:
-        """Refuse a robot inside an obstacle by more than :data:`START_OVERLAP` (its contacts now).
+        """Refuse a robot inside an obstacle or another robot by more than :data:`START_OVERLAP`.
 
-        The plants check once as placed (an arm placed in an obstacle would be pushed out while
-        it settles) and once settled (a base that sank into one).
+        Its contacts now. The plants check once as placed (an arm placed in an obstacle would
+        be pushed out while it settles) and once settled (a base that sank into one).
 
         Raises:
-            PhysicsModelError: The robot is inside an obstacle, named with its depth.
+            PhysicsModelError: The robot is inside an obstacle or a robot, named with the depth.
         """
-        inside = self.world.obstacle_contact(self.index, START_OVERLAP)
+        inside = self.world.contact_with(self.index, START_OVERLAP)
         if inside is not None:
+            clear = "the scene's obstacles" if inside[0].startswith("'") else "the other robots"
             raise PhysicsModelError(
-                f"{self._called()} starts inside {inside[0]!r} (by {inside[1] * 1e3:.0f} mm "
-                f"{when}): place it clear of the scene's obstacles"
+                f"{self._called()} starts inside {inside[0]} (by {inside[1] * 1e3:.0f} mm "
+                f"{when}): place it clear of {clear}"
             )
 
     def command(self, command: Command, dt: float) -> None:
@@ -320,9 +321,9 @@ class WorldRobot:
 
     def _tipped(self, upright: float) -> None:
         tilt = math.degrees(math.acos(max(-1.0, upright)))
-        touching = self.world.obstacle_contact(self.index)
+        touching = self.world.contact_with(self.index)
         cause = (
-            f"it touches {touching[0]!r}: keep it clear (collision avoidance)"
+            f"it touches {touching[0]}: keep it clear (collision avoidance)"
             if touching is not None
             else "support it better ([physics] casters) or load it less"
         )

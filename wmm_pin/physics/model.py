@@ -45,11 +45,26 @@ logger = logging.getLogger(__name__)
 
 #: Lower bounds of every link's mass [kg] and principal inertia [kg m^2] in the physics model.
 MIN_MASS, MIN_INERTIA = 1e-3, 1e-6
-#: Collision groups: robot shapes collide with the floor and obstacles only (bit 1 and bit 2);
-#: arm shapes (:data:`~wmm_pin.physics.arm_shapes.ARM_CONTYPE`, bit 3) with obstacles only.
+#: Collision groups (a pair of geoms touches when one's contype meets the other's
+#: conaffinity). Robot shapes touch the floor and obstacles; arm shapes
+#: (:data:`~wmm_pin.physics.arm_shapes.ARM_CONTYPE`) the obstacles; in a world of several
+#: robots both also take :data:`OTHER_ROBOTS` (each robot's own pairs excluded); the object
+#: touches the obstacles only:
+#:
+#: ========  =============  =================================
+#: geom      contype        conaffinity
+#: ========  =============  =================================
+#: floor     1              2
+#: robot     2 (+ 8)        1 (+ 8)
+#: arm       4 (+ 8)        0 (+ 8)
+#: obstacle  1              2 | 4 | 16
+#: object    16             0
+#: ========  =============  =================================
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
-#: An obstacle's affinity: the robots' shapes and the arms'.
-OBSTACLE_CONAFFINITY = ROBOT_CONTYPE | ARM_CONTYPE
+#: The bit of robots that touch each other, and the carried object's.
+OTHER_ROBOTS, OBJECT_CONTYPE = 8, 16
+#: An obstacle's affinity: the robots' shapes, the arms' and the object.
+OBSTACLE_CONAFFINITY = ROBOT_CONTYPE | ARM_CONTYPE | OBJECT_CONTYPE
 #: Contact priorities: the floor's friction decides a wheel contact, a caster's (none) its own.
 FLOOR_PRIORITY, CASTER_PRIORITY = 1, 2
 #: pid actuator inputs: position, velocity and feed-forward setpoints.

@@ -5,13 +5,18 @@
 computed against the same inertia that performs the velocity update, so a wheel's velocity servo
 and its floor contact agree: with ``implicitfast`` the base runs ahead of its wheels while it
 accelerates) and elliptic friction cones. An object (:class:`ObjectSpec`) is a free box with the
-given mass and inertia, colliding with nothing; each grasp is a ``connect`` equality (a ball
-joint) between a robot's end-effector site and a site of the object, and its force is read from
-MuJoCo's constraint forces. The world knows no robot type: it reads and writes arrays by index.
+given mass and inertia, touching the scene's obstacles only; each grasp is a ``connect`` equality
+(a ball joint) between a robot's end-effector site and a site of the object, and its force is read
+from MuJoCo's constraint forces. In a world of several robots, the robots touch each other (every
+shape a robot has in MuJoCo, its arm's when it has them), never themselves. The world knows no
+robot type: it reads and writes arrays by index.
+
+The collision bits are :mod:`wmm_pin.physics.model`'s.
 """
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 from collections.abc import Sequence
@@ -21,7 +26,16 @@ import mujoco
 import numpy as np
 
 from wmm_pin.errors import InvalidParameter, PhysicsModelError
-from wmm_pin.physics.model import FLOOR_PRIORITY, OBSTACLE_CONAFFINITY, RobotParts, configure
+from wmm_pin.physics.arm_shapes import ARM_CONTYPE
+from wmm_pin.physics.model import (
+    FLOOR_PRIORITY,
+    OBJECT_CONTYPE,
+    OBSTACLE_CONAFFINITY,
+    OTHER_ROBOTS,
+    ROBOT_CONTYPE,
+    RobotParts,
+    configure,
+)
 from wmm_pin.physics.options import PhysicsOptions
 from wmm_pin.physics.warnings_log import logged_warnings, quietly
 from wmm_pin.scene import Obstacle, Scene
@@ -91,7 +105,11 @@ class World:
         carried: The carried object, if any.
         scene: Static obstacles, fixed to the floor: the wheels, casters and chassis touch them
             as they touch the floor, and so do the arms' shapes when the specs have them
-            (``robot_spec(..., arm_shapes=True)``); the object passes through.
+            (``robot_spec(..., arm_shapes=True)``) and the object.
+
+    With several robots, each spec is changed in place before it is attached: its shapes get
+    the bit of :data:`OTHER_ROBOTS`, and each pair of its bodies an exclusion (no contact
+    within one robot).
     """
 
     def __init__(
@@ -123,6 +141,8 @@ class World:
         self._obstacle_names = [o.name or f"obstacle {i}" for i, o in enumerate(obstacles)]
         self.parts = [parts for _, parts in specs]
         for i, (spec, _) in enumerate(specs):
+            if len(specs) > 1:
+                _touch_other_robots(spec)
             world.attach(spec, frame=world.worldbody.add_frame(), prefix=f"r{i}/")
         if carried is not None:
             _add_object(world, carried, self.parts, physics)
@@ -289,21 +309,28 @@ class World:
                 forces[k] = d.efc_force[mine]
         return forces
 
-    def obstacle_contact(self, index: int, depth: float = 0.0) -> tuple[str, float] | None:
-        """The obstacle robot ``index`` touches now, deeper than ``depth`` [m], and how deep.
+    def contact_with(self, index: int, depth: float = 0.0) -> tuple[str, float] | None:
+        """The deepest obstacle (``'name'``) or robot (``robot j``) robot ``index`` touches now.
 
-        ``None`` when it touches none (MuJoCo's contacts of the last step).
+        With its depth, if deeper than ``depth`` [m] (``None``: none; the last step's contacts).
         """
-        data = self.data
-        deepest: tuple[str, float] | None = None
+        data, deepest = self.data, None
         for k in range(data.ncon):
             contact = data.contact[k]
             g1, g2 = contact.geom1, contact.geom2
+            first, second = self._geom_robot[g1], self._geom_robot[g2]
+            if index not in (first, second) or -contact.dist <= depth:
+                continue
+            other = second if first == index else first
             obstacle = max(self._geom_obstacle[g1], self._geom_obstacle[g2])
-            robot = self._geom_robot[g2] if self._geom_obstacle[g1] >= 0 else self._geom_robot[g1]
-            if obstacle >= 0 and robot == index and -contact.dist > depth:
-                if deepest is None or -contact.dist > deepest[1]:
-                    deepest = (self._obstacle_names[obstacle], float(-contact.dist))
+            if obstacle >= 0:
+                label = repr(self._obstacle_names[obstacle])
+            elif other >= 0 and other != index:
+                label = f"robot {other}"
+            else:
+                continue  # the floor
+            if deepest is None or -contact.dist > deepest[1]:
+                deepest = (label, float(-contact.dist))
         return deepest
 
     def describe(self) -> dict:
@@ -342,9 +369,13 @@ def _add_object(
     body.explicitinertial = True
     half = [max(0.5 * v, 1e-3) for v in carried.size]
     body.add_geom(
-        name="object_shape", type=mujoco.mjtGeom.mjGEOM_BOX, size=half, contype=0, conaffinity=0,
+        name="object_shape",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=half,
+        contype=OBJECT_CONTYPE,
+        conaffinity=0,
         mass=0.0,
-    )  # fmt: skip
+    )  # fmt: skip  (an obstacle's priority gives their contacts its friction and stiffness)
     for k, (robot, position) in enumerate(carried.grasps):
         body.add_site(name=f"grasp{k}_site", pos=list(position))
         world.add_equality(
@@ -352,3 +383,18 @@ def _add_object(
             name1=f"grasp{k}_site", name2=f"r{robot}/{parts[robot].ee_site}",
             solref=[physics.grasp_time_constant, 1.0],
         )  # fmt: skip
+
+
+def _touch_other_robots(spec: mujoco.MjSpec) -> None:
+    """Give a robot's shapes the bit of the other robots; exclude every pair of its bodies.
+
+    (MuJoCo leaves out a parent and its child only: an arm's hull over its chassis would touch.)
+    """
+    for geom in spec.geoms:
+        if geom.contype & (ROBOT_CONTYPE | ARM_CONTYPE):
+            geom.contype |= OTHER_ROBOTS
+            geom.conaffinity |= OTHER_ROBOTS
+    names = [body.name for body in spec.bodies if body.name != "world"]
+    for first, second in itertools.combinations(names, 2):
+        exclude = spec.add_exclude()
+        exclude.bodyname1, exclude.bodyname2 = first, second
