@@ -31,7 +31,7 @@ import scipy.sparse as sparse
 
 from controllers.distance_limit import CollisionAvoidance
 from controllers.qp import OSQP_INFINITY, FixedPatternQP
-from multi.coordination import ObjectLoop, SlowingLaw
+from multi.coordination import ObjectLoop, SlowingLaw, team_avoidance
 from multi.pair_rows import fill_pair_rows, pair_row_count
 from multi.team import Team
 from wmm_pin.errors import InvalidTeam
@@ -125,10 +125,7 @@ class CentralisedCoordinator(ObjectLoop):
         ``avoidance``: one per robot, or ``None`` (see :mod:`multi.pair_rows`).
         """
         super().__init__(team, slowing, period)
-        if avoidance is not None and len(avoidance) != team.size:
-            raise InvalidTeam("avoidance", f"{len(avoidance)} given for {team.size} robots")
-        enabled = avoidance is not None and all(limit.enabled for limit in avoidance)
-        self.avoidance = list(avoidance) if enabled and avoidance is not None else None
+        self.avoidance = team_avoidance(team, avoidance, every=True)
         self.gains = g = gains or CentralGains()
         robots = team.robots
         n = team.size

@@ -44,10 +44,60 @@ from multi.team import Team
 from wmm_pin.errors import InvalidTeam
 from wmm_pin.geometry import require_positive
 from wmm_pin.kinematics import FrameState, arm_reach, ee_frame_state
+from wmm_pin.proximity import Obstacles, box_distances
 from wmm_pin.robot import WMM
 from wmm_pin.state import Command, State
 
 Pose = tuple[float, float, float, float]
+
+
+def team_avoidance(
+    team: Team, avoidance: Sequence[CollisionAvoidance] | None, every: bool
+) -> list[CollisionAvoidance] | None:
+    """A coordinator's distance dampers, one per robot; ``None`` when they are off.
+
+    On when every limit is enabled (``every``: one QP over all robots) or any is; then the
+    object's path is checked against the scene (:func:`check_object_path`).
+
+    Raises:
+        InvalidTeam: Not one per robot (field ``avoidance``), or the object's path runs
+            through an obstacle (field ``path``).
+    """
+    if avoidance is None:
+        return None
+    if len(avoidance) != team.size:
+        raise InvalidTeam("avoidance", f"{len(avoidance)} given for {team.size} robots")
+    enabled = [limit.enabled for limit in avoidance]
+    if not (all(enabled) if every else any(enabled)):
+        return None
+    check_object_path(team, avoidance[0].obstacles)
+    return list(avoidance)
+
+
+def check_object_path(team: Team, obstacles: Obstacles | None) -> None:
+    """Refuse an object whose path (at the nominal timing, every centimetre) meets an obstacle.
+
+    The dampers hold the robots off the obstacles, not the object: its path is given, so
+    nothing in a run could keep it clear of one that stands on the path.
+
+    Raises:
+        InvalidTeam: The object's box overlaps an obstacle somewhere on the path (field
+            ``path``), named with the first time and the deepest overlap.
+    """
+    if obstacles is None or not len(obstacles):
+        return
+    times, poses = team.trajectory.poses()
+    distances, closest = box_distances(team.payload.size, poses, obstacles)
+    inside = np.flatnonzero(distances < 0.0)
+    if inside.size:
+        first, deepest = int(inside[0]), int(inside[np.argmin(distances[inside])])
+        label = obstacles.scene.obstacles[int(closest[first])].label
+        raise InvalidTeam(
+            "path",
+            f"the object's path runs through {label!r} from t = {times[first]:.2f} s (by up to "
+            f"{-distances[deepest] * 1e3:.0f} mm at the nominal timing): the dampers keep the "
+            "robots off the obstacles, not the object; move the path or the obstacle",
+        )
 
 
 class CoordinatorSignals(NamedTuple):

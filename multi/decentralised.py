@@ -30,7 +30,7 @@ import numpy as np
 from controllers.distance_limit import CollisionAvoidance
 from controllers.task_space import TaskSpaceTracker
 from controllers.task_space_gains import TaskSpaceGains
-from multi.coordination import ObjectLoop, SlowingLaw
+from multi.coordination import ObjectLoop, SlowingLaw, team_avoidance
 from multi.team import Team
 from wmm_pin.errors import InvalidTeam
 from wmm_pin.geometry import require_positive
@@ -79,10 +79,7 @@ class DecentralisedCoordinator(ObjectLoop):
             consistency_residual, "consistency_residual", error=InvalidTeam
         )
         self.beta = 0.0
-        if avoidance is not None and len(avoidance) != team.size:
-            raise InvalidTeam("avoidance", f"{len(avoidance)} given for {team.size} robots")
-        enabled = avoidance is not None and any(limit.enabled for limit in avoidance)
-        self.avoidance = list(avoidance) if enabled and avoidance is not None else None
+        self.avoidance = team_avoidance(team, avoidance, every=False)
         limits: list[CollisionAvoidance | None] = (
             list(self.avoidance) if self.avoidance is not None else [None] * team.size
         )

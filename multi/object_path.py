@@ -277,3 +277,18 @@ class ObjectTrajectory:
     def points(self, count: int = 200) -> np.ndarray:
         """Positions along the path, shape (count, 2) [m]."""
         return np.array([self.path.point(s)[:2] for s in np.linspace(0.0, self.path.length, count)])
+
+    def poses(self, spacing: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
+        """The object's poses (x, y, z, psi) at the nominal timing, ``spacing`` [m] apart or less.
+
+        Returns:
+            The times [s], shape (n,), from 0 to :attr:`duration`, and the poses, shape (n, 4).
+        """
+        timing, length = self.timing, self.path.length
+        count = max(2, math.ceil(self.duration * timing.speed / spacing) + 1)
+        times = np.linspace(0.0, self.duration, count)
+        poses = np.empty((count, 4))
+        for k, s in enumerate(timing.evaluate(times)[0].tolist()):
+            x, y, *_ = self.path.point(s)
+            poses[k] = (x, y, self.height, self.heading + self.turn * _smoothstep(s / length)[0])
+        return times, poses

@@ -2,7 +2,8 @@
 
 :func:`near_contacts` gives the pairs of one robot within a distance of an obstacle or another
 robot, closest first (what a velocity damper needs); :func:`closest_distances` the smallest
-robot-obstacle and robot-robot distances of a team at one instant (what is measured). Both
+robot-obstacle and robot-robot distances of a team at one instant (what is measured);
+:func:`box_distances` those of a carried box (a team's object) along its poses. They
 compute exact distances (``coal.distance``, signed: negative when shapes overlap) only for pairs
 whose bounding spheres are close enough to matter (:mod:`wmm_pin.obstacle_shapes` bounds them);
 :class:`~wmm_pin.contacts.Contacts` holds pairs as arrays.
@@ -35,6 +36,7 @@ __all__ = [
     "Contact",
     "Contacts",
     "Obstacles",
+    "box_distances",
     "closest_distances",
     "near_contacts",
     "obstacle_shape",
@@ -280,3 +282,42 @@ def closest_distances(
 
             to_robot = _smallest(gaps, between, to_robot)
     return to_obstacle, to_robot
+
+
+def box_distances(
+    size: Sequence[float], poses: np.ndarray, obstacles: Obstacles | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The least signed distance of a box at each pose to the obstacles, and to which one.
+
+    Exact (coal), obstacles visited by the lower bound of the box's bounding sphere
+    (:meth:`Obstacles.lower_bounds`) until it exceeds the best distance found.
+
+    Args:
+        size: The box's extents along its x, y, z axes [m] (centred on its origin).
+        poses: (x, y, z, psi) of each placement, psi about the world z axis, shape (n, 4).
+        obstacles: The obstacles (``None``: none).
+
+    Returns:
+        The distances [m], shape (n,) (inf without obstacles), and the closest obstacle of
+        each, shape (n,) (-1 without).
+    """
+    poses = np.asarray(poses, dtype=float).reshape(-1, 4)
+    distances = np.full(poses.shape[0], math.inf)
+    closest = np.full(poses.shape[0], -1, dtype=np.intp)
+    if obstacles is None or not len(obstacles):
+        return distances, closest
+    box = coal.Box(*(float(v) for v in size))
+    radius = np.full(poses.shape[0], 0.5 * math.hypot(*size))
+    bounds = obstacles.lower_bounds(poses[:, :3], radius).tolist()
+    for k, ((x, y, z, psi), row) in enumerate(zip(poses.tolist(), bounds, strict=True)):
+        c, s = math.cos(psi), math.sin(psi)
+        pose = pin.SE3(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array([x, y, z]))
+        best, which = math.inf, -1
+        for j in sorted(range(len(row)), key=row.__getitem__):
+            if row[j] >= best:
+                break
+            d = _distance(box, pose, obstacles.shapes[j], obstacles.placements[j])
+            if d < best:
+                best, which = d, j
+        distances[k], closest[k] = best, which
+    return distances, closest

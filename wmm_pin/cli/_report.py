@@ -148,6 +148,7 @@ def _clearance(f: dict) -> str:
         for what, key in (
             ("obstacles", "min_obstacle_distance_m"),
             ("robots", "min_robot_distance_m"),
+            ("the object to obstacles", "min_object_distance_m"),
         )
         if key in f
     ]

@@ -6,7 +6,8 @@ other keys are those of :class:`~controllers.distance_limit.AvoidanceGains`.
 
 The clearance of a run is measured afterwards on the true states of its log
 (:func:`clearance`): every robot's collision geometry placed at each sample, the smallest
-robot-obstacle and robot-robot distances, and the samples where one is negative.
+robot-obstacle and robot-robot distances (and a team's object's distance to the obstacles), and
+the samples where one is negative.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from wmm_pin.collision_model import CollisionModel
 from wmm_pin.errors import InvalidParameter
 from wmm_pin.experiments.experiment import Experiment
 from wmm_pin.log import Log
-from wmm_pin.proximity import Obstacles, closest_distances
+from wmm_pin.proximity import Obstacles, box_distances, closest_distances
 from wmm_pin.robot import WMM
 from wmm_pin.scene import Scene
 from wmm_pin.state import State
@@ -85,7 +86,11 @@ def avoidances(exp: Experiment, robots: Sequence[WMM]) -> list[CollisionAvoidanc
 
 
 def clearance(
-    robots: Sequence[WMM], logs: Sequence[Log], scene: Scene | None, every: int = 10
+    robots: Sequence[WMM],
+    logs: Sequence[Log],
+    scene: Scene | None,
+    every: int = 10,
+    carried: tuple[Sequence[float], np.ndarray] | None = None,
 ) -> dict[str, object]:
     """Smallest distances over a run, measured on the logs' true states.
 
@@ -98,12 +103,15 @@ def clearance(
         logs: Their logs (same times).
         scene: The obstacles (``None``: none).
         every: Stride of the full measurements.
+        carried: A team's object: its box's extents [m] and its pose (x, y, z, psi) at each
+            sample, shape (n, 4) (``None``: no object).
 
     Returns:
-        ``distance_t`` (times [s]), ``obstacle_distance`` and ``robot_distance`` at those times
-        [m] (``None`` when there is no obstacle, or a single robot), and the figures
-        ``min_obstacle_distance_m``, ``min_robot_distance_m`` (when there are obstacles, several
-        robots) and ``collisions`` (samples with a negative distance).
+        ``distance_t`` (times [s]), ``obstacle_distance``, ``robot_distance`` and
+        ``object_distance`` at those times [m] (``None`` when there is no obstacle, a single
+        robot, no object), and the figures ``min_obstacle_distance_m``,
+        ``min_robot_distance_m``, ``min_object_distance_m`` (the object to the obstacles) when
+        there are, and ``collisions`` (samples with a negative distance).
     """
     models = [CollisionModel(r) for r in robots]
     obstacles = Obstacles(scene) if scene is not None and len(scene) else None
@@ -111,7 +119,7 @@ def clearance(
     full = list(range(0, count, max(1, every)))
     series = np.full((len(full), 2), math.inf)
     best = [math.inf, math.inf]
-    collisions = 0
+    overlaps = np.zeros(count, dtype=bool)  # the samples with a negative distance
     for k in range(count):
         for model, log in zip(models, logs, strict=True):
             model.update(State(log.x[k], log.y[k], log.phi[k], log.q[k]))
@@ -121,7 +129,7 @@ def clearance(
         if measured:
             series[k // max(1, every)] = found
         best = [min(best[0], found[0]), min(best[1], found[1])]
-        collisions += int(min(found) < 0.0)
+        overlaps[k] = min(found) < 0.0
     result: dict[str, object] = {"distance_t": logs[0].t[full]}
     for column, (name, present) in enumerate(
         (("obstacle", obstacles is not None), ("robot", len(models) > 1))
@@ -129,7 +137,14 @@ def clearance(
         result[f"{name}_distance"] = series[:, column] if present else None
         if present:
             result[f"min_{name}_distance_m"] = float(best[column])
-    result["collisions"] = collisions
+    result["object_distance"] = None
+    if carried is not None and obstacles is not None:
+        size, poses = carried
+        distances, _ = box_distances(size, poses, obstacles)
+        result["object_distance"] = distances[full]
+        result["min_object_distance_m"] = float(distances.min())
+        overlaps |= distances < 0.0
+    result["collisions"] = int(overlaps.sum())
     return result
 
 
@@ -143,5 +158,5 @@ def clearance_series(measured: dict[str, object]) -> dict[str, list[float] | Non
     return {
         k: (None if v is None else [float(x) for x in np.asarray(v, dtype=float)])
         for k, v in measured.items()
-        if k in ("distance_t", "obstacle_distance", "robot_distance")
+        if k in ("distance_t", "obstacle_distance", "robot_distance", "object_distance")
     }

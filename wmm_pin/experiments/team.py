@@ -158,7 +158,8 @@ def run_team(exp: Experiment, progress: Callable[[int, int], None] | None = None
     log.meta.update(physics_figures(plant))
     figures = {**team_metrics(log), **physics_figures(plant)}
     if exp.has_section("collisions"):
-        measured = clearance(team.robots, log.robots, scene_of(exp))
+        carried = (team.payload.size, log.object.pose)
+        measured = clearance(team.robots, log.robots, scene_of(exp), carried=carried)
         figures.update(clearance_figures(measured))
         log.meta["clearance"] = clearance_series(measured)
     return TeamResult(exp, team, log, figures)

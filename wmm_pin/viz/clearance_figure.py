@@ -15,11 +15,12 @@ if TYPE_CHECKING:
 
 
 def clearance_figure(series: Mapping[str, Any], safety_distance: float, title: str) -> Figure:
-    """Smallest robot-obstacle and robot-robot distances over time, with d_s and zero.
+    """Smallest robot-obstacle, robot-robot and object-obstacle distances over time, d_s, zero.
 
     Args:
-        series: ``distance_t``, ``obstacle_distance``, ``robot_distance`` (lists or ``None``),
-            as a log's ``meta["clearance"]`` holds them.
+        series: ``distance_t``, ``obstacle_distance``, ``robot_distance`` and
+            ``object_distance`` (lists or ``None``; the last may be missing), as a log's
+            ``meta["clearance"]`` holds them.
         safety_distance: d_s [m], drawn as a dashed line.
         title: The figure's title.
     """
@@ -29,6 +30,7 @@ def clearance_figure(series: Mapping[str, Any], safety_distance: float, title: s
     for key, label in (
         ("obstacle_distance", "robot - obstacle"),
         ("robot_distance", "robot - robot"),
+        ("object_distance", "object - obstacle"),
     ):
         if series.get(key) is not None:
             ax.plot(t, np.asarray(series[key], dtype=float), label=label)
