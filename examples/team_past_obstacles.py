@@ -1,10 +1,12 @@
 """Three Pandas carry a plate along the S-curve past a pillar and a wall beside the bases' paths.
 
-The scene is ``examples/team_obstacles.toml``: the pillar stands in the right-hand robot's way
-at the first bend, the wall runs beside its path near the end. With avoidance each robot's
-task-space QP (decentralised; ``--centralised``: one QP over every robot) keeps every shape at
-least 5 cm off the obstacles and off the other robots, and the object's timing law slows while a
-robot is held off its grasp; ``--no-avoidance`` shows the collision they prevent. Run it:
+The scene is ``examples/team_obstacles.toml``: the pillar (a post 0.6 m high) stands in the
+right-hand robot's way at the first bend, the wall (as high) runs beside its path near the end;
+both are lower than the plate is carried, so only the robots can meet them. With avoidance each
+robot's task-space QP (decentralised; ``--centralised``: one QP over every robot) keeps every
+shape at least 5 cm off the obstacles and off the other robots, and the object's timing law
+slows while a robot is held off its grasp; ``--no-avoidance`` shows the collision they prevent.
+Run it:
 
     python examples/team_past_obstacles.py                # figures into out/team_past_obstacles
     python examples/team_past_obstacles.py --no-avoidance
@@ -51,7 +53,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"avoidance {'off' if args.no_avoidance else 'on'}: {result.log.steps} steps")
     print(
         f"min distance to obstacles {f['min_obstacle_distance_m']:.4f} m, between robots "
-        f"{f['min_robot_distance_m']:.4f} m; collisions {f['collisions']}"
+        f"{f['min_robot_distance_m']:.4f} m, the plate to obstacles "
+        f"{f['min_object_distance_m']:.4f} m; collisions {f['collisions']}"
     )
     print(f"object error max {f['object_max_pos_error_m']:.2e} m, final "
           f"{f['object_final_pos_error_m']:.2e} m; time scale >= {f['min_time_scale']:.3f}; "
