@@ -7,12 +7,14 @@ ring round the base, so only the base's shapes are within the influence distance
 - 0 pairs: with geometry and one post far away (the broad phase finds nothing);
 - 4 pairs / 16 pairs: 4 or 16 posts round the base, ``max_pairs`` 4 or 16 (the closest pairs
   of the base's shapes and the posts fill the rows);
-- floor: a lower bound of what any step with those 4 pairs costs in Python through coal's
-  bindings (:class:`FloorAvoidance`): the 4 pairs known in advance (no broad phase, no
-  sorting, no record of them), the end effector's pass alone (their shapes are on the base, so
-  their rows are closed forms of the base's pose), per pair coal's call and its two witness
-  reads, the rows, bounds and repulsion in floats. It gives the same commands as "4 pairs"
-  (checked over the replay before the timing), so it does the same job with nothing else.
+- floor: a minimal step with those 4 pairs in Python through coal's bindings
+  (:class:`FloorAvoidance`): the 4 pairs known in advance (no broad phase, no sorting, no
+  record of them), the end effector's pass alone (their shapes are on the base, so their rows
+  are closed forms of the base's pose), one ``updateGeometryPlacements`` (every shape, the arm's
+  too, which a step knowing its pairs could leave), per pair coal's call
+  and its two witness reads, the rows, bounds and repulsion in floats. It gives the same
+  commands as "4 pairs" (checked over the replay before the timing): the same job with
+  nothing else.
 
 Each case replays the states and references of a real run of a 0.3 m line (0.1 m/s), so the
 warm starts are those of a run, in two ways:

@@ -57,7 +57,7 @@ def team_avoidance(
     """A coordinator's distance dampers, one per robot; ``None`` when they are off.
 
     On when every limit is enabled (``every``: one QP over all robots) or any is; then the
-    object's path is checked against the scene (:func:`check_object_path`).
+    object's path is checked against each enabled robot's scene (:func:`check_object_path`).
 
     Raises:
         InvalidTeam: Not one per robot (field ``avoidance``), or the object's path runs
@@ -70,7 +70,9 @@ def team_avoidance(
     enabled = [limit.enabled for limit in avoidance]
     if not (all(enabled) if every else any(enabled)):
         return None
-    check_object_path(team, avoidance[0].obstacles)
+    scenes = {id(limit.obstacles): limit.obstacles for limit in avoidance if limit.enabled}
+    for obstacles in scenes.values():
+        check_object_path(team, obstacles)
     return list(avoidance)
 
 

@@ -298,8 +298,8 @@ def box_distances(
         obstacles: The obstacles (``None``: none).
 
     Returns:
-        The distances [m], shape (n,) (inf without obstacles), and the closest obstacle of
-        each, shape (n,) (-1 without).
+        The distances [m], shape (n,) (inf without obstacles, NaN at a pose that is not
+        finite), and the closest obstacle of each, shape (n,) (-1 without).
     """
     poses = np.asarray(poses, dtype=float).reshape(-1, 4)
     distances = np.full(poses.shape[0], math.inf)
@@ -310,6 +310,9 @@ def box_distances(
     radius = np.full(poses.shape[0], 0.5 * math.hypot(*size))
     bounds = obstacles.lower_bounds(poses[:, :3], radius).tolist()
     for k, ((x, y, z, psi), row) in enumerate(zip(poses.tolist(), bounds, strict=True)):
+        if not math.isfinite(x + y + z + psi):
+            distances[k] = math.nan  # (no bound: it would read as clear)
+            continue
         c, s = math.cos(psi), math.sin(psi)
         pose = pin.SE3(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array([x, y, z]))
         best, which = math.inf, -1

@@ -122,11 +122,38 @@ def test_without_avoidance_the_object_s_overlap_is_measured_and_counted(tmp_path
     )
     result = run_team(exp)
     f = result.metrics
-    distances, _ = box_distances(PLATE, result.log.object.pose, Obstacles(Scene.from_file(scene)))
-    assert f["min_object_distance_m"] == pytest.approx(float(distances.min()))
+    # the closed form in the plane (the pillar spans the plate's height): the pillar's centre in
+    # the plate's frame, its distance to the plate's square (the centre stays outside it), less
+    # the pillar's radius
+    x, y, _, psi = result.log.object.pose.T
+    dx, dy = 1.7 - x, -0.52 - y
+    local = np.abs(np.stack([np.cos(psi) * dx + np.sin(psi) * dy,
+                             -np.sin(psi) * dx + np.cos(psi) * dy]))  # fmt: skip
+    assert (local.max(axis=0) > 0.6).all()
+    distances = np.linalg.norm(np.maximum(local - 0.6, 0.0), axis=0) - 0.1
+    assert f["min_object_distance_m"] == pytest.approx(float(distances.min()), abs=1e-6)
     assert -0.05 < f["min_object_distance_m"] < -0.02
     assert f["collisions"] >= int((distances < 0.0).sum()) > 0
     assert result.log.meta["clearance"]["object_distance"] is not None
+
+
+def test_a_pose_that_is_not_finite_is_not_clear():
+    scene = Obstacles(Scene((Obstacle("cylinder", (0.1, 1.0), (1.0, 0.0, 0.5)),)))
+    poses = np.array([[np.nan, 0.0, 0.75, 0.0], [0.0, 0.0, 0.75, 0.0]])
+    distances, _ = box_distances(PLATE, poses, scene)
+    assert np.isnan(distances[0]) and distances[1] == pytest.approx(1.0 - 0.1 - 0.6, abs=1e-6)
+
+
+def test_every_enabled_robot_s_scene_is_checked():
+    """Robot 0 sees no obstacle on the bar's way, robot 1 a post on it: refused."""
+    post = Obstacle("cylinder", (0.05, 0.6), (1.0, 0.0, 0.3), name="post")
+    team, limits = _team_through(post)
+    clear = CollisionAvoidance(
+        team.robots[0], Scene((Obstacle("box", (0.1, 0.1, 0.1), (9.0, 9.0, 0.05)),))
+    )
+    clear.peers = limits[0].peers
+    with pytest.raises(InvalidTeam, match="runs through 'post'"):
+        DecentralisedCoordinator(team, avoidance=[clear, limits[1]])
 
 
 @pytest.fixture(scope="module")

@@ -19,6 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 MUJOCO_MODULES = {
     "wmm_pin/physics/model.py",
     "wmm_pin/physics/arm_shapes.py",  # the arm's collision shapes in the model
+    "wmm_pin/physics/collision_bits.py",  # who touches whom in a world
     "wmm_pin/physics/world.py",
     "wmm_pin/physics/plant.py",
     "wmm_pin/physics/warnings_log.py",  # MuJoCo's warning handler, shared by model and world

@@ -180,3 +180,19 @@ def test_the_object_placed_into_an_obstacle_touches_it_as_deep_as_the_closed_for
     ]
     assert depths and max(depths) == pytest.approx(0.008, abs=1e-6)
     assert float(ee_position(panda, panda.ready_state())[0]) < 1.0  # the robot is far from it
+
+
+def test_beyond_one_bit_per_robot_they_share_one_and_exclude_their_own_pairs():
+    """27 robots: more than the 26 bits of their own (MuJoCo's contype is 32 bits)."""
+    physics = PhysicsOptions()
+    paper = WMM.paper()
+    world = World([robot_spec(paper, physics) for _ in range(27)], physics)
+    model, kinds = world.model, _kinds(world)
+    assert model.nexclude > 0
+    robots = [g for g, kind in enumerate(kinds) if kind.endswith(" base")]
+    for a in robots[:: len(robots) // 9]:
+        owner = kinds[a].split()[0]
+        met = {
+            kinds[b].split()[0] for b in range(model.ngeom) if b != a and _may_touch(model, a, b)
+        }
+        assert owner not in met and met == {"floor"} | {f"r{i}" for i in range(27)} - {owner}

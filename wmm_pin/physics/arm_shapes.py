@@ -7,7 +7,8 @@ shapes of the robot's collision model (:class:`~wmm_pin.collision_model.Collisio
 URDF's ``<collision>`` elements, each mesh as its convex hull, read through the confined
 loader), as MuJoCo geoms in the link's body: boxes, spheres, cylinders and capsules as such, a
 hull as a mesh of its vertices (given inline, no file). Their collision bits make them touch the
-obstacles and nothing else: not the floor, not the robot itself, not another robot.
+obstacles and, in a world of several robots, the other robots: not the floor, not the robot itself
+(:mod:`wmm_pin.physics.model` lists the bits).
 """
 
 from __future__ import annotations
@@ -18,10 +19,9 @@ import numpy as np
 import pinocchio as pin
 
 from wmm_pin.collision_model import CollisionModel
+from wmm_pin.physics.collision_bits import ARM_CONTYPE
 from wmm_pin.robot import WMM
 
-#: The arm shapes' collision bit: the obstacles have it in their affinity, nothing else does.
-ARM_CONTYPE = 4
 #: A hull smaller than this along every axis [m] is left out: MuJoCo refuses to compile a mesh
 #: of too small a volume (1e-15 m^3) or surface, and no obstacle is met by such a speck.
 MIN_HULL_EXTENT = 1e-4

@@ -174,7 +174,8 @@ class WorldRobot:
         """
         inside = self.world.contact_with(self.index, START_OVERLAP)
         if inside is not None:
-            clear = "the scene's obstacles" if inside[0].startswith("'") else "the other robots"
+            robot = inside[0].startswith("robot ")  # (an obstacle's name is quoted)
+            clear = "the other robots" if robot else "the scene's obstacles"
             raise PhysicsModelError(
                 f"{self._called()} starts inside {inside[0]} (by {inside[1] * 1e3:.0f} mm "
                 f"{when}): place it clear of {clear}"

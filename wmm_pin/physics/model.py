@@ -36,7 +36,8 @@ import pinocchio as pin
 
 from wmm_pin.errors import PhysicsModelError
 from wmm_pin.physics import support
-from wmm_pin.physics.arm_shapes import ARM_CONTYPE, add_arm_shapes
+from wmm_pin.physics.arm_shapes import add_arm_shapes
+from wmm_pin.physics.collision_bits import ROBOT_CONAFFINITY, ROBOT_CONTYPE
 from wmm_pin.physics.options import PhysicsOptions
 from wmm_pin.physics.warnings_log import logged_warnings
 from wmm_pin.robot import WMM
@@ -45,26 +46,6 @@ logger = logging.getLogger(__name__)
 
 #: Lower bounds of every link's mass [kg] and principal inertia [kg m^2] in the physics model.
 MIN_MASS, MIN_INERTIA = 1e-3, 1e-6
-#: Collision groups (a pair of geoms touches when one's contype meets the other's
-#: conaffinity). Robot shapes touch the floor and obstacles; arm shapes
-#: (:data:`~wmm_pin.physics.arm_shapes.ARM_CONTYPE`) the obstacles; in a world of several
-#: robots both also take :data:`OTHER_ROBOTS` (each robot's own pairs excluded); the object
-#: touches the obstacles only:
-#:
-#: ========  =============  =================================
-#: geom      contype        conaffinity
-#: ========  =============  =================================
-#: floor     1              2
-#: robot     2 (+ 8)        1 (+ 8)
-#: arm       4 (+ 8)        0 (+ 8)
-#: obstacle  1              2 | 4 | 16
-#: object    16             0
-#: ========  =============  =================================
-ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
-#: The bit of robots that touch each other, and the carried object's.
-OTHER_ROBOTS, OBJECT_CONTYPE = 8, 16
-#: An obstacle's affinity: the robots' shapes, the arms' and the object.
-OBSTACLE_CONAFFINITY = ROBOT_CONTYPE | ARM_CONTYPE | OBJECT_CONTYPE
 #: Contact priorities: the floor's friction decides a wheel contact, a caster's (none) its own.
 FLOOR_PRIORITY, CASTER_PRIORITY = 1, 2
 #: pid actuator inputs: position, velocity and feed-forward setpoints.

@@ -11,12 +11,11 @@ from MuJoCo's constraint forces. In a world of several robots, the robots touch 
 shape a robot has in MuJoCo, its arm's when it has them), never themselves. The world knows no
 robot type: it reads and writes arrays by index.
 
-The collision bits are :mod:`wmm_pin.physics.model`'s.
+The collision bits are :mod:`wmm_pin.physics.collision_bits`'.
 """
 
 from __future__ import annotations
 
-import itertools
 import logging
 import math
 from collections.abc import Sequence
@@ -26,16 +25,12 @@ import mujoco
 import numpy as np
 
 from wmm_pin.errors import InvalidParameter, PhysicsModelError
-from wmm_pin.physics.arm_shapes import ARM_CONTYPE
-from wmm_pin.physics.model import (
-    FLOOR_PRIORITY,
+from wmm_pin.physics.collision_bits import (
     OBJECT_CONTYPE,
     OBSTACLE_CONAFFINITY,
-    OTHER_ROBOTS,
-    ROBOT_CONTYPE,
-    RobotParts,
-    configure,
+    touch_other_robots,
 )
+from wmm_pin.physics.model import FLOOR_PRIORITY, RobotParts, configure
 from wmm_pin.physics.options import PhysicsOptions
 from wmm_pin.physics.warnings_log import logged_warnings, quietly
 from wmm_pin.scene import Obstacle, Scene
@@ -108,8 +103,7 @@ class World:
             (``robot_spec(..., arm_shapes=True)``) and the object.
 
     With several robots, each spec is changed in place before it is attached: its shapes get
-    the bit of :data:`OTHER_ROBOTS`, and each pair of its bodies an exclusion (no contact
-    within one robot).
+    the collision bits that make them touch the other robots' and not their own.
     """
 
     def __init__(
@@ -142,7 +136,7 @@ class World:
         self.parts = [parts for _, parts in specs]
         for i, (spec, _) in enumerate(specs):
             if len(specs) > 1:
-                _touch_other_robots(spec)
+                touch_other_robots(spec, i, len(specs))
             world.attach(spec, frame=world.worldbody.add_frame(), prefix=f"r{i}/")
         if carried is not None:
             _add_object(world, carried, self.parts, physics)
@@ -383,18 +377,3 @@ def _add_object(
             name1=f"grasp{k}_site", name2=f"r{robot}/{parts[robot].ee_site}",
             solref=[physics.grasp_time_constant, 1.0],
         )  # fmt: skip
-
-
-def _touch_other_robots(spec: mujoco.MjSpec) -> None:
-    """Give a robot's shapes the bit of the other robots; exclude every pair of its bodies.
-
-    (MuJoCo leaves out a parent and its child only: an arm's hull over its chassis would touch.)
-    """
-    for geom in spec.geoms:
-        if geom.contype & (ROBOT_CONTYPE | ARM_CONTYPE):
-            geom.contype |= OTHER_ROBOTS
-            geom.conaffinity |= OTHER_ROBOTS
-    names = [body.name for body in spec.bodies if body.name != "world"]
-    for first, second in itertools.combinations(names, 2):
-        exclude = spec.add_exclude()
-        exclude.bodyname1, exclude.bodyname2 = first, second
