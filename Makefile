@@ -37,8 +37,10 @@ browser:
 	  else echo "chromium not found and not root: the browser test will skip (apt-get install chromium)"; fi; }
 
 # Two workers: the suite's budget is 5 minutes on this project's 2-core machines.
+# worksteal: a worker that runs out of tests takes some of the other's (the suite ends with a
+# few long ones: the packaging test, Chromium, servers), so neither sits idle at the end
 test: lint browser
-	$(BIN)/python -m pytest -q -n 2
+	$(BIN)/python -m pytest -q -n 2 --dist worksteal
 
 # The README's pictures: the paper's figures as the project draws them, and Meshcat views (the
 # HTML animations the commands write, screenshot in headless Chromium at a time of clear motion):
