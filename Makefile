@@ -8,7 +8,9 @@ OUT ?= out
 .PHONY: demo test lint browser figures clean
 
 # The venv installs with uv (bootstrapped by pip): the same packages as pip in seconds, not minutes.
-UV := $(BIN)/python -m uv pip install --quiet --python $(BIN)/python
+# Compiled to bytecode as pip does (uv does not by default): where PYTHONDONTWRITEBYTECODE is
+# set, as on CI, every new process would otherwise compile numpy, scipy, Pinocchio's Python ...
+UV := $(BIN)/python -m uv pip install --quiet --compile-bytecode --python $(BIN)/python
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -38,8 +40,11 @@ browser:
 
 # Two workers: the suite's budget is 5 minutes on this project's 2-core machines.
 # worksteal: a worker that runs out of tests takes some of the other's (the suite ends with a
-# few long ones: the packaging test, Chromium, servers), so neither sits idle at the end
+# few long ones: the packaging test, Chromium, servers), so neither sits idle at the end.
+# The project's own modules are compiled first, as the venv's are: the suite starts some
+# hundred processes.
 test: lint browser
+	$(BIN)/python -m compileall -q wmm_pin controllers multi
 	$(BIN)/python -m pytest -q -n 2 --dist worksteal
 
 # The README's pictures: the paper's figures as the project draws them, and Meshcat views (the
