@@ -230,16 +230,22 @@ _first = operator.itemgetter(0)
 _result = operator.itemgetter(2)
 
 
-def _smallest(gaps: np.ndarray, exact: Callable[..., float], best: float) -> float:
-    """The smaller of ``best`` and the exact distances, pairs visited by their lower bound."""
+def _smallest(gaps: np.ndarray, exact: Callable[..., float], best: float) -> tuple[float, int]:
+    """The smaller of ``best`` and the exact distances, pairs visited by their lower bound.
+
+    Also the flat index in ``gaps`` of the pair that gave it (-1: none was below ``best``).
+    """
+    which = -1
     if not gaps.size or float(gaps.min()) >= best:
-        return best
+        return best, which
     flat = gaps.reshape(-1)
     for index in np.argsort(flat):
         if flat[index] >= best:
             break
-        best = min(best, exact(*np.unravel_index(index, gaps.shape)))
-    return best
+        d = exact(*np.unravel_index(index, gaps.shape))
+        if d < best:
+            best, which = d, int(index)
+    return best, which
 
 
 def closest_distances(
@@ -269,7 +275,7 @@ def closest_distances(
                     obstacles.shapes[other], obstacles.placements[other],
                 )  # fmt: skip
 
-            to_obstacle = _smallest(gaps, exact, to_obstacle)
+            to_obstacle, _ = _smallest(gaps, exact, to_obstacle)
     to_robot = below[1]
     for i, a in enumerate(models):
         for b in models[i + 1 :]:
@@ -280,7 +286,7 @@ def closest_distances(
             ) -> float:
                 return _distance(a.shapes[own], a.poses[own], b.shapes[other], b.poses[other])
 
-            to_robot = _smallest(gaps, between, to_robot)
+            to_robot, _ = _smallest(gaps, between, to_robot)
     return to_obstacle, to_robot
 
 
@@ -308,19 +314,16 @@ def box_distances(
         return distances, closest
     box = coal.Box(*(float(v) for v in size))
     radius = np.full(poses.shape[0], 0.5 * math.hypot(*size))
-    bounds = obstacles.lower_bounds(poses[:, :3], radius).tolist()
-    for k, ((x, y, z, psi), row) in enumerate(zip(poses.tolist(), bounds, strict=True)):
+    bounds = obstacles.lower_bounds(poses[:, :3], radius)
+    for k, (x, y, z, psi) in enumerate(poses.tolist()):
         if not math.isfinite(x + y + z + psi):
             distances[k] = math.nan  # (no bound: it would read as clear)
             continue
         c, s = math.cos(psi), math.sin(psi)
         pose = pin.SE3(np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), np.array([x, y, z]))
-        best, which = math.inf, -1
-        for j in sorted(range(len(row)), key=row.__getitem__):
-            if row[j] >= best:
-                break
-            d = _distance(box, pose, obstacles.shapes[j], obstacles.placements[j])
-            if d < best:
-                best, which = d, j
-        distances[k], closest[k] = best, which
+
+        def exact(j: int, pose: pin.SE3 = pose) -> float:
+            return _distance(box, pose, obstacles.shapes[j], obstacles.placements[j])
+
+        distances[k], closest[k] = _smallest(bounds[k], exact, math.inf)
     return distances, closest

@@ -1,4 +1,4 @@
-"""The arm's collision shapes in a robot's MuJoCo model, touching the scene's obstacles only.
+"""The arm's collision shapes in a robot's MuJoCo model: the obstacles and other robots meet them.
 
 :mod:`wmm_pin.physics.model` keeps the shapes a robot stands and drives on (wheels, casters, a
 chassis) and deletes the rest, meshes included, so MuJoCo opens no file. In a world with
@@ -8,7 +8,7 @@ URDF's ``<collision>`` elements, each mesh as its convex hull, read through the 
 loader), as MuJoCo geoms in the link's body: boxes, spheres, cylinders and capsules as such, a
 hull as a mesh of its vertices (given inline, no file). Their collision bits make them touch the
 obstacles and, in a world of several robots, the other robots: not the floor, not the robot itself
-(:mod:`wmm_pin.physics.model` lists the bits).
+(:mod:`wmm_pin.physics.collision_bits`).
 """
 
 from __future__ import annotations

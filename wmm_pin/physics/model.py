@@ -10,8 +10,9 @@ MuJoCo parses the URDF (parsing opens no file); the model is then edited before 
   radius (or the URDF's cylinder, :attr:`PhysicsOptions.wheel_shape`), a caster as a frictionless
   shape that reaches the floor and no lower (:mod:`wmm_pin.physics.support`). Every other shape,
   every mesh, texture and material is deleted before compiling, so MuJoCo opens no file a robot
-  description names; in a world with obstacles the arm links get their shapes back from the
-  robot's collision model, touching the obstacles only (:mod:`wmm_pin.physics.arm_shapes`).
+  description names; in a world with obstacles or several robots the arm links get their shapes
+  back from the robot's collision model (:mod:`wmm_pin.physics.arm_shapes`), touching the
+  obstacles and the other robots (:mod:`wmm_pin.physics.collision_bits`).
 - **Inertias** are the URDF's ``<inertial>`` elements only (never computed from shapes). A link
   without one has no mass; MuJoCo needs a positive mass and inertia on a moving link, so every
   link is raised to at least :data:`MIN_MASS` and :data:`MIN_INERTIA` (MuJoCo's ``boundmass``,
